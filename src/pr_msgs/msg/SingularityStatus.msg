@@ -1,0 +1,50 @@
+# Type II singularity indices of the 3UPS+RPU robot for one processed pose, and the stop decision.
+# Published once per processed pose sample; header.stamp is the pose's stamp, header.frame_id the
+# robot base frame O_f (REP 103: x forward, z up; metres, radians unless a name says _deg).
+
+uint8 LEVEL_OK=0
+uint8 LEVEL_WARN=1
+uint8 LEVEL_STOP=2
+
+# Reason bit flags (several may be set at once).
+uint32 REASON_NONE=0
+uint32 REASON_DET_BELOW_LIMIT=1
+uint32 REASON_OMEGA_BELOW_LIMIT=2
+uint32 REASON_AC_POINT=4
+uint32 REASON_ASSEMBLY_MODE=8
+uint32 REASON_STALE_INPUT=16
+uint32 REASON_BAD_INPUT=32
+uint32 REASON_NO_DATA=64
+uint32 REASON_IK_MISMATCH=128
+uint32 REASON_OUT_OF_WORKSPACE=256
+uint32 REASON_LATCHED=512
+
+std_msgs/Header header
+
+# det(dq/dX) = det(J_I^-1 J_D), signed (sign = assembly mode), dimensionless in SI units.
+float64 det_jd
+# det(J_D) of eq. (16) in SI units (m, rad), signed.
+float64 det_jd_raw
+# Omega_ij (degrees, acute angle between OTS axes) in pair order 12, 13, 14, 23, 24, 34.
+float64[6] omega_deg
+# Limbs (1-based) of the pair with the smallest Omega.
+uint8[2] dominant_pair
+# Smallest of omega_deg (degrees).
+float64 omega_min_deg
+# |v*_i - v*_j| of the dominant pair's normalised OTS linear parts (m/rad).
+float64 linear_gap
+# Pose used: x_m (m), z_m (m), theta (rad), psi (rad).
+float64[4] pose
+# Actuator lengths used: q13, q23, q33, q42 (m).
+float64[4] q
+# max |q_IK(pose) - q_encoders| (m); NaN when no joint state was available.
+float64 ik_residual
+
+# Decision: LEVEL_* constant, latched stop flag, reason bit flags and a readable reason.
+uint8 level
+bool stop
+uint32 reason
+string reason_text
+
+# Limits in force when this sample was judged.
+SingularityLimits limits

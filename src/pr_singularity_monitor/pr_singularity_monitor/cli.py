@@ -1,0 +1,57 @@
+"""One command-line entry with sub-commands; each sub-command lives in commands/<name>.py.
+
+`python -m pr_singularity_monitor <command> ...` and the console scripts that `ros2 run
+pr_singularity_monitor <command>` finds both end here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import typing
+
+from .commands import demo, indices
+from .commands.common import CliError
+from .kinematics import GeometryError
+
+PROG = "pr_singularity_monitor"
+
+COMMANDS: dict[str, typing.Any] = {
+    "indices": indices,
+    "demo": demo,
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name, module in COMMANDS.items():
+        doc = (module.__doc__ or "").strip()
+        cmd = sub.add_parser(name, help=doc.splitlines()[0] if doc else None, description=doc)
+        module.add_arguments(cmd)
+        cmd.set_defaults(run=module.run)
+    return parser
+
+
+def main(argv: typing.Sequence[str] | None = None) -> int:
+    """Run one sub-command; a bad input is one line on stderr and exit code 2, not a traceback."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.run(args) or 0)
+    except (CliError, GeometryError) as err:
+        print(f"{PROG} {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        return 0
+
+
+def _entry(command: str) -> typing.Callable[[], int]:
+    def run() -> int:
+        return main([command, *sys.argv[1:]])
+    run.__name__ = f"{command}_main"
+    return run
+
+
+indices_main = _entry("indices")
+demo_main = _entry("demo")

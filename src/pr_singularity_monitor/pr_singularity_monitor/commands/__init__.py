@@ -1,0 +1,1 @@
+"""Sub-commands of the command-line tool, one module each (add_arguments + run)."""

@@ -1,0 +1,67 @@
+"""Helpers shared by the sub-commands: errors, robot loading, JSON-safe records, tables."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import typing
+
+import numpy as np
+
+from ..kinematics import PAIR_LABELS, Classification, Indices, Robot
+
+
+class CliError(Exception):
+    """A user error that the command reports in one line (exit code 2)."""
+
+
+def add_geometry_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--geometry", metavar="FILE",
+                        help="robot geometry YAML (default: the shipped Table 1 geometry)")
+
+
+def load_robot(args: argparse.Namespace) -> Robot:
+    return Robot.from_yaml(args.geometry) if getattr(args, "geometry", None) else Robot.default()
+
+
+def json_number(value: float) -> float | None:
+    """A float for JSON: NaN and infinities become null (JSON has no such numbers)."""
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def index_records(ind: Indices, classes: typing.Sequence[Classification]) -> list[dict[str, typing.Any]]:
+    """One JSON-ready object per pose, keys as documented in the README."""
+    records = []
+    for k, cls in enumerate(classes):
+        x, z, theta, psi = ind.pose[k]
+        records.append({
+            "x": json_number(x),
+            "z": json_number(z),
+            "theta_deg": json_number(math.degrees(theta)),
+            "psi_deg": json_number(math.degrees(psi)),
+            "det_jd": json_number(ind.det_jd[k]),
+            "det_jd_raw": json_number(ind.det_jd_raw[k]),
+            "omega_deg": {lab: json_number(v) for lab, v in zip(PAIR_LABELS, ind.omega_deg[k])},
+            "dominant_pair": [int(v) for v in ind.dominant_pair[k]],
+            "omega_min_deg": json_number(ind.omega_min_deg[k]),
+            "linear_gap": json_number(ind.linear_gap[k]),
+            "q": [json_number(v) for v in ind.q[k]],
+            "class": cls.value,
+        })
+    return records
+
+
+def format_table(header: typing.Sequence[str], rows: typing.Iterable[typing.Sequence[str]]) -> str:
+    """Right-aligned plain-text table."""
+    body = [list(map(str, r)) for r in rows]
+    widths = [max(len(h), *(len(r[c]) for r in body)) if body else len(h)
+              for c, h in enumerate(header)]
+    lines = ["  ".join(h.rjust(w) for h, w in zip(header, widths)),
+             "  ".join("-" * w for w in widths)]
+    lines += ["  ".join(v.rjust(w) for v, w in zip(r, widths)) for r in body]
+    return "\n".join(lines)
+
+
+def fmt(value: float, digits: int) -> str:
+    return "nan" if not np.isfinite(value) else f"{value:.{digits}f}"

@@ -1,0 +1,96 @@
+"""Singularity indices (det_jd, the six Omega_ij, dominant pair, class) for given poses.
+
+Poses come from --pose X Z THETA_DEG PSI_DEG (metres, degrees) or from a CSV file with the
+columns x,z,theta_deg,psi_deg. Unreachable poses (outside the geometry's strokes and bounds)
+are an error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import pathlib
+
+import numpy as np
+
+from ..kinematics import PAIR_LABELS, Robot
+from .common import CliError, add_geometry_argument, fmt, format_table, index_records, load_robot
+
+CSV_COLUMNS = ("x", "z", "theta_deg", "psi_deg")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    src = parser.add_mutually_exclusive_group(required=True)
+    src.add_argument("--pose", nargs=4, type=float, metavar=("X", "Z", "THETA_DEG", "PSI_DEG"),
+                     help="one pose: x_m (m), z_m (m), theta (deg), psi (deg)")
+    src.add_argument("--csv", metavar="FILE", help="CSV with columns x,z,theta_deg,psi_deg")
+    parser.add_argument("--json", action="store_true", help="print a JSON list instead of a table")
+    add_geometry_argument(parser)
+
+
+def read_pose_csv(path: str | pathlib.Path) -> np.ndarray:
+    """Poses (N, 4) in m and rad from a CSV file; CliError naming the line for bad content."""
+    path = pathlib.Path(path)
+    try:
+        with path.open(newline="") as fh:
+            reader = csv.DictReader(fh)
+            missing = [c for c in CSV_COLUMNS if c not in (reader.fieldnames or [])]
+            if missing:
+                raise CliError(f"{path}: missing column(s) {', '.join(missing)}; "
+                               f"need {','.join(CSV_COLUMNS)}")
+            rows = []
+            for row in reader:
+                try:
+                    rows.append([float(row[c]) for c in CSV_COLUMNS])
+                except (TypeError, ValueError) as err:
+                    raise CliError(f"{path}:{reader.line_num}: not a number in "
+                                   f"{','.join(CSV_COLUMNS)}") from err
+    except OSError as err:
+        raise CliError(f"cannot read {path}: {err.strerror}") from err
+    except (csv.Error, UnicodeDecodeError) as err:
+        raise CliError(f"{path}: not a readable CSV file ({err})") from err
+    if not rows:
+        raise CliError(f"{path}: no poses")
+    arr = np.array(rows)
+    arr[:, 2:] = np.radians(arr[:, 2:])
+    return arr
+
+
+def checked_poses(robot: Robot, poses: np.ndarray) -> np.ndarray:
+    """The poses, or CliError for the first non-finite or unreachable one."""
+    for k, broken in enumerate(robot.workspace_violations(poses)):
+        if broken:
+            raise CliError(f"pose {k} is unreachable: {'; '.join(broken)}")
+    return poses
+
+
+def run(args: argparse.Namespace) -> int:
+    robot = load_robot(args)
+    if args.pose is not None:
+        if not all(math.isfinite(v) for v in args.pose):
+            raise CliError("--pose values must be finite numbers")
+        x, z, th, ps = args.pose
+        poses = np.array([[x, z, math.radians(th), math.radians(ps)]])
+    else:
+        poses = read_pose_csv(args.csv)
+    poses = checked_poses(robot, poses)
+    ind = robot.indices(poses)
+    records = index_records(ind, robot.classify(poses))
+    if args.json:
+        print(json.dumps(records, indent=2))
+        return 0
+    header = ["x_m", "z_m", "theta_deg", "psi_deg", "det_jd", "det_jd_raw",
+              *(f"O{lab}_deg" for lab in PAIR_LABELS), "pair", "gap", "class"]
+    rows = []
+    for k, rec in enumerate(records):
+        rows.append([
+            fmt(ind.pose[k, 0], 4), fmt(ind.pose[k, 1], 4),
+            fmt(math.degrees(ind.pose[k, 2]), 2), fmt(math.degrees(ind.pose[k, 3]), 2),
+            fmt(ind.det_jd[k], 5), fmt(ind.det_jd_raw[k], 5),
+            *(fmt(v, 3) for v in ind.omega_deg[k]),
+            "{}{}".format(*rec["dominant_pair"]), fmt(ind.linear_gap[k], 4), rec["class"],
+        ])
+    print(format_table(header, rows))
+    return 0

@@ -1,0 +1,163 @@
+"""The 3UPS+RPU robot: inverse kinematics, constraint residual, Jacobians and singularity indices.
+
+Pose X = (x_m, z_m, theta, psi) in metres and radians (y_m = 0); actuator lengths
+q = (q13, q23, q33, q42) in metres. Every method accepts X of shape (4,) or (N, 4) and is
+vectorised over poses.
+"""
+
+from __future__ import annotations
+
+import pathlib
+import typing
+
+import numpy as np
+
+from .geometry import Geometry
+from .indices import Classification, Indices, classify
+from .rotation import rotation, rotation_derivatives
+from .screws import omega_indices, output_twists
+
+ACTUATORS: tuple[str, ...] = ("q13", "q23", "q33", "q42")
+"""Names of the active joints, limbs 1..4 (paper notation)."""
+
+CHUNK = 65_536
+"""Poses per vectorised block in indices(), bounding peak memory for very large batches."""
+
+
+def as_poses(x: np.ndarray | typing.Sequence[float]) -> np.ndarray:
+    """X as a float (N, 4) array; raises ValueError for any other shape."""
+    arr = np.asarray(x, dtype=float)
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != 4:
+        raise ValueError(f"pose array must have shape (4,) or (N, 4), got {np.shape(x)}")
+    return arr
+
+
+class Robot:
+    """Kinematic model of one 3UPS+RPU build."""
+
+    def __init__(self, geometry: Geometry) -> None:
+        self.geometry = geometry
+        self._base = geometry.base_points
+        self._platform = geometry.platform_points
+
+    @classmethod
+    def default(cls) -> Robot:
+        """The robot of Table 1."""
+        return cls(Geometry.default())
+
+    @classmethod
+    def from_yaml(cls, path: str | pathlib.Path) -> Robot:
+        """A robot from a geometry file in the layout of the shipped geometry.yaml."""
+        return cls(Geometry.from_yaml(path))
+
+    def legs(self, x: np.ndarray) -> np.ndarray:
+        """Leg vectors P1 - P0 in O_f for limbs 1..4, shape (N, 4, 3), metres (eqs. 10, 11)."""
+        poses = as_poses(x)
+        rot = rotation(poses[:, 2], poses[:, 3])
+        origin = np.stack([poses[:, 0], np.zeros(len(poses)), poses[:, 1]], axis=-1)
+        attached = np.einsum("nab,lb->nla", rot, self._platform)
+        return origin[:, None, :] + attached - self._base[None, :, :]
+
+    def inverse(self, x: np.ndarray) -> np.ndarray:
+        """Inverse kinematics q(X), shape (N, 4), metres."""
+        return np.linalg.norm(self.legs(x), axis=-1)
+
+    def residual(self, x: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Constraint residual Phi_i(X, q) = q_i^2 - |leg_i(X)|^2 of eq. (15), shape (N, 4), m^2."""
+        q_arr = np.atleast_2d(np.asarray(q, dtype=float))
+        return q_arr ** 2 - np.sum(self.legs(x) ** 2, axis=-1)
+
+    def _leg_derivatives(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Legs (N, 4, 3) and d leg_i / dX_k (N, 4, 4, 3), in closed form."""
+        legs = self.legs(poses)
+        d_theta, d_psi = rotation_derivatives(poses[:, 2], poses[:, 3])
+        n = len(poses)
+        d_legs = np.zeros((n, 4, 4, 3))
+        d_legs[:, :, 0, 0] = 1.0
+        d_legs[:, :, 1, 2] = 1.0
+        d_legs[:, :, 2, :] = np.einsum("nab,lb->nla", d_theta, self._platform)
+        d_legs[:, :, 3, :] = np.einsum("nab,lb->nla", d_psi, self._platform)
+        return legs, d_legs
+
+    def jacobians(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """J_D = dPhi/dX (N, 4, 4) and J_I = dPhi/dq = diag(2 q_i) (N, 4, 4), at q = q(X)."""
+        poses = as_poses(x)
+        legs, d_legs = self._leg_derivatives(poses)
+        j_d = -2.0 * np.einsum("nla,nlka->nlk", legs, d_legs)
+        q = np.linalg.norm(legs, axis=-1)
+        j_i = np.zeros_like(j_d)
+        j_i[:, range(4), range(4)] = 2.0 * q
+        return j_d, j_i
+
+    def dq_dx(self, x: np.ndarray) -> np.ndarray:
+        """dq/dX = -J_I^-1 J_D (N, 4, 4): row i is the gradient of q_i over X."""
+        poses = as_poses(x)
+        legs, d_legs = self._leg_derivatives(poses)
+        q = np.linalg.norm(legs, axis=-1)
+        return np.einsum("nla,nlka->nlk", legs, d_legs) / q[:, :, None]
+
+    def indices(self, x: np.ndarray) -> Indices:
+        """det_jd, det_jd_raw, the six Omega_ij, dominant pair, linear gap and q for N poses."""
+        poses = as_poses(x)
+        parts = [self._indices_block(poses[s:s + CHUNK]) for s in range(0, len(poses), CHUNK)]
+        if len(parts) == 1:
+            return parts[0]
+        return Indices(*(np.concatenate(field) for field in zip(*parts)))
+
+    def _indices_block(self, poses: np.ndarray) -> Indices:
+        legs, d_legs = self._leg_derivatives(poses)
+        q = np.linalg.norm(legs, axis=-1)
+        grad = np.einsum("nla,nlka->nlk", legs, d_legs)
+        dq_dx = grad / q[:, :, None]
+        det_jd = np.linalg.det(dq_dx)
+        det_jd_raw = 16.0 * np.linalg.det(grad)      # det(-2 grad) = (-2)^4 det(grad)
+        twists = output_twists(poses[:, 2], dq_dx)
+        omega = omega_indices(twists)
+        return Indices(
+            pose=poses, q=q, det_jd=det_jd, det_jd_raw=det_jd_raw, omega_deg=omega.omega_deg,
+            dominant_pair=omega.dominant_pair, omega_min_deg=np.min(omega.omega_deg, axis=1),
+            linear_gap=omega.linear_gap, ots_w=twists.w, ots_v=twists.v,
+        )
+
+    def classify(self, x: np.ndarray, **limits: float) -> list[Classification]:
+        """Classification of each pose (see indices.classify for the tolerances)."""
+        return classify(self.indices(x), **limits)
+
+    def workspace_violations(self, x: np.ndarray) -> list[list[str]]:
+        """For each pose, the workspace bounds or actuator strokes it breaks (empty: reachable)."""
+        poses = as_poses(x)
+        g = self.geometry
+        q = self.inverse(poses)
+        out: list[list[str]] = []
+        for pose, q_row in zip(poses, q):
+            broken: list[str] = []
+            if not np.all(np.isfinite(pose)):
+                out.append(["pose is not finite"])
+                continue
+            if pose[1] < g.z_min:
+                broken.append(f"z_m {pose[1]:.4f} m below {g.z_min:.4f} m")
+            if abs(pose[2]) > g.theta_max:
+                broken.append(f"|theta| {np.degrees(abs(pose[2])):.2f} deg above "
+                              f"{np.degrees(g.theta_max):.2f} deg")
+            if abs(pose[3]) > g.psi_max:
+                broken.append(f"|psi| {np.degrees(abs(pose[3])):.2f} deg above "
+                              f"{np.degrees(g.psi_max):.2f} deg")
+            for name, qi, lo, hi in zip(ACTUATORS, q_row, g.q_min, g.q_max):
+                if not lo <= qi <= hi:
+                    broken.append(f"{name} {qi:.4f} m outside stroke [{lo:.3f}, {hi:.3f}] m")
+            out.append(broken)
+        return out
+
+    def reachable(self, x: np.ndarray) -> np.ndarray:
+        """True where the pose is inside the workspace bounds and the actuator strokes (N,)."""
+        poses = as_poses(x)
+        g = self.geometry
+        q = self.inverse(poses)
+        with np.errstate(invalid="ignore"):
+            inside = ((poses[:, 1] >= g.z_min) & (np.abs(poses[:, 2]) <= g.theta_max)
+                      & (np.abs(poses[:, 3]) <= g.psi_max)
+                      & np.all(q >= np.asarray(g.q_min), axis=1)
+                      & np.all(q <= np.asarray(g.q_max), axis=1))
+        return np.all(np.isfinite(poses), axis=1) & inside

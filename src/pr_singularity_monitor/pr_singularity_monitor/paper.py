@@ -1,0 +1,37 @@
+"""Numbers published in the paper, for checks and reports (never used to compute a result).
+
+End poses of Tables 3 and 4 (x_m m, z_m m, theta deg, psi deg); theoretical |J_D| and
+Omega_3,4 minima of Table 6 (VT) and the Omega values sec. 3.6 gives for the ACT end poses;
+assembly-mode counts of sec. 4.4 (real solutions / feasible solutions).
+"""
+
+from __future__ import annotations
+
+import typing
+
+
+class PublishedPose(typing.NamedTuple):
+    name: str
+    x: float
+    z: float
+    theta_deg: float
+    psi_deg: float
+    det_jd: float | None          # paper's theoretical |J_D| at the end pose (None: not given)
+    omega34_deg: float | None     # paper's theoretical Omega_3,4 at the end pose
+    note: str
+
+
+PUBLISHED_END_POSES: tuple[PublishedPose, ...] = (
+    PublishedPose("VT1", 0.2174, 0.7052, 27.74, 14.0, 0.0194, 2.90, "Table 3 pose, Table 6 theory"),
+    PublishedPose("VT2", 0.087, 0.705, -3.93, 3.38, 0.0137, 1.44, "Table 3 pose, Table 6 theory"),
+    PublishedPose("VT3", 0.088, 0.724, 6.39, 15.66, 0.0145, 0.73, "Table 3 pose, Table 6 theory"),
+    PublishedPose("ACT1", 0.016, 0.7076, -14.67, 20.0, None, 0.0,
+                  "Table 4 pose; sec. 3.6: Omega_3,4 = 0, |J_D| > 0 (AC point)"),
+    PublishedPose("ACT2", -0.1, 0.75, -15.0, 0.0, None, 0.0,
+                  "Table 4 pose; sec. 3.6: Omega_3,4 = 0, |J_D| > 0 (AC point)"),
+    PublishedPose("ACT3", -0.144, 0.7047, 7.78, 16.8, None, 1.89,
+                  "Table 4 pose; sec. 3.6: Omega = 1.89 deg, not an AC point in simulation"),
+)
+
+PAPER_ASSEMBLY_MODES: dict[str, tuple[int, int]] = {"ACT1": (8, 3), "ACT2": (8, 4), "ACT3": (4, 2)}
+"""Sec. 4.4: real forward-kinematics solutions and feasible ones at the ACT end poses."""

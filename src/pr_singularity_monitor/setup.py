@@ -1,0 +1,31 @@
+"""ament_python package: console entry points are installed under lib/<pkg> for `ros2 run`."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "pr_singularity_monitor"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    package_data={f"{PACKAGE}.kinematics": ["geometry.yaml"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", [f"{PACKAGE}/kinematics/geometry.yaml", *glob("config/*.yaml")]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="pr-singularity-monitor maintainers",
+    maintainer_email="maintainers@pr-singularity-monitor.org",
+    description="Type II singularity monitor for the 3UPS+RPU knee-rehabilitation robot.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            f"indices = {PACKAGE}.cli:indices_main",
+            f"demo = {PACKAGE}.cli:demo_main",
+        ],
+    },
+)
