@@ -34,8 +34,7 @@ lock:
 	rm -rf build/lock-venv
 	$(PYTHON) -m venv build/lock-venv
 	build/lock-venv/bin/python -m pip install --quiet -r requirements.in
-	( echo "# Generated from requirements.in by 'make lock' (pip freeze --all of a fresh venv). Do not edit."; \
-	  build/lock-venv/bin/python -m pip freeze --all | grep -v '^-e' | sort -f ) > requirements.lock
+	build/lock-venv/bin/python tools/freeze_lock.py > requirements.lock
 	rm -rf build/lock-venv
 
 clean:

@@ -1,0 +1,78 @@
+"""J_D, J_I and det_jd in closed form against central finite differences."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import pr_singularity_monitor.kinematics.robot as robot_module
+from pr_singularity_monitor.kinematics import Robot
+
+from conftest import random_poses
+
+STEP = 1e-6
+
+
+def central_difference(f, x: np.ndarray) -> np.ndarray:
+    """d f / d x (m, n) of a vector function f: R^n -> R^m."""
+    cols = []
+    for k in range(len(x)):
+        dx = np.zeros_like(x)
+        dx[k] = STEP
+        cols.append((f(x + dx) - f(x - dx)) / (2 * STEP))
+    return np.stack(cols, axis=-1)
+
+
+def test_forward_jacobian_matches_finite_differences(robot: Robot) -> None:
+    poses = random_poses(50, seed=3)
+    j_d, _ = robot.jacobians(poses)
+    for k, pose in enumerate(poses):
+        q = robot.inverse(pose)[0]
+        fd = central_difference(lambda x, q=q: robot.residual(x, q)[0], pose)
+        np.testing.assert_allclose(j_d[k], fd, rtol=0, atol=1e-8)
+
+
+def test_inverse_jacobian_is_diag_2q(robot: Robot) -> None:
+    poses = random_poses(20, seed=4)
+    _, j_i = robot.jacobians(poses)
+    for k, pose in enumerate(poses):
+        q = robot.inverse(pose)[0]
+        fd = central_difference(lambda qq, pose=pose: robot.residual(pose, qq)[0], q)
+        np.testing.assert_allclose(j_i[k], fd, rtol=0, atol=1e-8)
+        np.testing.assert_allclose(np.diag(j_i[k]), 2 * q)
+
+
+def test_dq_dx_and_determinants(robot: Robot) -> None:
+    poses = random_poses(50, seed=5)
+    a = robot.dq_dx(poses)
+    j_d, j_i = robot.jacobians(poses)
+    ind = robot.indices(poses)
+    for k, pose in enumerate(poses):
+        fd = central_difference(lambda x: robot.inverse(x)[0], pose)
+        np.testing.assert_allclose(a[k], fd, rtol=0, atol=1e-8)
+        np.testing.assert_allclose(a[k], -np.linalg.solve(j_i[k], j_d[k]), atol=1e-12)
+    np.testing.assert_allclose(ind.det_jd, np.linalg.det(np.linalg.solve(j_i, j_d)), rtol=1e-10)
+    np.testing.assert_allclose(ind.det_jd_raw, np.linalg.det(j_d), rtol=1e-10)
+    assert np.all(np.abs(ind.det_jd) > 0)
+
+
+def test_batch_equals_single_pose_and_chunks(robot: Robot, monkeypatch: pytest.MonkeyPatch) -> None:
+    poses = random_poses(37, seed=6)
+    batch = robot.indices(poses)
+    for k in (0, 17, 36):
+        single = robot.indices(poses[k])
+        assert single.det_jd.shape == (1,)
+        assert single.omega_deg.shape == (1, 6)
+        np.testing.assert_allclose(single.det_jd[0], batch.det_jd[k], rtol=1e-13)
+        np.testing.assert_allclose(single.omega_deg[0], batch.omega_deg[k], rtol=1e-12)
+    monkeypatch.setattr(robot_module, "CHUNK", 8)
+    chunked = robot.indices(poses)
+    for field in batch._fields:
+        np.testing.assert_array_equal(getattr(chunked, field), getattr(batch, field))
+
+
+def test_bad_pose_shapes_are_refused(robot: Robot) -> None:
+    with pytest.raises(ValueError, match="shape"):
+        robot.indices(np.zeros(3))
+    with pytest.raises(ValueError, match="shape"):
+        robot.indices(np.zeros((2, 5)))
