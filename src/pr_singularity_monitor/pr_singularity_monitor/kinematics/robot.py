@@ -152,12 +152,4 @@ class Robot:
 
     def reachable(self, x: np.ndarray) -> np.ndarray:
         """True where the pose is inside the workspace bounds and the actuator strokes (N,)."""
-        poses = as_poses(x)
-        g = self.geometry
-        q = self.inverse(poses)
-        with np.errstate(invalid="ignore"):
-            inside = ((poses[:, 1] >= g.z_min) & (np.abs(poses[:, 2]) <= g.theta_max)
-                      & (np.abs(poses[:, 3]) <= g.psi_max)
-                      & np.all(q >= np.asarray(g.q_min), axis=1)
-                      & np.all(q <= np.asarray(g.q_max), axis=1))
-        return np.all(np.isfinite(poses), axis=1) & inside
+        return np.array([not broken for broken in self.workspace_violations(x)])
