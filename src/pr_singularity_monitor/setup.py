@@ -26,6 +26,8 @@ setup(
         "console_scripts": [
             f"indices = {PACKAGE}.cli:indices_main",
             f"demo = {PACKAGE}.cli:demo_main",
+            f"monitor = {PACKAGE}.nodes.monitor:main",
+            f"replay = {PACKAGE}.nodes.replay:main",
         ],
     },
 )

@@ -1,0 +1,27 @@
+# Parameters of the singularity monitor node (`ros2 run pr_singularity_monitor monitor
+# --ros-args --params-file share/pr_singularity_monitor/config/monitor.yaml`).
+# The limits are the paper's calibrated ones (sec. 4.2); the `calibrate` tool writes a file of
+# this layout with limits measured on your robot. Every parameter is read-only at run time.
+singularity_monitor:
+  ros__parameters:
+    pose_topic: /mocap/platform/pose
+    joint_states_topic: /joint_states
+    joint_names: [q13, q23, q33, q42]
+    base_frame_id: base_link
+    mocap_frame_id: ""              # required frame of incoming poses; "" accepts any
+    mocap_to_base: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]     # x y z (m) qx qy qz qw
+    body_to_platform: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]  # x y z (m) qx qy qz qw
+    geometry_file: ""               # "" = shipped Table 1 geometry
+    det_jd_limit: 0.015             # stop below |det_jd| (dimensionless)
+    omega_limit_deg: 1.80           # stop below min Omega_ij (deg)
+    warn_margin: 0.2                # WARN below 1.2 x each limit
+    assembly_mode: 0                # +1 / -1, or 0 = learn from the first valid pose
+    y_offset_max_m: 0.01            # reject |y| of O_m above this (m)
+    off_model_max_deg: 3.0          # reject rotations further than this from Ry*Rz (deg)
+    ik_residual_max_m: 0.01         # stop when mocap and encoders disagree by more (m)
+    pose_timeout_s: 0.05            # stop when the mocap is silent this long (s)
+    joint_state_timeout_s: 0.05     # stop when the encoders are silent this long (s)
+    watchdog_period_s: 0.01         # steady-clock watchdog period (s)
+    stop_publish_rate_hz: 20.0      # /singularity/stop republish rate (Hz)
+    diagnostics_period_s: 1.0       # /diagnostics period (s)
+    sensor_qos_depth: 10            # pose / joint-state subscription depth

@@ -1,0 +1,120 @@
+"""rosbag2 (MCAP) reading and writing with rosbags; no rclpy. Messages stay CDR bytes on read so
+that replay publishes exactly what was recorded.
+"""
+
+from __future__ import annotations
+
+import pathlib
+import typing
+
+import numpy as np
+from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer, WriterError
+from rosbags.typesys import Stores, get_typestore
+
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+POSE_TYPE = "geometry_msgs/msg/PoseStamped"
+JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
+
+
+class BagError(Exception):
+    """A bag that cannot be read (missing, truncated, corrupt, unknown types)."""
+
+
+class TopicInfo(typing.NamedTuple):
+    name: str
+    msgtype: str
+    count: int
+
+
+class BagMessage(typing.NamedTuple):
+    timestamp_ns: int   # recording (log) time
+    topic: str
+    msgtype: str
+    rawdata: bytes      # CDR with encapsulation header, as rmw serialises it
+
+
+class Bag(typing.NamedTuple):
+    path: pathlib.Path
+    topics: list[TopicInfo]
+    messages: list[BagMessage]   # sorted by timestamp
+
+
+def read_bag(path: str | pathlib.Path, topics: typing.Collection[str] = ()) -> Bag:
+    """Every message of the bag (or of the given topics), fully read up front.
+
+    Reading everything first means a truncated or corrupt bag fails here, with a clear
+    BagError, before a single message is played.
+    """
+    path = pathlib.Path(path)
+    if not path.exists():
+        raise BagError(f"bag {path} does not exist")
+    try:
+        with Reader(path) as reader:
+            known = {c.topic for c in reader.connections}
+            unknown = sorted(set(topics) - known)
+            if unknown:
+                raise BagError(f"bag {path} has no topic(s) {', '.join(unknown)}; "
+                               f"it has {', '.join(sorted(known))}")
+            conns = [c for c in reader.connections if not topics or c.topic in topics]
+            messages = [BagMessage(t, c.topic, c.msgtype, bytes(raw))
+                        for c, t, raw in reader.messages(connections=conns)]
+    except BagError:
+        raise
+    except (ReaderError, OSError, ValueError, KeyError, EOFError) as err:
+        raise BagError(f"cannot read bag {path}: {err}") from err
+    except Exception as err:  # noqa: BLE001 - a damaged MCAP file can fail deep in the parser
+        raise BagError(f"cannot read bag {path} ({type(err).__name__}): {err}") from err
+    messages.sort(key=lambda m: m.timestamp_ns)
+    counts: dict[tuple[str, str], int] = {}
+    for m in messages:
+        counts[(m.topic, m.msgtype)] = counts.get((m.topic, m.msgtype), 0) + 1
+    infos = [TopicInfo(c.topic, c.msgtype, counts.get((c.topic, c.msgtype), 0)) for c in conns]
+    return Bag(path, sorted(infos), messages)
+
+
+def deserialize(message: BagMessage) -> typing.Any:
+    """The rosbags message object of a bag message."""
+    return TYPESTORE.deserialize_cdr(message.rawdata, message.msgtype)
+
+
+def _time(t_ns: int) -> typing.Any:
+    Time = TYPESTORE.types["builtin_interfaces/msg/Time"]
+    return Time(sec=int(t_ns // 1_000_000_000), nanosec=int(t_ns % 1_000_000_000))
+
+
+def pose_message(t_ns: int, frame_id: str, position: typing.Sequence[float],
+                 quaternion: typing.Sequence[float]) -> typing.Any:
+    """A rosbags geometry_msgs/PoseStamped (quaternion x, y, z, w)."""
+    types = TYPESTORE.types
+    header = types["std_msgs/msg/Header"](stamp=_time(t_ns), frame_id=frame_id)
+    pos = types["geometry_msgs/msg/Point"](x=float(position[0]), y=float(position[1]),
+                                           z=float(position[2]))
+    ori = types["geometry_msgs/msg/Quaternion"](x=float(quaternion[0]), y=float(quaternion[1]),
+                                                z=float(quaternion[2]), w=float(quaternion[3]))
+    return types[POSE_TYPE](header=header, pose=types["geometry_msgs/msg/Pose"](position=pos,
+                                                                                orientation=ori))
+
+
+def joint_state_message(t_ns: int, names: typing.Sequence[str],
+                        positions: typing.Sequence[float]) -> typing.Any:
+    """A rosbags sensor_msgs/JointState with positions only."""
+    types = TYPESTORE.types
+    header = types["std_msgs/msg/Header"](stamp=_time(t_ns), frame_id="")
+    return types[JOINT_STATE_TYPE](header=header, name=list(names),
+                                   position=np.asarray(positions, dtype=np.float64),
+                                   velocity=np.zeros(0), effort=np.zeros(0))
+
+
+def write_bag(path: str | pathlib.Path,
+              messages: typing.Iterable[tuple[int, str, str, typing.Any]]) -> None:
+    """Write (timestamp_ns, topic, msgtype, rosbags message) tuples to a new MCAP bag."""
+    path = pathlib.Path(path)
+    try:
+        with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+            conns: dict[str, typing.Any] = {}
+            for t_ns, topic, msgtype, msg in messages:
+                if topic not in conns:
+                    conns[topic] = writer.add_connection(topic, msgtype, typestore=TYPESTORE)
+                writer.write(conns[topic], int(t_ns), TYPESTORE.serialize_cdr(msg, msgtype))
+    except WriterError as err:
+        raise BagError(f"cannot write bag {path}: {err}") from err

@@ -1,0 +1,138 @@
+"""The stop decision: limits, levels, reasons and the latch. Pure logic, shared by the monitor
+node and the offline tools so that live and offline agree sample for sample.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+
+from .kinematics import AC_OMEGA_TOL_DEG, PAPER_DET_JD_LIMIT, PAPER_OMEGA_LIMIT_DEG
+
+
+class Level(enum.IntEnum):
+    """Severity of one sample; values equal pr_msgs/SingularityStatus LEVEL_*."""
+
+    OK = 0
+    WARN = 1
+    STOP = 2
+
+
+class Reason(enum.IntFlag):
+    """Why a sample is not OK; bit values equal pr_msgs/SingularityStatus REASON_*."""
+
+    NONE = 0
+    DET_BELOW_LIMIT = 1
+    OMEGA_BELOW_LIMIT = 2
+    AC_POINT = 4
+    ASSEMBLY_MODE = 8
+    STALE_INPUT = 16
+    BAD_INPUT = 32
+    NO_DATA = 64
+    IK_MISMATCH = 128
+    OUT_OF_WORKSPACE = 256
+    LATCHED = 512
+
+
+def reason_text(reason: Reason) -> str:
+    """Readable, stable list of the flags set, e.g. 'DET_BELOW_LIMIT|OMEGA_BELOW_LIMIT'."""
+    names = [flag.name for flag in Reason if flag and flag in reason and flag.name]
+    return "|".join(names) if names else "NONE"
+
+
+class LimitsError(ValueError):
+    """Limits that cannot protect anything (NaN, negative, ...)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Limits:
+    """Stop limits. Defaults: the paper's calibrated limits (sec. 4.2)."""
+
+    det_jd_limit: float = PAPER_DET_JD_LIMIT
+    omega_limit_deg: float = PAPER_OMEGA_LIMIT_DEG
+    warn_margin: float = 0.2  # WARN when an index is below (1 + warn_margin) * its limit
+
+    def __post_init__(self) -> None:
+        for name in ("det_jd_limit", "omega_limit_deg", "warn_margin"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise LimitsError(f"{name} must be a finite number, got {value!r}")
+        if not 0.0 < self.det_jd_limit < 1.0:
+            raise LimitsError(f"det_jd_limit must be in (0, 1), got {self.det_jd_limit}")
+        if not 0.0 < self.omega_limit_deg < 90.0:
+            raise LimitsError(f"omega_limit_deg must be in (0, 90) deg, got {self.omega_limit_deg}")
+        if not 0.0 <= self.warn_margin <= 10.0:
+            raise LimitsError(f"warn_margin must be in [0, 10], got {self.warn_margin}")
+
+
+def judge(det_jd: float, omega_min_deg: float, mode_sign: int, limits: Limits) -> tuple[Level, Reason]:
+    """Level and reasons of one sample's indices.
+
+    STOP when |det_jd| < det_jd_limit, Omega_min < omega_limit_deg, or det_jd's sign differs
+    from the assembly mode mode_sign (+1/-1; 0 = not known yet). AC_POINT is added when Omega_min
+    is ~0 while det_jd is above its limit (paper sec. 3.6). Non-finite indices are BAD_INPUT.
+    """
+    if not (math.isfinite(det_jd) and math.isfinite(omega_min_deg)):
+        return Level.STOP, Reason.BAD_INPUT
+    reason = Reason.NONE
+    if abs(det_jd) < limits.det_jd_limit:
+        reason |= Reason.DET_BELOW_LIMIT
+    if omega_min_deg < limits.omega_limit_deg:
+        reason |= Reason.OMEGA_BELOW_LIMIT
+        if omega_min_deg <= AC_OMEGA_TOL_DEG and abs(det_jd) >= limits.det_jd_limit:
+            reason |= Reason.AC_POINT
+    if mode_sign and det_jd != 0.0 and math.copysign(1, det_jd) != mode_sign:
+        reason |= Reason.ASSEMBLY_MODE
+    if reason:
+        return Level.STOP, reason
+    margin = 1.0 + limits.warn_margin
+    if abs(det_jd) < margin * limits.det_jd_limit or omega_min_deg < margin * limits.omega_limit_deg:
+        return Level.WARN, Reason.NONE
+    return Level.OK, Reason.NONE
+
+
+class StopLatch:
+    """The stop flag: raised at start (no data yet), latched by any STOP, cleared only by reset.
+
+    The start-up stop (NO_DATA) clears by itself on the first OK/WARN sample, because nothing has
+    gone wrong yet; every stop after that stays until reset() is called while the inputs are
+    fresh and the current values are safe.
+    """
+
+    def __init__(self) -> None:
+        self.stopped = True
+        self.latched = Reason.NO_DATA
+        self._armed = False  # True once a valid sample has cleared the start-up stop
+
+    def update(self, level: Level, reason: Reason) -> bool:
+        """Feed one judged sample (or watchdog event); return the stop flag."""
+        if level == Level.STOP and reason == Reason.NO_DATA and not self._armed:
+            return self.stopped  # still waiting for the first complete input: not a fault
+        if level == Level.STOP:
+            self.stopped = True
+            self.latched |= reason
+            self._armed = True
+        elif not self._armed:
+            self.stopped = False
+            self.latched = Reason.NONE
+            self._armed = True
+        return self.stopped
+
+    def reset(self, current_level: Level | None, current_reason: Reason) -> tuple[bool, str]:
+        """Clear a latched stop if the current state is safe; return (accepted, message).
+
+        current_level is the level of the newest sample, None when there is no fresh sample.
+        A reset only clears the flag; it never commands motion.
+        """
+        if current_level is None:
+            return False, "reset refused: no fresh input (stale or missing pose/joint states)"
+        if current_level == Level.STOP:
+            return False, f"reset refused: current values unsafe ({reason_text(current_reason)})"
+        if not self.stopped:
+            return True, "not stopped; nothing to reset"
+        cleared = reason_text(self.latched)
+        self.stopped = False
+        self.latched = Reason.NONE
+        self._armed = True
+        return True, f"stop cleared (was {cleared})"

@@ -1,0 +1,24 @@
+"""Log a problem once when it starts and once when it ends, never once per message."""
+
+from __future__ import annotations
+
+import typing
+
+
+class EpisodeLog:
+    """Tracks named conditions; logs a warning on entry and an info line on exit."""
+
+    def __init__(self, logger: typing.Any) -> None:
+        self._logger = logger
+        self._active: dict[str, bool] = {}
+
+    def set(self, key: str, active: bool, message: str) -> None:
+        was = self._active.get(key, False)
+        if active and not was:
+            self._logger.warning(message)
+        elif was and not active:
+            self._logger.info(f"{key}: cleared")
+        self._active[key] = active
+
+    def active(self, key: str) -> bool:
+        return self._active.get(key, False)

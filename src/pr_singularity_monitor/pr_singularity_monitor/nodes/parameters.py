@@ -1,0 +1,43 @@
+"""Declaring parameters with descriptors (units, ranges) and reading them back typed."""
+
+from __future__ import annotations
+
+import typing
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.node import Node
+
+
+class ConfigError(ValueError):
+    """A parameter value the node refuses to run with."""
+
+
+class ParameterSpec(typing.NamedTuple):
+    name: str
+    default: typing.Any
+    description: str
+    min_value: float | None = None
+    max_value: float | None = None
+
+
+def declare_all(node: Node, specs: typing.Iterable[ParameterSpec]) -> dict[str, typing.Any]:
+    """Declare every parameter read-only with its descriptor; return name -> value.
+
+    A value outside its range or of the wrong type raises ConfigError naming the parameter.
+    """
+    values = {}
+    for spec in specs:
+        descriptor = ParameterDescriptor(description=spec.description, read_only=True)
+        if spec.min_value is not None and isinstance(spec.default, float):
+            descriptor.floating_point_range = [FloatingPointRange(
+                from_value=float(spec.min_value), to_value=float(spec.max_value), step=0.0)]
+        elif spec.min_value is not None and isinstance(spec.default, int):
+            descriptor.integer_range = [IntegerRange(
+                from_value=int(spec.min_value), to_value=int(spec.max_value), step=1)]
+        try:
+            param = node.declare_parameter(spec.name, spec.default, descriptor)
+        except (InvalidParameterValueException, InvalidParameterTypeException) as err:
+            raise ConfigError(f"parameter {spec.name}: {err}") from err
+        values[spec.name] = param.value
+    return values

@@ -1,0 +1,35 @@
+"""QoS profiles, each chosen on purpose and written out policy by policy."""
+
+from __future__ import annotations
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+
+def sensor_qos(depth: int) -> QoSProfile:
+    """Mocap poses and joint states: best effort, volatile, keep last. A late sample is worth
+    less than the next one; a best-effort subscriber matches reliable and best-effort publishers.
+    """
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+STOP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+"""The stop flag: reliable and latched, so a controller that starts late gets the state at once."""
+
+STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+"""One status per processed pose: reliable so that loggers and tests see every one."""
+
+DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.VOLATILE)
+"""/diagnostics as diagnostic_updater publishes it."""
+
+REPLAY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+"""Replayed topics: reliable publishers match every subscriber, best effort or reliable."""

@@ -1,0 +1,162 @@
+"""The replay node: streams a rosbag2 MCAP bag with its recorded timing.
+
+`ros2 run pr_singularity_monitor replay --ros-args -p bag:=PATH [-p rate:=2.0] ...`
+Exits 0 at the end of the bag (unless loop), 1 with a clear message for a bad bag or parameter.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import time
+import typing
+
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMsg
+
+from ..bagio import Bag, BagError, read_bag
+from .parameters import ConfigError, ParameterSpec, declare_all
+from .qos import REPLAY_QOS
+
+NODE_NAME = "bag_replay"
+TICK_S = 0.002
+"""Replay timer period (s): the timing resolution of the stream."""
+
+PARAMETERS = (
+    ParameterSpec("bag", "", "path of the rosbag2 bag folder (metadata.yaml + .mcap); required"),
+    ParameterSpec("rate", 1.0, "playback rate factor (2.0 = twice as fast)", 1e-3, 1000.0),
+    ParameterSpec("start_offset_s", 0.0, "skip this much of the bag's start (s)", 0.0, 1e9),
+    ParameterSpec("loop", False, "start over at the end instead of exiting"),
+    ParameterSpec("topics", "", "comma-separated topics to play; empty plays every topic"),
+    ParameterSpec("remap", "", "comma-separated FROM:=TO topic renames, e.g. /a:=/b"),
+    ParameterSpec("publish_clock", False, "publish /clock with the bag's recording time"),
+    ParameterSpec("wait_for_subscribers_s", 0.0,
+                  "wait up to this long for a subscriber on every played topic before starting (s)",
+                  0.0, 600.0),
+    ParameterSpec("progress_period_s", 5.0, "log progress this often (s)", 0.1, 3600.0),
+)
+
+
+def parse_remap(text: str) -> dict[str, str]:
+    """'/a:=/b,/c:=/d' -> {'/a': '/b', '/c': '/d'}; ConfigError for a malformed item."""
+    out = {}
+    for item in filter(None, (s.strip() for s in text.split(","))):
+        src, sep, dst = item.partition(":=")
+        if not sep or not src or not dst:
+            raise ConfigError(f"remap item '{item}' is not FROM:=TO")
+        out[src] = dst
+    return out
+
+
+def message_class(msgtype: str) -> typing.Any:
+    """The rclpy message class of 'pkg/msg/Name'."""
+    pkg, _, name = msgtype.split("/")
+    try:
+        return getattr(importlib.import_module(f"{pkg}.msg"), name)
+    except (ImportError, AttributeError) as err:
+        raise BagError(f"message type {msgtype} is not available in this environment") from err
+
+
+class ReplayNode(Node):
+    """Publishes the bag's messages at their recorded offsets, scaled by rate."""
+
+    def __init__(self, **kwargs: typing.Any) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+        p = declare_all(self, PARAMETERS)
+        if not p["bag"]:
+            raise ConfigError("parameter 'bag' is required (-p bag:=PATH)")
+        selected = [t.strip() for t in p["topics"].split(",") if t.strip()]
+        remap = parse_remap(p["remap"])
+        self.bag: Bag = read_bag(p["bag"], selected)
+        if not self.bag.messages:
+            raise BagError(f"bag {self.bag.path} holds no message on the selected topics")
+        self.rate = p["rate"]
+        self.loop = p["loop"]
+        self.progress_period = p["progress_period_s"]
+        t0 = self.bag.messages[0].timestamp_ns + int(p["start_offset_s"] * 1e9)
+        self.messages = [m for m in self.bag.messages if m.timestamp_ns >= t0]
+        if not self.messages:
+            raise BagError(f"start_offset_s {p['start_offset_s']} is past the end of the bag")
+        self.t0 = self.messages[0].timestamp_ns
+        self.publishers_by_topic = {}
+        for info in self.bag.topics:
+            out = remap.get(info.name, info.name)
+            self.publishers_by_topic[info.name] = self.create_publisher(
+                message_class(info.msgtype), out, REPLAY_QOS)
+            self.get_logger().info(f"playing {info.name} -> {out} [{info.msgtype}], "
+                                   f"{info.count} messages")
+        self.clock_pub = (self.create_publisher(ClockMsg, "/clock", REPLAY_QOS)
+                          if p["publish_clock"] else None)
+        self.wait_deadline = time.monotonic() + p["wait_for_subscribers_s"]
+        self.index = 0
+        self.played = 0
+        self.done = False
+        self.start: float | None = None
+        self.last_progress = time.monotonic()
+        self.create_timer(TICK_S, self.tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _subscribers_ready(self) -> bool:
+        return all(pub.get_subscription_count() > 0 for pub in self.publishers_by_topic.values())
+
+    def tick(self) -> None:
+        """Publish every message whose scaled offset has passed."""
+        if self.done:
+            return
+        now = time.monotonic()
+        if self.start is None:
+            if now < self.wait_deadline and not self._subscribers_ready():
+                return
+            self.start = now
+        due_ns = self.t0 + (now - self.start) * self.rate * 1e9
+        while self.index < len(self.messages) and self.messages[self.index].timestamp_ns <= due_ns:
+            msg = self.messages[self.index]
+            self.publishers_by_topic[msg.topic].publish(msg.rawdata)
+            if self.clock_pub is not None:
+                clock = ClockMsg()
+                clock.clock.sec, clock.clock.nanosec = divmod(msg.timestamp_ns, 1_000_000_000)
+                self.clock_pub.publish(clock)
+            self.index += 1
+            self.played += 1
+        if now - self.last_progress >= self.progress_period:
+            self.last_progress = now
+            self.get_logger().info(f"played {self.index}/{len(self.messages)} messages "
+                                   f"({100.0 * self.index / len(self.messages):.0f}%)")
+        if self.index >= len(self.messages):
+            if self.loop:
+                self.index, self.start = 0, now
+            else:
+                self.done = True
+                self.get_logger().info(f"end of bag: played {self.played} messages")
+
+
+LINGER_S = 0.5
+"""Time spent spinning after the last message so that it leaves the process before exit."""
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of `ros2 run pr_singularity_monitor replay`."""
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = ReplayNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not node.done:
+            executor.spin_once(timeout_sec=0.1)
+        linger_end = time.monotonic() + LINGER_S
+        while rclpy.ok() and time.monotonic() < linger_end:
+            executor.spin_once(timeout_sec=0.05)
+    except (ConfigError, BagError) as err:
+        print(f"{NODE_NAME}: error: {err}", file=sys.stderr)
+        code = 1
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

@@ -1,0 +1,104 @@
+"""Measured inputs to robot coordinates: mocap pose -> X = (x, z, theta, psi), joint states -> q.
+
+Pure numpy; the monitor node hands message fields straight to these functions. Every part of a
+measurement that the robot's model cannot represent (y offset, rotation outside Ry*Rz) is
+returned, not dropped, so that the caller can reject it.
+"""
+
+from __future__ import annotations
+
+import typing
+
+import numpy as np
+
+from .kinematics import angles_from_matrix, matrix_from_quaternion
+
+
+class InputError(ValueError):
+    """A measurement that cannot be turned into robot coordinates."""
+
+
+class Transform(typing.NamedTuple):
+    """A rigid transform: rotation matrix (3, 3) and translation (3,), metres."""
+
+    rotation: np.ndarray
+    translation: np.ndarray
+
+    @classmethod
+    def identity(cls) -> Transform:
+        return cls(np.eye(3), np.zeros(3))
+
+    @classmethod
+    def from_xyz_quat(cls, values: typing.Sequence[float]) -> Transform:
+        """From [x, y, z, qx, qy, qz, qw] (m; unit quaternion, normalised here)."""
+        arr = np.asarray(values, dtype=float)
+        if arr.shape != (7,) or not np.all(np.isfinite(arr)):
+            raise InputError("a transform needs 7 finite numbers [x, y, z, qx, qy, qz, qw], "
+                             f"got {list(values)}")
+        norm = np.linalg.norm(arr[3:])
+        if abs(norm - 1.0) > 1e-3:
+            raise InputError(f"transform quaternion must be unit length, norm is {norm:.6f}")
+        return cls(matrix_from_quaternion(arr[3:] / norm), arr[:3].copy())
+
+    def compose(self, other: Transform) -> Transform:
+        """self * other (apply other first)."""
+        return Transform(self.rotation @ other.rotation,
+                         self.rotation @ other.translation + self.translation)
+
+
+class PlatformPose(typing.NamedTuple):
+    """A measured pose in robot coordinates, with what the model could not represent."""
+
+    x: np.ndarray               # (4,) x_m (m), z_m (m), theta (rad), psi (rad)
+    y_offset: float             # y of O_m in the base frame (m); the model has y_m = 0
+    off_model_rad: float        # rotation left outside Ry(theta) Rz(psi) (rad)
+
+
+def platform_pose(position: typing.Sequence[float], quaternion: typing.Sequence[float],
+                  mocap_to_base: Transform, body_to_platform: Transform,
+                  quat_norm_tol: float = 1e-2) -> PlatformPose:
+    """Pose of O_m in O_f from the tracked rigid body's pose in the mocap frame.
+
+    T_base_platform = T_base_mocap * T_mocap_body * T_body_platform. Raises InputError for a
+    non-finite value or a quaternion whose norm is off 1 by more than quat_norm_tol.
+    """
+    pos = np.asarray(position, dtype=float)
+    quat = np.asarray(quaternion, dtype=float)
+    if pos.shape != (3,) or quat.shape != (4,):
+        raise InputError("pose needs a 3-vector position and a 4-vector quaternion")
+    if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(quat))):
+        raise InputError("pose has a NaN or infinite value")
+    norm = float(np.linalg.norm(quat))
+    if abs(norm - 1.0) > quat_norm_tol:
+        raise InputError(f"pose quaternion norm {norm:.4f} is not 1 (tolerance {quat_norm_tol})")
+    body = Transform(matrix_from_quaternion(quat / norm), pos)
+    platform = mocap_to_base.compose(body).compose(body_to_platform)
+    from_rotation = angles_from_matrix(platform.rotation)
+    x = np.array([platform.translation[0], platform.translation[2],
+                  from_rotation.theta, from_rotation.psi])
+    return PlatformPose(x, float(platform.translation[1]), float(from_rotation.off_model_rad))
+
+
+def joint_lengths(names: typing.Sequence[str], positions: typing.Sequence[float],
+                  wanted: typing.Sequence[str]) -> np.ndarray:
+    """Actuator lengths (4,) picked from a JointState by name; InputError on any mismatch."""
+    if len(names) != len(positions):
+        raise InputError(f"joint state has {len(names)} names but {len(positions)} positions")
+    if len(set(names)) != len(names):
+        dupes = sorted({n for n in names if list(names).count(n) > 1})
+        raise InputError(f"joint state repeats joint name(s) {', '.join(dupes)}")
+    index = {name: k for k, name in enumerate(names)}
+    missing = [w for w in wanted if w not in index]
+    if missing:
+        raise InputError(f"joint state lacks joint(s) {', '.join(missing)}")
+    q = np.array([float(positions[index[w]]) for w in wanted])
+    if not np.all(np.isfinite(q)):
+        raise InputError("joint state has a NaN or infinite position")
+    if np.any(q <= 0.0):
+        raise InputError(f"actuator length must be > 0 m, got {q.tolist()}")
+    return q
+
+
+def stamp_seconds(sec: int, nanosec: int) -> float:
+    """builtin_interfaces/Time as float seconds."""
+    return float(sec) + float(nanosec) * 1e-9
