@@ -2,10 +2,32 @@
 
 from __future__ import annotations
 
+import os
+import random
+
 import numpy as np
 import pytest
 
 from pr_singularity_monitor.kinematics import Robot
+
+
+# Keep the tests' DDS traffic on this machine and away from any other ROS graph on it.
+os.environ.setdefault("ROS_DOMAIN_ID", str(random.Random(os.getpid()).randint(10, 100)))
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+
+@pytest.fixture()
+def ros_context():
+    """A fresh rclpy Context per test, shut down afterwards."""
+    import rclpy
+    from rclpy.context import Context
+
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        yield context
+    finally:
+        context.try_shutdown()
 
 
 @pytest.fixture(scope="session")

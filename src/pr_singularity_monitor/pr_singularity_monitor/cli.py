@@ -10,8 +10,10 @@ import argparse
 import sys
 import typing
 
+from .bagio import BagError
 from .commands import demo, indices
 from .commands.common import CliError
+from .errors import ConfigError
 from .kinematics import GeometryError
 
 PROG = "pr_singularity_monitor"
@@ -39,7 +41,7 @@ def main(argv: typing.Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.run(args) or 0)
-    except (CliError, GeometryError) as err:
+    except (CliError, GeometryError, BagError, ConfigError) as err:
         print(f"{PROG} {args.command}: error: {err}", file=sys.stderr)
         return 2
     except BrokenPipeError:

@@ -12,7 +12,8 @@ class EpisodeLog:
         self._logger = logger
         self._active: dict[str, bool] = {}
 
-    def set(self, key: str, active: bool, message: str) -> None:
+    def set(self, key: str, active: bool, message: str = "") -> None:
+        """Mark key active or not; message is logged when it becomes active."""
         was = self._active.get(key, False)
         if active and not was:
             self._logger.warning(message)

@@ -28,7 +28,8 @@ from ..decision import Level, Limits, LimitsError, Reason, StopLatch, reason_tex
 from ..kinematics import GeometryError, Robot
 from ..pose_input import InputError, PlatformPose, Transform, joint_lengths, platform_pose
 from .episodes import EpisodeLog
-from .parameters import ConfigError, ParameterSpec, declare_all
+from ..errors import ConfigError
+from .parameters import ParameterSpec, declare_all
 from .qos import DIAGNOSTICS_QOS, STATUS_QOS, STOP_QOS, sensor_qos
 
 NODE_NAME = "singularity_monitor"
@@ -142,7 +143,7 @@ class MonitorNode(Node):
             self.episodes.set("joint_state_input", True, f"joint state rejected: {err}")
             self._stop_now(Reason.BAD_INPUT)
             return
-        self.episodes.set("joint_state_input", False, "joint states valid again")
+        self.episodes.set("joint_state_input", False)
         self.q_measured = q
         self.last_joint_rx = time.monotonic()
 
@@ -157,7 +158,7 @@ class MonitorNode(Node):
             self._stop_now(Reason.BAD_INPUT)
             self._publish_rejected(msg, error)
             return
-        self.episodes.set("pose_input", False, "poses valid again")
+        self.episodes.set("pose_input", False)
         stale = Reason.NONE
         if self.q_measured is not None and now - self.last_joint_rx > self.joint_timeout:
             stale = Reason.STALE_INPUT

@@ -8,9 +8,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 
-
-class ConfigError(ValueError):
-    """A parameter value the node refuses to run with."""
+from ..errors import ConfigError
 
 
 class ParameterSpec(typing.NamedTuple):

@@ -18,7 +18,8 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from ..bagio import Bag, BagError, read_bag
-from .parameters import ConfigError, ParameterSpec, declare_all
+from ..errors import ConfigError
+from .parameters import ParameterSpec, declare_all
 from .qos import REPLAY_QOS
 
 NODE_NAME = "bag_replay"

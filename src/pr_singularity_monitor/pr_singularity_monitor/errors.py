@@ -1,0 +1,5 @@
+"""Errors shared across modules that must not depend on ROS."""
+
+
+class ConfigError(ValueError):
+    """A configuration (parameter, file) the nodes or tools refuse to run with."""

@@ -1,0 +1,1 @@
+"""Synthetic trajectories and bags. Everything here is simulated, never a real recording."""

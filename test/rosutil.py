@@ -1,0 +1,74 @@
+"""Test helpers for real rclpy executors: bounded spins and a probe node."""
+
+from __future__ import annotations
+
+import time
+import typing
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+
+from pr_msgs.msg import SingularityStatus
+from pr_singularity_monitor.kinematics import quaternion_from_angles
+from pr_singularity_monitor.nodes.qos import STATUS_QOS, STOP_QOS, sensor_qos
+
+
+def spin_until(executor: typing.Any, predicate: typing.Callable[[], bool], timeout: float,
+               step: float = 0.01) -> bool:
+    """Spin until predicate() is true or timeout (s) passes; return predicate()."""
+    deadline = time.monotonic() + timeout
+    while not predicate() and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=step)
+    return predicate()
+
+
+def spin_for(executor: typing.Any, duration: float) -> None:
+    deadline = time.monotonic() + duration
+    while time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.005)
+
+
+def overrides(params: dict[str, typing.Any]) -> list[Parameter]:
+    return [Parameter(k, value=v) for k, v in params.items()]
+
+
+class Probe(Node):
+    """Publishes mocap poses and joint states; records every status and stop message."""
+
+    def __init__(self, context: typing.Any) -> None:
+        super().__init__("probe", context=context)
+        self.status: list[SingularityStatus] = []
+        self.stops: list[bool] = []
+        self.pose_pub = self.create_publisher(PoseStamped, "/mocap/platform/pose", sensor_qos(50))
+        self.joint_pub = self.create_publisher(JointState, "/joint_states", sensor_qos(50))
+        self.create_subscription(SingularityStatus, "/singularity/status", self.status.append,
+                                 STATUS_QOS)
+        self.create_subscription(Bool, "/singularity/stop", lambda m: self.stops.append(m.data),
+                                 STOP_QOS)
+
+    def last_stop(self) -> bool | None:
+        """The newest /singularity/stop value, None before the first one arrived."""
+        return self.stops[-1] if self.stops else None
+
+    def send_pose(self, x: np.ndarray, stamp_ns: int, y: float = 0.0,
+                  quat: typing.Sequence[float] | None = None) -> None:
+        msg = PoseStamped()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamp_ns), 1_000_000_000)
+        msg.header.frame_id = "mocap"
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = float(x[0]), y, float(x[1])
+        q = quaternion_from_angles(x[2], x[3]) if quat is None else quat
+        (msg.pose.orientation.x, msg.pose.orientation.y,
+         msg.pose.orientation.z, msg.pose.orientation.w) = (float(v) for v in q)
+        self.pose_pub.publish(msg)
+
+    def send_joints(self, q: typing.Sequence[float], stamp_ns: int,
+                    names: typing.Sequence[str] = ("q13", "q23", "q33", "q42")) -> None:
+        msg = JointState()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamp_ns), 1_000_000_000)
+        msg.name = list(names)
+        msg.position = [float(v) for v in q]
+        self.joint_pub.publish(msg)

@@ -1,0 +1,156 @@
+"""The monitor node in a real SingleThreadedExecutor with a probe node (own Context per test)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from std_srvs.srv import Trigger
+
+from pr_msgs.msg import SingularityStatus
+from pr_singularity_monitor.decision import Reason
+from pr_singularity_monitor.kinematics import Robot
+from pr_singularity_monitor.nodes.monitor import RESET_SERVICE, MonitorNode
+from pr_singularity_monitor.errors import ConfigError
+
+from rosutil import Probe, overrides, spin_for, spin_until
+
+SAFE = np.array([0.1, 0.7, 0.0, 0.0])                                       # det 0.021, O34 2.67
+UNSAFE = np.array([0.087, 0.705, math.radians(-3.93), math.radians(3.38)])  # VT2 end: det 0.014
+RELAXED = {"pose_timeout_s": 1.0, "joint_state_timeout_s": 1.0}
+
+
+@pytest.fixture()
+def graph(ros_context):
+    """(executor, monitor, probe) on one executor; the monitor with relaxed timeouts."""
+    def build(params: dict | None = None):
+        monitor = MonitorNode(context=ros_context,
+                              parameter_overrides=overrides({**RELAXED, **(params or {})}))
+        probe = Probe(ros_context)
+        executor = SingleThreadedExecutor(context=ros_context)
+        executor.add_node(monitor)
+        executor.add_node(probe)
+        assert spin_until(executor, lambda: probe.pose_pub.get_subscription_count() > 0
+                          and probe.joint_pub.get_subscription_count() > 0, 5.0)
+        built.append((executor, monitor, probe))
+        return executor, monitor, probe
+    built: list = []
+    yield build
+    for executor, monitor, probe in built:
+        executor.shutdown()
+        monitor.destroy_node()
+        probe.destroy_node()
+
+
+def send(executor, probe: Probe, robot: Robot, x: np.ndarray, k: int, **kwargs) -> SingularityStatus:
+    """One joint state + pose at sample k; wait for its status."""
+    n = len(probe.status)
+    stamp = 1_000_000_000 + k * 8_333_333
+    probe.send_joints(robot.inverse(x)[0], stamp)
+    spin_for(executor, 0.005)
+    probe.send_pose(x, stamp, **kwargs)
+    assert spin_until(executor, lambda: len(probe.status) > n, 2.0), "no status for the pose"
+    return probe.status[-1]
+
+
+def call_reset(executor, probe: Probe) -> Trigger.Response:
+    client = probe.create_client(Trigger, RESET_SERVICE)
+    assert client.wait_for_service(timeout_sec=2.0)
+    future = client.call_async(Trigger.Request())
+    executor.spin_until_future_complete(future, timeout_sec=2.0)
+    assert future.done()
+    return future.result()
+
+
+def test_stop_is_asserted_until_data_and_latched_for_late_joiners(graph, robot: Robot) -> None:
+    executor, _, probe = graph()
+    assert spin_until(executor, lambda: bool(probe.stops), 2.0)
+    assert probe.stops[0] is True
+    status = send(executor, probe, robot, SAFE, 0)
+    assert status.stop is False and status.level == SingularityStatus.LEVEL_OK
+    assert spin_until(executor, lambda: probe.last_stop() is False, 2.0)
+
+
+def test_status_values_equal_the_core(graph, robot: Robot) -> None:
+    executor, _, probe = graph()
+    status = send(executor, probe, robot, SAFE, 0)
+    ind = robot.indices(SAFE)
+    assert status.det_jd == pytest.approx(ind.det_jd[0], rel=1e-9)
+    np.testing.assert_allclose(status.omega_deg, ind.omega_deg[0], rtol=1e-9)
+    assert list(status.dominant_pair) == [3, 4]
+    np.testing.assert_allclose(status.pose, SAFE, atol=1e-12)
+    np.testing.assert_allclose(status.q, ind.q[0], atol=1e-12)
+    assert status.ik_residual < 1e-9
+    assert status.header.frame_id == "base_link"
+    assert (status.header.stamp.sec, status.header.stamp.nanosec) == (1, 0)
+    assert status.limits.det_jd_limit == 0.015 and status.limits.assembly_mode_sign == 1
+
+
+def test_latch_and_reset(graph, robot: Robot) -> None:
+    executor, _, probe = graph()
+    assert not send(executor, probe, robot, SAFE, 0).stop
+    bad = send(executor, probe, robot, UNSAFE, 1)
+    assert bad.stop and bad.reason & Reason.DET_BELOW_LIMIT and bad.reason & Reason.OMEGA_BELOW_LIMIT
+    assert not call_reset(executor, probe).success            # values still unsafe
+    back = send(executor, probe, robot, SAFE, 2)
+    assert back.stop and back.reason == Reason.LATCHED         # latched after recovery
+    assert "latched: DET_BELOW_LIMIT|OMEGA_BELOW_LIMIT" in back.reason_text
+    response = call_reset(executor, probe)
+    assert response.success, response.message
+    assert spin_until(executor, lambda: probe.last_stop() is False, 2.0)
+    assert not send(executor, probe, robot, SAFE, 3).stop
+
+
+@pytest.mark.parametrize(("kwargs", "reason"), [
+    ({"quat": (0.0, 0.0, 0.0, 0.0)}, Reason.BAD_INPUT),
+    ({"quat": (math.nan, 0.0, 0.0, 1.0)}, Reason.BAD_INPUT),
+    ({"y": 0.05}, Reason.BAD_INPUT),
+    ({"quat": (math.sin(0.05), 0.0, 0.0, math.cos(0.05))}, Reason.BAD_INPUT),
+])
+def test_bad_pose_stops_and_the_node_lives_on(graph, robot: Robot, kwargs, reason) -> None:
+    executor, monitor, probe = graph()
+    assert not send(executor, probe, robot, SAFE, 0).stop
+    status = send(executor, probe, robot, SAFE, 1, **kwargs)
+    assert status.stop and status.reason & reason
+    assert status.reason_text
+    assert send(executor, probe, robot, SAFE, 2).stop           # latched, node still serving
+    assert monitor.counts["poses"] == 3
+
+
+def test_ik_mismatch_stops(graph, robot: Robot) -> None:
+    executor, _, probe = graph()
+    assert not send(executor, probe, robot, SAFE, 0).stop
+    probe.send_joints(robot.inverse(SAFE)[0] + [0.0, 0.02, 0.0, 0.0], 2_000_000_000)
+    spin_for(executor, 0.05)
+    n = len(probe.status)
+    probe.send_pose(SAFE, 2_000_000_000)
+    assert spin_until(executor, lambda: len(probe.status) > n, 2.0)
+    status = probe.status[-1]
+    assert status.stop and status.reason & Reason.IK_MISMATCH
+    assert status.ik_residual == pytest.approx(0.02, abs=1e-9)
+
+
+def test_pose_without_joint_states_is_not_safe(graph) -> None:
+    executor, _, probe = graph()
+    probe.send_pose(SAFE, 1_000_000_000)
+    assert spin_until(executor, lambda: bool(probe.status), 2.0)
+    assert probe.status[-1].stop and probe.status[-1].reason & Reason.NO_DATA
+
+
+def test_stale_joint_states_raise_the_stop(graph, robot: Robot) -> None:
+    executor, _, probe = graph({"joint_state_timeout_s": 0.1, "pose_timeout_s": 5.0})
+    assert not send(executor, probe, robot, SAFE, 0).stop
+    assert spin_until(executor, lambda: probe.last_stop() is True, 1.0)
+
+
+def test_bad_configuration_is_refused(ros_context) -> None:
+    with pytest.raises(ConfigError, match="det_jd_limit"):
+        MonitorNode(context=ros_context, parameter_overrides=overrides({"det_jd_limit": -1.0}))
+    with pytest.raises(ConfigError, match="joint_names"):
+        MonitorNode(context=ros_context,
+                    parameter_overrides=overrides({"joint_names": ["a", "a", "b", "c"]}))
+    with pytest.raises(ConfigError, match="geometry"):
+        MonitorNode(context=ros_context,
+                    parameter_overrides=overrides({"geometry_file": "/nonexistent.yaml"}))

@@ -1,0 +1,143 @@
+"""Replay -> monitor -> probe: in one executor, and as separate processes over DDS."""
+
+from __future__ import annotations
+
+import math
+import os
+import pathlib
+import subprocess
+
+import numpy as np
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+
+from pr_singularity_monitor.bagio import BagError, read_bag
+from pr_singularity_monitor.decision import Level, Limits, judge
+from pr_singularity_monitor.kinematics import Robot
+from pr_singularity_monitor.nodes.monitor import MonitorNode
+from pr_singularity_monitor.errors import ConfigError
+from pr_singularity_monitor.nodes.replay import ReplayNode, parse_remap
+
+from pr_singularity_monitor.sim.ideal import out_and_back, trajectory_bag
+from rosutil import Probe, overrides, spin_until
+from test_cli_indices import installed_tool
+
+SAFE = np.array([0.1, 0.7, 0.0, 0.0])
+UNSAFE = np.array([0.087, 0.705, math.radians(-3.93), math.radians(3.38)])
+N_POSES = 61
+
+
+@pytest.fixture()
+def bag(tmp_path: pathlib.Path, robot: Robot) -> pathlib.Path:
+    return trajectory_bag(tmp_path / "traj", robot, out_and_back(SAFE, UNSAFE, N_POSES))
+
+
+def expected_first_stop(robot: Robot, poses: np.ndarray) -> int:
+    ind = robot.indices(poses)
+    levels = [judge(d, o, 1, Limits())[0] for d, o in zip(ind.det_jd, ind.omega_min_deg)]
+    return levels.index(Level.STOP)
+
+
+def test_read_bag(bag: pathlib.Path) -> None:
+    content = read_bag(bag)
+    assert {t.name: t.count for t in content.topics}["/mocap/platform/pose"] == N_POSES
+    stamps = [m.timestamp_ns for m in content.messages]
+    assert stamps == sorted(stamps)
+    only = read_bag(bag, ["/joint_states"])
+    assert {t.name for t in only.topics} == {"/joint_states"}
+    with pytest.raises(BagError, match="no topic"):
+        read_bag(bag, ["/nope"])
+
+
+def test_truncated_and_missing_bags_are_clear_errors(bag: pathlib.Path, tmp_path) -> None:
+    with pytest.raises(BagError, match="does not exist"):
+        read_bag(tmp_path / "missing")
+    mcap = next(bag.glob("*.mcap"))
+    data = mcap.read_bytes()
+    mcap.write_bytes(data[: len(data) // 2])
+    with pytest.raises(BagError, match="cannot read bag"):
+        read_bag(bag)
+    (bag / "metadata.yaml").write_text("not: [valid")
+    with pytest.raises(BagError):
+        read_bag(bag)
+
+
+def test_remap_parsing() -> None:
+    assert parse_remap("/a:=/b, /c:=/d") == {"/a": "/b", "/c": "/d"}
+    assert parse_remap("") == {}
+    with pytest.raises(ConfigError, match="FROM:=TO"):
+        parse_remap("/a=/b")
+
+
+def test_replay_through_monitor_in_one_executor(ros_context, bag: pathlib.Path,
+                                                robot: Robot) -> None:
+    monitor = MonitorNode(context=ros_context, parameter_overrides=overrides(
+        {"pose_timeout_s": 1.0, "joint_state_timeout_s": 1.0}))
+    probe = Probe(ros_context)
+    replay = ReplayNode(context=ros_context, parameter_overrides=overrides(
+        {"bag": str(bag), "rate": 1.0, "wait_for_subscribers_s": 5.0}))
+    executor = SingleThreadedExecutor(context=ros_context)
+    for node in (monitor, probe, replay):
+        executor.add_node(node)
+    try:
+        assert spin_until(executor, lambda: replay.done, 10.0)
+        assert spin_until(executor, lambda: len(probe.status) >= N_POSES, 2.0)
+    finally:
+        executor.shutdown()
+        for node in (monitor, probe, replay):
+            node.destroy_node()
+    assert len(probe.status) == N_POSES
+    poses = out_and_back(SAFE, UNSAFE, N_POSES)
+    ind = robot.indices(poses)
+    got_det = np.array([s.det_jd for s in probe.status])
+    np.testing.assert_allclose(got_det, ind.det_jd, rtol=1e-9)
+    np.testing.assert_allclose([s.omega_deg for s in probe.status], ind.omega_deg, rtol=1e-9)
+    stops = [s.stop for s in probe.status]
+    first = expected_first_stop(robot, poses)
+    assert 0 < first < N_POSES // 2
+    assert stops.index(True) == first
+    assert all(stops[first:]), "the stop must stay latched after the values recover"
+
+
+def test_replay_entry_point_errors(tmp_path: pathlib.Path) -> None:
+    tool = installed_tool("replay")
+    done = subprocess.run([str(tool), "--ros-args", "-p", f"bag:={tmp_path / 'none'}"],
+                          capture_output=True, text=True, timeout=60, check=False)
+    assert done.returncode == 1 and "does not exist" in done.stderr
+    assert "Traceback" not in done.stderr
+    done = subprocess.run([str(tool)], capture_output=True, text=True, timeout=60, check=False)
+    assert done.returncode == 1 and "'bag' is required" in done.stderr
+
+
+def test_two_processes_over_dds(ros_context, bag: pathlib.Path, robot: Robot) -> None:
+    """replay process -> monitor process -> probe in this process, over DDS on loopback."""
+    env = dict(os.environ)
+    monitor = subprocess.Popen(
+        [str(installed_tool("monitor")), "--ros-args", "-p", "pose_timeout_s:=1.0",
+         "-p", "joint_state_timeout_s:=1.0"], env=env, stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT, text=True)
+    probe = Probe(ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(probe)
+    replay = None
+    try:
+        assert spin_until(executor, lambda: bool(probe.stops) and probe.stops[0] is True, 20.0), \
+            "the monitor process did not publish its start-up stop"
+        replay = subprocess.Popen(
+            [str(installed_tool("replay")), "--ros-args", "-p", f"bag:={bag}",
+             "-p", "wait_for_subscribers_s:=10.0"], env=env, stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT, text=True)
+        assert spin_until(executor, lambda: len(probe.status) >= N_POSES, 30.0)
+        assert replay.wait(timeout=20) == 0
+    finally:
+        for proc in (replay, monitor):
+            if proc is not None and proc.poll() is None:
+                proc.terminate()
+                proc.wait(timeout=10)
+        executor.shutdown()
+        probe.destroy_node()
+    assert len(probe.status) == N_POSES
+    poses = out_and_back(SAFE, UNSAFE, N_POSES)
+    np.testing.assert_allclose([s.det_jd for s in probe.status], robot.indices(poses).det_jd,
+                               rtol=1e-9)
+    assert [s.stop for s in probe.status].index(True) == expected_first_stop(robot, poses)
