@@ -26,6 +26,11 @@ setup(
         "console_scripts": [
             f"indices = {PACKAGE}.cli:indices_main",
             f"demo = {PACKAGE}.cli:demo_main",
+            f"make-bags = {PACKAGE}.cli:make_bags_main",
+            f"analyze = {PACKAGE}.cli:analyze_main",
+            f"calibrate = {PACKAGE}.cli:calibrate_main",
+            f"verify = {PACKAGE}.cli:verify_main",
+            f"check-trajectory = {PACKAGE}.cli:check_trajectory_main",
             f"monitor = {PACKAGE}.nodes.monitor:main",
             f"replay = {PACKAGE}.nodes.replay:main",
         ],

@@ -24,4 +24,5 @@ singularity_monitor:
     watchdog_period_s: 0.01         # steady-clock watchdog period (s)
     stop_publish_rate_hz: 20.0      # /singularity/stop republish rate (Hz)
     diagnostics_period_s: 1.0       # /diagnostics period (s)
+    calibration_source: ""          # provenance of the limits; the calibrate tool fills it
     sensor_qos_depth: 10            # pose / joint-state subscription depth

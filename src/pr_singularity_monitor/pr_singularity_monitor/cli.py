@@ -11,7 +11,7 @@ import sys
 import typing
 
 from .bagio import BagError
-from .commands import demo, indices
+from .commands import analyze, calibrate, check_trajectory, demo, indices, make_bags, verify
 from .commands.common import CliError
 from .errors import ConfigError
 from .kinematics import GeometryError
@@ -21,6 +21,11 @@ PROG = "pr_singularity_monitor"
 COMMANDS: dict[str, typing.Any] = {
     "indices": indices,
     "demo": demo,
+    "make-bags": make_bags,
+    "analyze": analyze,
+    "calibrate": calibrate,
+    "verify": verify,
+    "check-trajectory": check_trajectory,
 }
 
 
@@ -57,3 +62,8 @@ def _entry(command: str) -> typing.Callable[[], int]:
 
 indices_main = _entry("indices")
 demo_main = _entry("demo")
+make_bags_main = _entry("make-bags")
+analyze_main = _entry("analyze")
+calibrate_main = _entry("calibrate")
+verify_main = _entry("verify")
+check_trajectory_main = _entry("check-trajectory")

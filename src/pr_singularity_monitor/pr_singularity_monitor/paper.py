@@ -9,6 +9,9 @@ from __future__ import annotations
 
 import typing
 
+SAMPLE_PERIOD_S = 0.1
+"""Time between two configurations of every trajectory in the paper (sec. 3.4)."""
+
 
 class PublishedPose(typing.NamedTuple):
     name: str

@@ -8,7 +8,14 @@ import typing
 
 import numpy as np
 
-from ..kinematics import PAIR_LABELS, Classification, Indices, Robot
+from ..kinematics import (
+    PAIR_LABELS,
+    PAPER_DET_JD_LIMIT,
+    PAPER_OMEGA_LIMIT_DEG,
+    Classification,
+    Indices,
+    Robot,
+)
 
 
 class CliError(Exception):
@@ -18,6 +25,13 @@ class CliError(Exception):
 def add_geometry_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--geometry", metavar="FILE",
                         help="robot geometry YAML (default: the shipped Table 1 geometry)")
+
+
+def add_limits_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--det-jd-limit", type=float, default=PAPER_DET_JD_LIMIT,
+                        help=f"|det_jd| stop limit (default {PAPER_DET_JD_LIMIT}, the paper's)")
+    parser.add_argument("--omega-limit-deg", type=float, default=PAPER_OMEGA_LIMIT_DEG,
+                        help=f"Omega stop limit, deg (default {PAPER_OMEGA_LIMIT_DEG})")
 
 
 def load_robot(args: argparse.Namespace) -> Robot:

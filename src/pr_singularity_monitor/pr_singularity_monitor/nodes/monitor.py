@@ -69,6 +69,8 @@ PARAMETERS = (
     ParameterSpec("stop_publish_rate_hz", 20.0, "rate at which /singularity/stop is republished (Hz)",
                   0.1, 1000.0),
     ParameterSpec("diagnostics_period_s", 1.0, "period of /diagnostics messages (s)", 0.01, 60.0),
+    ParameterSpec("calibration_source", "",
+                  "provenance of the limits (written by the calibrate tool), logged at start"),
     ParameterSpec("sensor_qos_depth", 10, "history depth of the pose and joint-state subscriptions",
                   1, 1000),
 )
@@ -130,7 +132,9 @@ class MonitorNode(Node):
         self.get_logger().info(
             f"monitoring {p['pose_topic']} + {p['joint_states_topic']} "
             f"(joints {', '.join(names)}); limits |det_jd| {self.limits.det_jd_limit}, "
-            f"Omega {self.limits.omega_limit_deg} deg; stop asserted until both inputs arrive")
+            f"Omega {self.limits.omega_limit_deg} deg "
+            f"({p['calibration_source'] or 'paper defaults'}); "
+            "stop asserted until both inputs arrive")
 
     # --- callbacks -------------------------------------------------------------------------
 

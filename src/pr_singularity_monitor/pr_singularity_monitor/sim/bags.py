@@ -67,7 +67,7 @@ def bag_messages(spec: TrajectorySpec, sim: Simulated) -> list[tuple[int, str, s
     for t, x, quat in zip(sim.t_ref, sim.x_ref, quats):
         out.append((ns(t), REFERENCE_TOPIC, POSE_TYPE,
                     pose_message(ns(t), BASE_FRAME, (x[0], 0.0, x[1]), quat)))
-    end = ns(sim.execution.stop_time_s) + 1
+    end = ns(max(sim.execution.stop_time_s, float(sim.t_ref[-1]))) + 1
     text = json.dumps(execution_record(spec, sim), sort_keys=True)
     out.append((end, EXECUTION_TOPIC, STRING_TYPE, TYPESTORE.types[STRING_TYPE](data=text)))
     out.sort(key=lambda m: (m[0], m[1]))

@@ -64,7 +64,7 @@ class Simulated(typing.NamedTuple):
     """Time series of one execution (times in s from the start)."""
 
     t_ref: np.ndarray
-    x_ref: np.ndarray              # (N, 4) reference poses, 0.1 s
+    x_ref: np.ndarray              # (N, 4) the whole planned reference, 0.1 s
     t_mocap: np.ndarray
     mocap_position: np.ndarray     # (M, 3) x, y, z (m) in the base frame
     mocap_quaternion: np.ndarray   # (M, 4) x, y, z, w
@@ -151,8 +151,8 @@ def simulate(robot: Robot, x_ref: np.ndarray, model: PhysicalModel, seed: int) -
     execution = Execution(completed, loss_time,
                           None if completed else min(n_ref - 1, len(x_ref) - 1), cause,
                           float(t_phys[-1]))
-    return Simulated(t_ref[:min(n_ref, len(x_ref))], x_ref[:min(n_ref, len(x_ref))], t_mocap,
-                     position, quaternion, t_enc, q_enc, t_phys, x_phys_arr, execution)
+    return Simulated(t_ref, x_ref, t_mocap, position, quaternion, t_enc, q_enc, t_phys,
+                     x_phys_arr, execution)
 
 
 def _noisy_quaternions(theta: np.ndarray, psi: np.ndarray, sigma_deg: float,

@@ -14,7 +14,7 @@ import typing
 
 import numpy as np
 
-SAMPLE_PERIOD_S = 0.1
+from ..paper import SAMPLE_PERIOD_S
 HOME = (0.0, 0.70, 15.0, 0.0)
 """Start of the VT and ACT trajectories (x m, z m, theta deg, psi deg): det_jd = 0.039 >> 0."""
 

@@ -1,0 +1,54 @@
+rosbag2_bagfile_information:
+  compression_format: ''
+  compression_mode: ''
+  custom_data: null
+  duration:
+    nanoseconds: 16000000001
+  files:
+  - duration:
+      nanoseconds: 16000000001
+    message_count: 2867
+    path: ACT1.mcap
+    starting_time:
+      nanoseconds_since_epoch: 1767225600000000000
+  message_count: 2867
+  relative_file_paths:
+  - ACT1.mcap
+  ros_distro: rosbags
+  starting_time:
+    nanoseconds_since_epoch: 1767225600000000000
+  storage_identifier: mcap
+  topics_with_message_count:
+  - message_count: 1230
+    topic_metadata:
+      name: /joint_states
+      offered_qos_profiles: []
+      serialization_format: cdr
+      type: sensor_msgs/msg/JointState
+      type_description_hash: 
+        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+  - message_count: 1475
+    topic_metadata:
+      name: /mocap/platform/pose
+      offered_qos_profiles: []
+      serialization_format: cdr
+      type: geometry_msgs/msg/PoseStamped
+      type_description_hash: 
+        RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
+  - message_count: 161
+    topic_metadata:
+      name: /reference/pose
+      offered_qos_profiles: []
+      serialization_format: cdr
+      type: geometry_msgs/msg/PoseStamped
+      type_description_hash: 
+        RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
+  - message_count: 1
+    topic_metadata:
+      name: /trajectory/execution
+      offered_qos_profiles: []
+      serialization_format: cdr
+      type: std_msgs/msg/String
+      type_description_hash: 
+        RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
+  version: 9

@@ -1,0 +1,1 @@
+"""Offline analysis of recordings: smoothing, indices over a recording, calibration, reports."""

@@ -1,0 +1,118 @@
+"""Indices along a recording: smoothed measured poses and the reference, side by side.
+
+The pipeline of paper sec. 4.1: Loess smoothing of the mocap poses and resampling to the 0.1 s
+reference samples, indices of both, minima (up to the loss of control for a stopped execution),
+dominant pair, AC points, assembly mode, and where the monitor's rule would have stopped.
+"""
+
+from __future__ import annotations
+
+import math
+import typing
+
+import numpy as np
+
+from ..decision import Level, Limits, judge
+from ..kinematics import PAIR_LABELS, Classification, Indices, Robot, classify
+from ..paper import SAMPLE_PERIOD_S
+from .recording import Recording
+from .smoothing import DEFAULT_SPAN_S, loess, resample_grid
+
+
+class Analysis(typing.NamedTuple):
+    recording: Recording
+    t: np.ndarray                  # (N,) sample times (s), 0.1 s apart
+    measured: Indices              # indices of the smoothed measured poses at t
+    reference: Indices | None      # indices of the reference trajectory (its own samples)
+    valid: int                     # samples 0..valid-1 are before any loss of control
+    levels: list[Level]            # the monitor's rule on the measured samples
+    classes: list[Classification]
+    summary: dict[str, typing.Any]
+
+
+def stop_sample(ind: Indices, limits: Limits, count: int | None = None) -> int | None:
+    """First sample the monitor's rule stops at (assembly mode = sign of sample 0), or None."""
+    n = len(ind.det_jd) if count is None else count
+    if n == 0:
+        return None
+    mode = int(np.sign(ind.det_jd[0]))
+    for k in range(n):
+        if judge(float(ind.det_jd[k]), float(ind.omega_min_deg[k]), mode, limits)[0] == Level.STOP:
+            return k
+    return None
+
+
+def minima(ind: Indices, count: int | None = None) -> dict[str, typing.Any]:
+    """Minima over samples 0..count-1: |det_jd|, each Omega, and where they are."""
+    n = len(ind.det_jd) if count is None else count
+    if n == 0:
+        return {"det_jd_min": None, "det_jd_min_sample": None, "omega_min_deg": {},
+                "omega_min_overall_deg": None, "omega_min_sample": None, "dominant_pair": None}
+    det = ind.det_jd[:n]
+    k_det = int(np.nanargmin(np.abs(det)))
+    omega = ind.omega_deg[:n]
+    k_om = int(np.nanargmin(ind.omega_min_deg[:n]))
+    return {
+        "det_jd_min": float(det[k_det]),
+        "det_jd_min_sample": k_det,
+        "omega_min_deg": {lab: float(np.nanmin(omega[:, p])) for p, lab in enumerate(PAIR_LABELS)},
+        "omega_min_overall_deg": float(ind.omega_min_deg[k_om]),
+        "omega_min_sample": k_om,
+        "dominant_pair": [int(v) for v in ind.dominant_pair[k_om]],
+    }
+
+
+def analyze(rec: Recording, robot: Robot, limits: Limits,
+            span_s: float = DEFAULT_SPAN_S) -> Analysis:
+    """Analysis of one recording (see the module docstring)."""
+    start = float(rec.t_ref[0]) if len(rec.t_ref) else float(rec.t_pose[0])
+    t = resample_grid(start, float(rec.t_pose[-1]), SAMPLE_PERIOD_S)
+    t = t[t >= rec.t_pose[0] - 1e-9]
+    x = loess(rec.t_pose, rec.x_pose, t, span_s=span_s)
+    keep = np.all(np.isfinite(x), axis=1)
+    t, x = t[keep], x[keep]
+    measured = robot.indices(x)
+    reference = robot.indices(rec.x_ref) if len(rec.x_ref) else None
+    valid = len(t)
+    execution = rec.execution or {}
+    if execution.get("result") == "stopped" and execution.get("stopped_at_sample") is not None:
+        valid = min(valid, int(execution["stopped_at_sample"]) + 1)
+    mode = int(np.sign(measured.det_jd[0]))
+    levels = [judge(float(d), float(o), mode, limits)[0]
+              for d, o in zip(measured.det_jd, measured.omega_min_deg)]
+    classes = classify(measured, det_jd_limit=limits.det_jd_limit,
+                       omega_limit_deg=limits.omega_limit_deg)
+    ac = [k for k in range(valid) if classes[k] == Classification.AC_POINT]
+    signs = np.sign(measured.det_jd[:valid])
+    changes = [int(k) + 1 for k in np.where(signs[1:] != signs[:-1])[0]]
+    ik = _ik_residual(rec, robot, t[:valid], x[:valid])
+    summary = {
+        "bag": rec.name,
+        "samples": valid,
+        "samples_recorded": len(t),
+        "sample_period_s": SAMPLE_PERIOD_S,
+        "execution": rec.execution,
+        **minima(measured, valid),
+        "stop_sample": stop_sample(measured, limits, valid),
+        "limits": {"det_jd_limit": limits.det_jd_limit, "omega_limit_deg": limits.omega_limit_deg},
+        "reference": ({**minima(reference), "samples": len(rec.x_ref),
+                       "stop_sample": stop_sample(reference, limits)}
+                      if reference is not None else None),
+        "ac_points": {"count": len(ac), "first_sample": ac[0] if ac else None},
+        "assembly_mode": {"start_sign": int(signs[0]) if valid else None, "sign_changes": changes},
+        "mocap": {"poses": len(rec.t_pose), "rejected": rec.rejected,
+                  "y_offset_max_m": float(np.max(np.abs(rec.y_offset))),
+                  "off_model_max_deg": float(np.degrees(np.max(rec.off_model_rad)))},
+        "ik_residual_max_m": ik,
+        "smoothing": {"method": "loess, local linear, tricube", "span_s": span_s},
+    }
+    return Analysis(rec, t, measured, reference, valid, levels, classes, summary)
+
+
+def _ik_residual(rec: Recording, robot: Robot, t: np.ndarray, x: np.ndarray) -> float | None:
+    """max |q_IK(smoothed pose) - q_encoders| over the valid samples (m), None without encoders."""
+    if len(rec.t_joint) == 0 or len(t) == 0:
+        return None
+    q_enc = np.column_stack([np.interp(t, rec.t_joint, rec.q_joint[:, i]) for i in range(4)])
+    value = float(np.max(np.abs(robot.inverse(x) - q_enc)))
+    return value if math.isfinite(value) else None

@@ -1,0 +1,94 @@
+"""A recorded trajectory (rosbag2 MCAP) as arrays in robot coordinates."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import typing
+
+import numpy as np
+
+from ..bagio import JOINT_STATE_TYPE, POSE_TYPE, BagError, deserialize, read_bag
+from ..pose_input import InputError, Transform, joint_lengths, platform_pose
+
+POSE_TOPIC = "/mocap/platform/pose"
+JOINT_STATES_TOPIC = "/joint_states"
+REFERENCE_TOPIC = "/reference/pose"
+EXECUTION_TOPIC = "/trajectory/execution"
+JOINT_NAMES = ("q13", "q23", "q33", "q42")
+
+
+class Recording(typing.NamedTuple):
+    """Times in seconds from the bag's first message."""
+
+    name: str
+    path: pathlib.Path
+    t_pose: np.ndarray          # (M,)
+    x_pose: np.ndarray          # (M, 4) measured O_m pose (x, z m; theta, psi rad)
+    y_offset: np.ndarray        # (M,) m
+    off_model_rad: np.ndarray   # (M,)
+    t_ref: np.ndarray           # (N,) reference sample times, empty without a reference
+    x_ref: np.ndarray           # (N, 4)
+    t_joint: np.ndarray         # (K,)
+    q_joint: np.ndarray         # (K, 4) m
+    execution: dict[str, typing.Any] | None   # the controller's end-of-trajectory report
+    rejected: int               # pose messages that could not be converted
+
+
+def _poses(messages: list, transform_in: Transform) -> tuple[np.ndarray, ...]:
+    t, x, y, off = [], [], [], []
+    rejected = 0
+    identity = Transform.identity()
+    for m in messages:
+        msg = deserialize(m)
+        p, o = msg.pose.position, msg.pose.orientation
+        try:
+            pose = platform_pose((p.x, p.y, p.z), (o.x, o.y, o.z, o.w), transform_in, identity)
+        except InputError:
+            rejected += 1
+            continue
+        t.append(m.timestamp_ns)
+        x.append(pose.x)
+        y.append(pose.y_offset)
+        off.append(pose.off_model_rad)
+    return (np.array(t, dtype=np.int64), np.array(x).reshape(-1, 4), np.array(y), np.array(off),
+            rejected)
+
+
+def load_recording(path: str | pathlib.Path, *, pose_topic: str = POSE_TOPIC,
+                   mocap_to_base: Transform | None = None) -> Recording:
+    """Read a bag; BagError if it lacks the pose topic or cannot be read."""
+    bag = read_bag(path)
+    by_topic: dict[str, list] = {}
+    for m in bag.messages:
+        by_topic.setdefault(m.topic, []).append(m)
+    poses = [m for m in by_topic.get(pose_topic, []) if m.msgtype == POSE_TYPE]
+    if not poses:
+        raise BagError(f"bag {bag.path} has no {POSE_TYPE} messages on {pose_topic}")
+    t0 = bag.messages[0].timestamp_ns
+    tp, xp, yp, offp, rejected = _poses(poses, mocap_to_base or Transform.identity())
+    refs = [m for m in by_topic.get(REFERENCE_TOPIC, []) if m.msgtype == POSE_TYPE]
+    tr, xr, _, _, _ = _poses(refs, Transform.identity())
+    tj, qj = [], []
+    for m in by_topic.get(JOINT_STATES_TOPIC, []):
+        if m.msgtype != JOINT_STATE_TYPE:
+            continue
+        msg = deserialize(m)
+        try:
+            qj.append(joint_lengths(list(msg.name), list(msg.position), JOINT_NAMES))
+            tj.append(m.timestamp_ns)
+        except InputError:
+            continue
+    execution = None
+    for m in by_topic.get(EXECUTION_TOPIC, []):
+        try:
+            execution = json.loads(deserialize(m).data)
+        except (ValueError, AttributeError):
+            execution = None
+    return Recording(
+        name=bag.path.name, path=bag.path,
+        t_pose=(tp - t0) * 1e-9, x_pose=xp, y_offset=yp, off_model_rad=offp,
+        t_ref=(np.array(tr, dtype=np.int64) - t0) * 1e-9, x_ref=xr,
+        t_joint=(np.array(tj, dtype=np.int64) - t0) * 1e-9, q_joint=np.array(qj).reshape(-1, 4),
+        execution=execution, rejected=rejected,
+    )
