@@ -30,6 +30,25 @@ def ros_context():
         context.try_shutdown()
 
 
+@pytest.fixture()
+def ros_context_factory():
+    """Make Contexts initialised with given command-line args (e.g. --params-file)."""
+    import rclpy
+    from rclpy.context import Context
+
+    made = []
+
+    def make(args: list[str] | None = None) -> Context:
+        context = Context()
+        rclpy.init(args=args, context=context)
+        made.append(context)
+        return context
+
+    yield make
+    for context in made:
+        context.try_shutdown()
+
+
 @pytest.fixture(scope="session")
 def robot() -> Robot:
     return Robot.default()

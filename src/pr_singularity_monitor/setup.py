@@ -31,6 +31,8 @@ setup(
             f"calibrate = {PACKAGE}.cli:calibrate_main",
             f"verify = {PACKAGE}.cli:verify_main",
             f"check-trajectory = {PACKAGE}.cli:check_trajectory_main",
+            f"plot = {PACKAGE}.cli:plot_main",
+            f"report = {PACKAGE}.cli:report_main",
             f"monitor = {PACKAGE}.nodes.monitor:main",
             f"replay = {PACKAGE}.nodes.replay:main",
         ],

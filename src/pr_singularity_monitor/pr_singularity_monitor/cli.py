@@ -11,7 +11,17 @@ import sys
 import typing
 
 from .bagio import BagError
-from .commands import analyze, calibrate, check_trajectory, demo, indices, make_bags, verify
+from .commands import (
+    analyze,
+    calibrate,
+    check_trajectory,
+    demo,
+    indices,
+    make_bags,
+    plot,
+    report,
+    verify,
+)
 from .commands.common import CliError
 from .errors import ConfigError
 from .kinematics import GeometryError
@@ -26,6 +36,8 @@ COMMANDS: dict[str, typing.Any] = {
     "calibrate": calibrate,
     "verify": verify,
     "check-trajectory": check_trajectory,
+    "plot": plot,
+    "report": report,
 }
 
 
@@ -67,3 +79,5 @@ analyze_main = _entry("analyze")
 calibrate_main = _entry("calibrate")
 verify_main = _entry("verify")
 check_trajectory_main = _entry("check-trajectory")
+plot_main = _entry("plot")
+report_main = _entry("report")

@@ -38,3 +38,45 @@ PUBLISHED_END_POSES: tuple[PublishedPose, ...] = (
 
 PAPER_ASSEMBLY_MODES: dict[str, tuple[int, int]] = {"ACT1": (8, 3), "ACT2": (8, 4), "ACT3": (4, 2)}
 """Sec. 4.4: real forward-kinematics solutions and feasible ones at the ACT end poses."""
+
+
+class Table5Row(typing.NamedTuple):
+    name: str
+    det_theory: float
+    det_measured: float
+    omega_theory_deg: float
+    omega_measured_deg: float
+    execution: str
+
+
+TABLE5: tuple[Table5Row, ...] = (
+    Table5Row("TT1", 0.0041, 0.0041, 0.0193, 0.0000, "stops at sample 89"),
+    Table5Row("TT2", -0.0213, 0.0113, 0.0000, 1.0508, "stops at sample 150"),
+    Table5Row("TT3", -0.0094, 0.0109, 0.0011, 0.9470, "stops at sample 226"),
+    Table5Row("TT4", -0.0106, 0.0152, 0.0000, 1.9782, "stops at sample 166"),
+    Table5Row("TT5", 0.0143, 0.0163, 0.8077, 1.1556, "stops at sample 191"),
+    Table5Row("TT6", 0.0227, 0.0195, 2.7428, 2.6781, "complete"),
+    Table5Row("TT7", 0.0229, 0.0207, 3.5220, 3.1103, "complete"),
+    Table5Row("TT8", 0.0227, 0.0217, 2.7428, 2.6425, "complete"),
+    Table5Row("TT9", 0.0194, 0.0166, 2.9023, 2.5478, "complete"),
+)
+"""Table 5 as printed (|J_D| min unitless, Omega_3,4 min deg). Averages 0.0151 and 1.7900."""
+
+PAPER_LIMITS = (0.015, 1.80)
+"""The limits the paper derived from Table 5."""
+
+
+class Table6Row(typing.NamedTuple):
+    name: str
+    det_theory: float
+    det_measured: float
+    omega_theory_deg: float
+    omega_measured_deg: float
+
+
+TABLE6: tuple[Table6Row, ...] = (
+    Table6Row("VT1", 0.0194, 0.0166, 2.90, 2.54),
+    Table6Row("VT2", 0.0137, 0.0140, 1.44, 1.59),
+    Table6Row("VT3", 0.0145, 0.0174, 0.73, 1.29),
+)
+"""Table 6 as printed."""

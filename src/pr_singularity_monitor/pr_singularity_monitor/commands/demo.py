@@ -1,9 +1,9 @@
-"""The main job: the paper's published end poses, then a trajectory replayed through the monitor.
+"""The main job: the paper's published poses, the benchmark report on the shipped bags, and a
+singular trajectory replayed through the monitor node.
 
-Part 1 prints the indices at the paper's published end poses next to its numbers. Part 2 writes
-a SYNTHETIC trajectory bag (an ideal robot: exact poses and encoders, no noise), replays it
-through the real monitor node and prints where the stop flag rose. The shipped, simulated
-bags replace the synthetic trajectory once they exist.
+1. The indices at the paper's published end poses next to its numbers.
+2. The report (calibration on TT, verification on VT, ACT) on the shipped SYNTHETIC bags.
+3. A singular trajectory (default TT2) replayed through the real monitor node: where it stopped.
 """
 
 from __future__ import annotations
@@ -11,24 +11,26 @@ from __future__ import annotations
 import argparse
 import math
 import pathlib
-import tempfile
 
 import numpy as np
 
 from ..kinematics import Robot
 from ..paper import PUBLISHED_END_POSES
-from .common import add_geometry_argument, fmt, format_table, load_robot
+from ..paper import SAMPLE_PERIOD_S
+from .common import CliError, add_geometry_argument, fmt, format_table, load_robot
+from .report import build_report
 
-DEMO_START = np.array([0.1, 0.7, 0.0, 0.0])
-DEMO_END = np.array([0.087, 0.705, math.radians(-3.93), math.radians(3.38)])  # VT2 end pose
-DEMO_SAMPLES = 121
+DEMO_TIMEOUTS = {"pose_timeout_s": 0.25, "joint_state_timeout_s": 0.25}
+"""Input timeouts for the demo: this kind of shared machine shows scheduling stalls of up to
+~60 ms even when idle (measured; see README), which the 50 ms defaults would report as stale."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_geometry_argument(parser)
-    parser.add_argument("--rate", type=float, default=1.0, help="replay rate factor (default 1)")
-    parser.add_argument("--no-replay", action="store_true",
-                        help="only print the published-pose table")
+    parser.add_argument("--bags", default="bags", help="folder of the shipped bags (default: bags)")
+    parser.add_argument("--out", default="out", help="report folder (default: out)")
+    parser.add_argument("--replay", default="TT2", help="bag replayed through the monitor")
+    parser.add_argument("--rate", type=float, default=2.0, help="replay rate factor (default 2)")
 
 
 def published_pose_table(robot: Robot) -> str:
@@ -50,40 +52,68 @@ def published_pose_table(robot: Robot) -> str:
     return format_table(header, rows)
 
 
-def replay_demo(robot: Robot, rate: float, geometry: str | None) -> str:
+def replay_demo(bag: pathlib.Path, rate: float, geometry: str | None) -> str:
+    """Replay one bag through the monitor node; say where the stop rose and why."""
     from ..nodes.pipeline import replay_through_monitor
-    from ..sim.ideal import out_and_back, trajectory_bag
 
-    poses = out_and_back(DEMO_START, DEMO_END, DEMO_SAMPLES)
-    with tempfile.TemporaryDirectory() as tmp:
-        bag = trajectory_bag(pathlib.Path(tmp) / "demo_out_and_back", robot, poses)
-        params = {"geometry_file": geometry} if geometry else {}
-        statuses = replay_through_monitor(bag, rate=rate, monitor_params=params)
-    lines = [f"replayed {len(poses)} poses (synthetic, ideal robot) from (x, z, theta, psi) = "
-             f"(0.100, 0.700, 0.00, 0.00) to the VT2 end pose and back; "
-             f"{len(statuses)} statuses received"]
+    params = dict(DEMO_TIMEOUTS)
+    if geometry:
+        params["geometry_file"] = geometry
+    statuses = replay_through_monitor(bag, rate=rate, monitor_params=params)
+    if not statuses:
+        return f"{bag.name}: the monitor published no status"
+    t0 = _stamp(statuses[0])
+    lines = [f"{bag.name}: {len(statuses)} poses replayed at {rate}x through the monitor node"]
     stops = [s.stop for s in statuses]
-    if True not in stops:
-        lines.append("the monitor never raised the stop")
+    k = first_latched_stop(stops)
+    if k is None:
+        lines.append("the monitor never raised the stop after start-up")
         return "\n".join(lines)
-    k = stops.index(True)
     s = statuses[k]
-    lines.append(f"stop raised at sample {k}: det_jd {s.det_jd:.5f} (limit "
+    t = _stamp(s) - t0
+    lines.append(f"stop raised at pose {k} (t = {t:.3f} s, reference sample "
+                 f"{int(t / SAMPLE_PERIOD_S)}): det_jd {s.det_jd:.5f} (limit "
                  f"{s.limits.det_jd_limit}), Omega_{s.dominant_pair[0]},{s.dominant_pair[1]} "
-                 f"{s.omega_min_deg:.3f} deg (limit {s.limits.omega_limit_deg}), "
-                 f"reason {s.reason_text}")
-    lines.append(f"stop still latched at the last sample ({len(statuses) - 1}): {stops[-1]} "
-                 f"(values recovered: det_jd {statuses[-1].det_jd:.5f}, "
-                 f"Omega_min {statuses[-1].omega_min_deg:.3f} deg)")
+                 f"{s.omega_min_deg:.3f} deg (limit {s.limits.omega_limit_deg}); {s.reason_text}")
+    lines.append(f"stop still latched at the last pose: {stops[-1]}")
     return "\n".join(lines)
+
+
+def first_latched_stop(stops: list[bool]) -> int | None:
+    """Index of the first stop after the start-up stop (no data yet) cleared, or None."""
+    try:
+        cleared = stops.index(False)
+        return stops.index(True, cleared)
+    except ValueError:
+        return None
+
+
+def _stamp(status) -> float:
+    return status.header.stamp.sec + status.header.stamp.nanosec * 1e-9
 
 
 def run(args: argparse.Namespace) -> int:
     robot = load_robot(args)
-    print("Singularity indices at the paper's published end poses (Tables 3, 4, 6; sec. 3.6)")
-    print("det_jd = det(dq/dX); O34 = Omega_3,4 (deg); paper = the paper's theoretical value\n")
+    bags = pathlib.Path(args.bags)
+    replay = bags / args.replay
+    if not (replay / "metadata.yaml").is_file():
+        raise CliError(f"no bag {replay}; run from the project folder or pass --bags")
+    print("1. Singularity indices at the paper's published end poses (Tables 3, 4, 6; sec. 3.6)")
+    print("   det_jd = det(dq/dX); O34 = Omega_3,4 (deg); paper = the paper's theoretical value\n")
     print(published_pose_table(robot))
-    if not args.no_replay:
-        print("\nReplay through the monitor node (SYNTHETIC trajectory, not a robot recording)")
-        print(replay_demo(robot, args.rate, args.geometry))
+    print(f"\n2. The benchmark on the shipped bags in {bags} (SYNTHETIC: simulated, not recorded "
+          "on the robot)")
+    report = build_report(bags, pathlib.Path(args.out), robot)
+    print(_report_summary(report))
+    print(f"   full report: {report}")
+    print(f"\n3. Replay of {replay} (SYNTHETIC) through the monitor node, paper limits, "
+          f"input timeouts {DEMO_TIMEOUTS['pose_timeout_s']} s")
+    print(replay_demo(replay, args.rate, args.geometry))
     return 0
+
+
+def _report_summary(report: pathlib.Path) -> str:
+    """The limits and verification lines of the report."""
+    keep = [line for line in report.read_text().splitlines()
+            if line.startswith(("Limits", "3 verification", "No VT")) or "Verification **" in line]
+    return "\n".join(keep)

@@ -7,6 +7,7 @@ Real nodes on a real executor with their own Context, the same graph a user buil
 from __future__ import annotations
 
 import pathlib
+import threading
 import time
 import typing
 
@@ -38,16 +39,24 @@ def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
         nodes.append(collector)
         received: list[SingularityStatus] = []
         collector.create_subscription(SingularityStatus, STATUS_TOPIC, received.append, STATUS_QOS)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(monitor)
+        executor.add_node(collector)
+        matched = time.monotonic() + 5.0
+        while monitor.status_pub.get_subscription_count() == 0 and time.monotonic() < matched:
+            executor.spin_once(timeout_sec=0.01)
         replay = ReplayNode(context=context, parameter_overrides=[
             Parameter("bag", value=str(bag)), Parameter("rate", value=float(rate)),
             Parameter("wait_for_subscribers_s", value=5.0)])
         nodes.append(replay)
-        executor = SingleThreadedExecutor(context=context)
-        for node in nodes:
-            executor.add_node(node)
+        stop = threading.Event()
+        player = threading.Thread(target=replay.play, args=(stop,), daemon=True)
+        player.start()
         deadline = time.monotonic() + timeout_s
-        while not replay.done and time.monotonic() < deadline:
+        while player.is_alive() and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.01)
+        stop.set()
+        player.join()
         drain = time.monotonic() + 0.5
         while time.monotonic() < drain:
             executor.spin_once(timeout_sec=0.01)

@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import importlib
 import sys
+import threading
 import time
 import typing
 
 import rclpy
-from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -23,9 +23,6 @@ from .parameters import ParameterSpec, declare_all
 from .qos import REPLAY_QOS
 
 NODE_NAME = "bag_replay"
-TICK_S = 0.002
-"""Replay timer period (s): the timing resolution of the stream."""
-
 PARAMETERS = (
     ParameterSpec("bag", "", "path of the rosbag2 bag folder (metadata.yaml + .mcap); required"),
     ParameterSpec("rate", 1.0, "playback rate factor (2.0 = twice as fast)", 1e-3, 1000.0),
@@ -91,46 +88,50 @@ class ReplayNode(Node):
                                    f"{info.count} messages")
         self.clock_pub = (self.create_publisher(ClockMsg, "/clock", REPLAY_QOS)
                           if p["publish_clock"] else None)
-        self.wait_deadline = time.monotonic() + p["wait_for_subscribers_s"]
-        self.index = 0
+        self.wait_s = p["wait_for_subscribers_s"]
         self.played = 0
         self.done = False
-        self.start: float | None = None
-        self.last_progress = time.monotonic()
-        self.create_timer(TICK_S, self.tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _subscribers_ready(self) -> bool:
         return all(pub.get_subscription_count() > 0 for pub in self.publishers_by_topic.values())
 
-    def tick(self) -> None:
-        """Publish every message whose scaled offset has passed."""
-        if self.done:
-            return
-        now = time.monotonic()
-        if self.start is None:
-            if now < self.wait_deadline and not self._subscribers_ready():
-                return
-            self.start = now
-        due_ns = self.t0 + (now - self.start) * self.rate * 1e9
-        while self.index < len(self.messages) and self.messages[self.index].timestamp_ns <= due_ns:
-            msg = self.messages[self.index]
-            self.publishers_by_topic[msg.topic].publish(msg.rawdata)
-            if self.clock_pub is not None:
-                clock = ClockMsg()
-                clock.clock.sec, clock.clock.nanosec = divmod(msg.timestamp_ns, 1_000_000_000)
-                self.clock_pub.publish(clock)
-            self.index += 1
-            self.played += 1
-        if now - self.last_progress >= self.progress_period:
-            self.last_progress = now
-            self.get_logger().info(f"played {self.index}/{len(self.messages)} messages "
-                                   f"({100.0 * self.index / len(self.messages):.0f}%)")
-        if self.index >= len(self.messages):
-            if self.loop:
-                self.index, self.start = 0, now
-            else:
-                self.done = True
-                self.get_logger().info(f"end of bag: played {self.played} messages")
+    def _publish(self, msg: typing.Any) -> None:
+        self.publishers_by_topic[msg.topic].publish(msg.rawdata)
+        if self.clock_pub is not None:
+            clock = ClockMsg()
+            clock.clock.sec, clock.clock.nanosec = divmod(msg.timestamp_ns, 1_000_000_000)
+            self.clock_pub.publish(clock)
+        self.played += 1
+
+    def play(self, stop: threading.Event | None = None) -> None:
+        """Publish every message at its recorded offset (scaled by rate) on the steady clock.
+
+        A plain sleep loop, not an executor timer: publishing needs no spinning, and a timer
+        that wakes every few milliseconds would cost more than the messages themselves. Safe to
+        run in its own thread while an executor spins the other nodes.
+        """
+        stop = stop or threading.Event()
+        deadline = time.monotonic() + self.wait_s
+        while not self._subscribers_ready() and time.monotonic() < deadline and not stop.is_set():
+            time.sleep(0.01)
+        while not stop.is_set():
+            start = time.monotonic()
+            last_progress = start
+            for index, msg in enumerate(self.messages):
+                due = start + (msg.timestamp_ns - self.t0) * 1e-9 / self.rate
+                delay = due - time.monotonic()
+                if delay > 0 and stop.wait(delay):
+                    return
+                self._publish(msg)
+                now = time.monotonic()
+                if now - last_progress >= self.progress_period:
+                    last_progress = now
+                    self.get_logger().info(f"played {index + 1}/{len(self.messages)} messages "
+                                           f"({100.0 * (index + 1) / len(self.messages):.0f}%)")
+            if not self.loop:
+                break
+        self.done = True
+        self.get_logger().info(f"end of bag: played {self.played} messages")
 
 
 LINGER_S = 0.5
@@ -146,8 +147,15 @@ def main(args: list[str] | None = None) -> int:
         node = ReplayNode()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        while rclpy.ok() and not node.done:
-            executor.spin_once(timeout_sec=0.1)
+        stop = threading.Event()
+        player = threading.Thread(target=node.play, args=(stop,), daemon=True)
+        player.start()
+        try:
+            while rclpy.ok() and player.is_alive():
+                executor.spin_once(timeout_sec=0.1)
+        finally:
+            stop.set()
+            player.join()
         linger_end = time.monotonic() + LINGER_S
         while rclpy.ok() and time.monotonic() < linger_end:
             executor.spin_once(timeout_sec=0.05)

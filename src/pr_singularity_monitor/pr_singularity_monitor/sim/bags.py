@@ -138,3 +138,13 @@ def make_bags(out_dir: str | pathlib.Path, robot: Robot | None = None,
 
 def load_manifest(bag_dir: str | pathlib.Path) -> dict[str, typing.Any]:
     return json.loads((pathlib.Path(bag_dir) / MANIFEST).read_text())
+
+
+def is_synthetic(bag: pathlib.Path) -> bool:
+    """True when the bag folder is listed in a manifest of this simulator beside it."""
+    manifest = bag.parent / MANIFEST
+    try:
+        data = json.loads(manifest.read_text())
+    except (OSError, ValueError):
+        return False
+    return data.get("notice") == NOTICE and any(b.get("name") == bag.name for b in data.get("bags", []))
