@@ -76,11 +76,18 @@ def test_missing_csv_and_bad_geometry(tmp_path: pathlib.Path,
     assert code == 2 and "geometry" in err
 
 
-def test_demo_prints_published_poses(capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, _ = run_cli(capsys, "demo")
+def test_demo_runs_the_main_job(tmp_path: pathlib.Path, capsys: pytest.CaptureFixture[str]) -> None:
+    bags = pathlib.Path(__file__).resolve().parent.parent / "bags"
+    code, out, _ = run_cli(capsys, "demo", "--bags", str(bags), "--out", str(tmp_path))
     assert code == 0
     for name in ("VT1", "VT2", "VT3", "ACT1", "ACT2", "ACT3"):
         assert name in out
+    assert "Verification **PASSED**" in out
+    assert "stop raised at pose" in out and "OMEGA_BELOW_LIMIT" in out
+    report = (tmp_path / "report.md").read_text()
+    assert "SYNTHETIC DATA" in report and "Table 5" in report
+    code, _, err = run_cli(capsys, "demo", "--bags", str(tmp_path / "none"))
+    assert code == 2 and "no bag" in err
 
 
 def installed_tool(name: str) -> pathlib.Path:
@@ -96,11 +103,14 @@ def installed_tool(name: str) -> pathlib.Path:
 def test_entry_points_run_as_processes(name: str) -> None:
     tool = installed_tool(name)
     assert os.access(tool, os.X_OK)
-    args = [str(tool)] + (["--pose", "0.1", "0.7", "0", "0", "--json"] if name == "indices" else [])
+    args = [str(tool)] + (["--pose", "0.1", "0.7", "0", "0", "--json"] if name == "indices"
+                          else ["--help"])
     done = subprocess.run(args, capture_output=True, text=True, timeout=60, check=False)
     assert done.returncode == 0, done.stderr
     if name == "indices":
         assert json.loads(done.stdout)[0]["dominant_pair"] == [3, 4]
+    else:
+        assert "usage:" in done.stdout
 
 
 def test_bad_input_gives_no_traceback() -> None:

@@ -14,9 +14,9 @@ from rclpy.executors import SingleThreadedExecutor
 from pr_singularity_monitor.bagio import BagError, read_bag
 from pr_singularity_monitor.decision import Level, Limits, judge
 from pr_singularity_monitor.kinematics import Robot
-from pr_singularity_monitor.nodes.monitor import MonitorNode
+from pr_singularity_monitor.nodes.pipeline import replay_through_monitor
 from pr_singularity_monitor.errors import ConfigError
-from pr_singularity_monitor.nodes.replay import ReplayNode, parse_remap
+from pr_singularity_monitor.nodes.replay import parse_remap
 
 from pr_singularity_monitor.sim.ideal import out_and_back, trajectory_bag
 from rosutil import Probe, overrides, spin_until
@@ -69,30 +69,16 @@ def test_remap_parsing() -> None:
         parse_remap("/a=/b")
 
 
-def test_replay_through_monitor_in_one_executor(ros_context, bag: pathlib.Path,
-                                                robot: Robot) -> None:
-    monitor = MonitorNode(context=ros_context, parameter_overrides=overrides(
-        {"pose_timeout_s": 1.0, "joint_state_timeout_s": 1.0}))
-    probe = Probe(ros_context)
-    replay = ReplayNode(context=ros_context, parameter_overrides=overrides(
-        {"bag": str(bag), "rate": 1.0, "wait_for_subscribers_s": 5.0}))
-    executor = SingleThreadedExecutor(context=ros_context)
-    for node in (monitor, probe, replay):
-        executor.add_node(node)
-    try:
-        assert spin_until(executor, lambda: replay.done, 10.0)
-        assert spin_until(executor, lambda: len(probe.status) >= N_POSES, 2.0)
-    finally:
-        executor.shutdown()
-        for node in (monitor, probe, replay):
-            node.destroy_node()
-    assert len(probe.status) == N_POSES
+def test_replay_through_monitor_in_one_process(bag: pathlib.Path, robot: Robot) -> None:
+    """Real replay and monitor nodes on one Context: every pose yields one status."""
+    statuses = replay_through_monitor(bag, monitor_params={"pose_timeout_s": 1.0,
+                                                           "joint_state_timeout_s": 1.0})
+    assert len(statuses) == N_POSES
     poses = out_and_back(SAFE, UNSAFE, N_POSES)
     ind = robot.indices(poses)
-    got_det = np.array([s.det_jd for s in probe.status])
-    np.testing.assert_allclose(got_det, ind.det_jd, rtol=1e-9)
-    np.testing.assert_allclose([s.omega_deg for s in probe.status], ind.omega_deg, rtol=1e-9)
-    stops = [s.stop for s in probe.status]
+    np.testing.assert_allclose([s.det_jd for s in statuses], ind.det_jd, rtol=1e-9)
+    np.testing.assert_allclose([s.omega_deg for s in statuses], ind.omega_deg, rtol=1e-9)
+    stops = [s.stop for s in statuses]
     first = expected_first_stop(robot, poses)
     assert 0 < first < N_POSES // 2
     assert stops.index(True) == first
@@ -141,3 +127,30 @@ def test_two_processes_over_dds(ros_context, bag: pathlib.Path, robot: Robot) ->
     np.testing.assert_allclose([s.det_jd for s in probe.status], robot.indices(poses).det_jd,
                                rtol=1e-9)
     assert [s.stop for s in probe.status].index(True) == expected_first_stop(robot, poses)
+
+
+def test_shipped_bag_through_the_monitor(robot: Robot) -> None:
+    """A shipped (SYNTHETIC) bag: one status per pose, values of the core on the same pose,
+    and the stop at the first pose whose values cross the limits."""
+    from pr_singularity_monitor.analysis.recording import load_recording
+    from pr_singularity_monitor.sim.bags import JOINT_STATES_TOPIC, POSE_TOPIC
+
+    bag = pathlib.Path(__file__).resolve().parent.parent / "bags" / "TT2"
+    rec = load_recording(bag)
+    statuses = replay_through_monitor(bag, rate=2.0, topics=(POSE_TOPIC, JOINT_STATES_TOPIC),
+                                      monitor_params={"pose_timeout_s": 1.0,
+                                                      "joint_state_timeout_s": 1.0,
+                                                      "ik_residual_max_m": 0.05,
+                                                      "sensor_qos_depth": 500})
+    assert len(statuses) == len(rec.t_pose)
+    got = np.array([s.pose for s in statuses])
+    np.testing.assert_allclose(got, rec.x_pose, atol=1e-12)
+    ind = robot.indices(rec.x_pose)
+    np.testing.assert_allclose([s.det_jd for s in statuses], ind.det_jd, rtol=1e-9)
+    valid = [k for k, s in enumerate(statuses) if not (s.reason & 64)]      # after NO_DATA
+    first_valid = valid[0]
+    mode = int(np.sign(ind.det_jd[first_valid]))
+    expected = next(k for k in range(first_valid, len(statuses))
+                    if judge(ind.det_jd[k], ind.omega_min_deg[k], mode, Limits())[0] == Level.STOP)
+    stops = [s.stop for s in statuses]
+    assert stops.index(True, first_valid) == expected

@@ -16,13 +16,15 @@ import numpy as np
 
 from ..kinematics import Robot
 from ..paper import PUBLISHED_END_POSES
+from ..analysis.recording import JOINT_STATES_TOPIC, POSE_TOPIC
 from ..paper import SAMPLE_PERIOD_S
 from .common import CliError, add_geometry_argument, fmt, format_table, load_robot
 from .report import build_report
 
-DEMO_TIMEOUTS = {"pose_timeout_s": 0.25, "joint_state_timeout_s": 0.25}
-"""Input timeouts for the demo: this kind of shared machine shows scheduling stalls of up to
-~60 ms even when idle (measured; see README), which the 50 ms defaults would report as stale."""
+DEMO_PARAMS = {"pose_timeout_s": 0.25, "joint_state_timeout_s": 0.25, "sensor_qos_depth": 200}
+"""Monitor parameters for the demo: this kind of shared machine shows scheduling stalls of up to
+~60 ms even when idle (measured; see README), which the 50 ms default timeouts would report as
+stale input, and which overflow a 10-deep input queue while the replay runs at 2x."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -56,10 +58,11 @@ def replay_demo(bag: pathlib.Path, rate: float, geometry: str | None) -> str:
     """Replay one bag through the monitor node; say where the stop rose and why."""
     from ..nodes.pipeline import replay_through_monitor
 
-    params = dict(DEMO_TIMEOUTS)
+    params = dict(DEMO_PARAMS)
     if geometry:
         params["geometry_file"] = geometry
-    statuses = replay_through_monitor(bag, rate=rate, monitor_params=params)
+    statuses = replay_through_monitor(bag, rate=rate, monitor_params=params,
+                                      topics=(POSE_TOPIC, JOINT_STATES_TOPIC))
     if not statuses:
         return f"{bag.name}: the monitor published no status"
     t0 = _stamp(statuses[0])
@@ -107,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
     print(_report_summary(report))
     print(f"   full report: {report}")
     print(f"\n3. Replay of {replay} (SYNTHETIC) through the monitor node, paper limits, "
-          f"input timeouts {DEMO_TIMEOUTS['pose_timeout_s']} s")
+          f"input timeouts {DEMO_PARAMS['pose_timeout_s']} s")
     print(replay_demo(replay, args.rate, args.geometry))
     return 0
 

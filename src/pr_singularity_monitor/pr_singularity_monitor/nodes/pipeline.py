@@ -26,8 +26,9 @@ from .replay import ReplayNode
 
 def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
                            monitor_params: dict[str, typing.Any] | None = None,
+                           topics: typing.Sequence[str] = (),
                            timeout_s: float = 120.0) -> list[SingularityStatus]:
-    """Every SingularityStatus the monitor published while the bag played."""
+    """Every SingularityStatus the monitor published while the bag (or its topics) played."""
     context = Context()
     rclpy.init(context=context)
     nodes: list[Node] = []
@@ -47,7 +48,8 @@ def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
             executor.spin_once(timeout_sec=0.01)
         replay = ReplayNode(context=context, parameter_overrides=[
             Parameter("bag", value=str(bag)), Parameter("rate", value=float(rate)),
-            Parameter("wait_for_subscribers_s", value=5.0)])
+            Parameter("wait_for_subscribers_s", value=5.0),
+            Parameter("topics", value=",".join(topics))])
         nodes.append(replay)
         stop = threading.Event()
         player = threading.Thread(target=replay.play, args=(stop,), daemon=True)
