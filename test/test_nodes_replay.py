@@ -72,7 +72,7 @@ def test_remap_parsing() -> None:
 def test_replay_through_monitor_in_one_process(bag: pathlib.Path, robot: Robot) -> None:
     """Real replay and monitor nodes on one Context: every pose yields one status."""
     statuses = replay_through_monitor(bag, monitor_params={"pose_timeout_s": 1.0,
-                                                           "joint_state_timeout_s": 1.0})
+                                                           "joint_state_timeout_s": 1.0}).statuses
     assert len(statuses) == N_POSES
     poses = out_and_back(SAFE, UNSAFE, N_POSES)
     ind = robot.indices(poses)
@@ -141,7 +141,7 @@ def test_shipped_bag_through_the_monitor(robot: Robot) -> None:
                                       monitor_params={"pose_timeout_s": 1.0,
                                                       "joint_state_timeout_s": 1.0,
                                                       "ik_residual_max_m": 0.05,
-                                                      "sensor_qos_depth": 500})
+                                                      "sensor_qos_depth": 500}).statuses
     assert len(statuses) == len(rec.t_pose)
     got = np.array([s.pose for s in statuses])
     np.testing.assert_allclose(got, rec.x_pose, atol=1e-12)

@@ -40,10 +40,12 @@ float64[4] q
 # max |q_IK(pose) - q_encoders| (m); NaN when no joint state was available.
 float64 ik_residual
 
-# Decision: LEVEL_* constant, latched stop flag, reason bit flags and a readable reason.
+# Decision: LEVEL_* constant, latched stop flag, this sample's reason bit flags (LATCHED when
+# the stop is held by an earlier event), every reason latched since the last reset, and text.
 uint8 level
 bool stop
 uint32 reason
+uint32 latched_reason
 string reason_text
 
 # Limits in force when this sample was judged.

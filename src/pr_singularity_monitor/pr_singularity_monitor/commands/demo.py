@@ -62,7 +62,7 @@ def replay_demo(bag: pathlib.Path, rate: float, geometry: str | None) -> str:
     if geometry:
         params["geometry_file"] = geometry
     statuses = replay_through_monitor(bag, rate=rate, monitor_params=params,
-                                      topics=(POSE_TOPIC, JOINT_STATES_TOPIC))
+                                      topics=(POSE_TOPIC, JOINT_STATES_TOPIC)).statuses
     if not statuses:
         return f"{bag.name}: the monitor published no status"
     t0 = _stamp(statuses[0])

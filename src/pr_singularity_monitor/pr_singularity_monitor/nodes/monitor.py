@@ -16,6 +16,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
@@ -26,7 +27,15 @@ from pr_msgs.msg import SingularityLimits, SingularityStatus
 from ..assess import Assessment, InputTolerances, assess
 from ..decision import Level, Limits, LimitsError, Reason, StopLatch, reason_text
 from ..kinematics import GeometryError, Robot
-from ..pose_input import InputError, PlatformPose, Transform, joint_lengths, platform_pose
+from ..pose_input import (
+    InputError,
+    PlatformPose,
+    Transform,
+    joint_lengths,
+    platform_pose,
+    stamp_seconds,
+)
+from ..stamps import StampPolicy, StampTracker, skew_problem
 from .episodes import EpisodeLog
 from ..errors import ConfigError
 from .parameters import ParameterSpec, declare_all
@@ -65,6 +74,10 @@ PARAMETERS = (
     ParameterSpec("pose_timeout_s", 0.05, "stop when no pose arrived for this long (s)", 1e-3, 60.0),
     ParameterSpec("joint_state_timeout_s", 0.05,
                   "stop when no joint state arrived for this long (s)", 1e-3, 60.0),
+    ParameterSpec("max_future_s", 0.1,
+                  "reject input stamps later than now + this (s, node clock)", 0.0, 3600.0),
+    ParameterSpec("max_stamp_skew_s", 0.05,
+                  "reject a pose whose stamp differs from its joint state's by more (s)", 1e-4, 10.0),
     ParameterSpec("watchdog_period_s", 0.01, "steady-clock watchdog period (s)", 1e-4, 10.0),
     ParameterSpec("stop_publish_rate_hz", 20.0, "rate at which /singularity/stop is republished (Hz)",
                   0.1, 1000.0),
@@ -105,6 +118,11 @@ class MonitorNode(Node):
         self.mode_sign = int(p["assembly_mode"])
         self.pose_timeout = p["pose_timeout_s"]
         self.joint_timeout = p["joint_state_timeout_s"]
+        self.stamp_policy = StampPolicy(p["max_future_s"], p["max_stamp_skew_s"])
+        self.pose_stamps = StampTracker("pose")
+        self.joint_stamps = StampTracker("joint state")
+        self.joint_stamp: float | None = None
+        self.publishers_seen = {"pose": False, "joint_states": False}
 
         self.latch = StopLatch()
         self.episodes = EpisodeLog(self.get_logger())
@@ -121,9 +139,12 @@ class MonitorNode(Node):
         self.status_pub = self.create_publisher(SingularityStatus, STATUS_TOPIC, STATUS_QOS)
         self.stop_pub = self.create_publisher(Bool, STOP_TOPIC, STOP_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
-        self.create_subscription(PoseStamped, p["pose_topic"], self.on_pose, sensor_qos(depth))
-        self.create_subscription(JointState, p["joint_states_topic"], self.on_joint_state,
-                                 sensor_qos(depth))
+        events = SubscriptionEventCallbacks(incompatible_qos=self.on_incompatible_qos)
+        self.pose_sub = self.create_subscription(PoseStamped, p["pose_topic"], self.on_pose,
+                                                 sensor_qos(depth), event_callbacks=events)
+        self.joint_sub = self.create_subscription(JointState, p["joint_states_topic"],
+                                                  self.on_joint_state, sensor_qos(depth),
+                                                  event_callbacks=events)
         self.create_service(Trigger, RESET_SERVICE, self.on_reset)
         self.create_timer(p["watchdog_period_s"], self.on_watchdog, clock=steady)
         self.create_timer(1.0 / p["stop_publish_rate_hz"], self.publish_stop, clock=steady)
@@ -140,8 +161,12 @@ class MonitorNode(Node):
 
     def on_joint_state(self, msg: JointState) -> None:
         self.counts["joint_states"] += 1
+        stamp = stamp_seconds(msg.header.stamp.sec, msg.header.stamp.nanosec)
         try:
             q = joint_lengths(msg.name, msg.position, self.joint_names)
+            problem = self.joint_stamps.check(stamp, self._now(), self.stamp_policy)
+            if problem:
+                raise InputError(problem)
         except InputError as err:
             self.counts["rejected"] += 1
             self.episodes.set("joint_state_input", True, f"joint state rejected: {err}")
@@ -149,6 +174,7 @@ class MonitorNode(Node):
             return
         self.episodes.set("joint_state_input", False)
         self.q_measured = q
+        self.joint_stamp = stamp
         self.last_joint_rx = time.monotonic()
 
     def on_pose(self, msg: PoseStamped) -> None:
@@ -190,9 +216,20 @@ class MonitorNode(Node):
             stale.append(f"pose silent {now - self.last_pose_rx:.3f} s")
         if self.last_joint_rx is not None and now - self.last_joint_rx > self.joint_timeout:
             stale.append(f"joint states silent {now - self.last_joint_rx:.3f} s")
+        for key, sub in (("pose", self.pose_sub), ("joint_states", self.joint_sub)):
+            if sub.get_publisher_count() > 0:
+                self.publishers_seen[key] = True
+            elif self.publishers_seen[key]:
+                stale.append(f"{key} publisher gone")
         self.episodes.set("stale", bool(stale), "STOP: stale input: " + ", ".join(stale))
         if stale:
             self._stop_now(Reason.STALE_INPUT)
+
+    def on_incompatible_qos(self, event: typing.Any) -> None:
+        """A publisher on an input topic whose QoS cannot match: its data will never arrive."""
+        self.episodes.set("incompatible_qos", True,
+                          f"an input publisher has incompatible QoS (policy "
+                          f"{event.last_policy_kind}); its data cannot be received")
 
     def on_reset(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         now = time.monotonic()
@@ -217,9 +254,17 @@ class MonitorNode(Node):
             self.latch.update(Level.STOP, reason)
             self.publish_stop()
 
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
     def _convert(self, msg: PoseStamped) -> tuple[PlatformPose | None, str]:
         if self.mocap_frame_id and msg.header.frame_id != self.mocap_frame_id:
             return None, f"frame '{msg.header.frame_id}' is not '{self.mocap_frame_id}'"
+        stamp = stamp_seconds(msg.header.stamp.sec, msg.header.stamp.nanosec)
+        problem = (self.pose_stamps.check(stamp, self._now(), self.stamp_policy)
+                   or skew_problem(stamp, self.joint_stamp, self.stamp_policy))
+        if problem:
+            return None, problem
         pos, ori = msg.pose.position, msg.pose.orientation
         try:
             return platform_pose((pos.x, pos.y, pos.z), (ori.x, ori.y, ori.z, ori.w),
@@ -255,6 +300,7 @@ class MonitorNode(Node):
         out.level = int(Level.STOP if self.latch.stopped else r.level)
         out.stop = self.latch.stopped
         out.reason = int(reason)
+        out.latched_reason = int(self.latch.latched)
         out.reason_text = text
         out.limits = self._limits_msg()
         return out
@@ -271,6 +317,7 @@ class MonitorNode(Node):
         out.level = int(Level.STOP)
         out.stop = True
         out.reason = int(Reason.BAD_INPUT)
+        out.latched_reason = int(self.latch.latched)
         out.reason_text = f"BAD_INPUT: {error}"
         out.limits = self._limits_msg()
         self.status_pub.publish(out)

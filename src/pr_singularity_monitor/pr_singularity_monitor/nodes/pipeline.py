@@ -1,7 +1,8 @@
-"""Replay a bag through the monitor node in one process and collect every status it publishes.
+"""Replay a bag through the monitor node in one process and record what comes out.
 
-Real nodes on a real executor with their own Context, the same graph a user builds with
-`ros2 run ... replay` and `ros2 run ... monitor`; used by `demo` and the tests.
+Real nodes with their own Context, the same graph a user builds with `ros2 run ... replay` and
+`ros2 run ... monitor`; the replay runs in its own thread (a sleep loop), the monitor and a
+collector node on one executor. Used by `demo`, the tests and the fault-injection benchmark.
 """
 
 from __future__ import annotations
@@ -16,19 +17,28 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from std_msgs.msg import Bool
 
 from pr_msgs.msg import SingularityStatus
 
-from .monitor import STATUS_TOPIC, MonitorNode
-from .qos import STATUS_QOS
+from ..bagio import BagMessage
+from .monitor import STATUS_TOPIC, STOP_TOPIC, MonitorNode
+from .qos import STATUS_QOS, STOP_QOS
 from .replay import ReplayNode
+
+
+class PipelineRun(typing.NamedTuple):
+    statuses: list[SingularityStatus]
+    status_rx: list[float]                 # monotonic receipt time of each status
+    stops: list[tuple[float, bool]]        # (monotonic receipt time, value) of /singularity/stop
+    sent: list[tuple[float, BagMessage]]   # (monotonic send time, message) from the replay
 
 
 def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
                            monitor_params: dict[str, typing.Any] | None = None,
-                           topics: typing.Sequence[str] = (),
-                           timeout_s: float = 120.0) -> list[SingularityStatus]:
-    """Every SingularityStatus the monitor published while the bag (or its topics) played."""
+                           topics: typing.Sequence[str] = (), faults: str = "",
+                           duration_s: float = 0.0, timeout_s: float = 120.0) -> PipelineRun:
+    """Everything the monitor published while the bag (or its topics) played."""
     context = Context()
     rclpy.init(context=context)
     nodes: list[Node] = []
@@ -38,8 +48,16 @@ def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
         nodes.append(monitor)
         collector = Node("status_collector", context=context)
         nodes.append(collector)
-        received: list[SingularityStatus] = []
-        collector.create_subscription(SingularityStatus, STATUS_TOPIC, received.append, STATUS_QOS)
+        run = PipelineRun([], [], [], [])
+
+        def on_status(msg: SingularityStatus) -> None:
+            run.statuses.append(msg)
+            run.status_rx.append(time.monotonic())
+
+        collector.create_subscription(SingularityStatus, STATUS_TOPIC, on_status, STATUS_QOS)
+        collector.create_subscription(Bool, STOP_TOPIC,
+                                      lambda m: run.stops.append((time.monotonic(), m.data)),
+                                      STOP_QOS)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(monitor)
         executor.add_node(collector)
@@ -49,8 +67,10 @@ def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
         replay = ReplayNode(context=context, parameter_overrides=[
             Parameter("bag", value=str(bag)), Parameter("rate", value=float(rate)),
             Parameter("wait_for_subscribers_s", value=5.0),
-            Parameter("topics", value=",".join(topics))])
+            Parameter("topics", value=",".join(topics)), Parameter("faults", value=faults),
+            Parameter("duration_s", value=float(duration_s))])
         nodes.append(replay)
+        replay.on_sent = lambda msg: run.sent.append((time.monotonic(), msg))
         stop = threading.Event()
         player = threading.Thread(target=replay.play, args=(stop,), daemon=True)
         player.start()
@@ -65,7 +85,7 @@ def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
         executor.shutdown()
         if not replay.done:
             raise TimeoutError(f"replay of {bag} did not finish within {timeout_s} s")
-        return received
+        return run
     finally:
         for node in nodes:
             node.destroy_node()

@@ -18,6 +18,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from ..bagio import Bag, BagError, read_bag
+from ..faults import FaultSpecError, apply_faults, parse_faults
 from ..errors import ConfigError
 from .parameters import ParameterSpec, declare_all
 from .qos import REPLAY_QOS
@@ -27,6 +28,8 @@ PARAMETERS = (
     ParameterSpec("bag", "", "path of the rosbag2 bag folder (metadata.yaml + .mcap); required"),
     ParameterSpec("rate", 1.0, "playback rate factor (2.0 = twice as fast)", 1e-3, 1000.0),
     ParameterSpec("start_offset_s", 0.0, "skip this much of the bag's start (s)", 0.0, 1e9),
+    ParameterSpec("duration_s", 0.0, "play only this much of the bag after the offset (s); 0 = all",
+                  0.0, 1e9),
     ParameterSpec("loop", False, "start over at the end instead of exiting"),
     ParameterSpec("topics", "", "comma-separated topics to play; empty plays every topic"),
     ParameterSpec("remap", "", "comma-separated FROM:=TO topic renames, e.g. /a:=/b"),
@@ -35,6 +38,9 @@ PARAMETERS = (
                   "wait up to this long for a subscriber on every played topic before starting (s)",
                   0.0, 600.0),
     ParameterSpec("progress_period_s", 5.0, "log progress this often (s)", 0.1, 3600.0),
+    ParameterSpec("faults", "",
+                  "fault injection, ';'-separated KIND:TOPIC:START_S:DURATION_S "
+                  "(drop, delay, duplicate, reorder, freeze, nan); empty = none"),
 )
 
 
@@ -75,7 +81,17 @@ class ReplayNode(Node):
         self.loop = p["loop"]
         self.progress_period = p["progress_period_s"]
         t0 = self.bag.messages[0].timestamp_ns + int(p["start_offset_s"] * 1e9)
-        self.messages = [m for m in self.bag.messages if m.timestamp_ns >= t0]
+        try:
+            faults = parse_faults(p["faults"])
+            messages = apply_faults(self.bag.messages, faults)
+        except FaultSpecError as err:
+            raise ConfigError(str(err)) from err
+        for fault in faults:
+            self.get_logger().warning(f"injecting fault {fault.kind} on {fault.topic} at "
+                                      f"{fault.start_s} s for {fault.duration_s} s")
+        t1 = t0 + int(p["duration_s"] * 1e9) if p["duration_s"] > 0 else None
+        self.messages = [m for m in messages
+                         if m.timestamp_ns >= t0 and (t1 is None or m.timestamp_ns < t1)]
         if not self.messages:
             raise BagError(f"start_offset_s {p['start_offset_s']} is past the end of the bag")
         self.t0 = self.messages[0].timestamp_ns
@@ -91,6 +107,7 @@ class ReplayNode(Node):
         self.wait_s = p["wait_for_subscribers_s"]
         self.played = 0
         self.done = False
+        self.on_sent: typing.Callable[[typing.Any], None] | None = None
 
     def _subscribers_ready(self) -> bool:
         return all(pub.get_subscription_count() > 0 for pub in self.publishers_by_topic.values())
@@ -102,6 +119,8 @@ class ReplayNode(Node):
             clock.clock.sec, clock.clock.nanosec = divmod(msg.timestamp_ns, 1_000_000_000)
             self.clock_pub.publish(clock)
         self.played += 1
+        if self.on_sent is not None:
+            self.on_sent(msg)
 
     def play(self, stop: threading.Event | None = None) -> None:
         """Publish every message at its recorded offset (scaled by rate) on the steady clock.
