@@ -44,12 +44,14 @@ def graph(ros_context):
         probe.destroy_node()
 
 
-def send(executor, probe: Probe, robot: Robot, x: np.ndarray, k: int, **kwargs) -> SingularityStatus:
-    """One joint state + pose at sample k; wait for its status."""
+def send(executor, monitor: MonitorNode, probe: Probe, robot: Robot, x: np.ndarray, k: int,
+         **kwargs) -> SingularityStatus:
+    """One joint state (waited for at the monitor) + pose at sample k; wait for its status."""
     n = len(probe.status)
+    joints = monitor.counts["joint_states"]
     stamp = 1_000_000_000 + k * 8_333_333
     probe.send_joints(robot.inverse(x)[0], stamp)
-    spin_for(executor, 0.005)
+    assert spin_until(executor, lambda: monitor.counts["joint_states"] > joints, 2.0)
     probe.send_pose(x, stamp, **kwargs)
     assert spin_until(executor, lambda: len(probe.status) > n, 2.0), "no status for the pose"
     return probe.status[-1]
@@ -65,17 +67,17 @@ def call_reset(executor, probe: Probe) -> Trigger.Response:
 
 
 def test_stop_is_asserted_until_data_and_latched_for_late_joiners(graph, robot: Robot) -> None:
-    executor, _, probe = graph()
+    executor, monitor, probe = graph()
     assert spin_until(executor, lambda: bool(probe.stops), 2.0)
     assert probe.stops[0] is True
-    status = send(executor, probe, robot, SAFE, 0)
+    status = send(executor, monitor, probe, robot, SAFE, 0)
     assert status.stop is False and status.level == SingularityStatus.LEVEL_OK
     assert spin_until(executor, lambda: probe.last_stop() is False, 2.0)
 
 
 def test_status_values_equal_the_core(graph, robot: Robot) -> None:
-    executor, _, probe = graph()
-    status = send(executor, probe, robot, SAFE, 0)
+    executor, monitor, probe = graph()
+    status = send(executor, monitor, probe, robot, SAFE, 0)
     ind = robot.indices(SAFE)
     assert status.det_jd == pytest.approx(ind.det_jd[0], rel=1e-9)
     np.testing.assert_allclose(status.omega_deg, ind.omega_deg[0], rtol=1e-9)
@@ -89,18 +91,18 @@ def test_status_values_equal_the_core(graph, robot: Robot) -> None:
 
 
 def test_latch_and_reset(graph, robot: Robot) -> None:
-    executor, _, probe = graph()
-    assert not send(executor, probe, robot, SAFE, 0).stop
-    bad = send(executor, probe, robot, UNSAFE, 1)
+    executor, monitor, probe = graph()
+    assert not send(executor, monitor, probe, robot, SAFE, 0).stop
+    bad = send(executor, monitor, probe, robot, UNSAFE, 1)
     assert bad.stop and bad.reason & Reason.DET_BELOW_LIMIT and bad.reason & Reason.OMEGA_BELOW_LIMIT
     assert not call_reset(executor, probe).success            # values still unsafe
-    back = send(executor, probe, robot, SAFE, 2)
+    back = send(executor, monitor, probe, robot, SAFE, 2)
     assert back.stop and back.reason == Reason.LATCHED         # latched after recovery
     assert "latched: DET_BELOW_LIMIT|OMEGA_BELOW_LIMIT" in back.reason_text
     response = call_reset(executor, probe)
     assert response.success, response.message
     assert spin_until(executor, lambda: probe.last_stop() is False, 2.0)
-    assert not send(executor, probe, robot, SAFE, 3).stop
+    assert not send(executor, monitor, probe, robot, SAFE, 3).stop
 
 
 @pytest.mark.parametrize(("kwargs", "reason"), [
@@ -111,17 +113,17 @@ def test_latch_and_reset(graph, robot: Robot) -> None:
 ])
 def test_bad_pose_stops_and_the_node_lives_on(graph, robot: Robot, kwargs, reason) -> None:
     executor, monitor, probe = graph()
-    assert not send(executor, probe, robot, SAFE, 0).stop
-    status = send(executor, probe, robot, SAFE, 1, **kwargs)
+    assert not send(executor, monitor, probe, robot, SAFE, 0).stop
+    status = send(executor, monitor, probe, robot, SAFE, 1, **kwargs)
     assert status.stop and status.reason & reason
     assert status.reason_text
-    assert send(executor, probe, robot, SAFE, 2).stop           # latched, node still serving
+    assert send(executor, monitor, probe, robot, SAFE, 2).stop           # latched, node still serving
     assert monitor.counts["poses"] == 3
 
 
 def test_ik_mismatch_stops(graph, robot: Robot) -> None:
-    executor, _, probe = graph()
-    assert not send(executor, probe, robot, SAFE, 0).stop
+    executor, monitor, probe = graph()
+    assert not send(executor, monitor, probe, robot, SAFE, 0).stop
     probe.send_joints(robot.inverse(SAFE)[0] + [0.0, 0.02, 0.0, 0.0], 2_000_000_000)
     spin_for(executor, 0.05)
     n = len(probe.status)
@@ -133,15 +135,15 @@ def test_ik_mismatch_stops(graph, robot: Robot) -> None:
 
 
 def test_pose_without_joint_states_is_not_safe(graph) -> None:
-    executor, _, probe = graph()
+    executor, monitor, probe = graph()
     probe.send_pose(SAFE, 1_000_000_000)
     assert spin_until(executor, lambda: bool(probe.status), 2.0)
     assert probe.status[-1].stop and probe.status[-1].reason & Reason.NO_DATA
 
 
 def test_stale_joint_states_raise_the_stop(graph, robot: Robot) -> None:
-    executor, _, probe = graph({"joint_state_timeout_s": 0.1, "pose_timeout_s": 5.0})
-    assert not send(executor, probe, robot, SAFE, 0).stop
+    executor, monitor, probe = graph({"joint_state_timeout_s": 0.1, "pose_timeout_s": 5.0})
+    assert not send(executor, monitor, probe, robot, SAFE, 0).stop
     assert spin_until(executor, lambda: probe.last_stop() is True, 1.0)
 
 

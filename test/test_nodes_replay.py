@@ -71,9 +71,13 @@ def test_remap_parsing() -> None:
 
 def test_replay_through_monitor_in_one_process(bag: pathlib.Path, robot: Robot) -> None:
     """Real replay and monitor nodes on one Context: every pose yields one status."""
-    statuses = replay_through_monitor(bag, monitor_params={"pose_timeout_s": 1.0,
-                                                           "joint_state_timeout_s": 1.0}).statuses
-    assert len(statuses) == N_POSES
+    run = replay_through_monitor(bag, monitor_params={"pose_timeout_s": 1.0,
+                                                      "joint_state_timeout_s": 1.0})
+    statuses = run.statuses
+    got = {(s.header.stamp.sec, s.header.stamp.nanosec) for s in statuses}
+    sent = [m for _, m in run.sent if m.topic == "/mocap/platform/pose"]
+    missing = [k for k, m in enumerate(sent) if divmod(m.timestamp_ns, 10**9) not in got]
+    assert len(statuses) == N_POSES, f"statuses missing for poses {missing} of {len(sent)} sent"
     poses = out_and_back(SAFE, UNSAFE, N_POSES)
     ind = robot.indices(poses)
     np.testing.assert_allclose([s.det_jd for s in statuses], ind.det_jd, rtol=1e-9)
@@ -100,7 +104,7 @@ def test_two_processes_over_dds(ros_context, bag: pathlib.Path, robot: Robot) ->
     env = dict(os.environ)
     monitor = subprocess.Popen(
         [str(installed_tool("monitor")), "--ros-args", "-p", "pose_timeout_s:=1.0",
-         "-p", "joint_state_timeout_s:=1.0"], env=env, stdout=subprocess.PIPE,
+         "-p", "joint_state_timeout_s:=1.0", "-p", "sensor_qos_reliable:=true"], env=env, stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT, text=True)
     probe = Probe(ros_context)
     executor = SingleThreadedExecutor(context=ros_context)

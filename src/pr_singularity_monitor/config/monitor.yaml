@@ -26,3 +26,4 @@ singularity_monitor:
     diagnostics_period_s: 1.0       # /diagnostics period (s)
     calibration_source: ""          # provenance of the limits; the calibrate tool fills it
     sensor_qos_depth: 10            # pose / joint-state subscription depth
+    sensor_qos_reliable: false      # true: reliable inputs (lossless replays in CI)

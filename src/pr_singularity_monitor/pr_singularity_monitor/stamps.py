@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
+import typing
 
 
 @dataclasses.dataclass(frozen=True)
@@ -42,3 +44,20 @@ def skew_problem(pose_s: float, joint_s: float | None, policy: StampPolicy) -> s
         return (f"pose and joint-state stamps {skew:.3f} s apart "
                 f"(limit {policy.max_skew_s} s)")
     return ""
+
+
+class JointHistory:
+    """The last few accepted joint states, so that each pose is paired with the one nearest to
+    it in time whatever order the executor delivered the two streams in."""
+
+    def __init__(self, size: int = 64) -> None:
+        self._items: collections.deque[tuple[float, typing.Any]] = collections.deque(maxlen=size)
+
+    def add(self, stamp_s: float, value: typing.Any) -> None:
+        self._items.append((stamp_s, value))
+
+    def nearest(self, stamp_s: float) -> tuple[float, typing.Any] | None:
+        """(stamp, value) closest to stamp_s, None when empty."""
+        if not self._items:
+            return None
+        return min(self._items, key=lambda item: abs(item[0] - stamp_s))

@@ -35,7 +35,7 @@ from ..pose_input import (
     platform_pose,
     stamp_seconds,
 )
-from ..stamps import StampPolicy, StampTracker, skew_problem
+from ..stamps import JointHistory, StampPolicy, StampTracker, skew_problem
 from .episodes import EpisodeLog
 from ..errors import ConfigError
 from .parameters import ParameterSpec, declare_all
@@ -86,6 +86,9 @@ PARAMETERS = (
                   "provenance of the limits (written by the calibrate tool), logged at start"),
     ParameterSpec("sensor_qos_depth", 10, "history depth of the pose and joint-state subscriptions",
                   1, 1000),
+    ParameterSpec("sensor_qos_reliable", False,
+                  "subscribe to the inputs with reliable QoS instead of best effort (lossless "
+                  "replays, e.g. in CI); the publishers must then be reliable too"),
 )
 
 STATUS_TOPIC = "/singularity/status"
@@ -121,29 +124,28 @@ class MonitorNode(Node):
         self.stamp_policy = StampPolicy(p["max_future_s"], p["max_stamp_skew_s"])
         self.pose_stamps = StampTracker("pose")
         self.joint_stamps = StampTracker("joint state")
-        self.joint_stamp: float | None = None
+        self.joint_history = JointHistory()
         self.publishers_seen = {"pose": False, "joint_states": False}
 
         self.latch = StopLatch()
         self.episodes = EpisodeLog(self.get_logger())
         self.last_pose_rx: float | None = None
         self.last_joint_rx: float | None = None
-        self.q_measured: np.ndarray | None = None
         self.last: Assessment | None = None
         self.counts = {"poses": 0, "joint_states": 0, "rejected": 0}
         self._diag_counts = dict(self.counts)
         self._diag_time = time.monotonic()
 
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        depth = p["sensor_qos_depth"]
+        input_qos = sensor_qos(p["sensor_qos_depth"], reliable=p["sensor_qos_reliable"])
         self.status_pub = self.create_publisher(SingularityStatus, STATUS_TOPIC, STATUS_QOS)
         self.stop_pub = self.create_publisher(Bool, STOP_TOPIC, STOP_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
         events = SubscriptionEventCallbacks(incompatible_qos=self.on_incompatible_qos)
         self.pose_sub = self.create_subscription(PoseStamped, p["pose_topic"], self.on_pose,
-                                                 sensor_qos(depth), event_callbacks=events)
+                                                 input_qos, event_callbacks=events)
         self.joint_sub = self.create_subscription(JointState, p["joint_states_topic"],
-                                                  self.on_joint_state, sensor_qos(depth),
+                                                  self.on_joint_state, input_qos,
                                                   event_callbacks=events)
         self.create_service(Trigger, RESET_SERVICE, self.on_reset)
         self.create_timer(p["watchdog_period_s"], self.on_watchdog, clock=steady)
@@ -173,15 +175,14 @@ class MonitorNode(Node):
             self._stop_now(Reason.BAD_INPUT)
             return
         self.episodes.set("joint_state_input", False)
-        self.q_measured = q
-        self.joint_stamp = stamp
+        self.joint_history.add(stamp, q)
         self.last_joint_rx = time.monotonic()
 
     def on_pose(self, msg: PoseStamped) -> None:
         self.counts["poses"] += 1
         now = time.monotonic()
         self.last_pose_rx = now
-        measured, error = self._convert(msg)
+        measured, q_measured, error = self._convert(msg)
         if measured is None:
             self.counts["rejected"] += 1
             self.episodes.set("pose_input", True, f"pose rejected: {error}")
@@ -190,9 +191,9 @@ class MonitorNode(Node):
             return
         self.episodes.set("pose_input", False)
         stale = Reason.NONE
-        if self.q_measured is not None and now - self.last_joint_rx > self.joint_timeout:
+        if q_measured is not None and now - self.last_joint_rx > self.joint_timeout:
             stale = Reason.STALE_INPUT
-        result = assess(self.robot, measured, self.q_measured, limits=self.limits,
+        result = assess(self.robot, measured, q_measured, limits=self.limits,
                         tolerances=self.tolerances, mode_sign=self.mode_sign)
         reason = result.reason | stale
         level = Level.STOP if reason else result.level
@@ -257,20 +258,24 @@ class MonitorNode(Node):
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def _convert(self, msg: PoseStamped) -> tuple[PlatformPose | None, str]:
+    def _convert(self, msg: PoseStamped) -> tuple[PlatformPose | None, np.ndarray | None, str]:
+        """The pose in robot coordinates and the joint state nearest to it in time, or why not."""
         if self.mocap_frame_id and msg.header.frame_id != self.mocap_frame_id:
-            return None, f"frame '{msg.header.frame_id}' is not '{self.mocap_frame_id}'"
+            return None, None, f"frame '{msg.header.frame_id}' is not '{self.mocap_frame_id}'"
         stamp = stamp_seconds(msg.header.stamp.sec, msg.header.stamp.nanosec)
+        nearest = self.joint_history.nearest(stamp)
         problem = (self.pose_stamps.check(stamp, self._now(), self.stamp_policy)
-                   or skew_problem(stamp, self.joint_stamp, self.stamp_policy))
+                   or skew_problem(stamp, None if nearest is None else nearest[0],
+                                   self.stamp_policy))
         if problem:
-            return None, problem
+            return None, None, problem
         pos, ori = msg.pose.position, msg.pose.orientation
         try:
-            return platform_pose((pos.x, pos.y, pos.z), (ori.x, ori.y, ori.z, ori.w),
-                                 self.mocap_to_base, self.body_to_platform), ""
+            measured = platform_pose((pos.x, pos.y, pos.z), (ori.x, ori.y, ori.z, ori.w),
+                                     self.mocap_to_base, self.body_to_platform)
         except InputError as err:
-            return None, str(err)
+            return None, None, str(err)
+        return measured, None if nearest is None else nearest[1], ""
 
     def _limits_msg(self) -> SingularityLimits:
         return SingularityLimits(det_jd_limit=self.limits.det_jd_limit,

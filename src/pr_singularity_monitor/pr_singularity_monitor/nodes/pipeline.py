@@ -38,12 +38,17 @@ def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
                            monitor_params: dict[str, typing.Any] | None = None,
                            topics: typing.Sequence[str] = (), faults: str = "",
                            duration_s: float = 0.0, timeout_s: float = 120.0) -> PipelineRun:
-    """Everything the monitor published while the bag (or its topics) played."""
+    """Everything the monitor published while the bag (or its topics) played.
+
+    The monitor subscribes with reliable input QoS here (unless monitor_params say otherwise):
+    a replay is judged sample by sample, so none may be dropped on the way.
+    """
     context = Context()
     rclpy.init(context=context)
     nodes: list[Node] = []
     try:
-        params = [Parameter(k, value=v) for k, v in (monitor_params or {}).items()]
+        settings = {"sensor_qos_reliable": True, **(monitor_params or {})}
+        params = [Parameter(k, value=v) for k, v in settings.items()]
         monitor = MonitorNode(context=context, parameter_overrides=params)
         nodes.append(monitor)
         collector = Node("status_collector", context=context)

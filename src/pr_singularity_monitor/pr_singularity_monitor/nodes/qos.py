@@ -5,12 +5,14 @@ from __future__ import annotations
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 
-def sensor_qos(depth: int) -> QoSProfile:
+def sensor_qos(depth: int, reliable: bool = False) -> QoSProfile:
     """Mocap poses and joint states: best effort, volatile, keep last. A late sample is worth
     less than the next one; a best-effort subscriber matches reliable and best-effort publishers.
+    reliable=True is for lossless replays (CI), where every recorded sample must be judged.
     """
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                      reliability=ReliabilityPolicy.BEST_EFFORT,
+                      reliability=(ReliabilityPolicy.RELIABLE if reliable
+                                   else ReliabilityPolicy.BEST_EFFORT),
                       durability=DurabilityPolicy.VOLATILE)
 
 

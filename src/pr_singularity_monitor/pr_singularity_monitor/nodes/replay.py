@@ -131,8 +131,13 @@ class ReplayNode(Node):
         """
         stop = stop or threading.Event()
         deadline = time.monotonic() + self.wait_s
-        while not self._subscribers_ready() and time.monotonic() < deadline and not stop.is_set():
-            time.sleep(0.01)
+        if self.wait_s > 0:
+            while (not self._subscribers_ready() and time.monotonic() < deadline
+                   and not stop.is_set()):
+                time.sleep(0.01)
+            # Matching is seen on the writer's side first; give the readers time to finish
+            # discovery too, or the first best-effort samples can be lost.
+            stop.wait(DISCOVERY_SETTLE_S)
         while not stop.is_set():
             start = time.monotonic()
             last_progress = start
@@ -152,6 +157,9 @@ class ReplayNode(Node):
         self.done = True
         self.get_logger().info(f"end of bag: played {self.played} messages")
 
+
+DISCOVERY_SETTLE_S = 0.3
+"""Pause after the subscribers are matched, before the first message (s)."""
 
 LINGER_S = 0.5
 """Time spent spinning after the last message so that it leaves the process before exit."""
