@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import bisect
 import collections
 import dataclasses
 import math
@@ -47,17 +48,23 @@ def skew_problem(pose_s: float, joint_s: float | None, policy: StampPolicy) -> s
 
 
 class JointHistory:
-    """The last few accepted joint states, so that each pose is paired with the one nearest to
-    it in time whatever order the executor delivered the two streams in."""
+    """The last accepted joint states (stamps strictly increasing, as StampTracker enforces), so
+    that each pose is paired with the one nearest to it in time, whatever order the executor
+    delivered the two streams in. 512 entries hold 0.25 s of a 2 kHz stream."""
 
-    def __init__(self, size: int = 64) -> None:
-        self._items: collections.deque[tuple[float, typing.Any]] = collections.deque(maxlen=size)
+    def __init__(self, size: int = 512) -> None:
+        self._stamps: collections.deque[float] = collections.deque(maxlen=size)
+        self._values: collections.deque[typing.Any] = collections.deque(maxlen=size)
 
     def add(self, stamp_s: float, value: typing.Any) -> None:
-        self._items.append((stamp_s, value))
+        self._stamps.append(stamp_s)
+        self._values.append(value)
 
     def nearest(self, stamp_s: float) -> tuple[float, typing.Any] | None:
         """(stamp, value) closest to stamp_s, None when empty."""
-        if not self._items:
+        if not self._stamps:
             return None
-        return min(self._items, key=lambda item: abs(item[0] - stamp_s))
+        k = bisect.bisect_left(self._stamps, stamp_s)
+        candidates = [i for i in (k - 1, k) if 0 <= i < len(self._stamps)]
+        best = min(candidates, key=lambda i: abs(self._stamps[i] - stamp_s))
+        return self._stamps[best], self._values[best]

@@ -1,0 +1,246 @@
+"""Fail-safety of the monitor: stamps, sim time, publishers gone, load, diagnostics, fuzzing."""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import PoseStamped
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from rclpy.executors import SingleThreadedExecutor
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+
+from pr_singularity_monitor.decision import Reason
+from pr_singularity_monitor.kinematics import Robot, angles_from_quaternion
+from pr_singularity_monitor.nodes.monitor import MonitorNode
+from pr_singularity_monitor.stamps import JointHistory, StampPolicy, StampTracker, skew_problem
+
+from rosutil import Probe, overrides, spin_for, spin_until
+
+SAFE = np.array([0.1, 0.7, 0.0, 0.0])
+POLICY = StampPolicy(max_future_s=0.1, max_skew_s=0.05)
+
+
+def test_stamp_tracker() -> None:
+    tr = StampTracker("pose")
+    assert tr.check(10.0, 10.0, POLICY) == ""
+    assert "repeated" in tr.check(10.0, 10.0, POLICY)
+    assert "backwards" in tr.check(9.9, 10.0, POLICY)
+    assert "future" in tr.check(10.5, 10.0, POLICY)
+    assert "no time stamp" in tr.check(0.0, 10.0, POLICY)
+    assert tr.check(10.05, 10.0, POLICY) == ""
+    assert skew_problem(10.0, 10.04, POLICY) == "" and "apart" in skew_problem(10.0, 10.06, POLICY)
+    history = JointHistory(size=3)
+    assert history.nearest(1.0) is None
+    for t in (1.0, 1.01, 1.02, 1.03):
+        history.add(t, t)
+    assert history.nearest(1.012) == (1.01, 1.01) and history.nearest(0.0) == (1.01, 1.01)
+
+
+@pytest.fixture()
+def node(ros_context):
+    made = []
+
+    def build(params: dict):
+        monitor = MonitorNode(context=ros_context, parameter_overrides=overrides(params))
+        probe = Probe(ros_context)
+        executor = SingleThreadedExecutor(context=ros_context)
+        executor.add_node(monitor)
+        executor.add_node(probe)
+        assert spin_until(executor, lambda: probe.pose_pub.get_subscription_count() > 0, 5.0)
+        made.append((executor, monitor, probe))
+        return executor, monitor, probe
+    yield build
+    for executor, monitor, probe in made:
+        executor.shutdown()
+        monitor.destroy_node()
+        probe.destroy_node()
+
+
+def feed(executor, monitor, probe, robot: Robot, stamps_ns) -> None:
+    for stamp in stamps_ns:
+        n = monitor.counts["joint_states"]
+        probe.send_joints(robot.inverse(SAFE)[0], stamp)
+        spin_until(executor, lambda: monitor.counts["joint_states"] > n, 1.0)
+        probe.send_pose(SAFE, stamp)
+        spin_for(executor, 0.01)
+
+
+def test_watchdog_keeps_running_when_sim_time_is_paused(node, robot: Robot) -> None:
+    executor, monitor, probe = node({"use_sim_time": True, "pose_timeout_s": 0.2,
+                                     "joint_state_timeout_s": 0.2})
+    clock_pub = probe.create_publisher(ClockMsg, "/clock", 10)
+    clock = ClockMsg()
+    clock.clock.sec = 2
+    for _ in range(20):
+        clock_pub.publish(clock)
+        spin_for(executor, 0.01)
+    assert monitor.get_clock().now().nanoseconds == 2_000_000_000
+    feed(executor, monitor, probe, robot, [1_000_000_000 + k * 10_000_000 for k in range(5)])
+    assert probe.status and probe.status[-1].stop is False
+    last = time.monotonic()
+    assert spin_until(executor, lambda: probe.last_stop() is True, 2.0)
+    assert time.monotonic() - last < 0.2 + 0.01 + 0.2
+    assert monitor.latch.latched & Reason.STALE_INPUT
+    assert monitor.get_clock().now().nanoseconds == 2_000_000_000     # /clock stayed paused
+
+
+def test_future_stamps_are_rejected_under_sim_time(node, robot: Robot) -> None:
+    executor, monitor, probe = node({"use_sim_time": True, "pose_timeout_s": 5.0,
+                                     "joint_state_timeout_s": 5.0})
+    feed(executor, monitor, probe, robot, [1_000_000_000])      # /clock never published: now = 0
+    assert spin_until(executor, lambda: bool(probe.status), 2.0)
+    assert probe.status[-1].stop and "in the future" in probe.status[-1].reason_text
+
+
+def test_publisher_gone_raises_the_stop(node, robot: Robot) -> None:
+    executor, monitor, probe = node({"pose_timeout_s": 30.0, "joint_state_timeout_s": 30.0})
+    feed(executor, monitor, probe, robot, [1_000_000_000 + k * 10_000_000 for k in range(3)])
+    assert probe.status[-1].stop is False
+    probe.destroy_publisher(probe.pose_pub)
+    assert spin_until(executor, lambda: probe.last_stop() is True, 3.0)
+    assert monitor.latch.latched & Reason.STALE_INPUT
+
+
+def test_joint_state_burst_does_not_delay_the_watchdog(node, robot: Robot) -> None:
+    timeout = 0.25
+    # The load generator shares this jittery machine: allow its own gaps in the joint stream.
+    executor, monitor, probe = node({"pose_timeout_s": timeout, "joint_state_timeout_s": 5.0,
+                                     "max_stamp_skew_s": 0.3})
+    q = robot.inverse(SAFE)[0]
+    stop_burst = threading.Event()
+    sent = [0]
+
+    def now_ns() -> int:
+        return time.monotonic_ns()
+
+    def burst() -> None:
+        """2 kHz on average: every millisecond, catch up with the 0.5 ms schedule."""
+        start = time.monotonic()
+        while not stop_burst.is_set():
+            due = int((time.monotonic() - start) * 2000)
+            while sent[0] < due:
+                probe.send_joints(q, now_ns())
+                sent[0] += 1
+            time.sleep(0.001)
+
+    thread = threading.Thread(target=burst, daemon=True)
+    thread.start()
+    try:
+        deadline = time.monotonic() + 1.0
+        while time.monotonic() < deadline:
+            probe.send_pose(SAFE, now_ns())
+            spin_for(executor, 1 / 120)
+        ok_before = probe.status[-1].stop is False
+        last_pose = time.monotonic()
+        assert spin_until(executor, lambda: probe.last_stop() is True, 2.0)
+        latency = time.monotonic() - last_pose
+    finally:
+        stop_burst.set()
+        thread.join()
+    assert ok_before, probe.status[-1].reason_text
+    assert sent[0] > 1800                                # the burst really ran at ~2 kHz
+    assert monitor.counts["joint_states"] > 1000         # and the monitor took most of it
+    assert latency < timeout + 0.01 + 0.15, f"stop after {latency:.3f} s"
+
+
+def test_diagnostics_levels(node, robot: Robot) -> None:
+    executor, monitor, probe = node({"diagnostics_period_s": 0.1, "pose_timeout_s": 0.3,
+                                     "joint_state_timeout_s": 0.3})
+    diags: list[DiagnosticStatus] = []
+    probe.create_subscription(DiagnosticArray, "/diagnostics",
+                              lambda m: diags.extend(m.status), 10)
+    assert spin_until(executor, lambda: bool(diags), 2.0)
+    assert diags[-1].level == DiagnosticStatus.ERROR and diags[-1].message == "no data"
+    feed(executor, monitor, probe, robot, [1_000_000_000 + k * 10_000_000 for k in range(10)])
+    n = len(diags)
+    assert spin_until(executor, lambda: len(diags) > n, 1.0)
+    values = {kv.key: kv.value for kv in diags[-1].values}
+    assert diags[-1].level in (DiagnosticStatus.OK, DiagnosticStatus.STALE)
+    for key in ("stop", "pose_rate_hz", "pose_age_s", "det_jd", "omega_min_deg", "det_jd_limit"):
+        assert key in values
+    assert spin_until(executor, lambda: diags[-1].level == DiagnosticStatus.STALE, 2.0)
+
+
+finite = st.floats(-2.0, 2.0, allow_nan=False)
+anything = st.one_of(finite, st.just(math.nan), st.just(math.inf), st.just(-math.inf),
+                     st.floats(-1e6, 1e6, allow_nan=False))
+
+
+def independent_validity(robot: Robot, pos, quat) -> bool:
+    """A pose the monitor may call safe: finite, unit quaternion, on the robot's model, inside
+    the workspace, above the paper's limits. Written without the node's code path."""
+    if not all(math.isfinite(v) for v in (*pos, *quat)):
+        return False
+    norm = math.sqrt(sum(v * v for v in quat))
+    if abs(norm - 1.0) > 1e-2 or abs(pos[1]) > 0.01:
+        return False
+    ang = angles_from_quaternion(quat)
+    if math.degrees(float(ang.off_model_rad)) > 3.0:
+        return False
+    x = np.array([pos[0], pos[2], float(ang.theta), float(ang.psi)])
+    if not robot.reachable(x)[0]:
+        return False
+    ind = robot.indices(x)
+    return abs(ind.det_jd[0]) >= 0.015 and ind.omega_min_deg[0] >= 1.8
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(pos=st.tuples(anything, anything, anything), quat=st.tuples(anything, anything, anything,
+                                                                      anything),
+       near=st.booleans())
+def test_fuzzed_poses_never_kill_the_node_nor_read_safe_when_invalid(ros_context, robot: Robot,
+                                                                      pos, quat, near) -> None:
+    if near:   # also explore poses close to valid ones
+        pos = (0.1 + 0.01 * np.tanh(pos[0]), 0.002 * np.tanh(pos[1]), 0.7 + 0.01 * np.tanh(pos[2]))
+        quat = tuple(0.02 * np.tanh(v) for v in quat[:3]) + (1.0,)
+    monitor = MonitorNode(context=ros_context, parameter_overrides=overrides(
+        {"pose_timeout_s": 60.0, "joint_state_timeout_s": 60.0}))
+    published = []
+    monitor.status_pub.publish = published.append
+    try:
+        js = JointState()
+        js.header.stamp.sec = 1
+        js.name = ["q13", "q23", "q33", "q42"]
+        q_model = robot.inverse(SAFE)[0]
+        js.position = [float(v) for v in q_model]
+        monitor.on_joint_state(js)
+        msg = PoseStamped()
+        msg.header.stamp.sec = 1
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in pos)
+        (msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z,
+         msg.pose.orientation.w) = (float(v) for v in quat)
+        monitor.on_pose(msg)
+        assert len(published) == 1
+        status = published[0]
+        if not status.stop:
+            assert independent_validity(robot, pos, quat)
+            assert math.isfinite(status.det_jd) and status.ik_residual <= 0.01
+    finally:
+        monitor.destroy_node()
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(names=st.lists(st.sampled_from(["q13", "q23", "q33", "q42", "other", ""]), max_size=6),
+       positions=st.lists(anything, max_size=6))
+def test_fuzzed_joint_states_never_kill_the_node(ros_context, robot: Robot, names, positions) -> None:
+    monitor = MonitorNode(context=ros_context, parameter_overrides=overrides(
+        {"pose_timeout_s": 60.0, "joint_state_timeout_s": 60.0}))
+    try:
+        js = JointState()
+        js.header.stamp.sec = 1
+        js.name = names
+        js.position = [float(v) for v in positions]
+        monitor.on_joint_state(js)
+        valid = (sorted(names) == ["q13", "q23", "q33", "q42"] and len(positions) == len(names)
+                 and all(math.isfinite(v) and v > 0 for v in positions))
+        if not valid:
+            assert monitor.latch.stopped and monitor.latch.latched & Reason.BAD_INPUT
+    finally:
+        monitor.destroy_node()
