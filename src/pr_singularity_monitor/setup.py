@@ -33,6 +33,7 @@ setup(
             f"check-trajectory = {PACKAGE}.cli:check_trajectory_main",
             f"plot = {PACKAGE}.cli:plot_main",
             f"report = {PACKAGE}.cli:report_main",
+            f"fk = {PACKAGE}.cli:fk_main",
             f"monitor = {PACKAGE}.nodes.monitor:main",
             f"replay = {PACKAGE}.nodes.replay:main",
         ],

@@ -16,6 +16,7 @@ from .commands import (
     calibrate,
     check_trajectory,
     demo,
+    fk,
     indices,
     make_bags,
     plot,
@@ -38,6 +39,7 @@ COMMANDS: dict[str, typing.Any] = {
     "check-trajectory": check_trajectory,
     "plot": plot,
     "report": report,
+    "fk": fk,
 }
 
 
@@ -81,3 +83,4 @@ verify_main = _entry("verify")
 check_trajectory_main = _entry("check-trajectory")
 plot_main = _entry("plot")
 report_main = _entry("report")
+fk_main = _entry("fk")

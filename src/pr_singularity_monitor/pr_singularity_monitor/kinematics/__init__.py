@@ -11,7 +11,7 @@ from .indices import (
     Indices,
     classify,
 )
-from .robot import ACTUATORS, Robot, as_poses
+from .robot import ACTUATORS, ForwardSolutions, Robot, as_poses
 from .rotation import (
     angles_from_matrix,
     angles_from_quaternion,
@@ -23,7 +23,7 @@ from .rotation import (
 from .screws import PAIR_LABELS, PAIRS
 
 __all__ = [
-    "ACTUATORS", "AC_LINEAR_GAP_TOL", "AC_OMEGA_TOL_DEG", "PAPER_DET_JD_LIMIT", "PAPER_OMEGA_LIMIT_DEG",
+    "ACTUATORS", "ForwardSolutions", "AC_LINEAR_GAP_TOL", "AC_OMEGA_TOL_DEG", "PAPER_DET_JD_LIMIT", "PAPER_OMEGA_LIMIT_DEG",
     "PAIRS", "PAIR_LABELS", "TYPE2_DET_TOL", "Classification", "Geometry", "GeometryError",
     "Indices", "Robot", "angles_from_matrix", "angles_from_quaternion", "angular_velocity",
     "as_poses", "classify", "matrix_from_quaternion", "quaternion_from_angles", "rotation",

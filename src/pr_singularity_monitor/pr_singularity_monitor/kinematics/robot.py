@@ -12,6 +12,7 @@ import typing
 
 import numpy as np
 
+from .forward import solve as forward_solve
 from .geometry import Geometry
 from .indices import Classification, Indices, classify
 from .rotation import rotation, rotation_derivatives
@@ -32,6 +33,20 @@ def as_poses(x: np.ndarray | typing.Sequence[float]) -> np.ndarray:
     if arr.ndim != 2 or arr.shape[1] != 4:
         raise ValueError(f"pose array must have shape (4,) or (N, 4), got {np.shape(x)}")
     return arr
+
+
+class ForwardSolutions(typing.NamedTuple):
+    """Real forward-kinematics solutions for one q, with their singularity indices."""
+
+    poses: np.ndarray          # (K, 4) x, z (m), theta, psi (rad)
+    det_jd: np.ndarray         # (K,) sign = assembly mode side
+    omega_deg: np.ndarray      # (K, 6)
+    omega_min_deg: np.ndarray  # (K,)
+    dominant_pair: np.ndarray  # (K, 2)
+    feasible: np.ndarray       # (K,) inside z_min, angle bounds (actuator strokes are q's own)
+    residual_m: np.ndarray     # (K,) max |q(X) - q|
+    complex_candidates: int    # non-real roots of the resultant (an upper bound, see README)
+    reason: str                # why the result is empty, "" otherwise
 
 
 class Robot:
@@ -120,6 +135,34 @@ class Robot:
             dominant_pair=omega.dominant_pair, omega_min_deg=np.min(omega.omega_deg, axis=1),
             linear_gap=omega.linear_gap, ots_w=twists.w, ots_v=twists.v,
         )
+
+    def forward(self, q: np.ndarray | typing.Sequence[float]) -> ForwardSolutions:
+        """Every real assembly mode for actuator lengths q (see forward.py), with its indices.
+
+        Bad q (NaN, non-positive, unreachable) gives an empty result with a reason, never an
+        exception.
+        """
+        res = forward_solve(self, np.asarray(q, dtype=float).reshape(-1)
+                            if np.size(q) == 4 else np.full(4, np.nan))
+        reason = res.reason or ("" if len(res.poses) else "no real solution: q is unreachable")
+        if len(res.poses) == 0:
+            return ForwardSolutions(res.poses, np.zeros(0), np.zeros((0, 6)), np.zeros(0),
+                                    np.zeros((0, 2), dtype=int), res.feasible, res.residual_m,
+                                    res.complex_candidates, reason)
+        ind = self.indices(res.poses)
+        return ForwardSolutions(res.poses, ind.det_jd, ind.omega_deg, ind.omega_min_deg,
+                                ind.dominant_pair, res.feasible, res.residual_m,
+                                res.complex_candidates, reason)
+
+    def track(self, x: np.ndarray, q: np.ndarray, iterations: int = 6) -> np.ndarray:
+        """The solution of q(X) = q on the same assembly branch as x (Newton from x)."""
+        pose = np.array(x, dtype=float)
+        for _ in range(iterations):
+            a = self.dq_dx(pose)[0]
+            if not np.isfinite(a).all() or abs(np.linalg.det(a)) < 1e-12:
+                break
+            pose = pose - np.linalg.solve(a, self.inverse(pose)[0] - q)
+        return pose
 
     def classify(self, x: np.ndarray, **limits: float) -> list[Classification]:
         """Classification of each pose (see indices.classify for the tolerances)."""

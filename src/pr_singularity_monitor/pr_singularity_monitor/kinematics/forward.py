@@ -1,0 +1,246 @@
+"""Forward kinematics: every real assembly mode X for given actuator lengths q (paper sec. 3.3).
+
+Method (no random search):
+1. Subtracting limb 4's equation from limbs 1-3 leaves a_i x + c_i z = d_i, linear in (x, z)
+   for given (theta, psi) (README). Consistency of the three (det [a c d] = 0) and limb 4's
+   equation with (x, z) from Cramer's rule on rows 1, 2 give two equations in (theta, psi).
+2. With t = tan(phi / 2), theta = phi + THETA_OFFSET, and u = tan(psi / 2) they are polynomials
+   E1 (degree 6 x 6) and E2 (8 x 8), built exactly as coefficient arrays.
+3. Hidden-variable resultant: the Sylvester matrix of E1, E2 in u is a 14 x 14 matrix polynomial
+   S(t) of degree 8; its eigenvalues (block companion, 112 x 112) are the t of every solution.
+   The offset THETA_OFFSET makes the leading coefficient S_8 invertible for generic q.
+4. For each real t: the real roots u of E1(t, .) that also zero E2; (x, z) by least squares;
+   Newton on q(X) = q polishes each; duplicates and spurious roots (rows 1, 2 of the linear
+   system parallel) are dropped by the residual check.
+"""
+
+from __future__ import annotations
+
+import math
+import typing
+
+import numpy as np
+
+THETA_OFFSET = 0.6180339887
+"""theta = phi + offset (rad): moves the resultant's point at infinity off any special pose."""
+
+REAL_TOL = 1e-6
+"""|Im t| / (1 + |t|) below which an eigenvalue counts as real."""
+
+NEWTON_ITERATIONS = 8
+ACCEPT_RESIDUAL_M = 1e-9
+"""A solution is returned only if max |q(X) - q| <= this (m)."""
+
+_C = np.array([1.0, 0.0, -1.0])   # (1 - t^2)
+_S = np.array([0.0, 2.0, 0.0])    # 2 t
+_H = np.array([1.0, 0.0, 1.0])    # 1 + t^2
+
+
+def _pmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Product of two bivariate polynomials given as coefficient arrays [deg_t, deg_u]."""
+    out = np.zeros((a.shape[0] + b.shape[0] - 1, a.shape[1] + b.shape[1] - 1))
+    for i, j in zip(*np.nonzero(a)):
+        out[i:i + b.shape[0], j:j + b.shape[1]] += a[i, j] * b
+    return out
+
+
+def _padd(*terms: np.ndarray) -> np.ndarray:
+    shape = (max(t.shape[0] for t in terms), max(t.shape[1] for t in terms))
+    out = np.zeros(shape)
+    for t in terms:
+        out[:t.shape[0], :t.shape[1]] += t
+    return out
+
+
+class _Poly(typing.NamedTuple):
+    e1: np.ndarray   # (7, 7)
+    e2: np.ndarray   # (9, 9)
+
+
+def _system(base: np.ndarray, platform: np.ndarray, ds: float, q: np.ndarray) -> _Poly:
+    """E1, E2 as coefficient arrays in (t, u), homogenised by (1 + t^2)(1 + u^2) per degree."""
+    c0, s0 = math.cos(THETA_OFFSET), math.sin(THETA_OFFSET)
+    ct = c0 * _C - s0 * _S            # cos(phi + offset) * (1 + t^2)
+    st = s0 * _C + c0 * _S            # sin(phi + offset) * (1 + t^2)
+    o = np.outer
+    zero = np.zeros((3, 3))
+    rot = [[o(ct, _C), -o(ct, _S), o(st, _H)],
+           [o(_H, _S), o(_H, _C), zero],
+           [-o(st, _C), o(st, _S), o(ct, _H)]]
+    h2 = o(_H, _H)
+    rows = []
+    for i in range(3):
+        p, b = platform[i], base[i]
+        rp = [sum(rot[r][k] * p[k] for k in range(3)) for r in range(3)]   # R p (homog.)
+        a_i = 2.0 * ds * h2 + 2.0 * (rp[0] - b[0] * h2)
+        c_i = 2.0 * (rp[2] - b[2] * h2)
+        const = q[i] ** 2 - q[3] ** 2 + ds ** 2 - p @ p - b @ b
+        d_i = const * h2 + 2.0 * sum(b[r] * rp[r] for r in range(3))
+        rows.append((a_i, c_i, d_i))
+    (a1, c1, d1), (a2, c2, d2), (a3, c3, d3) = rows
+    m = _pmul
+    e1 = _padd(m(a1, _padd(m(c2, d3), -m(c3, d2))), -m(c1, _padd(m(a2, d3), -m(a3, d2))),
+               m(d1, _padd(m(a2, c3), -m(a3, c2))))
+    den = _padd(m(a1, c2), -m(a2, c1))
+    xn = _padd(m(d1, c2), -m(d2, c1))
+    zn = _padd(m(a1, d2), -m(a2, d1))
+    k = q[3] ** 2 - ds ** 2
+    e2 = _padd(m(xn, xn), m(zn, zn), -2.0 * ds * m(xn, den), -k * m(den, den))
+    return _Poly(e1, e2)
+
+
+def _sylvester_pencil(e1: np.ndarray, e2: np.ndarray) -> list[np.ndarray]:
+    """Coefficient matrices S_k (k = 0..deg_t) of the Sylvester matrix of e1, e2 in u."""
+    m, n = e1.shape[1] - 1, e2.shape[1] - 1
+    size = m + n
+    deg_t = max(e1.shape[0], e2.shape[0]) - 1
+    mats = [np.zeros((size, size)) for _ in range(deg_t + 1)]
+    for row in range(n):                       # e1 shifted, highest power of u first
+        for j in range(m + 1):
+            for k in range(e1.shape[0]):
+                mats[k][row, row + (m - j)] = e1[k, j]
+    for row in range(m):
+        for j in range(n + 1):
+            for k in range(e2.shape[0]):
+                mats[k][n + row, row + (n - j)] = e2[k, j]
+    return mats
+
+
+def _balance_rows(mats: list[np.ndarray]) -> list[np.ndarray]:
+    """Multiply each row by t^(d - its degree), so that the leading coefficient matrix holds
+    every row's leading coefficients (generically invertible). Adds roots at t = 0 only."""
+    stack = np.array(mats)                                   # (d + 1, n, n)
+    d = stack.shape[0] - 1
+    nonzero = np.any(stack != 0.0, axis=2)                   # (d + 1, n)
+    degree = np.array([np.max(np.nonzero(nonzero[:, r])[0]) if nonzero[:, r].any() else d
+                       for r in range(stack.shape[1])])
+    out = np.zeros_like(stack)
+    for r, deg in enumerate(degree):
+        out[d - deg:, r, :] = stack[:deg + 1, r, :]
+    return list(out)
+
+
+def _eigen_t(mats: list[np.ndarray]) -> np.ndarray:
+    """Finite eigenvalues t of the matrix polynomial sum S_k t^k (block companion)."""
+    mats = _balance_rows(mats)
+    lead = mats[-1]
+    n, d = lead.shape[0], len(mats) - 1
+    try:
+        inv = np.linalg.inv(lead)
+    except np.linalg.LinAlgError:
+        return np.zeros(0, dtype=complex)
+    comp = np.zeros((n * d, n * d))
+    comp[:n * (d - 1), n:] = np.eye(n * (d - 1))
+    for k in range(d):
+        comp[n * (d - 1):, n * k:n * (k + 1)] = -inv @ mats[k]
+    return np.linalg.eigvals(comp)
+
+
+def _polyval_u(coeffs: np.ndarray, t: float) -> np.ndarray:
+    """Coefficients in u (lowest power first) of the bivariate polynomial at fixed t."""
+    powers = t ** np.arange(coeffs.shape[0])
+    return powers @ coeffs
+
+
+class ForwardResult(typing.NamedTuple):
+    """Real forward-kinematics solutions for one q."""
+
+    poses: np.ndarray          # (K, 4) x, z (m), theta, psi (rad), angles in (-pi, pi]
+    feasible: np.ndarray       # (K,) inside the geometry's workspace bounds (z_min, angles)
+    residual_m: np.ndarray     # (K,) max |q(X) - q| after polishing (m)
+    complex_candidates: int    # non-real finite eigenvalues of the resultant (incl. spurious)
+    reason: str                # why nothing could be solved ("" when the solve ran)
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def solve(robot: typing.Any, q: np.ndarray) -> ForwardResult:
+    """All real solutions of eq. (15) for actuator lengths q (4,), metres."""
+    empty = np.zeros((0, 4))
+    q = np.asarray(q, dtype=float)
+    if q.shape != (4,) or not np.all(np.isfinite(q)):
+        return ForwardResult(empty, np.zeros(0, bool), np.zeros(0), 0, "q must be 4 finite lengths")
+    if np.any(q <= 0):
+        return ForwardResult(empty, np.zeros(0, bool), np.zeros(0), 0, "lengths must be > 0")
+    g = robot.geometry
+    if np.any(q < np.asarray(g.q_min)) or np.any(q > np.asarray(g.q_max)):
+        return ForwardResult(empty, np.zeros(0, bool), np.zeros(0), 0,
+                             "q is outside the actuator strokes")
+    poly = _system(g.base_points, g.platform_points, g.ds, q)
+    scale = max(np.max(np.abs(poly.e1)), 1e-300), max(np.max(np.abs(poly.e2)), 1e-300)
+    e1, e2 = poly.e1 / scale[0], poly.e2 / scale[1]
+    roots = _eigen_t(_sylvester_pencil(e1, e2))
+    finite = roots[np.isfinite(roots)]
+    real = finite[np.abs(finite.imag) <= REAL_TOL * (1 + np.abs(finite))].real
+    n_complex = int(np.sum(np.abs(finite.imag) > REAL_TOL * (1 + np.abs(finite))))
+    candidates = []
+    for t in real:
+        cu1 = _polyval_u(e1, t)
+        cu2 = _polyval_u(e2, t)
+        if not np.any(cu1):
+            continue
+        for u in np.roots(cu1[::-1]):
+            if abs(u.imag) > 1e-4 * (1 + abs(u)):
+                continue
+            u = u.real
+            val = np.polynomial.polynomial.polyval(u, cu2)
+            norm = np.polynomial.polynomial.polyval(max(abs(u), 1.0), np.abs(cu2))
+            if abs(val) > 1e-6 * max(norm, 1e-300):
+                continue
+            theta = THETA_OFFSET + 2 * math.atan(t)
+            psi = 2 * math.atan(u)
+            candidates.append(_xz(robot, theta, psi, q))
+    poses, res = _polish(robot, candidates, q)
+    feasible = np.array([not _infeasible(robot, p) for p in poses], dtype=bool)
+    return ForwardResult(poses, feasible, res, n_complex, "")
+
+
+def _xz(robot: typing.Any, theta: float, psi: float, q: np.ndarray) -> np.ndarray:
+    """(x, z) of the three linear equations by least squares, for given angles."""
+    from .rotation import rotation
+
+    g = robot.geometry
+    w = (rotation(theta, psi) @ g.platform_points[:3].T).T - g.base_points[:3]
+    a = 2 * g.ds + 2 * w[:, 0]
+    c = 2 * w[:, 2]
+    d = q[:3] ** 2 - q[3] ** 2 + g.ds ** 2 - np.sum(w ** 2, axis=1)
+    (x, z), *_ = np.linalg.lstsq(np.column_stack([a, c]), d, rcond=None)
+    return np.array([x, z, theta, psi])
+
+
+def _polish(robot: typing.Any, candidates: list[np.ndarray],
+            q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Newton on q(X) = q for every candidate at once; keep converged, distinct solutions."""
+    if not candidates:
+        return np.zeros((0, 4)), np.zeros(0)
+    x = np.array(candidates)
+    with np.errstate(all="ignore"):
+        for _ in range(NEWTON_ITERATIONS):
+            dq = robot.inverse(x) - q
+            a = robot.dq_dx(x)
+            ok = np.abs(np.linalg.det(a)) > 1e-14
+            step = np.zeros_like(x)
+            step[ok] = np.linalg.solve(a[ok], dq[ok][..., None])[..., 0]
+            x = x - step
+        res = np.max(np.abs(robot.inverse(x) - q), axis=1)
+    keep = np.isfinite(res) & (res <= ACCEPT_RESIDUAL_M)
+    x, res = x[keep], res[keep]
+    x[:, 2:] = _wrap(x[:, 2:])
+    out, out_res = [], []
+    for pose, r in sorted(zip(x, res), key=lambda item: (item[0][1], item[0][0])):
+        if all(np.max(np.abs(_diff(pose, o))) > 1e-7 for o in out):
+            out.append(pose)
+            out_res.append(r)
+    return np.array(out).reshape(-1, 4), np.array(out_res)
+
+
+def _diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    d = a - b
+    d[2:] = _wrap(d[2:])
+    return d
+
+
+def _infeasible(robot: typing.Any, pose: np.ndarray) -> bool:
+    return bool(robot.workspace_violations(pose)[0])

@@ -1,0 +1,103 @@
+"""Forward kinematics: complete against a dense multistart Newton oracle, exact, and checked
+against the paper's assembly-mode counts (sec. 4.4)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pr_singularity_monitor.kinematics import Robot
+from pr_singularity_monitor.paper import PAPER_ASSEMBLY_MODES, PUBLISHED_END_POSES
+
+from conftest import random_poses
+
+
+def wrap(a: np.ndarray) -> np.ndarray:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def oracle(robot: Robot, q: np.ndarray, starts: int, seed: int) -> np.ndarray:
+    """Slow, test-only: Newton from many random starts over the whole configuration space."""
+    rng = np.random.default_rng(seed)
+    x = np.column_stack([rng.uniform(-0.7, 0.7, starts), rng.uniform(-1.3, 1.3, starts),
+                         rng.uniform(-math.pi, math.pi, starts), rng.uniform(-math.pi, math.pi, starts)])
+    with np.errstate(all="ignore"):
+        for _ in range(40):
+            a = robot.dq_dx(x)
+            ok = np.isfinite(a).all(axis=(1, 2)) & (np.abs(np.linalg.det(a)) > 1e-12)
+            step = np.zeros_like(x)
+            step[ok] = np.linalg.solve(a[ok], (robot.inverse(x[ok]) - q)[..., None])[..., 0]
+            norm = np.max(np.abs(step), axis=1, keepdims=True)
+            x = x - step * np.minimum(1.0, 0.3 / np.maximum(norm, 1e-300))
+            x[:, 2:] = wrap(x[:, 2:])
+        res = np.max(np.abs(robot.inverse(x) - q), axis=1)
+    found = x[np.isfinite(res) & (res < 1e-10)]
+    unique: list[np.ndarray] = []
+    for p in found:
+        if all(distance(p, u) > 1e-6 for u in unique):
+            unique.append(p)
+    return np.array(unique).reshape(-1, 4)
+
+
+def distance(a: np.ndarray, b: np.ndarray) -> float:
+    d = a - b
+    d[2:] = wrap(d[2:])
+    return float(np.max(np.abs(d)))
+
+
+def test_forward_is_complete_and_exact(robot: Robot) -> None:
+    poses = random_poses(200, seed=21)
+    missed = []
+    for k, pose in enumerate(poses):
+        q = robot.inverse(pose)[0]
+        sol = robot.forward(q)
+        assert sol.reason == ""
+        assert np.all(sol.residual_m <= 1e-9)
+        np.testing.assert_allclose(robot.inverse(sol.poses), np.repeat(q[None], len(sol.poses), 0),
+                                   rtol=0, atol=1e-9)
+        assert any(distance(pose, p) < 1e-7 for p in sol.poses), f"pose {k} itself not found"
+        for p in oracle(robot, q, starts=300, seed=k):
+            if not any(distance(p, s) < 1e-6 for s in sol.poses):
+                missed.append((k, p))
+    assert not missed, f"{len(missed)} oracle solutions missing, e.g. {missed[:3]}"
+
+
+def test_solutions_come_in_mirror_pairs(robot: Robot) -> None:
+    for pose in random_poses(20, seed=22):
+        sol = robot.forward(robot.inverse(pose)[0])
+        for x, z, th, ps in sol.poses:
+            mirror = np.array([x, -z, -th, ps])
+            assert any(distance(mirror, p) < 1e-7 for p in sol.poses)
+        assert np.all(sol.feasible <= (sol.poses[:, 1] > 0))
+
+
+@pytest.mark.parametrize("name", ["ACT1", "ACT2", "ACT3"])
+def test_real_solution_counts_match_the_paper(robot: Robot, name: str) -> None:
+    p = next(p for p in PUBLISHED_END_POSES if p.name == name)
+    q = robot.inverse([p.x, p.z, math.radians(p.theta_deg), math.radians(p.psi_deg)])[0]
+    sol = robot.forward(q)
+    assert len(sol.poses) == PAPER_ASSEMBLY_MODES[name][0]
+
+
+@pytest.mark.parametrize(("q", "match"), [
+    ([np.nan, 0.7, 0.7, 0.7], "finite"),
+    ([-0.7, 0.7, 0.7, 0.7], "> 0"),
+    ([0.1, 0.1, 0.1, 0.1], "strokes"),
+    ([0.5, 1.05, 0.5, 1.05], "unreachable"),
+    ([0.7, 0.7, 0.7], "finite"),
+])
+def test_bad_q_gives_an_empty_result_with_a_reason(robot: Robot, q, match: str) -> None:
+    sol = robot.forward(q)
+    assert len(sol.poses) == 0 and match in sol.reason
+
+
+def test_track_follows_a_smooth_trajectory_without_branch_jumps(robot: Robot) -> None:
+    from pr_singularity_monitor.sim.trajectories import BY_NAME
+
+    poses = BY_NAME["TT6"].poses()
+    tracked = poses[0]
+    for pose in poses[1:]:
+        tracked = robot.track(tracked, robot.inverse(pose)[0])
+        assert distance(tracked, pose) < 1e-9
