@@ -47,8 +47,12 @@ def distance(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(d)))
 
 
+SYMMETRIC = np.array([[0.1, 0.7, 0.0, 0.0], [0.0, 0.7, math.radians(15), 0.0],
+                      [-0.1, 0.75, math.radians(-15), 0.0], [0.0, 0.7, 0.0, math.radians(20)]])
+
+
 def test_forward_is_complete_and_exact(robot: Robot) -> None:
-    poses = random_poses(200, seed=21)
+    poses = np.vstack([SYMMETRIC, random_poses(200, seed=21)])
     missed = []
     for k, pose in enumerate(poses):
         q = robot.inverse(pose)[0]

@@ -9,9 +9,9 @@ Method (no random search):
 3. Hidden-variable resultant: the Sylvester matrix of E1, E2 in u is a 14 x 14 matrix polynomial
    S(t) of degree 8; its eigenvalues (block companion, 112 x 112) are the t of every solution.
    The offset THETA_OFFSET makes the leading coefficient S_8 invertible for generic q.
-4. For each real t: the real roots u of E1(t, .) that also zero E2; (x, z) by least squares;
-   Newton on q(X) = q polishes each; duplicates and spurious roots (rows 1, 2 of the linear
-   system parallel) are dropped by the residual check.
+4. For each (near-)real t, the (near-)real roots u of E1(t, .); (x, z) by least squares;
+   Newton on q(X) = q polishes every candidate; those that do not converge (spurious roots,
+   e.g. where rows 1, 2 of the linear system are parallel) and duplicates are dropped.
 """
 
 from __future__ import annotations
@@ -25,7 +25,10 @@ THETA_OFFSET = 0.6180339887
 """theta = phi + offset (rad): moves the resultant's point at infinity off any special pose."""
 
 REAL_TOL = 1e-6
-"""|Im t| / (1 + |t|) below which an eigenvalue counts as real."""
+"""|Im t| / (1 + |t|) below which an eigenvalue counts as real (for the complex count)."""
+
+CANDIDATE_IMAG_TOL = 0.1
+"""|Im| / (1 + |.|) up to which a root seeds a Newton candidate (multiple roots split)."""
 
 NEWTON_ITERATIONS = 8
 ACCEPT_RESIDUAL_M = 1e-9
@@ -173,58 +176,90 @@ def solve(robot: typing.Any, q: np.ndarray) -> ForwardResult:
     e1, e2 = poly.e1 / scale[0], poly.e2 / scale[1]
     roots = _eigen_t(_sylvester_pencil(e1, e2))
     finite = roots[np.isfinite(roots)]
-    real = finite[np.abs(finite.imag) <= REAL_TOL * (1 + np.abs(finite))].real
-    n_complex = int(np.sum(np.abs(finite.imag) > REAL_TOL * (1 + np.abs(finite))))
-    candidates = []
-    for t in real:
-        cu1 = _polyval_u(e1, t)
-        cu2 = _polyval_u(e2, t)
-        if not np.any(cu1):
-            continue
-        for u in np.roots(cu1[::-1]):
-            if abs(u.imag) > 1e-4 * (1 + abs(u)):
-                continue
-            u = u.real
-            val = np.polynomial.polynomial.polyval(u, cu2)
-            norm = np.polynomial.polynomial.polyval(max(abs(u), 1.0), np.abs(cu2))
-            if abs(val) > 1e-6 * max(norm, 1e-300):
-                continue
-            theta = THETA_OFFSET + 2 * math.atan(t)
-            psi = 2 * math.atan(u)
-            candidates.append(_xz(robot, theta, psi, q))
+    imag = np.abs(finite.imag) / (1 + np.abs(finite))
+    near_real = np.unique(np.round(finite[imag <= CANDIDATE_IMAG_TOL].real, 9))
+    n_complex = int(np.sum(imag > REAL_TOL))
+    theta, psi = _angle_candidates(e1, near_real)
+    candidates = _xz(robot, theta, psi, q)
     poses, res = _polish(robot, candidates, q)
     feasible = np.array([not _infeasible(robot, p) for p in poses], dtype=bool)
     return ForwardResult(poses, feasible, res, n_complex, "")
 
 
-def _xz(robot: typing.Any, theta: float, psi: float, q: np.ndarray) -> np.ndarray:
-    """(x, z) of the three linear equations by least squares, for given angles."""
+def _angle_candidates(e1: np.ndarray, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(theta, psi) seeds: for every t, the near-real roots u of E1(t, .), all at once.
+
+    Near-real roots count too: a multiple root (symmetric poses, e.g. psi = 0) splits into a
+    small complex cluster numerically; Newton afterwards decides what is a solution.
+    """
+    if len(ts) == 0:
+        return np.zeros(0), np.zeros(0)
+    coeffs = (ts[:, None] ** np.arange(e1.shape[0])[None, :]) @ e1      # (T, deg_u + 1)
+    deg = coeffs.shape[1] - 1
+    lead = coeffs[:, deg]
+    ok = np.abs(lead) > 1e-12 * np.max(np.abs(coeffs), axis=1)
+    coeffs, ts = coeffs[ok], ts[ok]
+    comp = np.zeros((len(ts), deg, deg))
+    comp[:, 1:, :-1] = np.eye(deg - 1)
+    comp[:, :, -1] = -coeffs[:, :deg] / coeffs[:, deg:deg + 1]
+    us = np.linalg.eigvals(comp)                                         # (T, deg)
+    keep = np.abs(us.imag) <= CANDIDATE_IMAG_TOL * (1 + np.abs(us))
+    theta = np.broadcast_to(THETA_OFFSET + 2 * np.arctan(ts)[:, None], us.shape)[keep]
+    return theta, 2 * np.arctan(us.real[keep])
+
+
+def _xz(robot: typing.Any, theta: np.ndarray, psi: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Candidate poses (K, 4) for the given angles: (x, z) of the three linear equations by
+    least squares. Where those cannot fix z (theta = 0 makes every c_i vanish: the platform
+    points stay in the plane z_M = 0), z comes from limb 4's circle instead, both signs.
+    """
     from .rotation import rotation
 
     g = robot.geometry
-    w = (rotation(theta, psi) @ g.platform_points[:3].T).T - g.base_points[:3]
-    a = 2 * g.ds + 2 * w[:, 0]
-    c = 2 * w[:, 2]
-    d = q[:3] ** 2 - q[3] ** 2 + g.ds ** 2 - np.sum(w ** 2, axis=1)
-    (x, z), *_ = np.linalg.lstsq(np.column_stack([a, c]), d, rcond=None)
-    return np.array([x, z, theta, psi])
+    if len(theta) == 0:
+        return np.zeros((0, 4))
+    w = np.einsum("nab,lb->nla", rotation(theta, psi), g.platform_points[:3]) - g.base_points[:3]
+    a = 2 * g.ds + 2 * w[..., 0]                                         # (K, 3)
+    c = 2 * w[..., 2]
+    d = q[:3] ** 2 - q[3] ** 2 + g.ds ** 2 - np.sum(w ** 2, axis=-1)
+    saa, scc, sac = np.sum(a * a, 1), np.sum(c * c, 1), np.sum(a * c, 1)
+    sad, scd = np.sum(a * d, 1), np.sum(c * d, 1)
+    det = saa * scc - sac ** 2
+    degenerate = det <= 1e-12 * np.maximum((saa + scc) ** 2, 1e-300)   # sigma_min / sigma_max <= 1e-6
+    with np.errstate(all="ignore"):
+        x = np.where(degenerate, sad / saa, (scc * sad - sac * scd) / det)
+        z = np.where(degenerate, 0.0, (saa * scd - sac * sad) / det)
+    out = [np.column_stack([x, z, theta, psi])[~degenerate]]
+    if np.any(degenerate):
+        xd = x[degenerate]
+        rad = q[3] ** 2 - (xd - g.ds) ** 2
+        fits = rad >= 0
+        zd = np.sqrt(np.where(fits, rad, 0.0))
+        for sign in (1.0, -1.0):
+            out.append(np.column_stack([xd, sign * zd, theta[degenerate], psi[degenerate]])[fits])
+    return np.vstack(out)
 
 
-def _polish(robot: typing.Any, candidates: list[np.ndarray],
+def _polish(robot: typing.Any, candidates: np.ndarray,
             q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Newton on q(X) = q for every candidate at once; keep converged, distinct solutions."""
-    if not candidates:
+    if len(candidates) == 0:
         return np.zeros((0, 4)), np.zeros(0)
-    x = np.array(candidates)
+    x = np.array(candidates, dtype=float)
     with np.errstate(all="ignore"):
         for _ in range(NEWTON_ITERATIONS):
             dq = robot.inverse(x) - q
+            res = np.max(np.abs(dq), axis=1)
+            alive = np.isfinite(res) & (res < 1.0)          # drop seeds that went nowhere
+            x, dq, res = x[alive], dq[alive], res[alive]
+            if len(x) == 0 or np.all(res < 1e-13):
+                break
             a = robot.dq_dx(x)
             ok = np.abs(np.linalg.det(a)) > 1e-14
             step = np.zeros_like(x)
             step[ok] = np.linalg.solve(a[ok], dq[ok][..., None])[..., 0]
             x = x - step
-        res = np.max(np.abs(robot.inverse(x) - q), axis=1)
+        res = np.max(np.abs(robot.inverse(x) - q), axis=1) if len(x) else np.zeros(0)
     keep = np.isfinite(res) & (res <= ACCEPT_RESIDUAL_M)
     x, res = x[keep], res[keep]
     x[:, 2:] = _wrap(x[:, 2:])
