@@ -156,3 +156,31 @@ def test_bad_configuration_is_refused(ros_context) -> None:
     with pytest.raises(ConfigError, match="geometry"):
         MonitorNode(context=ros_context,
                     parameter_overrides=overrides({"geometry_file": "/nonexistent.yaml"}))
+
+
+def test_assembly_change_with_the_same_q_stops(graph, robot: Robot) -> None:
+    """The platform jumps to another real solution of the same q (as under an external push at
+    an AC point): ASSEMBLY_MODE, even though IK of the new pose matches the encoders."""
+    executor, monitor, probe = graph()
+    assert not send(executor, monitor, probe, robot, SAFE, 0).stop
+    q = robot.inverse(SAFE)[0]
+    sol = robot.forward(q)
+    others = [p for p in sol.poses if p[1] > 0 and np.max(np.abs(p - SAFE)) > 0.05]
+    other = min(others, key=lambda p: np.max(np.abs(p[2:])))
+    n = len(probe.status)
+    probe.send_joints(q, 1_000_000_000 + 8_333_333)
+    assert spin_until(executor, lambda: monitor.counts["joint_states"] >= 2, 2.0)
+    probe.send_pose(other, 1_000_000_000 + 8_333_333)
+    assert spin_until(executor, lambda: len(probe.status) > n, 2.0)
+    status = probe.status[-1]
+    assert status.stop and status.reason & Reason.ASSEMBLY_MODE
+    assert status.ik_residual < 1e-6                      # the encoders cannot tell
+    assert "assembly branch" in status.reason_text
+
+
+def test_branch_tracking_follows_a_smooth_trajectory(graph, robot: Robot) -> None:
+    executor, monitor, probe = graph()
+    path = SAFE + np.linspace(0, 1, 30)[:, None] * (np.array([0.0, 0.72, 0.1, 0.1]) - SAFE)
+    for k, x in enumerate(path):
+        status = send(executor, monitor, probe, robot, x, k)
+        assert not status.reason & Reason.ASSEMBLY_MODE, status.reason_text

@@ -19,6 +19,8 @@ singularity_monitor:
     y_offset_max_m: 0.01            # reject |y| of O_m above this (m)
     off_model_max_deg: 3.0          # reject rotations further than this from Ry*Rz (deg)
     ik_residual_max_m: 0.01         # stop when mocap and encoders disagree by more (m)
+    branch_tolerance_m: 0.02        # stop when O_m leaves the starting assembly branch by more (m)
+    branch_tolerance_deg: 5.0       # ... or its angles by more (deg)
     pose_timeout_s: 0.05            # stop when the mocap is silent this long (s)
     joint_state_timeout_s: 0.05     # stop when the encoders are silent this long (s)
     watchdog_period_s: 0.01         # steady-clock watchdog period (s)

@@ -104,6 +104,8 @@ def analyze(rec: Recording, robot: Robot, limits: Limits,
                   "y_offset_max_m": float(np.max(np.abs(rec.y_offset))),
                   "off_model_max_deg": float(np.degrees(np.max(rec.off_model_rad)))},
         "ik_residual_max_m": ik,
+        "assembly_modes": {"start": _modes(rec, robot, t[:valid], x[:valid], 0),
+                           "end": _modes(rec, robot, t[:valid], x[:valid], -1)},
         "smoothing": {"method": "loess, local linear, tricube", "span_s": span_s},
     }
     return Analysis(rec, t, measured, reference, valid, levels, classes, summary)
@@ -116,3 +118,21 @@ def _ik_residual(rec: Recording, robot: Robot, t: np.ndarray, x: np.ndarray) -> 
     q_enc = np.column_stack([np.interp(t, rec.t_joint, rec.q_joint[:, i]) for i in range(4)])
     value = float(np.max(np.abs(robot.inverse(x) - q_enc)))
     return value if math.isfinite(value) else None
+
+
+def _modes(rec: Recording, robot: Robot, t: np.ndarray, x: np.ndarray,
+           k: int) -> dict[str, typing.Any] | None:
+    """Forward-kinematics solutions at the encoder lengths of sample k, and which one the
+    measured (smoothed) pose is on: the assembly mode the robot is in there."""
+    if len(rec.t_joint) == 0 or len(t) == 0:
+        return None
+    q = np.array([np.interp(t[k], rec.t_joint, rec.q_joint[:, i]) for i in range(4)])
+    sol = robot.forward(q)
+    if len(sol.poses) == 0:
+        return {"real": 0, "z_positive": 0, "feasible": 0, "measured_on": None,
+                "reason": sol.reason}
+    gaps = np.max(np.abs(sol.poses - x[k]), axis=1)
+    j = int(np.argmin(gaps))
+    return {"real": len(sol.poses), "z_positive": int(np.sum(sol.poses[:, 1] > 0)),
+            "feasible": int(sol.feasible.sum()), "measured_on": j,
+            "measured_gap": float(gaps[j]), "det_jd_of_mode": float(sol.det_jd[j])}

@@ -77,10 +77,13 @@ def build_report(bag_dir: pathlib.Path, out: pathlib.Path, robot) -> pathlib.Pat
     rows_act = []
     for a in act:
         s = a.summary
+        end = s["assembly_modes"]["end"] or {}
         rows_act.append([a.recording.name, fmt(s["det_jd_min"], 4), fmt(s["omega_min_overall_deg"], 3),
                          str(s["ac_points"]["count"]), str(s["assembly_mode"]["sign_changes"] or "-"),
                          "-" if s["stop_sample"] is None else str(s["stop_sample"]),
-                         execution_text(a.recording.execution or {})])
+                         execution_text(a.recording.execution or {}),
+                         f"{end.get('real', '-')} / {end.get('z_positive', '-')} / "
+                         f"{end.get('feasible', '-')}"])
     notice = ("> **SYNTHETIC DATA.** Every bag in this report was produced by this project's "
               "simulator, not recorded on the real robot. Differences from the paper's numbers "
               "come from our simulated robot and our choice of trajectory parameters.\n"
@@ -113,7 +116,8 @@ def build_report(bag_dir: pathlib.Path, out: pathlib.Path, robot) -> pathlib.Pat
         text += [f"- {p}" for p in ver.problems] + [""]
     text += ["## Assembly-change trajectories", "",
              (md_table(["trajectory", "det_jd at min |det_jd|", "Omega_min (deg)", "AC samples",
-                        "det sign changes at", "monitor stop", "execution"], rows_act)
+                        "det sign changes at", "monitor stop", "execution",
+                        "FK modes at the end: real / z > 0 / feasible"], rows_act)
               if act else "No ACT bags."), "",
              "## Figures", ""]
     text += [f"![{f.stem}](figures/{f.name})" for f in figures]

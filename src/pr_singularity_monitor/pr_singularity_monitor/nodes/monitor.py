@@ -24,6 +24,7 @@ from std_srvs.srv import Trigger
 
 from pr_msgs.msg import SingularityLimits, SingularityStatus
 
+from ..assembly import BranchTracker
 from ..assess import Assessment, InputTolerances, assess
 from ..decision import Level, Limits, LimitsError, Reason, StopLatch, reason_text
 from ..kinematics import GeometryError, Robot
@@ -71,6 +72,11 @@ PARAMETERS = (
                   "reject poses whose rotation leaves Ry*Rz by more than this (deg)", 1e-3, 90.0),
     ParameterSpec("ik_residual_max_m", 0.01,
                   "stop when max |q_IK(pose) - q_encoders| exceeds this (m)", 1e-6, 1.0),
+    ParameterSpec("branch_tolerance_m", 0.02,
+                  "stop (ASSEMBLY_MODE) when the measured O_m is further than this from the "
+                  "starting assembly branch at the encoder lengths (m)", 1e-4, 1.0),
+    ParameterSpec("branch_tolerance_deg", 5.0,
+                  "the same for the angles theta, psi (deg)", 1e-2, 90.0),
     ParameterSpec("pose_timeout_s", 0.05, "stop when no pose arrived for this long (s)", 1e-3, 60.0),
     ParameterSpec("joint_state_timeout_s", 0.05,
                   "stop when no joint state arrived for this long (s)", 1e-3, 60.0),
@@ -127,6 +133,7 @@ class MonitorNode(Node):
         self.joint_history = JointHistory()
         self.publishers_seen = {"pose": False, "joint_states": False}
 
+        self.branch = BranchTracker(self.robot, p["branch_tolerance_m"], p["branch_tolerance_deg"])
         self.latch = StopLatch()
         self.episodes = EpisodeLog(self.get_logger())
         self.last_pose_rx: float | None = None
@@ -196,6 +203,14 @@ class MonitorNode(Node):
         result = assess(self.robot, measured, q_measured, limits=self.limits,
                         tolerances=self.tolerances, mode_sign=self.mode_sign)
         reason = result.reason | stale
+        if q_measured is not None and not (result.reason & (Reason.BAD_INPUT | Reason.IK_MISMATCH)):
+            gap_m, gap_rad, on_branch = self.branch.update(measured.x, q_measured)
+            if not on_branch:
+                reason |= Reason.ASSEMBLY_MODE
+                result = result._replace(detail=(result.detail + "; " if result.detail else "")
+                                         + f"pose {gap_m * 1000:.1f} mm / "
+                                         f"{math.degrees(gap_rad):.1f} deg off the starting "
+                                         "assembly branch")
         level = Level.STOP if reason else result.level
         result = result._replace(level=level, reason=reason)
         if self.mode_sign == 0 and level != Level.STOP and result.det_jd != 0.0:
