@@ -76,3 +76,17 @@ def test_bad_pose_shapes_are_refused(robot: Robot) -> None:
         robot.indices(np.zeros(3))
     with pytest.raises(ValueError, match="shape"):
         robot.indices(np.zeros((2, 5)))
+
+
+def test_single_pose_path_equals_the_batch(robot: Robot) -> None:
+    """The monitor's plain-float hot path gives the vectorised core's results."""
+    poses = np.vstack([random_poses(300, seed=9), [[0.1, 0.7, 0.0, 0.0]]])
+    batch = robot.indices(poses)
+    for k, pose in enumerate(poses):
+        one = robot.single.indices(*(float(v) for v in pose))
+        np.testing.assert_allclose(one.q, batch.q[k], rtol=1e-13)
+        assert one.det_jd == pytest.approx(batch.det_jd[k], rel=1e-10, abs=1e-15)
+        assert one.det_jd_raw == pytest.approx(batch.det_jd_raw[k], rel=1e-10, abs=1e-15)
+        np.testing.assert_allclose(one.omega_deg, batch.omega_deg[k], atol=1e-9)
+        assert one.dominant_pair == tuple(batch.dominant_pair[k])
+        assert one.linear_gap == pytest.approx(batch.linear_gap[k], rel=1e-9, abs=1e-12)

@@ -53,7 +53,9 @@ def assess(robot: Robot, measured: PlatformPose, q_measured: np.ndarray | None, 
     OUT_OF_WORKSPACE (bounds, strokes), IK_MISMATCH (encoders disagree with mocap) or NO_DATA
     (no joint state yet) to whatever the indices themselves say. Any reason is a STOP.
     """
-    ind = robot.indices(measured.x)
+    x, z, theta, psi = (float(v) for v in measured.x)
+    ind = robot.single.indices(x, z, theta, psi)
+    q_ik = np.array(ind.q)
     reason = Reason.NONE
     details = []
     if abs(measured.y_offset) > tolerances.y_offset_max_m:
@@ -63,7 +65,7 @@ def assess(robot: Robot, measured: PlatformPose, q_measured: np.ndarray | None, 
         reason |= Reason.BAD_INPUT
         details.append(f"rotation {math.degrees(measured.off_model_rad):.2f} deg outside Ry*Rz "
                        f"(tolerance {tolerances.off_model_max_deg} deg)")
-    broken = robot.workspace_violations(measured.x)[0]
+    broken = robot.pose_violations(measured.x, ind.q)
     if broken:
         reason |= Reason.OUT_OF_WORKSPACE
         details.extend(broken)
@@ -72,19 +74,19 @@ def assess(robot: Robot, measured: PlatformPose, q_measured: np.ndarray | None, 
         reason |= Reason.NO_DATA
         details.append("no joint state yet")
     else:
-        ik_residual = float(np.max(np.abs(ind.q[0] - q_measured)))
+        ik_residual = float(np.max(np.abs(q_ik - q_measured)))
         if not ik_residual <= tolerances.ik_residual_max_m:
             reason |= Reason.IK_MISMATCH
             details.append(f"mocap and encoders disagree by {ik_residual * 1000:.1f} mm "
                            f"(limit {tolerances.ik_residual_max_m * 1000:.1f} mm)")
-    level, index_reason = judge(float(ind.det_jd[0]), float(ind.omega_min_deg[0]), mode_sign, limits)
+    level, index_reason = judge(ind.det_jd, ind.omega_min_deg, mode_sign, limits)
     reason |= index_reason
     if reason:
         level = Level.STOP
     return Assessment(
-        pose=ind.pose[0], q=ind.q[0], det_jd=float(ind.det_jd[0]),
-        det_jd_raw=float(ind.det_jd_raw[0]), omega_deg=ind.omega_deg[0],
-        dominant_pair=(int(ind.dominant_pair[0, 0]), int(ind.dominant_pair[0, 1])),
-        omega_min_deg=float(ind.omega_min_deg[0]), linear_gap=float(ind.linear_gap[0]),
-        ik_residual=ik_residual, level=level, reason=reason, detail="; ".join(details),
+        pose=np.array(measured.x, dtype=float), q=q_ik, det_jd=ind.det_jd,
+        det_jd_raw=ind.det_jd_raw, omega_deg=np.array(ind.omega_deg),
+        dominant_pair=ind.dominant_pair, omega_min_deg=ind.omega_min_deg,
+        linear_gap=ind.linear_gap, ik_residual=ik_residual, level=level, reason=reason,
+        detail="; ".join(details),
     )

@@ -7,6 +7,7 @@ vectorised over poses.
 
 from __future__ import annotations
 
+import math
 import pathlib
 import typing
 
@@ -17,6 +18,7 @@ from .geometry import Geometry
 from .indices import Classification, Indices, classify
 from .rotation import rotation, rotation_derivatives
 from .screws import omega_indices, output_twists
+from .single import SinglePose
 
 ACTUATORS: tuple[str, ...] = ("q13", "q23", "q33", "q42")
 """Names of the active joints, limbs 1..4 (paper notation)."""
@@ -56,6 +58,8 @@ class Robot:
         self.geometry = geometry
         self._base = geometry.base_points
         self._platform = geometry.platform_points
+        self.single = SinglePose(self._base, self._platform)
+        """Plain-float indices of one pose (the monitor's hot path), same results as indices()."""
 
     @classmethod
     def default(cls) -> Robot:
@@ -158,10 +162,13 @@ class Robot:
         """The solution of q(X) = q on the same assembly branch as x (Newton from x)."""
         pose = np.array(x, dtype=float)
         for _ in range(iterations):
+            dq = self.inverse(pose)[0] - q
+            if np.max(np.abs(dq)) < 1e-12:
+                break
             a = self.dq_dx(pose)[0]
             if not np.isfinite(a).all() or abs(np.linalg.det(a)) < 1e-12:
                 break
-            pose = pose - np.linalg.solve(a, self.inverse(pose)[0] - q)
+            pose = pose - np.linalg.solve(a, dq)
         return pose
 
     def classify(self, x: np.ndarray, **limits: float) -> list[Classification]:
@@ -171,27 +178,26 @@ class Robot:
     def workspace_violations(self, x: np.ndarray) -> list[list[str]]:
         """For each pose, the workspace bounds or actuator strokes it breaks (empty: reachable)."""
         poses = as_poses(x)
+        return [self.pose_violations(pose, q_row) for pose, q_row in zip(poses, self.inverse(poses))]
+
+    def pose_violations(self, pose: typing.Sequence[float], q: typing.Sequence[float]) -> list[str]:
+        """The bounds one pose (4,) with actuator lengths q (4,) breaks; empty when reachable."""
         g = self.geometry
-        q = self.inverse(poses)
-        out: list[list[str]] = []
-        for pose, q_row in zip(poses, q):
-            broken: list[str] = []
-            if not np.all(np.isfinite(pose)):
-                out.append(["pose is not finite"])
-                continue
-            if pose[1] < g.z_min:
-                broken.append(f"z_m {pose[1]:.4f} m below {g.z_min:.4f} m")
-            if abs(pose[2]) > g.theta_max:
-                broken.append(f"|theta| {np.degrees(abs(pose[2])):.2f} deg above "
-                              f"{np.degrees(g.theta_max):.2f} deg")
-            if abs(pose[3]) > g.psi_max:
-                broken.append(f"|psi| {np.degrees(abs(pose[3])):.2f} deg above "
-                              f"{np.degrees(g.psi_max):.2f} deg")
-            for name, qi, lo, hi in zip(ACTUATORS, q_row, g.q_min, g.q_max):
-                if not lo <= qi <= hi:
-                    broken.append(f"{name} {qi:.4f} m outside stroke [{lo:.3f}, {hi:.3f}] m")
-            out.append(broken)
-        return out
+        if not all(math.isfinite(v) for v in pose):
+            return ["pose is not finite"]
+        broken: list[str] = []
+        if pose[1] < g.z_min:
+            broken.append(f"z_m {pose[1]:.4f} m below {g.z_min:.4f} m")
+        if abs(pose[2]) > g.theta_max:
+            broken.append(f"|theta| {math.degrees(abs(pose[2])):.2f} deg above "
+                          f"{math.degrees(g.theta_max):.2f} deg")
+        if abs(pose[3]) > g.psi_max:
+            broken.append(f"|psi| {math.degrees(abs(pose[3])):.2f} deg above "
+                          f"{math.degrees(g.psi_max):.2f} deg")
+        for name, qi, lo, hi in zip(ACTUATORS, q, g.q_min, g.q_max):
+            if not lo <= qi <= hi:
+                broken.append(f"{name} {qi:.4f} m outside stroke [{lo:.3f}, {hi:.3f}] m")
+        return broken
 
     def reachable(self, x: np.ndarray) -> np.ndarray:
         """True where the pose is inside the workspace bounds and the actuator strokes (N,)."""
