@@ -30,6 +30,9 @@ test: setup
 demo: setup
 	$(WITH_ENV) python -m pr_singularity_monitor demo
 
+bench: setup
+	$(WITH_ENV) python -m pr_singularity_monitor bench --json build/bench.json
+
 lock:
 	rm -rf build/lock-venv
 	$(PYTHON) -m venv build/lock-venv

@@ -34,6 +34,7 @@ setup(
             f"plot = {PACKAGE}.cli:plot_main",
             f"report = {PACKAGE}.cli:report_main",
             f"fk = {PACKAGE}.cli:fk_main",
+            f"bench = {PACKAGE}.cli:bench_main",
             f"monitor = {PACKAGE}.nodes.monitor:main",
             f"replay = {PACKAGE}.nodes.replay:main",
         ],

@@ -13,6 +13,7 @@ import typing
 from .bagio import BagError
 from .commands import (
     analyze,
+    bench,
     calibrate,
     check_trajectory,
     demo,
@@ -40,6 +41,7 @@ COMMANDS: dict[str, typing.Any] = {
     "plot": plot,
     "report": report,
     "fk": fk,
+    "bench": bench,
 }
 
 
@@ -84,3 +86,4 @@ check_trajectory_main = _entry("check-trajectory")
 plot_main = _entry("plot")
 report_main = _entry("report")
 fk_main = _entry("fk")
+bench_main = _entry("bench")

@@ -24,20 +24,26 @@ PAIR_LABELS: tuple[str, ...] = tuple(f"{i + 1}{j + 1}" for i, j in PAIRS)
 _I_IDX = np.array([i for i, _ in PAIRS])
 _J_IDX = np.array([j for _, j in PAIRS])
 
-_MINORS = [[r for r in range(4) if r != k] for k in range(4)]
-
-
 def adjugate(a: np.ndarray) -> np.ndarray:
-    """Adjugate of a stack of 4x4 matrices (N, 4, 4), from its 3x3 minors (exact at det = 0)."""
-    n = a.shape[0]
-    minors = np.empty((n, 4, 4, 3, 3))
-    for r in range(4):
-        rows = a[:, _MINORS[r], :]
-        for c in range(4):
-            minors[:, r, c] = rows[:, :, _MINORS[c]]
-    cof = np.linalg.det(minors)
-    sign = (-1.0) ** np.add.outer(np.arange(4), np.arange(4))
-    return np.swapaxes(cof * sign, -1, -2)
+    """Adjugate of a stack of 4x4 matrices (N, 4, 4) by Laplace expansion in 2x2 minors
+    (exact at det = 0; elementwise over N, no per-pose loop)."""
+    (a00, a01, a02, a03), (a10, a11, a12, a13), (a20, a21, a22, a23), (a30, a31, a32, a33) = (
+        np.moveaxis(a, (1, 2), (0, 1)))
+    s0, s1, s2 = a00 * a11 - a10 * a01, a00 * a12 - a10 * a02, a00 * a13 - a10 * a03
+    s3, s4, s5 = a01 * a12 - a11 * a02, a01 * a13 - a11 * a03, a02 * a13 - a12 * a03
+    c5, c4, c3 = a22 * a33 - a32 * a23, a21 * a33 - a31 * a23, a21 * a32 - a31 * a22
+    c2, c1, c0 = a20 * a33 - a30 * a23, a20 * a32 - a30 * a22, a20 * a31 - a30 * a21
+    adj = np.array([
+        [a11 * c5 - a12 * c4 + a13 * c3, -a01 * c5 + a02 * c4 - a03 * c3,
+         a31 * s5 - a32 * s4 + a33 * s3, -a21 * s5 + a22 * s4 - a23 * s3],
+        [-a10 * c5 + a12 * c2 - a13 * c1, a00 * c5 - a02 * c2 + a03 * c1,
+         -a30 * s5 + a32 * s2 - a33 * s1, a20 * s5 - a22 * s2 + a23 * s1],
+        [a10 * c4 - a11 * c2 + a13 * c0, -a00 * c4 + a01 * c2 - a03 * c0,
+         a30 * s4 - a31 * s2 + a33 * s0, -a20 * s4 + a21 * s2 - a23 * s0],
+        [-a10 * c3 + a11 * c1 - a12 * c0, a00 * c3 - a01 * c1 + a02 * c0,
+         -a30 * s3 + a31 * s1 - a32 * s0, a20 * s3 - a21 * s1 + a22 * s0],
+    ])
+    return np.moveaxis(adj, (0, 1), (1, 2))
 
 
 class OutputTwists(typing.NamedTuple):
