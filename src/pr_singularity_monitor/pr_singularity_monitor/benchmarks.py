@@ -217,11 +217,16 @@ def bench_live(rates: typing.Sequence[float], duration_s: float) -> list[dict[st
         drain = time.monotonic() + 1.0
         while time.monotonic() < drain:
             executor.spin_once(timeout_sec=0.01)
-        sent = int((publisher.stdout.read() or "0").strip() or 0)
+        lines = [ln.strip() for ln in (publisher.stdout.read() or "").splitlines()]
+        sent = next((int(ln) for ln in reversed(lines) if ln.isdigit()), 0)
         cpu = _cpu_seconds(monitor.pid) - cpu0
         rss = _rss_mb(monitor.pid)
         monitor.terminate()
-        monitor.wait(timeout=10)
+        try:
+            monitor.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            monitor.kill()
+            monitor.wait(timeout=5)
         executor.shutdown()
         probe.destroy_node()
         context.try_shutdown()
