@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from pr_singularity_monitor.benchmarks import multistart_forward
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.paper import PAPER_ASSEMBLY_MODES, PUBLISHED_END_POSES
 
@@ -19,26 +20,8 @@ def wrap(a: np.ndarray) -> np.ndarray:
 
 
 def oracle(robot: Robot, q: np.ndarray, starts: int, seed: int) -> np.ndarray:
-    """Slow, test-only: Newton from many random starts over the whole configuration space."""
-    rng = np.random.default_rng(seed)
-    x = np.column_stack([rng.uniform(-0.7, 0.7, starts), rng.uniform(-1.3, 1.3, starts),
-                         rng.uniform(-math.pi, math.pi, starts), rng.uniform(-math.pi, math.pi, starts)])
-    with np.errstate(all="ignore"):
-        for _ in range(40):
-            a = robot.dq_dx(x)
-            ok = np.isfinite(a).all(axis=(1, 2)) & (np.abs(np.linalg.det(a)) > 1e-12)
-            step = np.zeros_like(x)
-            step[ok] = np.linalg.solve(a[ok], (robot.inverse(x[ok]) - q)[..., None])[..., 0]
-            norm = np.max(np.abs(step), axis=1, keepdims=True)
-            x = x - step * np.minimum(1.0, 0.3 / np.maximum(norm, 1e-300))
-            x[:, 2:] = wrap(x[:, 2:])
-        res = np.max(np.abs(robot.inverse(x) - q), axis=1)
-    found = x[np.isfinite(res) & (res < 1e-10)]
-    unique: list[np.ndarray] = []
-    for p in found:
-        if all(distance(p, u) > 1e-6 for u in unique):
-            unique.append(p)
-    return np.array(unique).reshape(-1, 4)
+    """Slow, test-only oracle: Newton from many random starts (shared with the benchmark)."""
+    return np.array(multistart_forward(robot, q, starts, seed)).reshape(-1, 4)
 
 
 def distance(a: np.ndarray, b: np.ndarray) -> float:

@@ -104,7 +104,8 @@ def test_two_processes_over_dds(ros_context, bag: pathlib.Path, robot: Robot) ->
     env = dict(os.environ)
     monitor = subprocess.Popen(
         [str(installed_tool("monitor")), "--ros-args", "-p", "pose_timeout_s:=1.0",
-         "-p", "joint_state_timeout_s:=1.0", "-p", "sensor_qos_reliable:=true"], env=env, stdout=subprocess.PIPE,
+         "-p", "joint_state_timeout_s:=1.0", "-p", "sensor_qos_reliable:=true",
+         "-p", "sensor_qos_depth:=1000"], env=env, stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT, text=True)
     probe = Probe(ros_context)
     executor = SingleThreadedExecutor(context=ros_context)
@@ -144,8 +145,7 @@ def test_shipped_bag_through_the_monitor(robot: Robot) -> None:
     statuses = replay_through_monitor(bag, rate=2.0, topics=(POSE_TOPIC, JOINT_STATES_TOPIC),
                                       monitor_params={"pose_timeout_s": 1.0,
                                                       "joint_state_timeout_s": 1.0,
-                                                      "ik_residual_max_m": 0.05,
-                                                      "sensor_qos_depth": 500}).statuses
+                                                      "ik_residual_max_m": 0.05}).statuses
     assert len(statuses) == len(rec.t_pose)
     got = np.array([s.pose for s in statuses])
     np.testing.assert_allclose(got, rec.x_pose, atol=1e-12)

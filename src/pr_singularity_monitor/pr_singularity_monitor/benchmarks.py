@@ -108,7 +108,7 @@ def bench_forward(robot: Robot, quick: bool) -> dict[str, typing.Any]:
         ours.append(time.perf_counter() - t0)
         found += len(sol.poses)
         t0 = time.perf_counter()
-        oracle_found += len(_multistart(robot, q, 300))
+        oracle_found += len(multistart_forward(robot, q, 300))
         oracle.append(time.perf_counter() - t0)
     o, r = _percentiles(ours), _percentiles(oracle)
     return {"calls": count, "ours_ms": {k: v * 1e3 for k, v in o.items()},
@@ -117,8 +117,10 @@ def bench_forward(robot: Robot, quick: bool) -> dict[str, typing.Any]:
             "solutions_multistart": oracle_found, "targets": {"median_ms": 5.0}}
 
 
-def _multistart(robot: Robot, q: np.ndarray, starts: int) -> list[np.ndarray]:
-    rng = np.random.default_rng(2)
+def multistart_forward(robot: Robot, q: np.ndarray, starts: int, seed: int = 2) -> list[np.ndarray]:
+    """Slow oracle: Newton from many random starts over the whole configuration space (the
+    completeness test and the forward benchmark's baseline)."""
+    rng = np.random.default_rng(seed)
     x = np.column_stack([rng.uniform(-0.7, 0.7, starts), rng.uniform(-1.3, 1.3, starts),
                          rng.uniform(-math.pi, math.pi, starts), rng.uniform(-math.pi, math.pi, starts)])
     with np.errstate(all="ignore"):

@@ -15,8 +15,7 @@ JOINTS = "/joint_states"
 FAULT_START_S = 2.0
 PLAY_S = 3.5
 TIMEOUT_S = 0.25
-MONITOR_PARAMS = {"pose_timeout_s": TIMEOUT_S, "joint_state_timeout_s": TIMEOUT_S,
-                  "sensor_qos_depth": 200}
+MONITOR_PARAMS = {"pose_timeout_s": TIMEOUT_S, "joint_state_timeout_s": TIMEOUT_S}
 """Timeouts well above this machine's measured scheduling stalls (up to ~60 ms idle, more under
 load), below the 0.5 s cuts injected."""
 SLACK_S = 0.1

@@ -5,16 +5,20 @@ the samples below them, the first one, the dominant pair and the time left befor
 from __future__ import annotations
 
 import argparse
-import csv
 import json
-import math
-import pathlib
 
 import numpy as np
 
 from ..analysis.calibration import read_limits_yaml
 from ..decision import Level, Limits, LimitsError, judge
-from .common import CliError, add_geometry_argument, fmt, format_table, load_robot
+from .common import (
+    CliError,
+    add_geometry_argument,
+    fmt,
+    format_table,
+    load_robot,
+    read_csv_columns,
+)
 from .indices import checked_poses
 
 COLUMNS = ("t", "x", "z", "theta_deg", "psi_deg")
@@ -28,30 +32,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def read_plan(path: str) -> tuple[np.ndarray, np.ndarray]:
-    p = pathlib.Path(path)
-    try:
-        with p.open(newline="") as fh:
-            reader = csv.DictReader(fh)
-            missing = [c for c in COLUMNS if c not in (reader.fieldnames or [])]
-            if missing:
-                raise CliError(f"{p}: missing column(s) {', '.join(missing)}")
-            rows = []
-            for row in reader:
-                try:
-                    rows.append([float(row[c]) for c in COLUMNS])
-                except (TypeError, ValueError) as err:
-                    raise CliError(f"{p}:{reader.line_num}: not a number") from err
-    except OSError as err:
-        raise CliError(f"cannot read {p}: {err.strerror}") from err
-    except (csv.Error, UnicodeDecodeError) as err:
-        raise CliError(f"{p}: not a readable CSV file ({err})") from err
-    if not rows:
-        raise CliError(f"{p}: no samples")
-    arr = np.array(rows)
+    """Times (N,) and poses (N, 4, m and rad) of a plan; CliError for bad content."""
+    arr = read_csv_columns(path, COLUMNS)
     if not np.all(np.isfinite(arr)):
-        raise CliError(f"{p}: non-finite values")
+        raise CliError(f"{path}: non-finite values")
     if np.any(np.diff(arr[:, 0]) <= 0):
-        raise CliError(f"{p}: t must increase")
+        raise CliError(f"{path}: t must increase")
     x = arr[:, 1:].copy()
     x[:, 2:] = np.radians(x[:, 2:])
     return arr[:, 0], x

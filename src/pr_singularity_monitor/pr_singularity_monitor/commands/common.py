@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import csv
 import math
+import pathlib
 import typing
 
 import numpy as np
@@ -79,3 +81,30 @@ def format_table(header: typing.Sequence[str], rows: typing.Iterable[typing.Sequ
 
 def fmt(value: float, digits: int) -> str:
     return "nan" if not np.isfinite(value) else f"{value:.{digits}f}"
+
+
+def read_csv_columns(path: str | pathlib.Path, columns: typing.Sequence[str]) -> np.ndarray:
+    """The named numeric columns of a CSV file with a header, (rows, len(columns)); CliError
+    naming the file (and line) for a missing file, missing columns, text, or no rows."""
+    path = pathlib.Path(path)
+    try:
+        with path.open(newline="") as fh:
+            reader = csv.DictReader(fh)
+            missing = [c for c in columns if c not in (reader.fieldnames or [])]
+            if missing:
+                raise CliError(f"{path}: missing column(s) {', '.join(missing)}; "
+                               f"need {','.join(columns)}")
+            rows = []
+            for row in reader:
+                try:
+                    rows.append([float(row[c]) for c in columns])
+                except (TypeError, ValueError) as err:
+                    raise CliError(f"{path}:{reader.line_num}: not a number in "
+                                   f"{','.join(columns)}") from err
+    except OSError as err:
+        raise CliError(f"cannot read {path}: {err.strerror}") from err
+    except (csv.Error, UnicodeDecodeError) as err:
+        raise CliError(f"{path}: not a readable CSV file ({err})") from err
+    if not rows:
+        raise CliError(f"{path}: no poses")
+    return np.array(rows)

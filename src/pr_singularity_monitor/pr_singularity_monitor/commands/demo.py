@@ -21,10 +21,10 @@ from ..paper import SAMPLE_PERIOD_S
 from .common import CliError, add_geometry_argument, fmt, format_table, load_robot
 from .report import build_report
 
-DEMO_PARAMS = {"pose_timeout_s": 0.25, "joint_state_timeout_s": 0.25, "sensor_qos_depth": 200}
-"""Monitor parameters for the demo: this kind of shared machine shows scheduling stalls of up to
-~60 ms even when idle (measured; see README), which the 50 ms default timeouts would report as
-stale input, and which overflow a 10-deep input queue while the replay runs at 2x."""
+DEMO_PARAMS = {"pose_timeout_s": 0.25, "joint_state_timeout_s": 0.25}
+"""Monitor timeouts for the demo: this kind of shared machine shows scheduling stalls of up to
+~60 ms even when idle (measured; see README), which the 50 ms defaults would report as stale
+input. (The replay pipeline itself subscribes reliably with a deep queue: nothing is dropped.)"""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -8,7 +8,6 @@ are an error.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import math
 import pathlib
@@ -16,7 +15,15 @@ import pathlib
 import numpy as np
 
 from ..kinematics import PAIR_LABELS, Robot
-from .common import CliError, add_geometry_argument, fmt, format_table, index_records, load_robot
+from .common import (
+    CliError,
+    add_geometry_argument,
+    fmt,
+    format_table,
+    index_records,
+    load_robot,
+    read_csv_columns,
+)
 
 CSV_COLUMNS = ("x", "z", "theta_deg", "psi_deg")
 
@@ -32,28 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def read_pose_csv(path: str | pathlib.Path) -> np.ndarray:
     """Poses (N, 4) in m and rad from a CSV file; CliError naming the line for bad content."""
-    path = pathlib.Path(path)
-    try:
-        with path.open(newline="") as fh:
-            reader = csv.DictReader(fh)
-            missing = [c for c in CSV_COLUMNS if c not in (reader.fieldnames or [])]
-            if missing:
-                raise CliError(f"{path}: missing column(s) {', '.join(missing)}; "
-                               f"need {','.join(CSV_COLUMNS)}")
-            rows = []
-            for row in reader:
-                try:
-                    rows.append([float(row[c]) for c in CSV_COLUMNS])
-                except (TypeError, ValueError) as err:
-                    raise CliError(f"{path}:{reader.line_num}: not a number in "
-                                   f"{','.join(CSV_COLUMNS)}") from err
-    except OSError as err:
-        raise CliError(f"cannot read {path}: {err.strerror}") from err
-    except (csv.Error, UnicodeDecodeError) as err:
-        raise CliError(f"{path}: not a readable CSV file ({err})") from err
-    if not rows:
-        raise CliError(f"{path}: no poses")
-    arr = np.array(rows)
+    arr = read_csv_columns(path, CSV_COLUMNS)
     arr[:, 2:] = np.radians(arr[:, 2:])
     return arr
 

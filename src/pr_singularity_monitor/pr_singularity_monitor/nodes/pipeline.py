@@ -40,14 +40,16 @@ def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
                            duration_s: float = 0.0, timeout_s: float = 120.0) -> PipelineRun:
     """Everything the monitor published while the bag (or its topics) played.
 
-    The monitor subscribes with reliable input QoS here (unless monitor_params say otherwise):
-    a replay is judged sample by sample, so none may be dropped on the way.
+    The monitor subscribes with reliable, 1000-deep input QoS here (unless monitor_params say
+    otherwise): a replay is judged sample by sample, so none may be dropped on the way, even
+    when this process stalls for a while.
     """
     context = Context()
     rclpy.init(context=context)
     nodes: list[Node] = []
     try:
-        settings = {"sensor_qos_reliable": True, **(monitor_params or {})}
+        settings = {"sensor_qos_reliable": True, "sensor_qos_depth": 1000,
+                    **(monitor_params or {})}
         params = [Parameter(k, value=v) for k, v in settings.items()]
         monitor = MonitorNode(context=context, parameter_overrides=params)
         nodes.append(monitor)
