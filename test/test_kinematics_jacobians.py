@@ -69,6 +69,10 @@ def test_batch_equals_single_pose_and_chunks(robot: Robot, monkeypatch: pytest.M
     chunked = robot.indices(poses)
     for field in batch._fields:
         np.testing.assert_array_equal(getattr(chunked, field), getattr(batch, field))
+    lean = robot.indices(poses, screws=False)
+    assert lean.ots_w is None and lean.ots_v is None
+    for field in ("q", "det_jd", "det_jd_raw", "omega_deg", "dominant_pair", "linear_gap"):
+        np.testing.assert_array_equal(getattr(lean, field), getattr(batch, field))
 
 
 def test_bad_pose_shapes_are_refused(robot: Robot) -> None:

@@ -84,7 +84,7 @@ def bench_batch(robot: Robot, quick: bool) -> dict[str, typing.Any]:
     poses = np.column_stack([rng.uniform(-0.2, 0.25, n), rng.uniform(0.6, 0.85, n),
                              rng.uniform(-0.5, 0.5, n), rng.uniform(-0.5, 0.7, n)])
     t0 = time.perf_counter()
-    robot.indices(poses)
+    robot.indices(poses, screws=False)
     vec = time.perf_counter() - t0
     m = 5_000 if quick else 20_000
     t0 = time.perf_counter()

@@ -43,8 +43,8 @@ class Indices(typing.NamedTuple):
     dominant_pair: np.ndarray  # (N, 2) 1-based limbs of the smallest Omega
     omega_min_deg: np.ndarray  # (N,) smallest Omega (deg)
     linear_gap: np.ndarray     # (N,) |v*_i - v*_j| of the dominant pair (m/rad)
-    ots_w: np.ndarray          # (N, 4, 3) unit OTS axes
-    ots_v: np.ndarray          # (N, 4, 3) OTS linear parts at O_m
+    ots_w: np.ndarray | None   # (N, 4, 3) unit OTS axes (None with screws=False)
+    ots_v: np.ndarray | None   # (N, 4, 3) OTS linear parts at O_m (None with screws=False)
 
 
 def classify(

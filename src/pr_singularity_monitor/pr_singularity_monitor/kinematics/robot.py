@@ -17,11 +17,21 @@ from .forward import solve as forward_solve
 from .geometry import Geometry
 from .indices import Classification, Indices, classify
 from .rotation import rotation, rotation_derivatives
-from .screws import omega_indices, output_twists
+from .closed_form import indices_core
+from .screws import PAIRS
 from .single import SinglePose
 
 ACTUATORS: tuple[str, ...] = ("q13", "q23", "q33", "q42")
 """Names of the active joints, limbs 1..4 (paper notation)."""
+
+_PAIR_I = np.array([i for i, _ in PAIRS])
+_PAIR_J = np.array([j for _, j in PAIRS])
+
+
+def _inverse_norm(n: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """1 / n, NaN where the OTS has no screw axis (a pure translation)."""
+    return np.where(n <= 1e-12 * scale, np.nan, 1.0 / n)
+
 
 CHUNK = 65_536
 """Poses per vectorised block in indices(), bounding peak memory for very large batches."""
@@ -117,28 +127,49 @@ class Robot:
         q = np.linalg.norm(legs, axis=-1)
         return np.einsum("nla,nlka->nlk", legs, d_legs) / q[:, :, None]
 
-    def indices(self, x: np.ndarray) -> Indices:
-        """det_jd, det_jd_raw, the six Omega_ij, dominant pair, linear gap and q for N poses."""
-        poses = as_poses(x)
-        parts = [self._indices_block(poses[s:s + CHUNK]) for s in range(0, len(poses), CHUNK)]
-        if len(parts) == 1:
-            return parts[0]
-        return Indices(*(np.concatenate(field) for field in zip(*parts)))
+    def indices(self, x: np.ndarray, *, screws: bool = True) -> Indices:
+        """det_jd, det_jd_raw, the six Omega_ij, dominant pair, linear gap and q for N poses.
 
-    def _indices_block(self, poses: np.ndarray) -> Indices:
-        legs, d_legs = self._leg_derivatives(poses)
-        q = np.linalg.norm(legs, axis=-1)
-        grad = np.einsum("nla,nlka->nlk", legs, d_legs)
-        dq_dx = grad / q[:, :, None]
-        det_jd = np.linalg.det(dq_dx)
-        det_jd_raw = 16.0 * np.linalg.det(grad)      # det(-2 grad) = (-2)^4 det(grad)
-        twists = output_twists(poses[:, 2], dq_dx)
-        omega = omega_indices(twists)
-        return Indices(
-            pose=poses, q=q, det_jd=det_jd, det_jd_raw=det_jd_raw, omega_deg=omega.omega_deg,
-            dominant_pair=omega.dominant_pair, omega_min_deg=np.min(omega.omega_deg, axis=1),
-            linear_gap=omega.linear_gap, ots_w=twists.w, ots_v=twists.v,
-        )
+        screws=False leaves ots_w and ots_v as None, which saves a third of the time on large
+        batches that only need the indices.
+        """
+        poses = as_poses(x)
+        n = len(poses)
+        out = {"pose": poses, "q": np.empty((n, 4)), "det_jd": np.empty(n),
+               "det_jd_raw": np.empty(n), "omega_deg": np.empty((n, 6)),
+               "dominant_pair": np.empty((n, 2), dtype=np.int64), "omega_min_deg": np.empty(n),
+               "linear_gap": np.empty(n),
+               "ots_w": np.empty((n, 4, 3)) if screws else None,
+               "ots_v": np.empty((n, 4, 3)) if screws else None}
+        for start in range(0, n, CHUNK):
+            part = slice(start, min(start + CHUNK, n))
+            for key, value in self._indices_block(poses[part], screws).items():
+                out[key][part] = value
+        return Indices(**out)
+
+    def _indices_block(self, poses: np.ndarray, screws: bool) -> dict[str, np.ndarray]:
+        x, z, theta, psi = poses.T
+        with np.errstate(invalid="ignore", divide="ignore"):
+            core = indices_core(np, self.single.base, self.single.plat, x, z, theta, psi,
+                                _inverse_norm)
+        omega = np.column_stack(core.omega_deg)
+        dots = np.column_stack(core.dots)
+        dominant = np.argmin(np.where(np.isnan(omega), np.inf, omega), axis=1)
+        rows = np.arange(len(poses))
+        pair_i, pair_j = _PAIR_I[dominant], _PAIR_J[dominant]
+        sign = np.where(dots[rows, dominant] < 0.0, -1.0, 1.0)
+        vx = np.column_stack([v[0] for v in core.v])                            # (N, 4)
+        vz = np.column_stack([v[1] for v in core.v])
+        gap = np.hypot(vx[rows, pair_i] - sign * vx[rows, pair_j],
+                       vz[rows, pair_i] - sign * vz[rows, pair_j])
+        block = {"q": np.column_stack(core.q), "det_jd": core.det_jd,
+                 "det_jd_raw": core.det_jd_raw, "omega_deg": omega,
+                 "dominant_pair": np.stack([pair_i + 1, pair_j + 1], axis=-1),
+                 "omega_min_deg": omega[rows, dominant], "linear_gap": gap}
+        if screws:
+            block["ots_w"] = np.stack([np.column_stack(wi) for wi in core.w], axis=1)
+            block["ots_v"] = np.stack([vx, np.zeros_like(vx), vz], axis=-1)
+        return block
 
     def forward(self, q: np.ndarray | typing.Sequence[float]) -> ForwardSolutions:
         """Every real assembly mode for actuator lengths q (see forward.py), with its indices.
