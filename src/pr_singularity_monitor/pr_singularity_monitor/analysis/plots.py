@@ -24,6 +24,16 @@ def normalised_rate(values: np.ndarray, dt: float) -> np.ndarray:
     return np.gradient(values / values[0] * 100.0, dt)
 
 
+def _save(fig: typing.Any, axes: typing.Sequence[typing.Any], path: pathlib.Path) -> pathlib.Path:
+    """Grid, tight layout, write the PNG and free the figure."""
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def _loss_line(ax: typing.Any, a: Analysis) -> None:
     ex = a.recording.execution or {}
     if ex.get("result") == "stopped" and ex.get("stopped_at_sample") is not None:
@@ -57,12 +67,7 @@ def trajectory_figure(a: Analysis, limits: Limits, path: pathlib.Path,
     ax1.set_title(f"{a.recording.name}: det_jd and Omega {note}".strip())
     ax1.legend(fontsize=7, loc="best")
     ax2.legend(fontsize=7, loc="best")
-    ax1.grid(alpha=0.3)
-    ax2.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, (ax1, ax2), path)
 
 
 def family_figure(analyses: typing.Sequence[Analysis], limits: Limits, title: str,
@@ -81,12 +86,7 @@ def family_figure(analyses: typing.Sequence[Analysis], limits: Limits, title: st
     ax2.set_ylim(bottom=0)
     ax1.set_title(title)
     ax1.legend(fontsize=7, ncol=3)
-    ax1.grid(alpha=0.3)
-    ax2.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, (ax1, ax2), path)
 
 
 def rate_figure(a: Analysis, path: pathlib.Path) -> pathlib.Path:
@@ -102,8 +102,4 @@ def rate_figure(a: Analysis, path: pathlib.Path) -> pathlib.Path:
     ax.set_ylabel("rate of change (%/s)")
     ax.set_title(f"{a.recording.name}: normalised rate of change, eq. (23)")
     ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, (ax,), path)
