@@ -1,6 +1,7 @@
 """An ideal robot's recording: exact poses and encoder lengths, no noise, no clearance.
 
-Used by the tests and by `demo` until the physical-robot simulator exists. SYNTHETIC data.
+Used by the tests where exact values must be known (the shipped bags come from sim.physical).
+SYNTHETIC data.
 """
 
 from __future__ import annotations
