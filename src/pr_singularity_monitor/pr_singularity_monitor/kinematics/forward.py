@@ -246,6 +246,8 @@ def _polish(robot: typing.Any, candidates: np.ndarray,
     if len(candidates) == 0:
         return np.zeros((0, 4)), np.zeros(0)
     x = np.array(candidates, dtype=float)
+    x[:, 2:] = _wrap(x[:, 2:])
+    x = np.unique(np.round(x, 4), axis=0)          # seeds from clustered roots coincide
     with np.errstate(all="ignore"):
         for _ in range(NEWTON_ITERATIONS):
             dq = robot.inverse(x) - q
@@ -263,12 +265,13 @@ def _polish(robot: typing.Any, candidates: np.ndarray,
     keep = np.isfinite(res) & (res <= ACCEPT_RESIDUAL_M)
     x, res = x[keep], res[keep]
     x[:, 2:] = _wrap(x[:, 2:])
-    out, out_res = [], []
-    for pose, r in sorted(zip(x, res), key=lambda item: (item[0][1], item[0][0])):
-        if all(np.max(np.abs(_diff(pose, o))) > 1e-7 for o in out):
-            out.append(pose)
-            out_res.append(r)
-    return np.array(out).reshape(-1, 4), np.array(out_res)
+    order = np.lexsort((x[:, 0], x[:, 1]))
+    x, res = x[order], res[order]
+    keep_rows: list[int] = []
+    for k in range(len(x)):
+        if all(np.max(np.abs(_diff(x[k], x[j]))) > 1e-7 for j in keep_rows):
+            keep_rows.append(k)
+    return x[keep_rows].reshape(-1, 4), res[keep_rows]
 
 
 def _diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
