@@ -198,11 +198,15 @@ def bench_live(rates: typing.Sequence[float], duration_s: float) -> list[dict[st
         rclpy.init(context=context)
         probe = rclpy.create_node("bench_probe", context=context)
         got: list[float] = []
+        got_at: list[float] = []
         stops: list[bool] = []
-        probe.create_subscription(
-            SingularityStatus, "/singularity/status",
-            lambda m: got.append(time.time() - (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)),
-            STATUS_QOS)
+
+        def on_status(m: typing.Any) -> None:
+            now = time.time()
+            got.append(now - (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9))
+            got_at.append(now)
+
+        probe.create_subscription(SingularityStatus, "/singularity/status", on_status, STATUS_QOS)
         probe.create_subscription(Bool, "/singularity/stop", lambda m: stops.append(m.data), STOP_QOS)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(probe)
@@ -214,8 +218,13 @@ def bench_live(rates: typing.Sequence[float], duration_s: float) -> list[dict[st
                                       "publish", str(rate), str(duration_s)],
                                      stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
         t_start = time.monotonic()
+        rss_samples = []
+        next_rss = t_start
         while publisher.poll() is None and time.monotonic() - t_start < duration_s + 30:
             executor.spin_once(timeout_sec=0.01)
+            if time.monotonic() >= next_rss:
+                rss_samples.append((round(time.monotonic() - t_start, 1), _rss_mb(monitor.pid)))
+                next_rss += max(duration_s / 20, 1.0)
         drain = time.monotonic() + 1.0
         while time.monotonic() < drain:
             executor.spin_once(timeout_sec=0.01)
@@ -237,8 +246,24 @@ def bench_live(rates: typing.Sequence[float], duration_s: float) -> list[dict[st
         results.append({"rate_hz": rate, "sent": sent, "received": len(got),
                         "dropped": sent - len(got), "achieved_hz": sent / elapsed,
                         "latency_ms": {k: v * 1e3 for k, v in lat.items()},
-                        "monitor_cpu_percent": 100.0 * cpu / elapsed, "monitor_rss_mb": rss})
+                        "monitor_cpu_percent": 100.0 * cpu / elapsed, "monitor_rss_mb": rss,
+                        "rss_mb_over_time": rss_samples,
+                        "latency_p99_ms_by_window": _windows(got_at, got, duration_s)})
     return results
+
+
+def _windows(at: list[float], latency: list[float], duration_s: float) -> list[float]:
+    """p99 latency (ms) in each tenth of the run: a steady soak shows no trend."""
+    if not at:
+        return []
+    t = np.asarray(at) - at[0]
+    lat = np.asarray(latency)
+    edges = np.linspace(0, max(t[-1], 1e-9), 11)
+    out = []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        part = lat[(t >= lo) & (t <= hi)]
+        out.append(float(np.percentile(part, 99) * 1e3) if len(part) else math.nan)
+    return out
 
 
 def _tool_dir() -> pathlib.Path:
