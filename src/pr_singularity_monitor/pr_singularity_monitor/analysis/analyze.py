@@ -30,16 +30,18 @@ class Analysis(typing.NamedTuple):
     summary: dict[str, typing.Any]
 
 
-def stop_sample(ind: Indices, limits: Limits, count: int | None = None) -> int | None:
-    """First sample the monitor's rule stops at (assembly mode = sign of sample 0), or None."""
-    n = len(ind.det_jd) if count is None else count
-    if n == 0:
-        return None
+def levels_along(ind: Indices, limits: Limits) -> list[Level]:
+    """The monitor's rule (decision.judge) on every sample; assembly mode = sign of sample 0."""
+    if len(ind.det_jd) == 0:
+        return []
     mode = int(np.sign(ind.det_jd[0]))
-    for k in range(n):
-        if judge(float(ind.det_jd[k]), float(ind.omega_min_deg[k]), mode, limits)[0] == Level.STOP:
-            return k
-    return None
+    return [judge(float(d), float(o), mode, limits)[0]
+            for d, o in zip(ind.det_jd, ind.omega_min_deg)]
+
+
+def stop_sample(levels: typing.Sequence[Level], count: int | None = None) -> int | None:
+    """First of samples 0..count-1 at which the rule stops, or None."""
+    return next((k for k, level in enumerate(levels[:count]) if level == Level.STOP), None)
 
 
 def minima(ind: Indices, count: int | None = None) -> dict[str, typing.Any]:
@@ -77,9 +79,7 @@ def analyze(rec: Recording, robot: Robot, limits: Limits,
     execution = rec.execution or {}
     if execution.get("result") == "stopped" and execution.get("stopped_at_sample") is not None:
         valid = min(valid, int(execution["stopped_at_sample"]) + 1)
-    mode = int(np.sign(measured.det_jd[0]))
-    levels = [judge(float(d), float(o), mode, limits)[0]
-              for d, o in zip(measured.det_jd, measured.omega_min_deg)]
+    levels = levels_along(measured, limits)
     classes = classify(measured, det_jd_limit=limits.det_jd_limit,
                        omega_limit_deg=limits.omega_limit_deg)
     ac = [k for k in range(valid) if classes[k] == Classification.AC_POINT]
@@ -93,10 +93,10 @@ def analyze(rec: Recording, robot: Robot, limits: Limits,
         "sample_period_s": SAMPLE_PERIOD_S,
         "execution": rec.execution,
         **minima(measured, valid),
-        "stop_sample": stop_sample(measured, limits, valid),
+        "stop_sample": stop_sample(levels, valid),
         "limits": {"det_jd_limit": limits.det_jd_limit, "omega_limit_deg": limits.omega_limit_deg},
         "reference": ({**minima(reference), "samples": len(rec.x_ref),
-                       "stop_sample": stop_sample(reference, limits)}
+                       "stop_sample": stop_sample(levels_along(reference, limits))}
                       if reference is not None else None),
         "ac_points": {"count": len(ac), "first_sample": ac[0] if ac else None},
         "assembly_mode": {"start_sign": int(signs[0]) if valid else None, "sign_changes": changes},

@@ -9,8 +9,9 @@ import json
 
 import numpy as np
 
+from ..analysis.analyze import levels_along
 from ..analysis.calibration import read_limits_yaml
-from ..decision import Level, Limits, LimitsError, judge
+from ..decision import Level, Limits, LimitsError
 from .common import (
     CliError,
     add_geometry_argument,
@@ -53,9 +54,7 @@ def run(args: argparse.Namespace) -> int:
     t, x = read_plan(args.plan)
     checked_poses(robot, x)
     ind = robot.indices(x)
-    mode = int(np.sign(ind.det_jd[0]))
-    below = [k for k in range(len(t)) if judge(float(ind.det_jd[k]), float(ind.omega_min_deg[k]),
-                                              mode, limits)[0] == Level.STOP]
+    below = [k for k, level in enumerate(levels_along(ind, limits)) if level == Level.STOP]
     first = below[0] if below else None
     k_om = int(np.argmin(ind.omega_min_deg))
     k_det = int(np.argmin(np.abs(ind.det_jd)))

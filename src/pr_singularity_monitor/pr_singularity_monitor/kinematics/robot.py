@@ -13,11 +13,11 @@ import typing
 
 import numpy as np
 
+from .closed_form import indices_core
 from .forward import solve as forward_solve
 from .geometry import Geometry
 from .indices import Classification, Indices, classify
 from .rotation import rotation, rotation_derivatives
-from .closed_form import indices_core
 from .screws import PAIRS
 from .single import SinglePose
 

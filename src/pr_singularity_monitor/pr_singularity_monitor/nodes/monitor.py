@@ -27,6 +27,7 @@ from pr_msgs.msg import SingularityLimits, SingularityStatus
 from ..assembly import BranchTracker
 from ..assess import Assessment, InputTolerances, assess
 from ..decision import Level, Limits, LimitsError, Reason, StopLatch, reason_text
+from ..errors import ConfigError
 from ..kinematics import GeometryError, Robot
 from ..pose_input import (
     InputError,
@@ -38,7 +39,6 @@ from ..pose_input import (
 )
 from ..stamps import JointHistory, StampPolicy, StampTracker, skew_problem
 from .episodes import EpisodeLog
-from ..errors import ConfigError
 from .parameters import ParameterSpec, declare_all
 from .qos import DIAGNOSTICS_QOS, STATUS_QOS, STOP_QOS, sensor_qos
 

@@ -18,8 +18,8 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from ..bagio import Bag, BagError, read_bag
-from ..faults import FaultSpecError, apply_faults, parse_faults
 from ..errors import ConfigError
+from ..faults import FaultSpecError, apply_faults, parse_faults
 from .parameters import ParameterSpec, declare_all
 from .qos import REPLAY_QOS
 
