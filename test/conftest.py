@@ -68,3 +68,10 @@ def random_poses(n: int, seed: int = 0) -> np.ndarray:
 @pytest.fixture()
 def poses() -> np.ndarray:
     return random_poses(200)
+
+
+@pytest.fixture(autouse=True)
+def _private_ros_home(tmp_path, monkeypatch):
+    """Every test gets its own ROS_HOME: the monitor's latch state file never leaks between
+    tests (nor into the user's ~/.ros)."""
+    monkeypatch.setenv("ROS_HOME", str(tmp_path / "ros_home"))

@@ -11,6 +11,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
+from std_srvs.srv import Trigger
 
 from pr_msgs.msg import SingularityStatus
 from pr_singularity_monitor.kinematics import quaternion_from_angles
@@ -72,3 +73,79 @@ class Probe(Node):
         msg.name = list(names)
         msg.position = [float(v) for v in q]
         self.joint_pub.publish(msg)
+
+
+BASE_S = 1000.0
+"""Start of the fake clock (s) of DrivenMonitor: node clock and steady clock alike."""
+
+
+def pose_msg(x: typing.Sequence[float], stamp_s: float, *, y: float = 0.0,
+             quat: typing.Sequence[float] | None = None, frame_id: str = "mocap") -> PoseStamped:
+    msg = PoseStamped()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(round(stamp_s * 1e9)),
+                                                            1_000_000_000)
+    msg.header.frame_id = frame_id
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = float(x[0]), y, float(x[1])
+    q = quaternion_from_angles(x[2], x[3]) if quat is None else quat
+    (msg.pose.orientation.x, msg.pose.orientation.y,
+     msg.pose.orientation.z, msg.pose.orientation.w) = (float(v) for v in q)
+    return msg
+
+
+def joint_msg(q: typing.Sequence[float], stamp_s: float,
+              names: typing.Sequence[str] = ("q13", "q23", "q33", "q42")) -> JointState:
+    msg = JointState()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(round(stamp_s * 1e9)),
+                                                            1_000_000_000)
+    msg.name = list(names)
+    msg.position = [float(v) for v in q]
+    return msg
+
+
+class DrivenMonitor:
+    """A real MonitorNode whose callbacks a test calls directly, on a fake clock (both the node
+    clock and the steady clock read `t`), recording every status and stop it publishes."""
+
+    def __init__(self, context: typing.Any, params: dict[str, typing.Any],
+                 t: float = BASE_S) -> None:
+        from pr_singularity_monitor.nodes.monitor import MonitorNode
+
+        self.t = t
+        self.node = MonitorNode(context=context, parameter_overrides=overrides(params))
+        self.node._node_now = lambda: self.t
+        self.node._steady_now = lambda: self.t
+        self.status: list[SingularityStatus] = []
+        self.stops: list[bool] = []
+        self.node.status_pub.publish = lambda m: self.status.append(_copy_status(m))
+        self.node.stop_pub.publish = lambda m: self.stops.append(m.data)
+
+    @property
+    def stop(self) -> bool:
+        return self.node.core.latch.stopped
+
+    def pose(self, x: typing.Sequence[float], stamp_s: float | None = None, **kw: typing.Any) -> None:
+        self.node.on_pose(pose_msg(x, self.t if stamp_s is None else stamp_s, **kw))
+
+    def joints(self, q: typing.Sequence[float], stamp_s: float | None = None,
+               **kw: typing.Any) -> None:
+        self.node.on_joint_state(joint_msg(q, self.t if stamp_s is None else stamp_s, **kw))
+
+    def advance(self, dt: float) -> None:
+        """Let dt pass; the watchdog runs as its timer would."""
+        self.t += dt
+        self.node.on_watchdog()
+
+    def reset(self) -> Trigger.Response:
+        return self.node.on_reset(Trigger.Request(), Trigger.Response())
+
+    def accept_assembly_mode(self) -> Trigger.Response:
+        return self.node.on_accept_assembly_mode(Trigger.Request(), Trigger.Response())
+
+    def destroy(self) -> None:
+        self.node.destroy_node()
+
+
+def _copy_status(msg: SingularityStatus) -> SingularityStatus:
+    """The node reuses its status message object: keep a copy of what was published."""
+    from rclpy.serialization import deserialize_message, serialize_message
+    return deserialize_message(serialize_message(msg), SingularityStatus)

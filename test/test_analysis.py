@@ -21,7 +21,7 @@ from pr_singularity_monitor.analysis.calibration import (
 from pr_singularity_monitor.analysis.recording import load_recording
 from pr_singularity_monitor.analysis.smoothing import loess
 from pr_singularity_monitor.cli import main
-from pr_singularity_monitor.decision import Limits
+from pr_singularity_monitor.monitoring.decision import Limits
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.sim.ideal import trajectory_bag
 from pr_singularity_monitor.sim.trajectories import BY_NAME

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from pr_msgs.msg import SingularityStatus
-from pr_singularity_monitor.decision import (
+from pr_singularity_monitor.monitoring.decision import (
     Level,
     Limits,
     LimitsError,

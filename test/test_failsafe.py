@@ -16,10 +16,10 @@ from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 
-from pr_singularity_monitor.decision import Reason
+from pr_singularity_monitor.monitoring.decision import Reason
 from pr_singularity_monitor.kinematics import Robot, angles_from_quaternion
 from pr_singularity_monitor.nodes.monitor import MonitorNode
-from pr_singularity_monitor.stamps import JointHistory, StampPolicy, StampTracker, skew_problem
+from pr_singularity_monitor.monitoring.stamps import JointHistory, StampPolicy, StampTracker, skew_problem
 
 from rosutil import Probe, overrides, spin_for, spin_until
 

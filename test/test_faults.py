@@ -8,9 +8,9 @@ import pathlib
 import pytest
 
 from pr_singularity_monitor.bagio import read_bag
-from pr_singularity_monitor.decision import Reason
-from pr_singularity_monitor.faultcases import CASES, FaultCase, run_case
-from pr_singularity_monitor.faults import FaultSpecError, apply_faults, parse_faults
+from pr_singularity_monitor.monitoring.decision import Reason
+from pr_singularity_monitor.faults.cases import CASES, FaultCase, run_case
+from pr_singularity_monitor.faults.inject import FaultSpecError, apply_faults, parse_faults
 
 BAG = pathlib.Path(__file__).resolve().parent.parent / "bags" / "TT6"     # safe and complete
 

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from pr_singularity_monitor.benchmarks import multistart_forward
+from pr_singularity_monitor.bench.benchmarks import multistart_forward
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.paper import PAPER_ASSEMBLY_MODES, PUBLISHED_END_POSES
 

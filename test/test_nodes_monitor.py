@@ -10,7 +10,7 @@ from rclpy.executors import SingleThreadedExecutor
 from std_srvs.srv import Trigger
 
 from pr_msgs.msg import SingularityStatus
-from pr_singularity_monitor.decision import Reason
+from pr_singularity_monitor.monitoring.decision import Reason
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.nodes.monitor import RESET_SERVICE, MonitorNode
 from pr_singularity_monitor.errors import ConfigError

@@ -12,7 +12,7 @@ import pytest
 from rclpy.executors import SingleThreadedExecutor
 
 from pr_singularity_monitor.bagio import BagError, read_bag
-from pr_singularity_monitor.decision import Level, Limits, judge
+from pr_singularity_monitor.monitoring.decision import Level, Limits, judge
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.nodes.pipeline import replay_through_monitor
 from pr_singularity_monitor.errors import ConfigError

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pr_singularity_monitor.kinematics import quaternion_from_angles, rotation
-from pr_singularity_monitor.pose_input import (
+from pr_singularity_monitor.monitoring.pose_input import (
     InputError,
     Transform,
     joint_lengths,

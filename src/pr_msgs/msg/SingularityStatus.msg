@@ -1,6 +1,8 @@
-# Type II singularity indices of the 3UPS+RPU robot for one processed pose, and the stop decision.
-# Published once per processed pose sample; header.stamp is the pose's stamp, header.frame_id the
-# robot base frame O_f (REP 103: x forward, z up; metres, radians unless a name says _deg).
+# Type II singularity indices of the 3UPS+RPU robot for one judged sample, and the stop decision.
+# Published once per mocap pose (pose_source both / mocap) or once per joint state (pose_source
+# encoders); header.stamp is that input's stamp, header.frame_id the robot base frame O_f
+# (REP 103: x forward, z up; metres, radians unless a name says _deg). A rejected input gives a
+# status with NaN values, stop = true and the reason.
 
 uint8 LEVEL_OK=0
 uint8 LEVEL_WARN=1
@@ -18,6 +20,10 @@ uint32 REASON_NO_DATA=64
 uint32 REASON_IK_MISMATCH=128
 uint32 REASON_OUT_OF_WORKSPACE=256
 uint32 REASON_LATCHED=512
+
+# Where the index fields (pose, q, det_jd, omega_deg, ...) come from.
+uint8 SOURCE_MOCAP=1
+uint8 SOURCE_ENCODERS=2
 
 std_msgs/Header header
 
@@ -39,6 +45,18 @@ float64[4] pose
 float64[4] q
 # max |q_IK(pose) - q_encoders| (m); NaN when no joint state was available.
 float64 ik_residual
+
+# SOURCE_MOCAP: the fields above are the mocap pose's; SOURCE_ENCODERS: the encoder-tracked pose's.
+uint8 source
+# The encoder-tracked pose (the forward-kinematics branch followed by Newton from the joint
+# states) at the joint state this sample was paired with, and its indices. NaN where it is not
+# known yet or not judged (pose_source mocap judges only the mocap pose).
+float64[4] encoder_pose
+float64 encoder_det_jd
+float64 encoder_omega_min_deg
+# Age of the input when it was judged: node clock minus header.stamp (s); NaN when rejected
+# before its stamp was read.
+float64 age
 
 # Decision: LEVEL_* constant, latched stop flag, this sample's reason bit flags (LATCHED when
 # the stop is held by an earlier event), every reason latched since the last reset, and text.

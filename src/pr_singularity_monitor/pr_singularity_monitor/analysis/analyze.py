@@ -12,7 +12,7 @@ import typing
 
 import numpy as np
 
-from ..decision import Level, Limits, judge
+from ..monitoring.decision import Level, Limits, judge
 from ..kinematics import PAIR_LABELS, Classification, Indices, Robot, classify
 from ..paper import SAMPLE_PERIOD_S
 from .recording import Recording

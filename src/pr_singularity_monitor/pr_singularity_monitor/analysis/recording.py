@@ -9,7 +9,7 @@ import typing
 import numpy as np
 
 from ..bagio import JOINT_STATE_TYPE, POSE_TYPE, BagError, deserialize, read_bag
-from ..pose_input import InputError, Transform, joint_lengths, platform_pose
+from ..monitoring.pose_input import InputError, Transform, joint_lengths, platform_pose
 
 POSE_TOPIC = "/mocap/platform/pose"
 JOINT_STATES_TOPIC = "/joint_states"

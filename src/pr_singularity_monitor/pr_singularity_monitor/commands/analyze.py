@@ -11,7 +11,7 @@ import math
 
 from ..analysis.analyze import Analysis, analyze
 from ..analysis.recording import load_recording
-from ..decision import Limits, LimitsError
+from ..monitoring.decision import Limits, LimitsError
 from ..kinematics import PAIR_LABELS
 from .common import (
     CliError,

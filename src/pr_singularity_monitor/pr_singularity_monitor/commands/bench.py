@@ -10,7 +10,7 @@ import json
 import pathlib
 import time
 
-from ..benchmarks import bench_batch, bench_forward, bench_live, bench_offline, bench_single_pose, machine
+from ..bench.benchmarks import bench_batch, bench_forward, bench_live, bench_offline, bench_single_pose, machine
 from .common import load_robot
 
 

@@ -13,7 +13,7 @@ from ..analysis.analyze import analyze
 from ..analysis.calibration import calibrate, write_limits_yaml
 from ..analysis.minima import trajectory_minima
 from ..analysis.recording import load_recording
-from ..decision import Limits
+from ..monitoring.decision import Limits
 from .analyze import execution_text
 from .common import CliError, add_geometry_argument, fmt, format_table, load_robot
 

@@ -11,7 +11,7 @@ import numpy as np
 
 from ..analysis.analyze import levels_along
 from ..analysis.calibration import read_limits_yaml
-from ..decision import Level, Limits, LimitsError
+from ..monitoring.decision import Level, Limits, LimitsError
 from .common import (
     CliError,
     add_geometry_argument,

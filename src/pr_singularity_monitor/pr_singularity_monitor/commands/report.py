@@ -12,7 +12,7 @@ from ..analysis.analyze import analyze
 from ..analysis.calibration import calibrate, verify
 from ..analysis.minima import trajectory_minima
 from ..analysis.recording import load_recording
-from ..decision import Limits
+from ..monitoring.decision import Limits
 from ..paper import PAPER_LIMITS, TABLE5, TABLE6
 from ..sim.bags import is_synthetic
 from .analyze import execution_text

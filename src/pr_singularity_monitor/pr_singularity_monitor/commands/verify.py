@@ -12,7 +12,7 @@ from ..analysis.analyze import analyze
 from ..analysis.calibration import read_limits_yaml, verify
 from ..analysis.minima import trajectory_minima
 from ..analysis.recording import load_recording
-from ..decision import Limits
+from ..monitoring.decision import Limits
 from .common import CliError, add_geometry_argument, fmt, format_table, load_robot
 
 

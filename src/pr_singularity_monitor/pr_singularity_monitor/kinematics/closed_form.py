@@ -24,13 +24,12 @@ class Core(typing.NamedTuple):
     v: tuple                   # 4 x (vx, vz) normalised linear parts
 
 
-def indices_core(m: typing.Any, base: typing.Sequence[typing.Sequence[float]],
-                 plat: typing.Sequence[typing.Sequence[float]], x: typing.Any, z: typing.Any,
-                 theta: typing.Any, psi: typing.Any,
-                 inverse_norm: typing.Callable[[typing.Any, typing.Any], typing.Any]) -> Core:
-    """Indices for pose(s) (x, z, theta, psi); m is `math` or `numpy`.
+def leg_rows(m: typing.Any, base: typing.Sequence[typing.Sequence[float]],
+             plat: typing.Sequence[typing.Sequence[float]], x: typing.Any, z: typing.Any,
+             theta: typing.Any, psi: typing.Any) -> tuple[list, list]:
+    """Rows of dq/dX (eq. 14: d q_i / d(x, z, theta, psi)) and the leg lengths q_i.
 
-    inverse_norm(n, scale) returns 1 / n, or NaN where the OTS has no screw axis (n ~ 0).
+    Shared by the indices and by Newton branch tracking (q(X) = q_measured).
     """
     ct, st, cp, sp = m.cos(theta), m.sin(theta), m.cos(psi), m.sin(psi)
     rows, qs = [], []
@@ -47,6 +46,19 @@ def indices_core(m: typing.Any, base: typing.Sequence[typing.Sequence[float]],
         g_ps = lx * ct * du + ly * dw - lz * st * du
         rows.append((lx / q, lz / q, g_th / q, g_ps / q))
         qs.append(q)
+    return rows, qs
+
+
+def indices_core(m: typing.Any, base: typing.Sequence[typing.Sequence[float]],
+                 plat: typing.Sequence[typing.Sequence[float]], x: typing.Any, z: typing.Any,
+                 theta: typing.Any, psi: typing.Any,
+                 inverse_norm: typing.Callable[[typing.Any, typing.Any], typing.Any]) -> Core:
+    """Indices for pose(s) (x, z, theta, psi); m is `math` or `numpy`.
+
+    inverse_norm(n, scale) returns 1 / n, or NaN where the OTS has no screw axis (n ~ 0).
+    """
+    rows, qs = leg_rows(m, base, plat, x, z, theta, psi)
+    ct, st = m.cos(theta), m.sin(theta)
     (a00, a01, a02, a03), (a10, a11, a12, a13), (a20, a21, a22, a23), (a30, a31, a32, a33) = rows
     s0, s1, s2 = a00 * a11 - a10 * a01, a00 * a12 - a10 * a02, a00 * a13 - a10 * a03
     s3, s4, s5 = a01 * a12 - a11 * a02, a01 * a13 - a11 * a03, a02 * a13 - a12 * a03

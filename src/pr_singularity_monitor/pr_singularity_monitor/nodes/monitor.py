@@ -1,22 +1,23 @@
 """The monitor node: mocap pose + joint states in, singularity status and latched stop flag out.
 
-Callbacks only convert messages and call the pure logic in pose_input, assess and decision.
+Callbacks only read message fields and call the pure state machine monitoring.core.MonitorCore;
+this module is ROS plumbing: parameters, QoS, timers, services, the state file, /diagnostics.
 """
 
 from __future__ import annotations
 
 import math
+import pathlib
 import sys
 import time
 import typing
 
-import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
@@ -24,20 +25,14 @@ from std_srvs.srv import Trigger
 
 from pr_msgs.msg import SingularityLimits, SingularityStatus
 
-from ..assembly import BranchTracker
-from ..assess import Assessment, InputTolerances, assess
-from ..decision import Level, Limits, LimitsError, Reason, StopLatch, reason_text
 from ..errors import ConfigError
 from ..kinematics import GeometryError, Robot
-from ..pose_input import (
-    InputError,
-    PlatformPose,
-    Transform,
-    joint_lengths,
-    platform_pose,
-    stamp_seconds,
-)
-from ..stamps import JointHistory, StampPolicy, StampTracker, skew_problem
+from ..monitoring import persist
+from ..monitoring.assess import InputTolerances
+from ..monitoring.core import POSE_SOURCES, CoreConfig, MonitorCore, Status
+from ..monitoring.decision import Level, Limits, LimitsError, Reason, reason_text
+from ..monitoring.pose_input import InputError, Transform
+from ..monitoring.stamps import StampPolicy
 from .episodes import EpisodeLog
 from .parameters import ParameterSpec, declare_all
 from .qos import DIAGNOSTICS_QOS, STATUS_QOS, STOP_QOS, sensor_qos
@@ -49,9 +44,15 @@ PARAMETERS = (
     ParameterSpec("pose_topic", "/mocap/platform/pose",
                   "geometry_msgs/PoseStamped of the tracked platform rigid body (sensor-data QoS)"),
     ParameterSpec("joint_states_topic", "/joint_states",
-                  "sensor_msgs/JointState with the actuator lengths (m), sensor-data QoS"),
+                  "sensor_msgs/JointState with the actuator lengths (m), sensor-data QoS; other "
+                  "joints in the same message are ignored"),
     ParameterSpec("joint_names", ["q13", "q23", "q33", "q42"],
                   "JointState names of the actuators of limbs 1..4, matched by name"),
+    ParameterSpec("pose_source", "both",
+                  "which pose is judged: both (mocap pose at every pose and encoder-tracked pose "
+                  "at every joint state), mocap, or encoders (no motion capture)"),
+    ParameterSpec("initial_pose", [0.0, 0.70, 0.0, 0.0],
+                  "pose_source encoders: start of the tracked branch [x m, z m, theta rad, psi rad]"),
     ParameterSpec("base_frame_id", "base_link", "frame_id of the robot base O_f in published status"),
     ParameterSpec("mocap_frame_id", "",
                   "required frame_id of incoming poses; empty accepts any frame"),
@@ -74,16 +75,29 @@ PARAMETERS = (
                   "stop when max |q_IK(pose) - q_encoders| exceeds this (m)", 1e-6, 1.0),
     ParameterSpec("branch_tolerance_m", 0.02,
                   "stop (ASSEMBLY_MODE) when the measured O_m is further than this from the "
-                  "starting assembly branch at the encoder lengths (m)", 1e-4, 1.0),
+                  "encoder-tracked assembly branch (m)", 1e-4, 1.0),
     ParameterSpec("branch_tolerance_deg", 5.0,
                   "the same for the angles theta, psi (deg)", 1e-2, 90.0),
-    ParameterSpec("pose_timeout_s", 0.05, "stop when no pose arrived for this long (s)", 1e-3, 60.0),
+    ParameterSpec("pose_timeout_s", 0.05,
+                  "stop when no pose was accepted for this long (s, steady clock)", 1e-3, 60.0),
     ParameterSpec("joint_state_timeout_s", 0.05,
-                  "stop when no joint state arrived for this long (s)", 1e-3, 60.0),
+                  "stop when no joint state was accepted for this long (s, steady clock)",
+                  1e-3, 60.0),
+    ParameterSpec("max_sample_age_s", 0.1,
+                  "reject a sample older than this when judged (node clock - stamp, s); 0 "
+                  "disables this check only, for hosts whose clocks are not synchronised",
+                  0.0, 3600.0),
     ParameterSpec("max_future_s", 0.1,
                   "reject input stamps later than now + this (s, node clock)", 0.0, 3600.0),
     ParameterSpec("max_stamp_skew_s", 0.05,
-                  "reject a pose whose stamp differs from its joint state's by more (s)", 1e-4, 10.0),
+                  "reject a pose more than this from its paired joint state, or lagging the "
+                  "newest joint state by more (s)", 1e-4, 10.0),
+    ParameterSpec("reset_window_s", 0.2,
+                  "a reset needs every required input accepted, fresh and safe for this long (s)",
+                  0.0, 60.0),
+    ParameterSpec("state_file", "",
+                  "latch state file; empty = $ROS_HOME/pr_singularity_monitor/<node name>.json "
+                  "(ROS_HOME defaults to ~/.ros)"),
     ParameterSpec("watchdog_period_s", 0.01, "steady-clock watchdog period (s)", 1e-4, 10.0),
     ParameterSpec("stop_publish_rate_hz", 20.0, "rate at which /singularity/stop is republished (Hz)",
                   0.1, 1000.0),
@@ -100,47 +114,58 @@ PARAMETERS = (
 STATUS_TOPIC = "/singularity/status"
 STOP_TOPIC = "/singularity/stop"
 RESET_SERVICE = "/singularity/reset"
+ACCEPT_ASSEMBLY_MODE_SERVICE = "/singularity/accept_assembly_mode"
 DIAGNOSTICS_TOPIC = "/diagnostics"
 
 
+def core_config(p: dict[str, typing.Any]) -> CoreConfig:
+    """The pure core's configuration from the declared parameters; ConfigError when invalid."""
+    try:
+        return CoreConfig(
+            limits=Limits(p["det_jd_limit"], p["omega_limit_deg"], p["warn_margin"]),
+            tolerances=InputTolerances(p["y_offset_max_m"], p["off_model_max_deg"],
+                                       p["ik_residual_max_m"]),
+            stamps=StampPolicy(p["max_future_s"], p["max_stamp_skew_s"], p["max_sample_age_s"]),
+            pose_timeout_s=p["pose_timeout_s"], joint_timeout_s=p["joint_state_timeout_s"],
+            reset_window_s=p["reset_window_s"], pose_source=p["pose_source"],
+            joint_names=tuple(p["joint_names"]), mocap_frame_id=p["mocap_frame_id"],
+            mocap_to_base=Transform.from_xyz_quat(p["mocap_to_base"]),
+            body_to_platform=Transform.from_xyz_quat(p["body_to_platform"]),
+            branch_tolerance_m=p["branch_tolerance_m"],
+            branch_tolerance_deg=p["branch_tolerance_deg"],
+            initial_pose=tuple(float(v) for v in p["initial_pose"]),
+            assembly_mode=int(p["assembly_mode"]))
+    except (LimitsError, InputError, ValueError, TypeError) as err:
+        raise ConfigError(str(err)) from err
+
+
 class MonitorNode(Node):
-    """Publishes one SingularityStatus per pose and the latched stop flag."""
+    """Publishes one SingularityStatus per judged sample and the latched stop flag."""
 
     def __init__(self, **kwargs: typing.Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
         p = declare_all(self, PARAMETERS)
         try:
-            self.robot = Robot.from_yaml(p["geometry_file"]) if p["geometry_file"] else Robot.default()
-            self.limits = Limits(p["det_jd_limit"], p["omega_limit_deg"], p["warn_margin"])
-            self.tolerances = InputTolerances(p["y_offset_max_m"], p["off_model_max_deg"],
-                                              p["ik_residual_max_m"])
-            self.mocap_to_base = Transform.from_xyz_quat(p["mocap_to_base"])
-            self.body_to_platform = Transform.from_xyz_quat(p["body_to_platform"])
-        except (GeometryError, LimitsError, InputError) as err:
+            robot = Robot.from_yaml(p["geometry_file"]) if p["geometry_file"] else Robot.default()
+        except GeometryError as err:
             raise ConfigError(str(err)) from err
-        names = list(p["joint_names"])
-        if len(names) != 4 or len(set(names)) != 4 or not all(names):
-            raise ConfigError(f"joint_names needs 4 distinct non-empty names, got {names}")
-        self.joint_names = names
+        if p["pose_source"] not in POSE_SOURCES:
+            raise ConfigError(f"pose_source must be one of {', '.join(POSE_SOURCES)}, "
+                              f"got {p['pose_source']!r}")
+        self.core = MonitorCore(robot, core_config(p))
+        self.limits = self.core.config.limits
         self.base_frame_id = p["base_frame_id"]
-        self.mocap_frame_id = p["mocap_frame_id"]
-        self.mode_sign = int(p["assembly_mode"])
-        self.pose_timeout = p["pose_timeout_s"]
-        self.joint_timeout = p["joint_state_timeout_s"]
-        self.stamp_policy = StampPolicy(p["max_future_s"], p["max_stamp_skew_s"])
-        self.pose_stamps = StampTracker("pose")
-        self.joint_stamps = StampTracker("joint state")
-        self.joint_history = JointHistory()
-        self.publishers_seen = {"pose": False, "joint_states": False}
-
-        self.branch = BranchTracker(self.robot, p["branch_tolerance_m"], p["branch_tolerance_deg"])
-        self.latch = StopLatch()
         self.episodes = EpisodeLog(self.get_logger())
-        self.last_pose_rx: float | None = None
-        self.last_joint_rx: float | None = None
-        self.last: Assessment | None = None
-        self.counts = {"poses": 0, "joint_states": 0, "rejected": 0}
-        self._diag_counts = dict(self.counts)
+        self.state_path = (pathlib.Path(p["state_file"]) if p["state_file"]
+                           else persist.default_path(self.get_name()))
+        self._restore_state()
+        self.core.on_state_change = self._save_state
+        self.core.on_stop_change = lambda _stopped: self.publish_stop()
+        self.core.on_problem = self.episodes.set
+        self.publishers_seen = {"pose": False, "joint state": False}
+        self._status_msg = SingularityStatus()
+        self._status_msg.header.frame_id = self.base_frame_id
+        self._diag_counts = self._counts()
         self._diag_time = time.monotonic()
 
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -149,97 +174,64 @@ class MonitorNode(Node):
         self.stop_pub = self.create_publisher(Bool, STOP_TOPIC, STOP_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
         events = SubscriptionEventCallbacks(incompatible_qos=self.on_incompatible_qos)
-        self.pose_sub = self.create_subscription(PoseStamped, p["pose_topic"], self.on_pose,
-                                                 input_qos, event_callbacks=events)
+        self.pose_sub = None
+        if self.core.config.pose_source != "encoders":
+            self.pose_sub = self.create_subscription(PoseStamped, p["pose_topic"], self.on_pose,
+                                                     input_qos, event_callbacks=events)
         self.joint_sub = self.create_subscription(JointState, p["joint_states_topic"],
                                                   self.on_joint_state, input_qos,
                                                   event_callbacks=events)
         self.create_service(Trigger, RESET_SERVICE, self.on_reset)
+        self.create_service(Trigger, ACCEPT_ASSEMBLY_MODE_SERVICE, self.on_accept_assembly_mode)
         self.create_timer(p["watchdog_period_s"], self.on_watchdog, clock=steady)
         self.create_timer(1.0 / p["stop_publish_rate_hz"], self.publish_stop, clock=steady)
         self.create_timer(p["diagnostics_period_s"], self.publish_diagnostics, clock=steady)
         self.publish_stop()
+        inputs = (p["joint_states_topic"] if self.pose_sub is None
+                  else f"{p['pose_topic']} + {p['joint_states_topic']}")
         self.get_logger().info(
-            f"monitoring {p['pose_topic']} + {p['joint_states_topic']} "
-            f"(joints {', '.join(names)}); limits |det_jd| {self.limits.det_jd_limit}, "
+            f"monitoring {inputs} (pose_source {p['pose_source']}, joints "
+            f"{', '.join(p['joint_names'])}); limits |det_jd| {self.limits.det_jd_limit}, "
             f"Omega {self.limits.omega_limit_deg} deg "
-            f"({p['calibration_source'] or 'paper defaults'}); "
-            "stop asserted until both inputs arrive")
+            f"({p['calibration_source'] or 'paper defaults'}); state file {self.state_path}")
 
-    # --- callbacks -------------------------------------------------------------------------
+    # --- clocks (one place, so that tests can drive them) -------------------------------
+
+    def _node_now(self) -> float:
+        """Node clock (s): what input stamps are judged against (/clock under use_sim_time)."""
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _steady_now(self) -> float:
+        """Monotonic clock (s): receipt times, timeouts, the reset window."""
+        return time.monotonic()
+
+    # --- callbacks ----------------------------------------------------------------------
 
     def on_joint_state(self, msg: JointState) -> None:
-        self.counts["joint_states"] += 1
-        stamp = stamp_seconds(msg.header.stamp.sec, msg.header.stamp.nanosec)
-        try:
-            q = joint_lengths(msg.name, msg.position, self.joint_names)
-            problem = self.joint_stamps.check(stamp, self._now(), self.stamp_policy)
-            if problem:
-                raise InputError(problem)
-        except InputError as err:
-            self.counts["rejected"] += 1
-            self.episodes.set("joint_state_input", True, f"joint state rejected: {err}")
-            self._stop_now(Reason.BAD_INPUT)
-            return
-        self.episodes.set("joint_state_input", False)
-        self.joint_history.add(stamp, q)
-        self.last_joint_rx = time.monotonic()
+        st = msg.header.stamp
+        status = self.core.on_joint_state(msg.name, msg.position, st.sec + st.nanosec * 1e-9,
+                                          self._node_now(), self._steady_now())
+        if status is not None:
+            self._publish_status(status, st)
 
     def on_pose(self, msg: PoseStamped) -> None:
-        self.counts["poses"] += 1
-        now = time.monotonic()
-        self.last_pose_rx = now
-        measured, q_measured, error = self._convert(msg)
-        if measured is None:
-            self.counts["rejected"] += 1
-            self.episodes.set("pose_input", True, f"pose rejected: {error}")
-            self._stop_now(Reason.BAD_INPUT)
-            self._publish_rejected(msg, error)
-            return
-        self.episodes.set("pose_input", False)
-        stale = Reason.NONE
-        if q_measured is not None and now - self.last_joint_rx > self.joint_timeout:
-            stale = Reason.STALE_INPUT
-        result = assess(self.robot, measured, q_measured, limits=self.limits,
-                        tolerances=self.tolerances, mode_sign=self.mode_sign)
-        reason = result.reason | stale
-        if q_measured is not None and not (result.reason & (Reason.BAD_INPUT | Reason.IK_MISMATCH)):
-            gap_m, gap_rad, on_branch = self.branch.update(measured.x, q_measured)
-            if not on_branch:
-                reason |= Reason.ASSEMBLY_MODE
-                result = result._replace(detail=(result.detail + "; " if result.detail else "")
-                                         + f"pose {gap_m * 1000:.1f} mm / "
-                                         f"{math.degrees(gap_rad):.1f} deg off the starting "
-                                         "assembly branch")
-        level = Level.STOP if reason else result.level
-        result = result._replace(level=level, reason=reason)
-        if self.mode_sign == 0 and level != Level.STOP and result.det_jd != 0.0:
-            self.mode_sign = 1 if result.det_jd > 0 else -1
-            self.get_logger().info(f"assembly mode locked: det_jd sign {self.mode_sign:+d}")
-        self.last = result
-        was_stopped = self.latch.stopped
-        self.latch.update(level, reason)
-        self.episodes.set("unsafe", level == Level.STOP and reason != Reason.NO_DATA,
-                          f"STOP: {reason_text(reason)} {result.detail}".strip())
-        self.status_pub.publish(self._status(msg, result))
-        if self.latch.stopped != was_stopped:
-            self.publish_stop()
+        st, pos, ori = msg.header.stamp, msg.pose.position, msg.pose.orientation
+        status = self.core.on_pose(msg.header.frame_id, st.sec + st.nanosec * 1e-9,
+                                   (pos.x, pos.y, pos.z), (ori.x, ori.y, ori.z, ori.w),
+                                   self._node_now(), self._steady_now())
+        if status is not None:
+            self._publish_status(status, st)
 
     def on_watchdog(self) -> None:
-        now = time.monotonic()
-        stale = []
-        if self.last_pose_rx is not None and now - self.last_pose_rx > self.pose_timeout:
-            stale.append(f"pose silent {now - self.last_pose_rx:.3f} s")
-        if self.last_joint_rx is not None and now - self.last_joint_rx > self.joint_timeout:
-            stale.append(f"joint states silent {now - self.last_joint_rx:.3f} s")
-        for key, sub in (("pose", self.pose_sub), ("joint_states", self.joint_sub)):
+        lost = []
+        for key, sub in (("pose", self.pose_sub), ("joint state", self.joint_sub)):
+            if sub is None:
+                continue
             if sub.get_publisher_count() > 0:
                 self.publishers_seen[key] = True
             elif self.publishers_seen[key]:
-                stale.append(f"{key} publisher gone")
-        self.episodes.set("stale", bool(stale), "STOP: stale input: " + ", ".join(stale))
-        if stale:
-            self._stop_now(Reason.STALE_INPUT)
+                lost.append(f"{key} publisher gone")
+        self.core.tick(self._steady_now(), lost)
 
     def on_incompatible_qos(self, event: typing.Any) -> None:
         """A publisher on an input topic whose QoS cannot match: its data will never arrive."""
@@ -248,140 +240,128 @@ class MonitorNode(Node):
                           f"{event.last_policy_kind}); its data cannot be received")
 
     def on_reset(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        now = time.monotonic()
-        fresh = (self.last is not None and self.last_pose_rx is not None
-                 and self.last_joint_rx is not None
-                 and now - self.last_pose_rx <= self.pose_timeout
-                 and now - self.last_joint_rx <= self.joint_timeout)
-        level = self.last.level if fresh else None
-        reason = self.last.reason if self.last is not None else Reason.NO_DATA
-        response.success, response.message = self.latch.reset(level, reason)
+        response.success, response.message = self.core.reset(self._steady_now())
         self.get_logger().info(f"reset requested: {response.message}")
         self.publish_stop()
         return response
 
-    # --- publishing ------------------------------------------------------------------------
+    def on_accept_assembly_mode(self, _request: Trigger.Request,
+                                response: Trigger.Response) -> Trigger.Response:
+        response.success, response.message = self.core.accept_assembly_mode(self._steady_now())
+        self.get_logger().info(f"accept_assembly_mode requested: {response.message}")
+        return response
+
+    # --- state file ---------------------------------------------------------------------
+
+    def _restore_state(self) -> None:
+        saved, error = persist.load(self.state_path)
+        self.core.restore(saved, error)
+        if error:
+            self.get_logger().error(f"{error}: the stop is held as latched until a reset")
+        elif self.core.latch.stopped and self.core.latch.latched & Reason.LATCHED:
+            self.get_logger().warning(
+                f"stop latched by a previous run ({reason_text(self.core.latch.latched)}, "
+                f"{self.state_path}): held until a reset")
+
+    def _save_state(self, state: persist.LatchState) -> None:
+        try:
+            persist.save(self.state_path, state)
+            self.episodes.set("state_file", False)
+        except OSError as err:
+            self.episodes.set("state_file", True,
+                              f"cannot write the state file {self.state_path}: {err}; a restart "
+                              "would not see the current stop")
+
+    # --- publishing ---------------------------------------------------------------------
 
     def publish_stop(self) -> None:
-        self.stop_pub.publish(Bool(data=self.latch.stopped))
+        self.stop_pub.publish(Bool(data=self.core.latch.stopped))
 
-    def _stop_now(self, reason: Reason) -> None:
-        if not self.latch.stopped or not (self.latch.latched & reason):
-            self.latch.update(Level.STOP, reason)
-            self.publish_stop()
-
-    def _now(self) -> float:
-        return self.get_clock().now().nanoseconds * 1e-9
-
-    def _convert(self, msg: PoseStamped) -> tuple[PlatformPose | None, np.ndarray | None, str]:
-        """The pose in robot coordinates and the joint state nearest to it in time, or why not."""
-        if self.mocap_frame_id and msg.header.frame_id != self.mocap_frame_id:
-            return None, None, f"frame '{msg.header.frame_id}' is not '{self.mocap_frame_id}'"
-        stamp = stamp_seconds(msg.header.stamp.sec, msg.header.stamp.nanosec)
-        nearest = self.joint_history.nearest(stamp)
-        problem = (self.pose_stamps.check(stamp, self._now(), self.stamp_policy)
-                   or skew_problem(stamp, None if nearest is None else nearest[0],
-                                   self.stamp_policy))
-        if problem:
-            return None, None, problem
-        pos, ori = msg.pose.position, msg.pose.orientation
-        try:
-            measured = platform_pose((pos.x, pos.y, pos.z), (ori.x, ori.y, ori.z, ori.w),
-                                     self.mocap_to_base, self.body_to_platform)
-        except InputError as err:
-            return None, None, str(err)
-        return measured, None if nearest is None else nearest[1], ""
+    def _publish_status(self, s: Status, stamp: typing.Any) -> None:
+        out = self._status_msg                   # reused: publish() serialises at once
+        out.header.stamp = stamp
+        out.source = s.source
+        out.det_jd, out.det_jd_raw = s.det_jd, s.det_jd_raw
+        out.omega_deg = s.omega_deg
+        out.dominant_pair = s.dominant_pair
+        out.omega_min_deg, out.linear_gap = s.omega_min_deg, s.linear_gap
+        out.pose, out.q, out.ik_residual = s.pose, s.q, s.ik_residual
+        out.encoder_pose = s.encoder_pose
+        out.encoder_det_jd, out.encoder_omega_min_deg = s.encoder_det_jd, s.encoder_omega_min_deg
+        out.age = s.age_s
+        out.level, out.stop, out.reason, out.latched_reason = (s.level, s.stop, s.reason,
+                                                               s.latched_reason)
+        out.reason_text = s.reason_text
+        out.limits = self._limits_msg()
+        self.status_pub.publish(out)
 
     def _limits_msg(self) -> SingularityLimits:
         return SingularityLimits(det_jd_limit=self.limits.det_jd_limit,
                                  omega_limit_deg=self.limits.omega_limit_deg,
                                  warn_margin=self.limits.warn_margin,
-                                 assembly_mode_sign=self.mode_sign)
+                                 assembly_mode_sign=self.core.mode_sign)
 
-    def _status(self, msg: PoseStamped, r: Assessment) -> SingularityStatus:
-        reason = r.reason
-        if self.latch.stopped and r.level != Level.STOP:
-            reason |= Reason.LATCHED
-        text = reason_text(reason)
-        if reason & Reason.LATCHED:
-            text += f" (latched: {reason_text(self.latch.latched)})"
-        if r.detail:
-            text += f": {r.detail}"
-        out = SingularityStatus()
-        out.header.stamp = msg.header.stamp
-        out.header.frame_id = self.base_frame_id
-        out.det_jd, out.det_jd_raw = r.det_jd, r.det_jd_raw
-        out.omega_deg = [float(v) for v in r.omega_deg]
-        out.dominant_pair = list(r.dominant_pair)
-        out.omega_min_deg, out.linear_gap = r.omega_min_deg, r.linear_gap
-        out.pose = [float(v) for v in r.pose]
-        out.q = [float(v) for v in r.q]
-        out.ik_residual = r.ik_residual
-        out.level = int(Level.STOP if self.latch.stopped else r.level)
-        out.stop = self.latch.stopped
-        out.reason = int(reason)
-        out.latched_reason = int(self.latch.latched)
-        out.reason_text = text
-        out.limits = self._limits_msg()
-        return out
-
-    def _publish_rejected(self, msg: PoseStamped, error: str) -> None:
-        out = SingularityStatus()
-        out.header.stamp = msg.header.stamp
-        out.header.frame_id = self.base_frame_id
-        nan = math.nan
-        out.det_jd = out.det_jd_raw = out.omega_min_deg = out.linear_gap = out.ik_residual = nan
-        out.omega_deg = [nan] * 6
-        out.pose = [nan] * 4
-        out.q = [nan] * 4
-        out.level = int(Level.STOP)
-        out.stop = True
-        out.reason = int(Reason.BAD_INPUT)
-        out.latched_reason = int(self.latch.latched)
-        out.reason_text = f"BAD_INPUT: {error}"
-        out.limits = self._limits_msg()
-        self.status_pub.publish(out)
+    def _counts(self) -> dict[str, int]:
+        c = self.core
+        return {"poses": c.pose.received, "joint_states": c.joints.received,
+                "rejected": c.pose.rejected + c.joints.rejected}
 
     def publish_diagnostics(self) -> None:
         now = time.monotonic()
         dt = max(now - self._diag_time, 1e-9)
-        rates = {k: (self.counts[k] - self._diag_counts[k]) / dt for k in self.counts}
-        self._diag_counts, self._diag_time = dict(self.counts), now
+        counts = self._counts()
+        rates = {k: (counts[k] - self._diag_counts[k]) / dt for k in counts}
+        self._diag_counts, self._diag_time = counts, now
+        core, latch = self.core, self.core.latch
         status = DiagnosticStatus(name=f"{NODE_NAME}: Type II singularity", hardware_id="3UPS+RPU")
-        if self.last_pose_rx is None or self.last_joint_rx is None:
+        if latch.stopped and latch.latched == Reason.NO_DATA:
             status.level, status.message = DiagnosticStatus.ERROR, "no data"
-        elif self.episodes.active("stale"):
+        elif core.stale:
             status.level, status.message = DiagnosticStatus.STALE, "stale input"
-        elif self.latch.stopped:
+        elif latch.stopped:
             status.level = DiagnosticStatus.ERROR
-            status.message = f"stop latched: {reason_text(self.latch.latched)}"
-        elif self.last is not None and self.last.level == Level.WARN:
+            status.message = f"stop latched: {reason_text(latch.latched)}"
+            if core.latch_note:
+                status.message += f" ({core.latch_note})"
+        elif core.last_level == Level.WARN:
             status.level, status.message = DiagnosticStatus.WARN, "near the singularity limits"
         else:
             status.level, status.message = DiagnosticStatus.OK, "ok"
+        steady = self._steady_now()
         values = {
-            "stop": str(self.latch.stopped),
+            "stop": str(latch.stopped),
+            "latched_reason": reason_text(latch.latched),
+            "pose_source": core.config.pose_source,
             "pose_rate_hz": f"{rates['poses']:.1f}",
             "joint_state_rate_hz": f"{rates['joint_states']:.1f}",
-            "pose_age_s": _age(now, self.last_pose_rx),
-            "joint_state_age_s": _age(now, self.last_joint_rx),
-            "rejected_total": str(self.counts["rejected"]),
+            "pose_since_accepted_s": _since(steady, core.pose.last_rx),
+            "joint_state_since_accepted_s": _since(steady, core.joints.last_rx),
+            "pose_sample_age_s": _fmt(core.pose.last_age),
+            "joint_state_sample_age_s": _fmt(core.joints.last_age),
+            "rejected_total": str(counts["rejected"]),
+            "rejected_for_age_pose": str(core.pose.rejected_age),
+            "rejected_for_age_joint_state": str(core.joints.rejected_age),
             "det_jd_limit": str(self.limits.det_jd_limit),
             "omega_limit_deg": str(self.limits.omega_limit_deg),
-            "assembly_mode_sign": str(self.mode_sign),
+            "assembly_mode_sign": str(core.mode_sign),
+            "state_file": str(self.state_path),
         }
-        if self.last is not None:
-            values.update(det_jd=f"{self.last.det_jd:.5f}",
-                          omega_min_deg=f"{self.last.omega_min_deg:.3f}",
-                          dominant_pair="{}{}".format(*self.last.dominant_pair))
+        if core.last_indices is not None:
+            ind = core.last_indices
+            values.update(det_jd=f"{ind.det_jd:.5f}", omega_min_deg=f"{ind.omega_min_deg:.3f}",
+                          dominant_pair="{}{}".format(*ind.dominant_pair))
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
         self.diag_pub.publish(array)
 
 
-def _age(now: float, then: float | None) -> str:
+def _since(now: float, then: float | None) -> str:
     return "never" if then is None else f"{now - then:.3f}"
+
+
+def _fmt(value: float) -> str:
+    return "never" if math.isnan(value) else f"{value:.3f}"
 
 
 def main(args: list[str] | None = None) -> int:

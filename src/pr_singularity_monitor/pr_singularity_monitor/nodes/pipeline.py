@@ -8,6 +8,7 @@ collector node on one executor. Used by `demo`, the tests and the fault-injectio
 from __future__ import annotations
 
 import pathlib
+import tempfile
 import threading
 import time
 import typing
@@ -42,13 +43,17 @@ def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
 
     The monitor subscribes with reliable, 1000-deep input QoS here (unless monitor_params say
     otherwise): a replay is judged sample by sample, so none may be dropped on the way, even
-    when this process stalls for a while.
+    when this process stalls for a while. The replay re-stamps the recording to the present
+    (restamp) so that the monitor's sample-age check applies as it does live; the monitor's
+    latch state goes to a state file of this run only (state_file), never the user's.
     """
     context = Context()
     rclpy.init(context=context)
     nodes: list[Node] = []
+    state_dir = tempfile.TemporaryDirectory(prefix="pr-monitor-replay-")
     try:
         settings = {"sensor_qos_reliable": True, "sensor_qos_depth": 1000,
+                    "state_file": str(pathlib.Path(state_dir.name) / "state.json"),
                     **(monitor_params or {})}
         params = [Parameter(k, value=v) for k, v in settings.items()]
         monitor = MonitorNode(context=context, parameter_overrides=params)
@@ -75,7 +80,7 @@ def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
             Parameter("bag", value=str(bag)), Parameter("rate", value=float(rate)),
             Parameter("wait_for_subscribers_s", value=5.0),
             Parameter("topics", value=",".join(topics)), Parameter("faults", value=faults),
-            Parameter("duration_s", value=float(duration_s))])
+            Parameter("duration_s", value=float(duration_s)), Parameter("restamp", value=True)])
         nodes.append(replay)
         replay.on_sent = lambda msg: run.sent.append((time.monotonic(), msg))
         stop = threading.Event()
@@ -97,3 +102,4 @@ def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
         for node in nodes:
             node.destroy_node()
         context.try_shutdown()
+        state_dir.cleanup()

@@ -15,11 +15,12 @@ import typing
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from ..bagio import Bag, BagError, read_bag
 from ..errors import ConfigError
-from ..faults import FaultSpecError, apply_faults, parse_faults
+from ..faults.inject import FaultSpecError, apply_faults, parse_faults
 from .parameters import ParameterSpec, declare_all
 from .qos import REPLAY_QOS
 
@@ -34,6 +35,10 @@ PARAMETERS = (
     ParameterSpec("topics", "", "comma-separated topics to play; empty plays every topic"),
     ParameterSpec("remap", "", "comma-separated FROM:=TO topic renames, e.g. /a:=/b"),
     ParameterSpec("publish_clock", False, "publish /clock with the bag's recording time"),
+    ParameterSpec("restamp", False,
+                  "shift every header.stamp to the present (now at start + recorded offset / "
+                  "rate), so that a monitor judging sample age on the system clock accepts the "
+                  "recording; stamp faults (freeze, reorder, delay) keep their effect"),
     ParameterSpec("wait_for_subscribers_s", 0.0,
                   "wait up to this long for a subscriber on every played topic before starting (s)",
                   0.0, 600.0),
@@ -96,10 +101,14 @@ class ReplayNode(Node):
             raise BagError(f"start_offset_s {p['start_offset_s']} is past the end of the bag")
         self.t0 = self.messages[0].timestamp_ns
         self.publishers_by_topic = {}
+        self.restamped: dict[str, typing.Any] = {}      # topic -> message class with a header
+        self.restamp_base_ns: int | None = None
         for info in self.bag.topics:
             out = remap.get(info.name, info.name)
-            self.publishers_by_topic[info.name] = self.create_publisher(
-                message_class(info.msgtype), out, REPLAY_QOS)
+            cls = message_class(info.msgtype)
+            self.publishers_by_topic[info.name] = self.create_publisher(cls, out, REPLAY_QOS)
+            if p["restamp"] and cls.get_fields_and_field_types().get("header") == "std_msgs/Header":
+                self.restamped[info.name] = cls
             self.get_logger().info(f"playing {info.name} -> {out} [{info.msgtype}], "
                                    f"{info.count} messages")
         self.clock_pub = (self.create_publisher(ClockMsg, "/clock", REPLAY_QOS)
@@ -113,7 +122,11 @@ class ReplayNode(Node):
         return all(pub.get_subscription_count() > 0 for pub in self.publishers_by_topic.values())
 
     def _publish(self, msg: typing.Any) -> None:
-        self.publishers_by_topic[msg.topic].publish(msg.rawdata)
+        cls = self.restamped.get(msg.topic)
+        if cls is None:
+            self.publishers_by_topic[msg.topic].publish(msg.rawdata)
+        else:
+            self.publishers_by_topic[msg.topic].publish(self._restamp(msg.rawdata, cls))
         if self.clock_pub is not None:
             clock = ClockMsg()
             clock.clock.sec, clock.clock.nanosec = divmod(msg.timestamp_ns, 1_000_000_000)
@@ -121,6 +134,16 @@ class ReplayNode(Node):
         self.played += 1
         if self.on_sent is not None:
             self.on_sent(msg)
+
+    def _restamp(self, raw: bytes, cls: typing.Any) -> typing.Any:
+        """The message with header.stamp moved by the offset of this pass's start."""
+        out = deserialize_message(raw, cls)
+        stamp = out.header.stamp
+        recorded = stamp.sec * 1_000_000_000 + stamp.nanosec
+        if recorded > 0:                      # a missing stamp stays missing
+            new = self.restamp_base_ns + int((recorded - self.t0) / self.rate)
+            stamp.sec, stamp.nanosec = divmod(max(new, 1), 1_000_000_000)
+        return out
 
     def play(self, stop: threading.Event | None = None) -> None:
         """Publish every message at its recorded offset (scaled by rate) on the steady clock.
@@ -140,6 +163,7 @@ class ReplayNode(Node):
             stop.wait(DISCOVERY_SETTLE_S)
         while not stop.is_set():
             start = time.monotonic()
+            self.restamp_base_ns = self.get_clock().now().nanoseconds
             last_progress = start
             for index, msg in enumerate(self.messages):
                 due = start + (msg.timestamp_ns - self.t0) * 1e-9 / self.rate

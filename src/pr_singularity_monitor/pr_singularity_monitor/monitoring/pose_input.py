@@ -11,7 +11,7 @@ import typing
 
 import numpy as np
 
-from .kinematics import angles_from_matrix, matrix_from_quaternion
+from ..kinematics import angles_from_matrix, matrix_from_quaternion
 
 
 class InputError(ValueError):

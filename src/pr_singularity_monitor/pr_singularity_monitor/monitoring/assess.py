@@ -9,7 +9,7 @@ import typing
 import numpy as np
 
 from .decision import Level, Limits, LimitsError, Reason, judge
-from .kinematics import Robot
+from ..kinematics import Robot
 from .pose_input import PlatformPose
 
 

@@ -13,6 +13,7 @@ import typing
 class StampPolicy:
     max_future_s: float = 0.1    # a stamp later than now + this is rejected
     max_skew_s: float = 0.05     # pose and joint-state stamps may differ at most this much
+    max_age_s: float = 0.1       # a sample older than this (node clock - stamp) is stale; 0 = off
 
 
 class StampTracker:
@@ -29,7 +30,11 @@ class StampTracker:
         if self.last is not None and stamp_s == self.last:
             return f"{self.name} stamp repeated ({stamp_s:.6f} s): frozen input"
         if self.last is not None and stamp_s < self.last:
-            return f"{self.name} stamp went backwards by {self.last - stamp_s:.6f} s"
+            # Rejected, but the stream is re-based on it: a restarted publisher whose clock
+            # starts earlier is accepted again from its next sample on (the stop stays latched).
+            back = self.last - stamp_s
+            self.last = stamp_s
+            return f"{self.name} stamp went backwards by {back:.6f} s"
         if stamp_s > now_s + policy.max_future_s:
             return f"{self.name} stamp {stamp_s - now_s:.3f} s in the future"
         self.last = stamp_s
@@ -56,6 +61,13 @@ class JointHistory:
         self._stamps: collections.deque[float] = collections.deque(maxlen=size)
         self._values: collections.deque[typing.Any] = collections.deque(maxlen=size)
 
+    def clear(self) -> None:
+        self._stamps.clear()
+        self._values.clear()
+
+    def newest(self) -> tuple[float, typing.Any] | None:
+        return (self._stamps[-1], self._values[-1]) if self._stamps else None
+
     def add(self, stamp_s: float, value: typing.Any) -> None:
         self._stamps.append(stamp_s)
         self._values.append(value)
@@ -64,6 +76,8 @@ class JointHistory:
         """(stamp, value) closest to stamp_s, None when empty."""
         if not self._stamps:
             return None
+        if stamp_s >= self._stamps[-1]:
+            return self._stamps[-1], self._values[-1]
         k = bisect.bisect_left(self._stamps, stamp_s)
         candidates = [i for i in (k - 1, k) if 0 <= i < len(self._stamps)]
         best = min(candidates, key=lambda i: abs(self._stamps[i] - stamp_s))

@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import typing
 
-from .decision import Reason
-from .nodes.pipeline import PipelineRun, replay_through_monitor
+from ..monitoring.decision import Reason
+from ..nodes.pipeline import PipelineRun, replay_through_monitor
 
 POSE = "/mocap/platform/pose"
 JOINTS = "/joint_states"

@@ -19,8 +19,8 @@ import typing
 import numpy as np
 
 from .baseline import indices_from_ots, newton_ots, root_ots
-from .kinematics import Robot
-from .sim.trajectories import BY_NAME
+from ..kinematics import Robot
+from ..sim.trajectories import BY_NAME
 
 
 def machine() -> dict[str, typing.Any]:
@@ -143,11 +143,11 @@ def multistart_forward(robot: Robot, q: np.ndarray, starts: int, seed: int = 2) 
 
 def bench_offline(bags: pathlib.Path) -> dict[str, typing.Any]:
     """5. analyze + calibrate + verify over the shipped bags: wall time."""
-    from .analysis.analyze import analyze
-    from .analysis.calibration import calibrate, verify
-    from .analysis.minima import trajectory_minima
-    from .analysis.recording import load_recording
-    from .decision import Limits
+    from ..analysis.analyze import analyze
+    from ..analysis.calibration import calibrate, verify
+    from ..analysis.minima import trajectory_minima
+    from ..analysis.recording import load_recording
+    from ..monitoring.decision import Limits
 
     robot = Robot.default()
     t0 = time.perf_counter()
@@ -183,8 +183,8 @@ def bench_live(rates: typing.Sequence[float], duration_s: float) -> list[dict[st
 
     from pr_msgs.msg import SingularityStatus
 
-    from .nodes.qos import STATUS_QOS, STOP_QOS
-    from .nodes.replay import ReplayNode  # noqa: F401  (import check: nodes installed)
+    from ..nodes.qos import STATUS_QOS, STOP_QOS
+    from ..nodes.replay import ReplayNode  # noqa: F401  (import check: nodes installed)
 
     lib = _tool_dir()
     results = []
@@ -280,7 +280,7 @@ def publish(rate: float, duration_s: float) -> int:
     from geometry_msgs.msg import PoseStamped
     from sensor_msgs.msg import JointState
 
-    from .nodes.qos import REPLAY_QOS
+    from ..nodes.qos import REPLAY_QOS
 
     rclpy.init()
     node = rclpy.create_node("bench_publisher")

@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
 import math
 
-from .kinematics import AC_OMEGA_TOL_DEG, PAPER_DET_JD_LIMIT, PAPER_OMEGA_LIMIT_DEG
+from ..kinematics import AC_OMEGA_TOL_DEG, PAPER_DET_JD_LIMIT, PAPER_OMEGA_LIMIT_DEG
 
 
 class Level(enum.IntEnum):
@@ -35,8 +36,12 @@ class Reason(enum.IntFlag):
     LATCHED = 512
 
 
+@functools.lru_cache(maxsize=4096)
 def reason_text(reason: Reason) -> str:
-    """Readable, stable list of the flags set, e.g. 'DET_BELOW_LIMIT|OMEGA_BELOW_LIMIT'."""
+    """Readable, stable list of the flags set, e.g. 'DET_BELOW_LIMIT|OMEGA_BELOW_LIMIT'.
+
+    Cached per value: the monitor formats one per published status.
+    """
     names = [flag.name for flag in Reason if flag and flag in reason and flag.name]
     return "|".join(names) if names else "NONE"
 
@@ -118,6 +123,12 @@ class StopLatch:
             self.latched = Reason.NONE
             self._armed = True
         return self.stopped
+
+    def restore(self, latched: Reason) -> None:
+        """Start in the stop that a previous run latched (persisted state): only reset() clears it."""
+        self.stopped = True
+        self.latched = latched | Reason.LATCHED
+        self._armed = True
 
     def reset(self, current_level: Level | None, current_reason: Reason) -> tuple[bool, str]:
         """Clear a latched stop if the current state is safe; return (accepted, message).

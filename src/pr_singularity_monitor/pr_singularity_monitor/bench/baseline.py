@@ -11,7 +11,7 @@ import math
 import numpy as np
 from scipy.optimize import root
 
-from .kinematics import PAIRS, Robot, rotation
+from ..kinematics import PAIRS, Robot, rotation
 
 
 def _tws(robot: Robot, pose: np.ndarray) -> np.ndarray:

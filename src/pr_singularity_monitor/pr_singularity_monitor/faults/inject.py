@@ -18,7 +18,7 @@ import typing
 
 import numpy as np
 
-from .bagio import JOINT_STATE_TYPE, POSE_TYPE, TYPESTORE, BagMessage, deserialize
+from ..bagio import JOINT_STATE_TYPE, POSE_TYPE, TYPESTORE, BagMessage, deserialize
 
 KINDS = ("drop", "delay", "duplicate", "reorder", "freeze", "nan")
 

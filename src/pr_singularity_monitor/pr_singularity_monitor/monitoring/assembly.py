@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from .kinematics import Robot
+from ..kinematics import Robot
 
 
 class BranchTracker:

@@ -1,0 +1,1 @@
+"""The benchmark: our code against baselines measured in the same run (see docs/performance.md)."""

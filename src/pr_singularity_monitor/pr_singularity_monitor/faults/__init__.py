@@ -1,0 +1,1 @@
+"""Fault injection for replays (inject) and the fault cases measured through the monitor (cases)."""

@@ -1,0 +1,3 @@
+"""Per-sample monitoring logic, pure (no ROS): input conversion, stamps, judgement, latch,
+assembly-mode tracking and the plain-float pipeline that the monitor node runs per sample.
+"""

@@ -1,0 +1,565 @@
+"""The monitor's per-sample state machine, pure: one call per joint state, pose, watchdog tick,
+reset or accept_assembly_mode, with the two clocks passed in. The ROS node only converts
+messages and publishes what this returns; the rules are written out in docs/fail-safety.md.
+
+Clocks: `now_node` (s) is the node clock (/clock under use_sim_time) that input stamps are
+judged against (future, age); `now_steady` (s) is a monotonic clock for receipt times, timeouts
+and the reset window, so that a paused /clock cannot hide silent inputs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+
+from ..kinematics import Robot
+from .assess import InputTolerances
+from .decision import Level, Limits, Reason, StopLatch, judge, reason_text
+from .floats import Pose, PoseConverter, track
+from .persist import LatchState
+from .pose_input import InputError, Transform
+from .stamps import JointHistory, StampPolicy, StampTracker, skew_problem
+
+POSE_SOURCES = ("both", "mocap", "encoders")
+SOURCE_MOCAP, SOURCE_ENCODERS = 1, 2      # pr_msgs/SingularityStatus SOURCE_*
+TRACK_TOL_M = 1e-6
+"""An encoder-tracked pose whose leg lengths miss the encoders by more than this is not found."""
+FIRST_TRACK_ITERATIONS = 50
+"""Newton iterations when the branch is seeded from far away (initial_pose, a restored state)."""
+NAN4 = (math.nan,) * 4
+NAN6 = (math.nan,) * 6
+
+
+@dataclasses.dataclass(frozen=True)
+class CoreConfig:
+    limits: Limits = Limits()
+    tolerances: InputTolerances = InputTolerances()
+    stamps: StampPolicy = StampPolicy()
+    pose_timeout_s: float = 0.05
+    joint_timeout_s: float = 0.05
+    reset_window_s: float = 0.2
+    pose_source: str = "both"
+    joint_names: tuple[str, ...] = ("q13", "q23", "q33", "q42")
+    mocap_frame_id: str = ""
+    mocap_to_base: Transform = Transform.identity()
+    body_to_platform: Transform = Transform.identity()
+    branch_tolerance_m: float = 0.02
+    branch_tolerance_deg: float = 5.0
+    initial_pose: Pose = (0.0, 0.70, 0.0, 0.0)
+    assembly_mode: int = 0
+
+    def __post_init__(self) -> None:
+        if self.pose_source not in POSE_SOURCES:
+            raise ValueError(f"pose_source must be one of {', '.join(POSE_SOURCES)}, "
+                             f"got {self.pose_source!r}")
+        names = list(self.joint_names)
+        if len(names) != 4 or len(set(names)) != 4 or not all(names):
+            raise ValueError(f"joint_names needs 4 distinct non-empty names, got {names}")
+        if len(self.initial_pose) != 4 or not all(map(math.isfinite, self.initial_pose)):
+            raise ValueError(f"initial_pose needs 4 finite numbers, got {list(self.initial_pose)}")
+        if self.assembly_mode not in (-1, 0, 1):
+            raise ValueError(f"assembly_mode must be -1, 0 or 1, got {self.assembly_mode}")
+
+
+class Status(typing.NamedTuple):
+    """One published sample (pr_msgs/SingularityStatus without the ROS types)."""
+
+    stamp: float
+    source: int
+    pose: tuple
+    q: tuple
+    det_jd: float
+    det_jd_raw: float
+    omega_deg: tuple
+    dominant_pair: tuple
+    omega_min_deg: float
+    linear_gap: float
+    ik_residual: float
+    encoder_pose: tuple
+    encoder_det_jd: float
+    encoder_omega_min_deg: float
+    age_s: float
+    level: int
+    stop: bool
+    reason: int
+    latched_reason: int
+    reason_text: str
+
+
+class _Stream:
+    """Receipt bookkeeping of one input stream."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.stamps = StampTracker(name)
+        self.first_rx: float | None = None      # steady time of the first message
+        self.last_rx: float | None = None       # steady time of the last ACCEPTED message
+        self.clean_since: float | None = None   # accepted and safe without a break since then
+        self.received = 0
+        self.rejected = 0
+        self.rejected_age = 0
+        self.last_age: float = math.nan          # age of the newest judged sample (s)
+
+
+class _Joint(typing.NamedTuple):
+    """An accepted joint state with the encoder-tracked pose at it."""
+
+    q: tuple
+    branch: Pose | None        # None: branch not known yet, or lost
+    det_jd: float
+    omega_min_deg: float
+    lost: bool = False         # tracking failed at this joint state
+
+
+NO_JOINT = _Joint(NAN4, None, math.nan, math.nan)
+
+
+class MonitorCore:
+    """Inputs in, decisions out; see the module docstring for the clocks."""
+
+    def __init__(self, robot: Robot, config: CoreConfig) -> None:
+        self.robot = robot
+        self.config = config
+        self.single = robot.single
+        self.converter = PoseConverter(config.mocap_to_base, config.body_to_platform)
+        self.pose = _Stream("pose")
+        self.joints = _Stream("joint state")
+        self.required = {"both": (self.pose, self.joints), "mocap": (self.pose, self.joints),
+                         "encoders": (self.joints,)}[config.pose_source]
+        self.history = JointHistory()
+        self.latch = StopLatch()
+        self.latch_note = ""                    # why a restored latch holds, e.g. corrupt file
+        self.mode_sign = config.assembly_mode
+        self.branch: Pose | None = None
+        self._branch_far = config.pose_source == "encoders"   # seeded from initial_pose
+        if self._branch_far:
+            self.branch = tuple(config.initial_pose)
+        self.last_pose_reason: Reason | None = None
+        self.last_pose: Pose | None = None
+        self.last_joint_reason: Reason | None = None
+        self.last_level = Level.STOP               # level and indices of the newest judged sample
+        self.last_indices: typing.Any = None
+        self.stale: list[str] = []
+        self.on_state_change: typing.Callable[[LatchState], None] | None = None
+        self.on_stop_change: typing.Callable[[bool], None] | None = None
+        self.on_problem: typing.Callable[[str, bool, str], None] | None = None
+        self._tol_rad = math.radians(config.branch_tolerance_deg)
+
+    # --- persistence --------------------------------------------------------------------
+
+    def state(self) -> LatchState:
+        return LatchState(self.latch.stopped, int(self.latch.latched), self.mode_sign,
+                          None if self.branch is None else tuple(self.branch))
+
+    def restore(self, saved: LatchState | None, error: str = "") -> None:
+        """Start from the previous run's state file. A latched state keeps the stop until a
+        reset; an unreadable file (error) counts as latched; None and no error: clean start."""
+        if error:
+            self.latch.restore(Reason.NONE)
+            self.latch_note = f"state file unreadable, treated as latched: {error}"
+            return
+        if saved is None:
+            return
+        if self.config.assembly_mode == 0 and saved.assembly_mode_sign:
+            self.mode_sign = saved.assembly_mode_sign
+        if saved.stopped and Reason(saved.latched_reason) & ~Reason.NO_DATA:
+            # (stopped with NO_DATA alone is the start-up stop, which nothing latched)
+            self.latch.restore(Reason(saved.latched_reason))
+            self.latch_note = "stop latched before this start"
+            if saved.branch_pose is not None:
+                self.branch = tuple(saved.branch_pose)
+                self._branch_far = True
+
+    # --- latch --------------------------------------------------------------------------
+
+    def _latch(self, level: Level, reason: Reason) -> None:
+        before = (self.latch.stopped, self.latch.latched)
+        self.latch.update(level, reason)
+        if (self.latch.stopped, self.latch.latched) != before:
+            self._changed(stop_changed=self.latch.stopped != before[0])
+
+    def _changed(self, stop_changed: bool) -> None:
+        if self.on_state_change is not None:
+            self.on_state_change(self.state())       # persisted before anyone sees the flag
+        if stop_changed and self.on_stop_change is not None:
+            self.on_stop_change(self.latch.stopped)
+
+    def _verdict(self, stream: _Stream, reason: Reason, now_steady: float) -> None:
+        """Book one judged sample of a stream: any reason breaks its clean run."""
+        if reason:
+            stream.clean_since = None
+            self._latch(Level.STOP, reason)
+        elif stream.clean_since is None:
+            stream.clean_since = now_steady
+
+    def _reject(self, stream: _Stream, reason: Reason, text: str, now_steady: float) -> None:
+        stream.rejected += 1
+        if reason & Reason.STALE_INPUT:
+            stream.rejected_age += 1
+        self._problem(f"{stream.name}_input", True, f"{stream.name} rejected: {text}")
+        self._verdict(stream, reason, now_steady)
+
+    def _problem(self, key: str, active: bool, text: str = "") -> None:
+        if self.on_problem is not None:
+            self.on_problem(key, active, text)
+
+    def _check_stamp(self, stream: _Stream, stamp: float, now_node: float) -> tuple[Reason, str]:
+        policy = self.config.stamps
+        problem = stream.stamps.check(stamp, now_node, policy)
+        if problem:
+            return Reason.BAD_INPUT, problem
+        stream.last_age = age = now_node - stamp
+        if policy.max_age_s > 0 and age > policy.max_age_s:
+            return Reason.STALE_INPUT, (f"{stream.name} is {age:.3f} s old "
+                                        f"(max_sample_age_s {policy.max_age_s})")
+        return Reason.NONE, ""
+
+    # --- joint states -------------------------------------------------------------------
+
+    def on_joint_state(self, names: typing.Sequence[str], positions: typing.Sequence[float],
+                       stamp: float, now_node: float, now_steady: float) -> Status | None:
+        """Judge one joint state; a Status only with pose_source 'encoders'."""
+        s = self.joints
+        s.received += 1
+        if s.first_rx is None:
+            s.first_rx = now_steady
+        newest = self.history.newest()
+        reason, text = self._check_stamp(s, stamp, now_node)
+        if not reason:
+            try:
+                q = self._joint_lengths(names, positions)
+            except InputError as err:
+                reason, text = Reason.BAD_INPUT, str(err)
+        if newest is not None and s.stamps.last is not None and s.stamps.last < newest[0]:
+            self.history.clear()                    # the stream was re-based (publisher restart)
+        if reason:
+            self.last_joint_reason = reason
+            self._reject(s, reason, text, now_steady)
+            return self._rejected_status(stamp, SOURCE_ENCODERS, reason, text,
+                                         age=now_node - stamp) \
+                if self.config.pose_source == "encoders" else None
+        self._problem(f"{s.name}_input", False)
+        s.last_rx = now_steady
+        judged = self.config.pose_source != "mocap"
+        level, reason, detail, entry, ind = self._track_and_judge(q, judged)
+        self.history.add(stamp, entry)
+        self.last_joint_reason = reason
+        if judged:
+            self._verdict(s, reason, now_steady)
+            self._problem("encoder_unsafe", bool(reason) and reason != Reason.NO_DATA,
+                          f"STOP (encoder pose): {reason_text(reason)} {detail}".strip())
+        elif s.clean_since is None:
+            s.clean_since = now_steady
+        if self.config.pose_source != "encoders":
+            return None
+        if ind is None:
+            return self._rejected_status(stamp, SOURCE_ENCODERS, reason, detail, q)
+        if level != Level.STOP:
+            self._latch(level, Reason.NONE)
+        return self._make_status(stamp, SOURCE_ENCODERS, entry.branch, ind, 0.0, entry,
+                                 s.last_age, level, reason, detail)
+
+    def _joint_lengths(self, names: typing.Sequence[str],
+                       positions: typing.Sequence[float]) -> tuple:
+        if len(names) != len(positions):
+            raise InputError(f"joint state has {len(names)} names but {len(positions)} positions")
+        index = {}
+        for k, name in enumerate(names):
+            if name in index:
+                raise InputError(f"joint state repeats joint name {name}")
+            index[name] = k
+        try:
+            q = tuple(float(positions[index[w]]) for w in self.config.joint_names)
+        except KeyError:
+            missing = [w for w in self.config.joint_names if w not in index]
+            raise InputError(f"joint state lacks joint(s) {', '.join(missing)}") from None
+        if not all(map(math.isfinite, q)):
+            raise InputError("joint state has a NaN or infinite position")
+        if min(q) <= 0.0:
+            raise InputError(f"actuator length must be > 0 m, got {list(q)}")
+        return q
+
+    def _track_and_judge(self, q: tuple, judged: bool) -> tuple[Level, Reason, str, _Joint,
+                                                                   typing.Any]:
+        """Follow the branch to q; with judged, the encoder pose's own indices and decision."""
+        if self.branch is None:
+            return (Level.STOP, Reason.NO_DATA if judged else Reason.NONE,
+                    "no branch pose yet (waiting for a valid mocap pose)",
+                    _Joint(q, None, math.nan, math.nan), None)
+        iterations = FIRST_TRACK_ITERATIONS if self._branch_far else 8
+        tracked = track(self.single.base, self.single.plat, self.branch, q, iterations)
+        if not tracked.residual_m <= TRACK_TOL_M:
+            return (Level.STOP, Reason.ASSEMBLY_MODE if judged else Reason.NONE,
+                    f"the encoder-tracked branch is lost (leg lengths missed by "
+                    f"{tracked.residual_m * 1000:.3g} mm)",
+                    _Joint(q, None, math.nan, math.nan, lost=True), None)
+        self.branch = tracked.pose
+        self._branch_far = False
+        if not judged:
+            return Level.OK, Reason.NONE, "", _Joint(q, tracked.pose, math.nan, math.nan), None
+        ind = self.single.indices(*tracked.pose)
+        level, reason = judge(ind.det_jd, ind.omega_min_deg, self.mode_sign, self.config.limits)
+        broken = self.robot.pose_violations(tracked.pose, ind.q)
+        if broken:
+            reason |= Reason.OUT_OF_WORKSPACE
+        if reason:
+            level = Level.STOP
+        if self.config.pose_source == "encoders":
+            self.last_level, self.last_indices = level, ind
+        if (self.config.pose_source == "encoders" and self.mode_sign == 0 and not reason
+                and ind.det_jd != 0.0):
+            self.mode_sign = 1 if ind.det_jd > 0 else -1
+            self._changed(stop_changed=False)
+        return level, reason, "; ".join(broken), _Joint(q, tracked.pose, ind.det_jd,
+                                                        ind.omega_min_deg), ind
+
+    # --- poses --------------------------------------------------------------------------
+
+    def on_pose(self, frame_id: str, stamp: float, position: typing.Sequence[float],
+                orientation: typing.Sequence[float], now_node: float,
+                now_steady: float) -> Status | None:
+        """Judge one mocap pose (x, y, z; qx, qy, qz, qw); None with pose_source 'encoders'."""
+        if self.config.pose_source == "encoders":
+            return None
+        s = self.pose
+        s.received += 1
+        if s.first_rx is None:
+            s.first_rx = now_steady
+        reason, text = Reason.NONE, ""
+        if self.config.mocap_frame_id and frame_id != self.config.mocap_frame_id:
+            reason, text = Reason.BAD_INPUT, (f"frame '{frame_id}' is not "
+                                              f"'{self.config.mocap_frame_id}'")
+        else:
+            reason, text = self._check_stamp(s, stamp, now_node)
+        paired = newest = None
+        if not reason:
+            paired, newest = self.history.nearest(stamp), self.history.newest()
+            reason, text = self._pairing_problem(stamp, paired, newest)
+        if not reason:
+            try:
+                measured = self.converter.convert(*position, *orientation)
+            except InputError as err:
+                reason, text = Reason.BAD_INPUT, str(err)
+        if reason:
+            self.last_pose_reason = reason
+            self._reject(s, reason, text, now_steady)
+            return self._rejected_status(stamp, SOURCE_MOCAP, reason, text, age=now_node - stamp)
+        self._problem(f"{s.name}_input", False)
+        s.last_rx = now_steady
+        return self._judge_pose(stamp, measured, paired, now_steady)
+
+    def _pairing_problem(self, stamp: float, paired: typing.Any,
+                         newest: typing.Any) -> tuple[Reason, str]:
+        if paired is None:
+            return Reason.NONE, ""
+        problem = skew_problem(stamp, paired[0], self.config.stamps)
+        if problem:
+            return Reason.STALE_INPUT, problem
+        lag = newest[0] - stamp
+        if lag > self.config.stamps.max_skew_s:
+            return Reason.STALE_INPUT, (f"pose lags the newest joint state by {lag:.3f} s "
+                                        f"(max_stamp_skew_s {self.config.stamps.max_skew_s})")
+        return Reason.NONE, ""
+
+    def _judge_pose(self, stamp: float, measured: typing.Any, paired: typing.Any,
+                    now_steady: float) -> Status:
+        tol = self.config.tolerances
+        x = measured.pose
+        ind = self.single.indices(*x)
+        reason = Reason.NONE
+        details = []
+        if abs(measured.y_offset) > tol.y_offset_max_m:
+            reason |= Reason.BAD_INPUT
+            details.append(f"y offset {measured.y_offset:+.4f} m beyond {tol.y_offset_max_m} m")
+        off_deg = math.degrees(measured.off_model_rad)
+        if off_deg > tol.off_model_max_deg:
+            reason |= Reason.BAD_INPUT
+            details.append(f"rotation {off_deg:.2f} deg outside Ry*Rz "
+                           f"(tolerance {tol.off_model_max_deg} deg)")
+        broken = self.robot.pose_violations(x, ind.q)
+        if broken:
+            reason |= Reason.OUT_OF_WORKSPACE
+            details.extend(broken)
+        ik_residual = math.nan
+        joint = None
+        if paired is None:
+            reason |= Reason.NO_DATA
+            details.append("no joint state yet")
+        else:
+            joint = paired[1]
+            ik_residual = max(abs(a - b) for a, b in zip(ind.q, joint.q))
+            if not ik_residual <= tol.ik_residual_max_m:
+                reason |= Reason.IK_MISMATCH
+                details.append(f"mocap and encoders disagree by {ik_residual * 1000:.1f} mm "
+                               f"(limit {tol.ik_residual_max_m * 1000:.1f} mm)")
+        level, index_reason = judge(ind.det_jd, ind.omega_min_deg, self.mode_sign,
+                                    self.config.limits)
+        reason |= index_reason
+        if joint is not None and not reason & (Reason.BAD_INPUT | Reason.IK_MISMATCH):
+            reason |= self._branch_check(x, joint, details)
+        if reason:
+            level = Level.STOP
+        if self.mode_sign == 0 and level != Level.STOP and ind.det_jd != 0.0:
+            self.mode_sign = 1 if ind.det_jd > 0 else -1
+            self._changed(stop_changed=False)
+        self.last_pose_reason, self.last_pose = reason, x
+        self.last_level, self.last_indices = level, ind
+        detail = "; ".join(details)
+        if self.config.pose_source == "both" and self.last_joint_reason:
+            # The encoder side's own verdict holds the stop too (already latched at its sample).
+            level = Level.STOP
+        self._verdict(self.pose, reason, now_steady)
+        if level != Level.STOP:
+            self._latch(level, Reason.NONE)
+        self._problem("unsafe", bool(reason) and reason != Reason.NO_DATA,
+                      f"STOP: {reason_text(reason)} {detail}".strip())
+        enc = joint if joint is not None else NO_JOINT
+        return self._make_status(stamp, SOURCE_MOCAP, x, ind, ik_residual, enc, self.pose.last_age,
+                                 level, reason, detail)
+
+    def _branch_check(self, x: Pose, joint: _Joint, details: list) -> Reason:
+        """ASSEMBLY_MODE when the measured pose is off the branch tracked from the encoders."""
+        branch = joint.branch
+        if branch is None:
+            if joint.lost:
+                details.append("the encoder-tracked branch is lost")
+                return Reason.ASSEMBLY_MODE
+            # That joint state came before the branch was known: follow it there now (the
+            # first valid pose defines the branch).
+            seed = self.branch if self.branch is not None else x
+            tracked = track(self.single.base, self.single.plat, seed, joint.q,
+                            FIRST_TRACK_ITERATIONS)
+            if not tracked.residual_m <= TRACK_TOL_M:
+                details.append("no forward-kinematics solution near the measured pose")
+                return Reason.ASSEMBLY_MODE
+            branch = tracked.pose
+            if self.branch is None:
+                self.branch = branch
+                self._branch_far = False
+                self._changed(stop_changed=False)
+        d_pos = math.hypot(x[0] - branch[0], x[1] - branch[1])
+        d_ang = max(abs((x[2] - branch[2] + math.pi) % (2 * math.pi) - math.pi),
+                    abs((x[3] - branch[3] + math.pi) % (2 * math.pi) - math.pi))
+        if d_pos <= self.config.branch_tolerance_m and d_ang <= self._tol_rad:
+            return Reason.NONE
+        details.append(f"pose {d_pos * 1000:.1f} mm / {math.degrees(d_ang):.1f} deg off the "
+                       "encoder-tracked assembly branch")
+        return Reason.ASSEMBLY_MODE
+
+    # --- status -------------------------------------------------------------------------
+
+    def _text(self, reason: Reason, detail: str) -> tuple[Reason, str]:
+        if self.latch.stopped and not reason:
+            reason = Reason.LATCHED
+        elif self.latch.stopped and self.latch.latched & ~reason:
+            reason |= Reason.LATCHED
+        text = reason_text(reason)
+        if reason & Reason.LATCHED:
+            text += f" (latched: {reason_text(self.latch.latched)})"
+            if self.latch_note:
+                text += f" [{self.latch_note}]"
+        if detail:
+            text += f": {detail}"
+        return reason, text
+
+    def _make_status(self, stamp: float, source: int, x: Pose, ind: typing.Any,
+                     ik_residual: float, enc: _Joint, age: float, level: Level, reason: Reason,
+                     detail: str) -> Status:
+        shown, text = self._text(reason, detail)
+        return Status(stamp, source, x, ind.q, ind.det_jd, ind.det_jd_raw, ind.omega_deg,
+                      ind.dominant_pair, ind.omega_min_deg, ind.linear_gap, ik_residual,
+                      enc.branch or NAN4, enc.det_jd, enc.omega_min_deg, age,
+                      int(Level.STOP if self.latch.stopped else level), self.latch.stopped,
+                      int(shown), int(self.latch.latched), text)
+
+    def _rejected_status(self, stamp: float, source: int, reason: Reason, text: str,
+                         q: tuple = NAN4, age: float = math.nan) -> Status:
+        shown, full = self._text(reason, text)
+        if not stamp > 0.0:
+            age = math.nan
+        return Status(stamp, source, NAN4, q, math.nan, math.nan, NAN6, (0, 0), math.nan,
+                      math.nan, math.nan, NAN4, math.nan, math.nan, age, int(Level.STOP),
+                      True, int(shown), int(self.latch.latched), full)
+
+    # --- watchdog, reset, assembly mode -------------------------------------------------
+
+    def tick(self, now_steady: float, lost: typing.Sequence[str] = ()) -> list[str]:
+        """Watchdog: a required stream whose last accepted sample is older than its timeout,
+        or whose publisher is gone (lost: stream names), raises STALE_INPUT. Returns why."""
+        stale = list(lost)
+        for stream, timeout in ((self.pose, self.config.pose_timeout_s),
+                                (self.joints, self.config.joint_timeout_s)):
+            if stream not in self.required:
+                continue
+            ref = stream.last_rx if stream.last_rx is not None else stream.first_rx
+            if ref is not None and now_steady - ref > timeout:
+                stale.append(f"{stream.name} silent {now_steady - ref:.3f} s" if stream.last_rx
+                             is not None else f"no {stream.name} accepted for "
+                             f"{now_steady - ref:.3f} s")
+                stream.clean_since = None
+        for stream in self.required:
+            if any(item.startswith(stream.name) for item in lost):
+                stream.clean_since = None
+        self.stale = stale
+        self._problem("stale", bool(stale), "STOP: stale input: " + ", ".join(stale))
+        if stale:
+            self._latch(Level.STOP, Reason.STALE_INPUT)
+        return stale
+
+    def reset(self, now_steady: float) -> tuple[bool, str]:
+        """Clear the stop, only if every required stream was accepted, fresh and safe without
+        a break for the last reset_window_s. Never commands motion."""
+        window = self.config.reset_window_s
+        for stream, timeout in ((self.pose, self.config.pose_timeout_s),
+                                (self.joints, self.config.joint_timeout_s)):
+            if stream not in self.required:
+                continue
+            if stream.last_rx is None or now_steady - stream.last_rx > timeout:
+                return False, f"reset refused: no fresh accepted {stream.name}"
+            if stream.clean_since is None or now_steady - stream.clean_since < window:
+                last = (self.last_pose_reason if stream is self.pose else self.last_joint_reason)
+                why = reason_text(last) if last else "not yet long enough"
+                return False, (f"reset refused: {stream.name} not valid, fresh and safe for the "
+                               f"last {window} s ({why})")
+        if not self.latch.stopped:
+            return True, "not stopped; nothing to reset"
+        cleared = reason_text(self.latch.latched)
+        self.latch.reset(Level.OK, Reason.NONE)
+        self.latch_note = ""
+        self._changed(stop_changed=True)
+        return True, f"stop cleared (was {cleared})"
+
+    def accept_assembly_mode(self, now_steady: float) -> tuple[bool, str]:
+        """Relearn the assembly mode and branch from the current measured pose, if that sample
+        was otherwise valid and safe. Leaves the stop as it is: a reset must follow."""
+        ignore = Reason.ASSEMBLY_MODE | Reason.LATCHED
+        if self.config.pose_source == "encoders":
+            newest = self.history.newest()
+            if (newest is None or self.joints.last_rx is None
+                    or now_steady - self.joints.last_rx > self.config.joint_timeout_s):
+                return False, "refused: no fresh accepted joint state"
+            tracked = track(self.single.base, self.single.plat, tuple(self.config.initial_pose),
+                            newest[1].q, FIRST_TRACK_ITERATIONS)
+            if not tracked.residual_m <= TRACK_TOL_M:
+                return False, "refused: no forward-kinematics solution near initial_pose"
+            pose = tracked.pose
+        else:
+            if (self.last_pose is None or self.pose.last_rx is None
+                    or now_steady - self.pose.last_rx > self.config.pose_timeout_s):
+                return False, "refused: no fresh accepted mocap pose"
+            if self.last_pose_reason is None or self.last_pose_reason & ~ignore:
+                why = reason_text(self.last_pose_reason or Reason.NO_DATA)
+                return False, f"refused: the current pose is not otherwise valid and safe ({why})"
+            pose = self.last_pose
+        ind = self.single.indices(*pose)
+        level, reason = judge(ind.det_jd, ind.omega_min_deg, 0, self.config.limits)
+        if reason or self.robot.pose_violations(pose, ind.q) or ind.det_jd == 0.0:
+            return False, f"refused: the current pose is not safe ({reason_text(reason)})"
+        self.mode_sign = 1 if ind.det_jd > 0 else -1
+        self.branch = tuple(pose)
+        self._branch_far = True
+        self._changed(stop_changed=False)
+        return True, (f"assembly mode relearned: det_jd sign {self.mode_sign:+d}, branch at x "
+                      f"{pose[0]:.4f} m, z {pose[1]:.4f} m, theta {math.degrees(pose[2]):.2f} deg, "
+                      f"psi {math.degrees(pose[3]):.2f} deg; the stop stays until a reset")

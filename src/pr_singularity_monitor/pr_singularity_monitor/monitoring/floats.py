@@ -1,0 +1,155 @@
+"""The per-sample arithmetic in plain Python floats: mocap pose -> (x, z, theta, psi) and Newton
+branch tracking q -> X. The monitor judges one sample at a time, where numpy's per-call overhead
+(~1 us per tiny array operation) costs more than the arithmetic itself. The array versions
+(pose_input.platform_pose, Robot.track) stay for offline work; tests hold the two together.
+"""
+
+from __future__ import annotations
+
+import math
+import typing
+
+from ..kinematics.closed_form import leg_rows
+from .pose_input import InputError, Transform
+
+Matrix3 = tuple[float, float, float, float, float, float, float, float, float]  # row-major
+Vector3 = tuple[float, float, float]
+Pose = tuple[float, float, float, float]        # x_m (m), z_m (m), theta (rad), psi (rad)
+
+
+class FloatTransform(typing.NamedTuple):
+    rotation: Matrix3
+    translation: Vector3
+
+    @classmethod
+    def of(cls, transform: Transform) -> FloatTransform:
+        r = [float(v) for v in transform.rotation.reshape(-1)]
+        t = [float(v) for v in transform.translation]
+        return cls(tuple(r), tuple(t))   # type: ignore[arg-type]
+
+
+def quaternion_matrix(qx: float, qy: float, qz: float, qw: float) -> Matrix3:
+    """Rotation matrix of a unit quaternion (x, y, z, w)."""
+    return (1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw),
+            2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw),
+            2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy))
+
+
+def mat_mul(a: Matrix3, b: Matrix3) -> Matrix3:
+    return (a[0] * b[0] + a[1] * b[3] + a[2] * b[6], a[0] * b[1] + a[1] * b[4] + a[2] * b[7],
+            a[0] * b[2] + a[1] * b[5] + a[2] * b[8],
+            a[3] * b[0] + a[4] * b[3] + a[5] * b[6], a[3] * b[1] + a[4] * b[4] + a[5] * b[7],
+            a[3] * b[2] + a[4] * b[5] + a[5] * b[8],
+            a[6] * b[0] + a[7] * b[3] + a[8] * b[6], a[6] * b[1] + a[7] * b[4] + a[8] * b[7],
+            a[6] * b[2] + a[7] * b[5] + a[8] * b[8])
+
+
+def mat_vec(a: Matrix3, v: Vector3) -> Vector3:
+    return (a[0] * v[0] + a[1] * v[1] + a[2] * v[2], a[3] * v[0] + a[4] * v[1] + a[5] * v[2],
+            a[6] * v[0] + a[7] * v[1] + a[8] * v[2])
+
+
+class MeasuredPose(typing.NamedTuple):
+    """A mocap pose in robot coordinates, with what the model cannot represent."""
+
+    pose: Pose
+    y_offset: float        # y of O_m in the base frame (m); the model has y_m = 0
+    off_model_rad: float   # rotation left outside Ry(theta) Rz(psi) (rad)
+
+
+class PoseConverter:
+    """T_base_platform = T_base_mocap * T_mocap_body * T_body_platform, projected on the
+    robot's pose set; the same result as pose_input.platform_pose, in floats."""
+
+    def __init__(self, mocap_to_base: Transform, body_to_platform: Transform,
+                 quat_norm_tol: float = 1e-2) -> None:
+        self.base = FloatTransform.of(mocap_to_base)
+        self.body = FloatTransform.of(body_to_platform)
+        self.quat_norm_tol = quat_norm_tol
+
+    def convert(self, px: float, py: float, pz: float,
+                qx: float, qy: float, qz: float, qw: float) -> MeasuredPose:
+        """Raises InputError for non-finite values or a quaternion whose norm is off 1."""
+        if not all(map(math.isfinite, (px, py, pz, qx, qy, qz, qw))):
+            raise InputError("pose has a NaN or infinite value")
+        norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+        if abs(norm - 1.0) > self.quat_norm_tol:
+            raise InputError(f"pose quaternion norm {norm:.4f} is not 1 "
+                             f"(tolerance {self.quat_norm_tol})")
+        body = quaternion_matrix(qx / norm, qy / norm, qz / norm, qw / norm)
+        (rb, tb), (rp, tp) = self.base, self.body
+        r_body = mat_mul(body, rp)
+        offset = mat_vec(body, tp)
+        t_mocap = (offset[0] + px, offset[1] + py, offset[2] + pz)
+        r = mat_mul(rb, r_body)
+        t = mat_vec(rb, t_mocap)
+        tx, ty, tz = t[0] + tb[0], t[1] + tb[1], t[2] + tb[2]
+        psi = math.atan2(r[3], r[4])
+        theta = math.atan2(r[2], r[8])
+        return MeasuredPose((tx, tz, theta, psi), ty, off_model_angle(r, theta, psi))
+
+
+def off_model_angle(r: Matrix3, theta: float, psi: float) -> float:
+    """Rotation angle of Ry(theta) Rz(psi)^T r (rad): 0 when r is in the robot's set."""
+    ct, st, cp, sp = math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
+    m = (ct * cp, -ct * sp, st, sp, cp, 0.0, -st * cp, st * sp, ct)
+
+    def rel(a: int, b: int) -> float:            # (m^T r)[a][b]
+        return m[a] * r[b] + m[3 + a] * r[3 + b] + m[6 + a] * r[6 + b]
+
+    trace = rel(0, 0) + rel(1, 1) + rel(2, 2)
+    sx, sy, sz = rel(2, 1) - rel(1, 2), rel(0, 2) - rel(2, 0), rel(1, 0) - rel(0, 1)
+    return math.atan2(math.sqrt(sx * sx + sy * sy + sz * sz), trace - 1.0)
+
+
+def solve4(a: list, b: list) -> list | None:
+    """x with a x = b for a 4x4 system (Gaussian elimination, partial pivoting); None if
+    singular to working precision."""
+    m = [list(row) + [rhs] for row, rhs in zip(a, b)]
+    for col in range(4):
+        piv = max(range(col, 4), key=lambda r: abs(m[r][col]))
+        if abs(m[piv][col]) < 1e-12:
+            return None
+        if piv != col:
+            m[col], m[piv] = m[piv], m[col]
+        pivot_row = m[col]
+        inv = 1.0 / pivot_row[col]
+        for r in range(col + 1, 4):
+            row = m[r]
+            f = row[col] * inv
+            if f:
+                for c in range(col, 5):
+                    row[c] -= f * pivot_row[c]
+    x = [0.0, 0.0, 0.0, 0.0]
+    for r in range(3, -1, -1):
+        row = m[r]
+        x[r] = (row[4] - sum(row[c] * x[c] for c in range(r + 1, 4))) / row[r]
+    return x
+
+
+class Tracked(typing.NamedTuple):
+    pose: Pose
+    residual_m: float      # max |q(pose) - q| after the iterations (m); inf when the step failed
+    iterations: int
+
+
+def track(base: typing.Sequence, plat: typing.Sequence, start: Pose, q: typing.Sequence[float],
+          iterations: int = 8, tol_m: float = 1e-11) -> Tracked:
+    """Newton on q(X) = q from start: the forward-kinematics solution on start's branch.
+
+    Warm-started from the last branch pose, one or two iterations suffice at sensor rates.
+    """
+    x, z, th, ps = start
+    for k in range(iterations + 1):
+        rows, qs = leg_rows(math, base, plat, x, z, th, ps)
+        dq = [qs[0] - q[0], qs[1] - q[1], qs[2] - q[2], qs[3] - q[3]]
+        residual = max(abs(dq[0]), abs(dq[1]), abs(dq[2]), abs(dq[3]))
+        if not math.isfinite(residual):
+            return Tracked(start, math.inf, k)
+        if residual < tol_m or k == iterations:
+            return Tracked((x, z, th, ps), residual, k)
+        step = solve4(rows, dq)
+        if step is None:
+            return Tracked((x, z, th, ps), residual, k)
+        x, z, th, ps = x - step[0], z - step[1], th - step[2], ps - step[3]
+    raise AssertionError("unreachable")

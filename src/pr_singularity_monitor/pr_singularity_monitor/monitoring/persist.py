@@ -1,0 +1,85 @@
+"""The latch state on disk, so that a restart (or a crash and respawn) never clears a stop.
+
+Written atomically (temporary file in the same folder, fsync, rename, fsync of the folder): a
+reader sees the old state or the new one, never half a file. Pure file I/O, no ROS.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import pathlib
+import tempfile
+import time
+import typing
+
+FORMAT = "pr_singularity_monitor/latch-state"
+VERSION = 1
+
+
+class LatchState(typing.NamedTuple):
+    stopped: bool
+    latched_reason: int                     # decision.Reason bits
+    assembly_mode_sign: int                 # +1, -1 or 0 (not known)
+    branch_pose: tuple[float, ...] | None   # x, z (m), theta, psi (rad) of the tracked branch
+
+
+def default_path(node_name: str, ros_home: str | None = None) -> pathlib.Path:
+    """$ROS_HOME/pr_singularity_monitor/<node name>.json, ROS_HOME defaulting to ~/.ros."""
+    home = ros_home or os.environ.get("ROS_HOME") or os.path.join(os.path.expanduser("~"), ".ros")
+    return pathlib.Path(home) / "pr_singularity_monitor" / f"{node_name}.json"
+
+
+def load(path: pathlib.Path) -> tuple[LatchState | None, str]:
+    """(state, '') from the file, (None, '') when it does not exist, (None, why) when it cannot
+    be read or makes no sense: the caller treats the last case as latched."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        return None, ""
+    except OSError as err:
+        return None, f"cannot read {path}: {err}"
+    try:
+        data = json.loads(text)
+        if data.get("format") != FORMAT or data.get("version") != VERSION:
+            raise ValueError(f"not a version-{VERSION} {FORMAT} file")
+        stopped, reason, sign = data["stopped"], data["latched_reason"], data["assembly_mode_sign"]
+        branch = data["branch_pose"]
+        if not isinstance(stopped, bool) or not isinstance(reason, int) or reason < 0:
+            raise ValueError("stopped / latched_reason have wrong types")
+        if sign not in (-1, 0, 1):
+            raise ValueError(f"assembly_mode_sign {sign!r} is not -1, 0 or 1")
+        if branch is not None:
+            if (not isinstance(branch, list) or len(branch) != 4
+                    or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in branch)):
+                raise ValueError("branch_pose is not 4 finite numbers")
+            branch = tuple(float(v) for v in branch)
+        return LatchState(stopped, reason, sign, branch), ""
+    except (ValueError, KeyError, TypeError, AttributeError) as err:
+        return None, f"{path} is corrupt: {err}"
+
+
+def save(path: pathlib.Path, state: LatchState) -> None:
+    """Replace the file atomically; raises OSError when it cannot be written."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    payload = {"format": FORMAT, "version": VERSION, "stopped": state.stopped,
+               "latched_reason": int(state.latched_reason),
+               "assembly_mode_sign": int(state.assembly_mode_sign),
+               "branch_pose": None if state.branch_pose is None else list(state.branch_pose),
+               "written_unix_s": time.time()}
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            json.dump(payload, f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        pathlib.Path(tmp).unlink(missing_ok=True)
+        raise
+    dir_fd = os.open(path.parent, os.O_RDONLY)
+    try:
+        os.fsync(dir_fd)
+    finally:
+        os.close(dir_fd)
