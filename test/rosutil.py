@@ -7,6 +7,7 @@ import typing
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
+from rclpy.logging import LoggingSeverity
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
@@ -107,16 +108,22 @@ class DrivenMonitor:
     clock and the steady clock read `t`), recording every status and stop it publishes."""
 
     def __init__(self, context: typing.Any, params: dict[str, typing.Any],
-                 t: float = BASE_S) -> None:
+                 t: float = BASE_S, record: bool = True) -> None:
         from pr_singularity_monitor.nodes.monitor import MonitorNode
 
         self.t = t
-        self.node = MonitorNode(context=context, parameter_overrides=overrides(params))
+        # No parameter services and no /rosout: they cost most of a node's start-up time and
+        # nothing here uses them (the stateful test starts thousands of nodes).
+        self.node = MonitorNode(context=context, parameter_overrides=overrides(params),
+                                start_parameter_services=False, enable_rosout=False)
         self.node._node_now = lambda: self.t
         self.node._steady_now = lambda: self.t
         self.status: list[SingularityStatus] = []
         self.stops: list[bool] = []
-        self.node.status_pub.publish = lambda m: self.status.append(_copy_status(m))
+        self.node.status_pub.publish = ((lambda m: self.status.append(_copy_status(m))) if record
+                                        else (lambda m: None))
+        if not record:                     # thousands of sequences: keep the log readable
+            self.node.get_logger().set_level(LoggingSeverity.FATAL)
         self.node.stop_pub.publish = lambda m: self.stops.append(m.data)
 
     @property

@@ -7,6 +7,7 @@ O_f with z up, mobile frame O_m on the platform plane z_M = 0.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib.resources
 import math
 import pathlib
@@ -130,6 +131,11 @@ class Geometry:
 
     @classmethod
     def default(cls) -> Geometry:
-        """Table 1 of the paper, from the geometry file shipped in the package."""
-        text = importlib.resources.files(__package__).joinpath(GEOMETRY_RESOURCE).read_text()
-        return cls.from_mapping(yaml.safe_load(text))
+        """Table 1 of the paper, from the geometry file shipped in the package (parsed once)."""
+        return _default_geometry()
+
+
+@functools.lru_cache(maxsize=1)
+def _default_geometry() -> Geometry:
+    text = importlib.resources.files(__package__).joinpath(GEOMETRY_RESOURCE).read_text()
+    return Geometry.from_mapping(yaml.safe_load(text))

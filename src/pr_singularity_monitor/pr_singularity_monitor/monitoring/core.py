@@ -224,15 +224,15 @@ class MonitorCore:
         s.received += 1
         if s.first_rx is None:
             s.first_rx = now_steady
-        newest = self.history.newest()
+        previous = s.stamps.last
         reason, text = self._check_stamp(s, stamp, now_node)
+        if previous is not None and s.stamps.last is not None and s.stamps.last < previous:
+            self.history.clear()                    # the stream was re-based (publisher restart)
         if not reason:
             try:
                 q = self._joint_lengths(names, positions)
             except InputError as err:
                 reason, text = Reason.BAD_INPUT, str(err)
-        if newest is not None and s.stamps.last is not None and s.stamps.last < newest[0]:
-            self.history.clear()                    # the stream was re-based (publisher restart)
         if reason:
             self.last_joint_reason = reason
             self._reject(s, reason, text, now_steady)

@@ -24,7 +24,8 @@ def declare_all(node: Node, specs: typing.Iterable[ParameterSpec]) -> dict[str, 
 
     A value outside its range or of the wrong type raises ConfigError naming the parameter.
     """
-    values = {}
+    specs = list(specs)
+    declared = []
     for spec in specs:
         descriptor = ParameterDescriptor(description=spec.description, read_only=True)
         if spec.min_value is not None and isinstance(spec.default, float):
@@ -33,9 +34,10 @@ def declare_all(node: Node, specs: typing.Iterable[ParameterSpec]) -> dict[str, 
         elif spec.min_value is not None and isinstance(spec.default, int):
             descriptor.integer_range = [IntegerRange(
                 from_value=int(spec.min_value), to_value=int(spec.max_value), step=1)]
-        try:
-            param = node.declare_parameter(spec.name, spec.default, descriptor)
-        except (InvalidParameterValueException, InvalidParameterTypeException) as err:
-            raise ConfigError(f"parameter {spec.name}: {err}") from err
-        values[spec.name] = param.value
-    return values
+        declared.append((spec.name, spec.default, descriptor))
+    try:
+        # One call for all: rclpy validates and sets them in one atomic step.
+        params = node.declare_parameters("", declared)
+    except (InvalidParameterValueException, InvalidParameterTypeException) as err:
+        raise ConfigError(f"parameter {err}") from err
+    return {param.name: param.value for param in params}

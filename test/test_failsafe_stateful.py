@@ -1,0 +1,360 @@
+"""Stateful property test of the monitor node over input sequences (hypothesis state machines).
+
+The rules drive a real MonitorNode through its callbacks on a fake clock: valid safe and unsafe
+samples on each stream, NaN and garbage, frozen / backward / future / old stamps, gaps, steady
+delays, resets, accept_assembly_mode and restarts (a new node on the same state file).
+
+The oracle is written from the rules of docs/fail-safety.md, not from the node's helpers; it
+uses the kinematics core only to know which of its poses are safe. Invariant after every step:
+the stop is False only if a reset was accepted after the last stop condition and the newest
+sample of each required stream was accepted, fresh and safe. A liveness rule checks that a
+clean stream does let a reset through. FUZZ_SCALE (default 1; `make fuzz` sets 10) multiplies
+the number of sequences.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+
+import numpy as np
+import pytest
+import rclpy
+from hypothesis import HealthCheck, settings
+from hypothesis import strategies as st
+from hypothesis.stateful import RuleBasedStateMachine, invariant, rule
+from rclpy.context import Context
+
+from pr_singularity_monitor.kinematics import Robot
+
+from rosutil import DrivenMonitor
+
+ROBOT = Robot.default()
+MEMBERS = {
+    "safe_a": np.array([0.1, 0.7, 0.0, 0.0]),
+    "safe_b": np.array([0.0, 0.7, 0.0, 0.0]),
+    "unsafe": np.array([0.087, 0.705, math.radians(-3.93), math.radians(3.38)]),
+}
+Q = {name: ROBOT.inverse(x)[0] for name, x in MEMBERS.items()}
+
+
+def _safe(x: np.ndarray) -> bool:
+    ind = ROBOT.indices(x)
+    return bool(abs(ind.det_jd[0]) >= 0.015 and ind.omega_min_deg[0] >= 1.8
+                and ROBOT.reachable(x)[0])
+
+
+SAFE = {name: _safe(x) for name, x in MEMBERS.items()}
+assert SAFE == {"safe_a": True, "safe_b": True, "unsafe": False}
+
+# Thresholds half a millisecond off the integer-millisecond clock: no sample lands on one.
+TIMEOUT_MS, WINDOW_MS, MAX_AGE_MS, SKEW_MS, FUTURE_MS = 50.5, 200.5, 100.5, 50.5, 100.5
+PARAMS = {"pose_timeout_s": TIMEOUT_MS / 1000, "joint_state_timeout_s": TIMEOUT_MS / 1000,
+          "reset_window_s": WINDOW_MS / 1000, "max_sample_age_s": MAX_AGE_MS / 1000,
+          "max_stamp_skew_s": SKEW_MS / 1000, "max_future_s": FUTURE_MS / 1000,
+          "initial_pose": [float(v) for v in MEMBERS["safe_a"]]}
+BASE_MS = 1_000_000
+# Stamps: joint states at 4k+1 ms, poses at 4k ms, so a pose is never equally far from two
+# joint states (the pairing is unambiguous).
+RESIDUE = {"joint": 1, "pose": 0}
+SCALE = int(os.environ.get("FUZZ_SCALE", "1"))
+STEPS = 16
+
+
+class OracleStream:
+    def __init__(self) -> None:
+        self.last_stamp: int | None = None
+        self.first_rx: int | None = None
+        self.last_accepted_rx: int | None = None
+        self.clean_since: int | None = None
+        self.newest_ok = False
+
+
+class MonitorSequences(RuleBasedStateMachine):
+    """Sequences for one pose_source; subclasses set SOURCE."""
+
+    SOURCE = "both"
+    context: Context | None = None
+
+    def __init__(self) -> None:
+        super().__init__()
+        # State files in memory where the machine has it: fsync of each latch change is the
+        # product's behaviour, but on a disk it would cost more than the rest of a sequence.
+        self.dir = tempfile.TemporaryDirectory(dir="/dev/shm" if os.path.isdir("/dev/shm") else None)
+        self.t = BASE_MS
+        self.monitor = self._start()
+        self.pending = False          # a stop condition since the last accepted reset
+        self.armed = False            # the start-up stop is over (a first clear or a real stop)
+        self.streams = {"pose": OracleStream(), "joint": OracleStream()}
+        self.joint_history: list[tuple[int, str]] = []
+        self.delay = {"pose": 0, "joint": 0}      # steady delay of each stream's stamps (ms)
+        # Joint states are judged (encoder-tracked pose) once a branch is known: from the
+        # start with encoders (initial_pose), after the first usable mocap pose with both.
+        self.branch_known = self.SOURCE == "encoders"
+
+    # --- plumbing ---------------------------------------------------------------------------
+
+    def _start(self) -> DrivenMonitor:
+        params = {**PARAMS, "pose_source": self.SOURCE,
+                  "state_file": os.path.join(self.dir.name, "state.json")}
+        return DrivenMonitor(self.context, params, t=self.t / 1000, record=False)
+
+    def teardown(self) -> None:
+        self.monitor.destroy()
+        self.dir.cleanup()
+
+    @property
+    def required(self) -> tuple[str, ...]:
+        return ("joint",) if self.SOURCE == "encoders" else ("pose", "joint")
+
+    def _stamp(self, stream: str, kind: str, k: int) -> int:
+        """A stamp (ms) of the kind asked for, on the stream's residue; `fresh` and `jitter`
+        ones carry the stream's steady delay."""
+        r = RESIDUE[stream]
+        last = self.streams[stream].last_stamp
+        now = self.t - self.delay[stream]
+        if kind == "frozen" and last is not None:
+            return last
+        if kind == "backwards" and last is not None:
+            return last - 4 * (25 + k % 200)
+        if kind == "future":
+            return 4 * ((self.t + 152 + 4 * (k % 200)) // 4) + r
+        if kind == "old":
+            return 4 * ((now - 152 - 4 * (k % 200)) // 4) + r
+        if kind == "jitter":
+            return 4 * ((now - 4 * (k % 5) - r) // 4) + r
+        return 4 * ((now - r) // 4) + r
+
+    def _tick(self, dt: int) -> None:
+        """dt ms pass; the watchdog runs as its timer would."""
+        self.t += dt
+        self.monitor.t = self.t / 1000
+        self.monitor.node.on_watchdog()
+        for name in self.required:
+            s = self.streams[name]
+            ref = s.last_accepted_rx if s.last_accepted_rx is not None else s.first_rx
+            if ref is not None and self.t - ref > TIMEOUT_MS:
+                self._condition(name)
+
+    def _condition(self, stream: str) -> None:
+        """A stop condition on a stream: the newest sample is not ok, the clean run breaks."""
+        s = self.streams[stream]
+        s.newest_ok = False
+        s.clean_since = None
+        self.pending = True
+        self.armed = True
+
+    def _stamp_ok(self, stream: str, stamp: int) -> bool:
+        """README rules: frozen / backwards (stream re-based) / future / too old."""
+        s = self.streams[stream]
+        if s.last_stamp is not None and stamp == s.last_stamp:
+            return False
+        if s.last_stamp is not None and stamp < s.last_stamp:
+            s.last_stamp = stamp
+            if stream == "joint":
+                self.joint_history.clear()
+            return False
+        if stamp > self.t + FUTURE_MS:
+            return False
+        s.last_stamp = stamp
+        return not self.t - stamp > MAX_AGE_MS
+
+    def _ok(self, stream: str) -> None:
+        s = self.streams[stream]
+        s.newest_ok = True
+        s.last_accepted_rx = self.t
+        if s.clean_since is None:
+            s.clean_since = self.t
+
+    def _received(self, stream: str) -> None:
+        if self.streams[stream].first_rx is None:
+            self.streams[stream].first_rx = self.t
+
+    # --- rules: joint states ----------------------------------------------------------------
+
+    @rule(member=st.sampled_from(sorted(MEMBERS)), kind=st.sampled_from(
+        ["fresh"] * 6 + ["jitter", "frozen", "backwards", "future", "old"]),
+        k=st.integers(0, 10_000),
+        garbage=st.sampled_from([None] * 6 + ["nan", "negative", "missing", "extra"]))
+    def joint_state(self, member: str, kind: str, k: int, garbage: str | None) -> None:
+        self._tick(4)
+        stamp = self._stamp("joint", kind, k)
+        q = list(Q[member])
+        names = ["q13", "q23", "q33", "q42"]
+        if garbage == "nan":
+            q[k % 4] = math.nan
+        elif garbage == "negative":
+            q[k % 4] = -0.5
+        elif garbage == "missing":
+            names, q = names[:3], q[:3]
+        elif garbage == "extra":                       # ROS convention: other joints ride along
+            names, q = names + ["knee_flexion"], q + [0.3]
+        self.monitor.t = self.t / 1000
+        self.monitor.joints(q, stamp / 1000, names=names)
+        self._received("joint")
+        if not self._stamp_ok("joint", stamp) or garbage in ("nan", "negative", "missing"):
+            self._condition("joint")
+            return
+        self.joint_history.append((stamp, member))
+        if self.SOURCE == "mocap":
+            self._ok("joint")                       # accepted; only the mocap pose is judged
+        elif not self.branch_known:                 # unjudged: holds the start-up stop only
+            s = self.streams["joint"]
+            s.newest_ok, s.clean_since, s.last_accepted_rx = False, None, self.t
+        elif SAFE[member]:
+            self._ok("joint")
+        else:
+            self._condition("joint")
+
+    # --- rules: poses -----------------------------------------------------------------------
+
+    @rule(member=st.sampled_from(sorted(MEMBERS)), kind=st.sampled_from(
+        ["fresh"] * 6 + ["jitter", "frozen", "backwards", "future", "old"]),
+        k=st.integers(0, 10_000),
+        garbage=st.sampled_from([None] * 6 + ["nan", "off_model", "y_offset", "zero_quat"]))
+    def pose(self, member: str, kind: str, k: int, garbage: str | None) -> None:
+        self._tick(4)
+        stamp = self._stamp("pose", kind, k)
+        x = MEMBERS[member]
+        kwargs: dict = {}
+        if garbage == "nan":
+            kwargs["quat"] = (math.nan, 0.0, 0.0, 1.0)
+        elif garbage == "zero_quat":
+            kwargs["quat"] = (0.0, 0.0, 0.0, 0.0)
+        elif garbage == "off_model":
+            kwargs["quat"] = (math.sin(0.1), 0.0, 0.0, math.cos(0.1))   # 11.5 deg about x
+        elif garbage == "y_offset":
+            kwargs["y"] = 0.05
+        self.monitor.t = self.t / 1000
+        self.monitor.pose(x, stamp / 1000, **kwargs)
+        if self.SOURCE == "encoders":
+            return                                        # not an input of this source
+        self._received("pose")
+        if not self._stamp_ok("pose", stamp):
+            self._condition("pose")
+            return
+        if not self.joint_history:
+            # NO_DATA: a stop condition once the start-up stop is over
+            self.streams["pose"].newest_ok = False
+            self.streams["pose"].clean_since = None
+            if self.armed:
+                self.pending = True
+            return
+        paired_stamp, paired = min(self.joint_history, key=lambda e: abs(e[0] - stamp))
+        newest_stamp = self.joint_history[-1][0]
+        if abs(paired_stamp - stamp) > SKEW_MS or newest_stamp - stamp > SKEW_MS:
+            self._condition("pose")
+            return
+        if garbage not in ("nan", "zero_quat", "off_model", "y_offset") and paired == member:
+            self.branch_known = True                # this pose defines the branch
+        if garbage is not None or paired != member or not SAFE[member]:
+            self._condition("pose")
+            return
+        self._ok("pose")
+
+    # --- rules: time, services, restarts ----------------------------------------------------
+
+    @rule(dt=st.one_of(st.integers(1, 20), st.integers(21, 300)))
+    def advance(self, dt: int) -> None:
+        self._tick(dt)
+
+    @rule(stream=st.sampled_from(["pose", "joint"]), delay=st.sampled_from([0, 0, 0, 152, 500]))
+    def steady_delay(self, stream: str, delay: int) -> None:
+        """From now on the stream's stamps lag by delay ms (network buffering, a slow driver)."""
+        self.delay[stream] = delay
+
+    def _reset_allowed(self) -> bool:
+        for name in self.required:
+            s = self.streams[name]
+            if s.last_accepted_rx is None or self.t - s.last_accepted_rx > TIMEOUT_MS:
+                return False
+            if s.clean_since is None or self.t - s.clean_since < WINDOW_MS:
+                return False
+        return True
+
+    @rule(action=st.sampled_from(["reset"] * 5 + ["accept_assembly_mode"] * 2 + ["restart"] * 2
+                                 + ["clean_then_reset"] * 2))
+    def service(self, action: str) -> None:
+        """Resets are common, restarts and long clean runs rarer (each costs a node or 60
+        callbacks)."""
+        getattr(self, action)()
+
+    def reset(self) -> None:
+        response = self.monitor.reset()
+        if response.success:
+            assert self._reset_allowed(), f"reset accepted against the rules: {response.message}"
+            self.pending = False
+
+    def accept_assembly_mode(self) -> None:
+        before = self.monitor.stop
+        if self.monitor.accept_assembly_mode().success:
+            self.branch_known = True
+        assert self.monitor.stop == before, "accept_assembly_mode changed the stop flag"
+
+    def restart(self) -> None:
+        """The process ends (a crash and respawn is the same: the file was written at each
+        change) and a new node starts on the same state file."""
+        self.monitor.destroy()
+        self.monitor = self._start()
+        for name in self.streams:
+            self.streams[name] = OracleStream()
+        self.joint_history.clear()
+        self.armed = self.pending
+        # a latched state file holds the branch (written with every change); a clean one not
+        self.branch_known = self.SOURCE == "encoders" or (self.pending and self.branch_known)
+        assert self.monitor.stop
+
+    def clean_then_reset(self) -> None:
+        """240 ms of valid safe samples on every stream (each with its current steady delay),
+        then a reset: accepted exactly when the rules allow it (liveness as well as safety)."""
+        for _ in range(30):
+            self.joint_state("safe_a", "fresh", 0, None)
+            if self.SOURCE != "encoders":
+                self.pose("safe_a", "fresh", 0, None)
+            else:
+                self._tick(4)
+            self.stop_is_false_only_when_safe()
+        allowed = self._reset_allowed()
+        response = self.monitor.reset()
+        assert response.success == allowed, (allowed, response.message)
+        if allowed:
+            assert not self.monitor.stop
+            self.pending = False
+            self.armed = True
+
+    # --- the invariant ----------------------------------------------------------------------
+
+    @invariant()
+    def stop_is_false_only_when_safe(self) -> None:
+        if self.monitor.stop:
+            return
+        self.armed = True
+        assert not self.pending, "stop reads False after a stop condition without a reset"
+        for name in self.required:
+            s = self.streams[name]
+            assert s.newest_ok, f"stop reads False while the newest {name} sample is not ok"
+            assert s.last_accepted_rx is not None and self.t - s.last_accepted_rx <= TIMEOUT_MS, \
+                f"stop reads False while the {name} stream is not fresh"
+        published = self.monitor.stops
+        assert not published or published[-1] is False
+
+
+@pytest.fixture(scope="module")
+def shared_context():
+    context = Context()
+    rclpy.init(context=context)
+    yield context
+    context.try_shutdown()
+
+
+@pytest.mark.parametrize(("source", "examples"), [("both", 1000), ("mocap", 500),
+                                                  ("encoders", 500)])
+def test_stop_never_reads_false_without_cause(shared_context, source: str, examples: int) -> None:
+    machine = type(f"Sequences_{source}", (MonitorSequences,),
+                   {"SOURCE": source, "context": shared_context})
+    machine.TestCase.settings = settings(
+        max_examples=examples * SCALE, stateful_step_count=STEPS, deadline=None,
+        suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+        derandomize=SCALE == 1)
+    machine.TestCase().runTest()
