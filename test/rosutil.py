@@ -45,6 +45,7 @@ class Probe(Node):
         super().__init__("probe", context=context)
         self.status: list[SingularityStatus] = []
         self.stops: list[bool] = []
+        self.sent_stamps: list[int] = []
         self.pose_pub = self.create_publisher(PoseStamped, "/mocap/platform/pose", sensor_qos(50))
         self.joint_pub = self.create_publisher(JointState, "/joint_states", sensor_qos(50))
         self.create_subscription(SingularityStatus, "/singularity/status", self.status.append,
@@ -60,6 +61,7 @@ class Probe(Node):
                   quat: typing.Sequence[float] | None = None) -> None:
         msg = PoseStamped()
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamp_ns), 1_000_000_000)
+        self.sent_stamps.append(int(stamp_ns))
         msg.header.frame_id = "mocap"
         msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = float(x[0]), y, float(x[1])
         q = quaternion_from_angles(x[2], x[3]) if quat is None else quat

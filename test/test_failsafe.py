@@ -63,12 +63,12 @@ def node(ros_context):
         probe.destroy_node()
 
 
-def feed(executor, monitor, probe, robot: Robot, stamps_ns) -> None:
+def feed(executor, monitor, probe, robot: Robot, stamps_ns, x: np.ndarray = SAFE) -> None:
     for stamp in stamps_ns:
-        n = monitor.counts["joint_states"]
-        probe.send_joints(robot.inverse(SAFE)[0], stamp)
-        spin_until(executor, lambda: monitor.counts["joint_states"] > n, 1.0)
-        probe.send_pose(SAFE, stamp)
+        n = monitor.core.joints.received
+        probe.send_joints(robot.inverse(x)[0], stamp)
+        spin_until(executor, lambda: monitor.core.joints.received > n, 1.0)
+        probe.send_pose(x, stamp)
         spin_for(executor, 0.01)
 
 
@@ -82,12 +82,12 @@ def test_watchdog_keeps_running_when_sim_time_is_paused(node, robot: Robot) -> N
         clock_pub.publish(clock)
         spin_for(executor, 0.01)
     assert monitor.get_clock().now().nanoseconds == 2_000_000_000
-    feed(executor, monitor, probe, robot, [1_000_000_000 + k * 10_000_000 for k in range(5)])
+    feed(executor, monitor, probe, robot, [1_950_000_000 + k * 10_000_000 for k in range(5)])
     assert probe.status and probe.status[-1].stop is False
     last = time.monotonic()
     assert spin_until(executor, lambda: probe.last_stop() is True, 2.0)
     assert time.monotonic() - last < 0.2 + 0.01 + 0.2
-    assert monitor.latch.latched & Reason.STALE_INPUT
+    assert monitor.core.latch.latched & Reason.STALE_INPUT
     assert monitor.get_clock().now().nanoseconds == 2_000_000_000     # /clock stayed paused
 
 
@@ -101,11 +101,11 @@ def test_future_stamps_are_rejected_under_sim_time(node, robot: Robot) -> None:
 
 def test_publisher_gone_raises_the_stop(node, robot: Robot) -> None:
     executor, monitor, probe = node({"pose_timeout_s": 30.0, "joint_state_timeout_s": 30.0})
-    feed(executor, monitor, probe, robot, [1_000_000_000 + k * 10_000_000 for k in range(3)])
+    feed(executor, monitor, probe, robot, [time.time_ns() + k * 10_000_000 for k in range(3)])
     assert probe.status[-1].stop is False
     probe.destroy_publisher(probe.pose_pub)
     assert spin_until(executor, lambda: probe.last_stop() is True, 3.0)
-    assert monitor.latch.latched & Reason.STALE_INPUT
+    assert monitor.core.latch.latched & Reason.STALE_INPUT
 
 
 def test_joint_state_burst_does_not_delay_the_watchdog(node, robot: Robot) -> None:
@@ -118,7 +118,7 @@ def test_joint_state_burst_does_not_delay_the_watchdog(node, robot: Robot) -> No
     sent = [0]
 
     def now_ns() -> int:
-        return time.monotonic_ns()
+        return time.time_ns()
 
     def burst() -> None:
         """2 kHz on average: every millisecond, catch up with the 0.5 ms schedule."""
@@ -146,8 +146,25 @@ def test_joint_state_burst_does_not_delay_the_watchdog(node, robot: Robot) -> No
         thread.join()
     assert ok_before, probe.status[-1].reason_text
     assert sent[0] > 1800                                # the burst really ran at ~2 kHz
-    assert monitor.counts["joint_states"] > 1000         # and the monitor took most of it
+    assert monitor.core.joints.received > 1000         # and the monitor took most of it
     assert latency < timeout + 0.01 + 0.15, f"stop after {latency:.3f} s"
+
+
+def feed_live(executor, monitor, probe, robot: Robot, x: np.ndarray, seconds: float) -> None:
+    """Pairs of x stamped now, every 10 ms, for `seconds`."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        feed(executor, monitor, probe, robot, [time.time_ns()], x)
+
+
+def warn_pose(robot: Robot) -> np.ndarray:
+    """A pose on the way from SAFE to VT2's end whose indices are between 1x and 1.2x the
+    limits: WARN (found here from the core's indices, not assumed)."""
+    unsafe = np.array([0.087, 0.705, math.radians(-3.93), math.radians(3.38)])
+    path = SAFE + np.linspace(0, 1, 201)[:, None] * (unsafe - SAFE)
+    ind = robot.indices(path)
+    ratio = np.minimum(np.abs(ind.det_jd) / 0.015, ind.omega_min_deg / 1.8)
+    return path[int(np.argmin(np.abs(ratio - 1.1)))]
 
 
 def test_diagnostics_levels(node, robot: Robot) -> None:
@@ -158,13 +175,22 @@ def test_diagnostics_levels(node, robot: Robot) -> None:
                               lambda m: diags.extend(m.status), 10)
     assert spin_until(executor, lambda: bool(diags), 2.0)
     assert diags[-1].level == DiagnosticStatus.ERROR and diags[-1].message == "no data"
-    feed(executor, monitor, probe, robot, [1_000_000_000 + k * 10_000_000 for k in range(10)])
-    n = len(diags)
-    assert spin_until(executor, lambda: len(diags) > n, 1.0)
+    feed_live(executor, monitor, probe, robot, SAFE, 0.35)
     values = {kv.key: kv.value for kv in diags[-1].values}
-    assert diags[-1].level in (DiagnosticStatus.OK, DiagnosticStatus.STALE)
-    for key in ("stop", "pose_rate_hz", "pose_age_s", "det_jd", "omega_min_deg", "det_jd_limit"):
+    assert diags[-1].level == DiagnosticStatus.OK, diags[-1].message
+    for key in ("stop", "pose_rate_hz", "pose_sample_age_s", "joint_state_sample_age_s",
+                "rejected_for_age_pose", "rejected_for_age_joint_state", "det_jd",
+                "omega_min_deg", "det_jd_limit", "state_file"):
         assert key in values
+    assert 0.0 <= float(values["pose_sample_age_s"]) < 0.1
+    assert values["rejected_for_age_pose"] == "0"
+    feed_live(executor, monitor, probe, robot, warn_pose(robot), 0.35)
+    assert diags[-1].level == DiagnosticStatus.WARN, diags[-1].message
+    assert probe.status[-1].level == 1 and not probe.status[-1].stop
+    feed_live(executor, monitor, probe, robot, np.array([0.087, 0.705, math.radians(-3.93),
+                                                         math.radians(3.38)]), 0.35)
+    assert diags[-1].level == DiagnosticStatus.ERROR
+    assert "stop latched: DET_BELOW_LIMIT|OMEGA_BELOW_LIMIT" in diags[-1].message
     assert spin_until(executor, lambda: diags[-1].level == DiagnosticStatus.STALE, 2.0)
 
 
@@ -201,7 +227,7 @@ def test_fuzzed_poses_never_kill_the_node_nor_read_safe_when_invalid(ros_context
         pos = (0.1 + 0.01 * np.tanh(pos[0]), 0.002 * np.tanh(pos[1]), 0.7 + 0.01 * np.tanh(pos[2]))
         quat = tuple(0.02 * np.tanh(v) for v in quat[:3]) + (1.0,)
     monitor = MonitorNode(context=ros_context, parameter_overrides=overrides(
-        {"pose_timeout_s": 60.0, "joint_state_timeout_s": 60.0}))
+        {"pose_timeout_s": 60.0, "joint_state_timeout_s": 60.0, "max_sample_age_s": 0.0}))
     published = []
     monitor.status_pub.publish = published.append
     try:
@@ -227,20 +253,31 @@ def test_fuzzed_poses_never_kill_the_node_nor_read_safe_when_invalid(ros_context
 
 
 @settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(names=st.lists(st.sampled_from(["q13", "q23", "q33", "q42", "other", ""]), max_size=6),
-       positions=st.lists(anything, max_size=6))
+@given(names=st.one_of(
+    st.lists(st.sampled_from(["q13", "q23", "q33", "q42", "other", ""]), max_size=6),
+    st.permutations(["q13", "q23", "q33", "q42", "knee", "hip"])),
+    positions=st.lists(anything, max_size=6))
 def test_fuzzed_joint_states_never_kill_the_node(ros_context, robot: Robot, names, positions) -> None:
     monitor = MonitorNode(context=ros_context, parameter_overrides=overrides(
-        {"pose_timeout_s": 60.0, "joint_state_timeout_s": 60.0}))
+        {"pose_timeout_s": 60.0, "joint_state_timeout_s": 60.0, "max_sample_age_s": 0.0}))
     try:
         js = JointState()
         js.header.stamp.sec = 1
         js.name = names
         js.position = [float(v) for v in positions]
         monitor.on_joint_state(js)
-        valid = (sorted(names) == ["q13", "q23", "q33", "q42"] and len(positions) == len(names)
-                 and all(math.isfinite(v) and v > 0 for v in positions))
-        if not valid:
-            assert monitor.latch.stopped and monitor.latch.latched & Reason.BAD_INPUT
+        # Valid (ROS convention: a JointState may carry other joints too): names and
+        # positions pair up, no name twice, each actuator present with a finite length > 0.
+        wanted = ["q13", "q23", "q33", "q42"]
+        valid = (len(positions) == len(names) and len(set(names)) == len(names)
+                 and all(w in names for w in wanted)
+                 and all(math.isfinite(positions[names.index(w)]) and positions[names.index(w)] > 0
+                         for w in wanted))
+        core = monitor.core
+        if valid:
+            assert core.joints.rejected == 0 and core.joints.last_rx is not None
+        else:
+            assert core.latch.stopped and core.latch.latched & Reason.BAD_INPUT
+            assert core.joints.rejected == 1
     finally:
         monitor.destroy_node()

@@ -246,8 +246,19 @@ class MonitorSequences(RuleBasedStateMachine):
         if abs(paired_stamp - stamp) > SKEW_MS or newest_stamp - stamp > SKEW_MS:
             self._condition("pose")
             return
-        if garbage not in ("nan", "zero_quat", "off_model", "y_offset") and paired == member:
-            self.branch_known = True                # this pose defines the branch
+        if (garbage not in ("nan", "zero_quat", "off_model", "y_offset") and paired == member
+                and not self.branch_known):
+            # This pose defines the branch; the newest joint state, if it is the paired one,
+            # is judged now (its encoder pose is the pose's own member).
+            self.branch_known = True
+            if self.SOURCE == "both" and paired_stamp == newest_stamp:
+                if SAFE[paired]:
+                    s = self.streams["joint"]
+                    s.newest_ok = True
+                    if s.clean_since is None:
+                        s.clean_since = self.t
+                else:
+                    self._condition("joint")
         if garbage is not None or paired != member or not SAFE[member]:
             self._condition("pose")
             return

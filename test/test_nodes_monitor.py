@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -44,14 +45,14 @@ def graph(ros_context):
         probe.destroy_node()
 
 
-def send(executor, monitor: MonitorNode, probe: Probe, robot: Robot, x: np.ndarray, k: int,
-         **kwargs) -> SingularityStatus:
-    """One joint state (waited for at the monitor) + pose at sample k; wait for its status."""
+def send(executor, monitor: MonitorNode, probe: Probe, robot: Robot, x: np.ndarray,
+         q: np.ndarray | None = None, **kwargs) -> SingularityStatus:
+    """One joint state (waited for at the monitor) + pose, stamped now; wait for its status."""
     n = len(probe.status)
-    joints = monitor.counts["joint_states"]
-    stamp = 1_000_000_000 + k * 8_333_333
-    probe.send_joints(robot.inverse(x)[0], stamp)
-    assert spin_until(executor, lambda: monitor.counts["joint_states"] > joints, 2.0)
+    joints = monitor.core.joints.received
+    stamp = time.time_ns()
+    probe.send_joints(robot.inverse(x)[0] if q is None else q, stamp)
+    assert spin_until(executor, lambda: monitor.core.joints.received > joints, 2.0)
     probe.send_pose(x, stamp, **kwargs)
     assert spin_until(executor, lambda: len(probe.status) > n, 2.0), "no status for the pose"
     return probe.status[-1]
@@ -70,14 +71,14 @@ def test_stop_is_asserted_until_data_and_latched_for_late_joiners(graph, robot: 
     executor, monitor, probe = graph()
     assert spin_until(executor, lambda: bool(probe.stops), 2.0)
     assert probe.stops[0] is True
-    status = send(executor, monitor, probe, robot, SAFE, 0)
+    status = send(executor, monitor, probe, robot, SAFE)
     assert status.stop is False and status.level == SingularityStatus.LEVEL_OK
     assert spin_until(executor, lambda: probe.last_stop() is False, 2.0)
 
 
 def test_status_values_equal_the_core(graph, robot: Robot) -> None:
     executor, monitor, probe = graph()
-    status = send(executor, monitor, probe, robot, SAFE, 0)
+    status = send(executor, monitor, probe, robot, SAFE)
     ind = robot.indices(SAFE)
     assert status.det_jd == pytest.approx(ind.det_jd[0], rel=1e-9)
     np.testing.assert_allclose(status.omega_deg, ind.omega_deg[0], rtol=1e-9)
@@ -86,23 +87,49 @@ def test_status_values_equal_the_core(graph, robot: Robot) -> None:
     np.testing.assert_allclose(status.q, ind.q[0], atol=1e-12)
     assert status.ik_residual < 1e-9
     assert status.header.frame_id == "base_link"
-    assert (status.header.stamp.sec, status.header.stamp.nanosec) == (1, 0)
+    sent = probe.sent_stamps[-1]
+    assert status.header.stamp.sec * 1_000_000_000 + status.header.stamp.nanosec == sent
+    assert 0.0 <= status.age < 0.1 and status.source == SingularityStatus.SOURCE_MOCAP
+    np.testing.assert_allclose(status.encoder_pose, SAFE, atol=1e-9)
     assert status.limits.det_jd_limit == 0.015 and status.limits.assembly_mode_sign == 1
+
+
+def send_for(executor, monitor, probe, robot: Robot, x: np.ndarray, seconds: float) -> SingularityStatus:
+    """Pairs of x, back to back, for `seconds` (a reset needs reset_window_s of clean input)."""
+    end = time.monotonic() + seconds
+    status = send(executor, monitor, probe, robot, x)
+    while time.monotonic() < end:
+        status = send(executor, monitor, probe, robot, x)
+    return status
 
 
 def test_latch_and_reset(graph, robot: Robot) -> None:
     executor, monitor, probe = graph()
-    assert not send(executor, monitor, probe, robot, SAFE, 0).stop
-    bad = send(executor, monitor, probe, robot, UNSAFE, 1)
+    assert not send(executor, monitor, probe, robot, SAFE).stop
+    bad = send(executor, monitor, probe, robot, UNSAFE)
     assert bad.stop and bad.reason & Reason.DET_BELOW_LIMIT and bad.reason & Reason.OMEGA_BELOW_LIMIT
     assert not call_reset(executor, probe).success            # values still unsafe
-    back = send(executor, monitor, probe, robot, SAFE, 2)
+    back = send(executor, monitor, probe, robot, SAFE)
     assert back.stop and back.reason == Reason.LATCHED         # latched after recovery
     assert "latched: DET_BELOW_LIMIT|OMEGA_BELOW_LIMIT" in back.reason_text
+    response = call_reset(executor, probe)                      # safe, but not for 0.2 s yet
+    assert not response.success and "0.2 s" in response.message
+    send_for(executor, monitor, probe, robot, SAFE, 0.3)
     response = call_reset(executor, probe)
     assert response.success, response.message
     assert spin_until(executor, lambda: probe.last_stop() is False, 2.0)
-    assert not send(executor, monitor, probe, robot, SAFE, 3).stop
+    assert not send(executor, monitor, probe, robot, SAFE).stop
+
+
+def test_reset_is_refused_on_stale_input(graph, robot: Robot) -> None:
+    executor, monitor, probe = graph({"pose_timeout_s": 0.2, "joint_state_timeout_s": 0.2})
+    send_for(executor, monitor, probe, robot, SAFE, 0.3)
+    send(executor, monitor, probe, robot, UNSAFE)
+    send_for(executor, monitor, probe, robot, SAFE, 0.3)
+    spin_for(executor, 0.4)                                      # both inputs go silent
+    response = call_reset(executor, probe)
+    assert not response.success and "fresh" in response.message
+    assert probe.last_stop() is True
 
 
 @pytest.mark.parametrize(("kwargs", "reason"), [
@@ -113,37 +140,33 @@ def test_latch_and_reset(graph, robot: Robot) -> None:
 ])
 def test_bad_pose_stops_and_the_node_lives_on(graph, robot: Robot, kwargs, reason) -> None:
     executor, monitor, probe = graph()
-    assert not send(executor, monitor, probe, robot, SAFE, 0).stop
-    status = send(executor, monitor, probe, robot, SAFE, 1, **kwargs)
+    assert not send(executor, monitor, probe, robot, SAFE).stop
+    status = send(executor, monitor, probe, robot, SAFE, **kwargs)
     assert status.stop and status.reason & reason
     assert status.reason_text
-    assert send(executor, monitor, probe, robot, SAFE, 2).stop           # latched, node still serving
-    assert monitor.counts["poses"] == 3
+    assert send(executor, monitor, probe, robot, SAFE).stop           # latched, node still serving
+    assert monitor.core.pose.received == 3
 
 
 def test_ik_mismatch_stops(graph, robot: Robot) -> None:
     executor, monitor, probe = graph()
-    assert not send(executor, monitor, probe, robot, SAFE, 0).stop
-    probe.send_joints(robot.inverse(SAFE)[0] + [0.0, 0.02, 0.0, 0.0], 2_000_000_000)
-    spin_for(executor, 0.05)
-    n = len(probe.status)
-    probe.send_pose(SAFE, 2_000_000_000)
-    assert spin_until(executor, lambda: len(probe.status) > n, 2.0)
-    status = probe.status[-1]
+    assert not send(executor, monitor, probe, robot, SAFE).stop
+    status = send(executor, monitor, probe, robot, SAFE,
+                  q=robot.inverse(SAFE)[0] + [0.0, 0.02, 0.0, 0.0])
     assert status.stop and status.reason & Reason.IK_MISMATCH
     assert status.ik_residual == pytest.approx(0.02, abs=1e-9)
 
 
 def test_pose_without_joint_states_is_not_safe(graph) -> None:
     executor, monitor, probe = graph()
-    probe.send_pose(SAFE, 1_000_000_000)
+    probe.send_pose(SAFE, time.time_ns())
     assert spin_until(executor, lambda: bool(probe.status), 2.0)
     assert probe.status[-1].stop and probe.status[-1].reason & Reason.NO_DATA
 
 
 def test_stale_joint_states_raise_the_stop(graph, robot: Robot) -> None:
     executor, monitor, probe = graph({"joint_state_timeout_s": 0.1, "pose_timeout_s": 5.0})
-    assert not send(executor, monitor, probe, robot, SAFE, 0).stop
+    assert not send(executor, monitor, probe, robot, SAFE).stop
     assert spin_until(executor, lambda: probe.last_stop() is True, 1.0)
 
 
@@ -162,17 +185,12 @@ def test_assembly_change_with_the_same_q_stops(graph, robot: Robot) -> None:
     """The platform jumps to another real solution of the same q (as under an external push at
     an AC point): ASSEMBLY_MODE, even though IK of the new pose matches the encoders."""
     executor, monitor, probe = graph()
-    assert not send(executor, monitor, probe, robot, SAFE, 0).stop
+    assert not send(executor, monitor, probe, robot, SAFE).stop
     q = robot.inverse(SAFE)[0]
     sol = robot.forward(q)
     others = [p for p in sol.poses if p[1] > 0 and np.max(np.abs(p - SAFE)) > 0.05]
     other = min(others, key=lambda p: np.max(np.abs(p[2:])))
-    n = len(probe.status)
-    probe.send_joints(q, 1_000_000_000 + 8_333_333)
-    assert spin_until(executor, lambda: monitor.counts["joint_states"] >= 2, 2.0)
-    probe.send_pose(other, 1_000_000_000 + 8_333_333)
-    assert spin_until(executor, lambda: len(probe.status) > n, 2.0)
-    status = probe.status[-1]
+    status = send(executor, monitor, probe, robot, other, q=q)
     assert status.stop and status.reason & Reason.ASSEMBLY_MODE
     assert status.ik_residual < 1e-6                      # the encoders cannot tell
     assert "assembly branch" in status.reason_text
@@ -182,5 +200,5 @@ def test_branch_tracking_follows_a_smooth_trajectory(graph, robot: Robot) -> Non
     executor, monitor, probe = graph()
     path = SAFE + np.linspace(0, 1, 30)[:, None] * (np.array([0.0, 0.72, 0.1, 0.1]) - SAFE)
     for k, x in enumerate(path):
-        status = send(executor, monitor, probe, robot, x, k)
+        status = send(executor, monitor, probe, robot, x)
         assert not status.reason & Reason.ASSEMBLY_MODE, status.reason_text

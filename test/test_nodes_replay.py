@@ -72,12 +72,17 @@ def test_remap_parsing() -> None:
 def test_replay_through_monitor_in_one_process(bag: pathlib.Path, robot: Robot) -> None:
     """Real replay and monitor nodes on one Context: every pose yields one status."""
     run = replay_through_monitor(bag, monitor_params={"pose_timeout_s": 1.0,
-                                                      "joint_state_timeout_s": 1.0})
+                                                      "joint_state_timeout_s": 1.0,
+                                                      "max_sample_age_s": 1.0})
     statuses = run.statuses
-    got = {(s.header.stamp.sec, s.header.stamp.nanosec) for s in statuses}
     sent = [m for _, m in run.sent if m.topic == "/mocap/platform/pose"]
-    missing = [k for k, m in enumerate(sent) if divmod(m.timestamp_ns, 10**9) not in got]
-    assert len(statuses) == N_POSES, f"statuses missing for poses {missing} of {len(sent)} sent"
+    assert len(sent) == N_POSES
+    assert len(statuses) == N_POSES, f"{len(statuses)} statuses for {len(sent)} poses sent"
+    # re-stamped to the present, spaced as recorded: the monitor judged them as live samples
+    stamps = np.array([s.header.stamp.sec * 10**9 + s.header.stamp.nanosec for s in statuses])
+    recorded = np.array([m.timestamp_ns for m in sent])
+    assert np.max(np.abs(np.diff(stamps) - np.diff(recorded))) <= 1          # ns
+    assert all(0.0 <= s.age < 1.0 for s in statuses)
     poses = out_and_back(SAFE, UNSAFE, N_POSES)
     ind = robot.indices(poses)
     np.testing.assert_allclose([s.det_jd for s in statuses], ind.det_jd, rtol=1e-9)
@@ -104,7 +109,7 @@ def test_two_processes_over_dds(ros_context, bag: pathlib.Path, robot: Robot) ->
     env = dict(os.environ)
     monitor = subprocess.Popen(
         [str(installed_tool("monitor")), "--ros-args", "-p", "pose_timeout_s:=1.0",
-         "-p", "joint_state_timeout_s:=1.0", "-p", "sensor_qos_reliable:=true",
+         "-p", "joint_state_timeout_s:=1.0", "-p", "max_sample_age_s:=1.0", "-p", "sensor_qos_reliable:=true",
          "-p", "sensor_qos_depth:=1000"], env=env, stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT, text=True)
     probe = Probe(ros_context)
@@ -116,7 +121,7 @@ def test_two_processes_over_dds(ros_context, bag: pathlib.Path, robot: Robot) ->
             "the monitor process did not publish its start-up stop"
         replay = subprocess.Popen(
             [str(installed_tool("replay")), "--ros-args", "-p", f"bag:={bag}",
-             "-p", "wait_for_subscribers_s:=10.0"], env=env, stdout=subprocess.PIPE,
+             "-p", "wait_for_subscribers_s:=10.0", "-p", "restamp:=true"], env=env, stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT, text=True)
         assert spin_until(executor, lambda: len(probe.status) >= N_POSES, 30.0)
         assert replay.wait(timeout=20) == 0
@@ -145,6 +150,7 @@ def test_shipped_bag_through_the_monitor(robot: Robot) -> None:
     statuses = replay_through_monitor(bag, rate=2.0, topics=(POSE_TOPIC, JOINT_STATES_TOPIC),
                                       monitor_params={"pose_timeout_s": 1.0,
                                                       "joint_state_timeout_s": 1.0,
+                                                      "max_sample_age_s": 1.0,
                                                       "ik_residual_max_m": 0.05}).statuses
     assert len(statuses) == len(rec.t_pose)
     got = np.array([s.pose for s in statuses])

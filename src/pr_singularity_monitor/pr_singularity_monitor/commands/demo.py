@@ -21,10 +21,11 @@ from ..paper import SAMPLE_PERIOD_S
 from .common import CliError, add_geometry_argument, fmt, format_table, load_robot
 from .report import build_report
 
-DEMO_PARAMS = {"pose_timeout_s": 0.25, "joint_state_timeout_s": 0.25}
+DEMO_PARAMS = {"pose_timeout_s": 0.25, "joint_state_timeout_s": 0.25, "max_sample_age_s": 0.25}
 """Monitor timeouts for the demo: this kind of shared machine shows scheduling stalls of up to
-~60 ms even when idle (measured; see README), which the 50 ms defaults would report as stale
-input. (The replay pipeline itself subscribes reliably with a deep queue: nothing is dropped.)"""
+~60 ms even when idle (measured; see docs/performance.md), which the 50 ms / 100 ms defaults
+would report as stale input. (The replay pipeline itself subscribes reliably with a deep queue
+and re-stamps the recording to the present: nothing is dropped, every sample is judged live.)"""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -398,6 +398,9 @@ class MonitorCore:
         reason |= index_reason
         if joint is not None and not reason & (Reason.BAD_INPUT | Reason.IK_MISMATCH):
             reason |= self._branch_check(x, joint, details)
+            if (joint.branch is None and self.config.pose_source == "both"
+                    and self.branch is not None and paired[0] == self.history.newest()[0]):
+                joint = self._judge_first_joint(joint, now_steady)
         if reason:
             level = Level.STOP
         if self.mode_sign == 0 and level != Level.STOP and ind.det_jd != 0.0:
@@ -417,6 +420,16 @@ class MonitorCore:
         enc = joint if joint is not None else NO_JOINT
         return self._make_status(stamp, SOURCE_MOCAP, x, ind, ik_residual, enc, self.pose.last_age,
                                  level, reason, detail)
+
+    def _judge_first_joint(self, joint: _Joint, now_steady: float) -> _Joint:
+        """The newest joint state came before any branch was known, so it was not judged; now
+        that this pose defines the branch, judge its encoder pose (so one valid pair suffices)."""
+        _, reason, detail, entry, _ = self._track_and_judge(joint.q, judged=True)
+        self.last_joint_reason = reason
+        self._verdict(self.joints, reason, now_steady)
+        self._problem("encoder_unsafe", bool(reason) and reason != Reason.NO_DATA,
+                      f"STOP (encoder pose): {reason_text(reason)} {detail}".strip())
+        return entry
 
     def _branch_check(self, x: Pose, joint: _Joint, details: list) -> Reason:
         """ASSEMBLY_MODE when the measured pose is off the branch tracked from the encoders."""
