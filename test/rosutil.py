@@ -114,11 +114,12 @@ class DrivenMonitor:
         from pr_singularity_monitor.nodes.monitor import MonitorNode
 
         self.t = t
+        self.node_offset = 0.0             # node clock - steady clock (a restarted sim clock)
         # No parameter services and no /rosout: they cost most of a node's start-up time and
         # nothing here uses them (the stateful test starts thousands of nodes).
         self.node = MonitorNode(context=context, parameter_overrides=overrides(params),
                                 start_parameter_services=False, enable_rosout=False)
-        self.node._node_now = lambda: self.t
+        self.node._node_now = lambda: self.node_now
         self.node._steady_now = lambda: self.t
         self.status: list[SingularityStatus] = []
         self.stops: list[bool] = []
@@ -129,15 +130,19 @@ class DrivenMonitor:
         self.node.stop_pub.publish = lambda m: self.stops.append(m.data)
 
     @property
+    def node_now(self) -> float:
+        return self.t + self.node_offset
+
+    @property
     def stop(self) -> bool:
         return self.node.core.latch.stopped
 
     def pose(self, x: typing.Sequence[float], stamp_s: float | None = None, **kw: typing.Any) -> None:
-        self.node.on_pose(pose_msg(x, self.t if stamp_s is None else stamp_s, **kw))
+        self.node.on_pose(pose_msg(x, self.node_now if stamp_s is None else stamp_s, **kw))
 
     def joints(self, q: typing.Sequence[float], stamp_s: float | None = None,
                **kw: typing.Any) -> None:
-        self.node.on_joint_state(joint_msg(q, self.t if stamp_s is None else stamp_s, **kw))
+        self.node.on_joint_state(joint_msg(q, self.node_now if stamp_s is None else stamp_s, **kw))
 
     def advance(self, dt: float) -> None:
         """Let dt pass; the watchdog runs as its timer would."""

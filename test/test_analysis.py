@@ -79,8 +79,21 @@ def test_analyze_json_and_csv_of_a_shipped_bag(tmp_path: pathlib.Path,
     assert summary["reference"]["det_jd_min"] == pytest.approx(0.0, abs=5e-4)
     rows = out_csv.read_text().splitlines()
     assert len(rows) == summary["samples_recorded"] + 1
-    levels = [r.split(",")[-4] for r in rows[1:]]
+    header = rows[0].split(",")
+    table = [dict(zip(header, r.split(","))) for r in rows[1:]]
+    levels = [r["level"] for r in table]
     assert levels.index("STOP") == summary["stop_sample"]
+    # The summary's values are the minima of its own per-sample table (before loss of control).
+    before = [r for r in table if r["before_loss"] == "1"]
+    assert len(before) == summary["samples"]
+    det = [abs(float(r["det_jd"])) for r in before]
+    assert summary["det_jd_min"] == pytest.approx(min(det), abs=1e-6)      # CSV has 6 decimals
+    assert summary["det_jd_min_sample"] == int(np.argmin(det))
+    for pair in ("12", "13", "14", "23", "24", "34"):
+        column = [float(r[f"omega_{pair}_deg"]) for r in before]
+        assert summary["omega_min_deg"][pair] == pytest.approx(min(column), abs=1e-4)
+    assert summary["dominant_pair"] == [3, 4] and before[summary["omega_min_sample"]][
+        "dominant_pair"] == "34"
 
 
 def minima(name: str, det: float, om: float, completed: bool = True,
@@ -179,10 +192,12 @@ def test_check_trajectory(tmp_path: pathlib.Path, capsys: pytest.CaptureFixture[
     plan.write_text("\n".join(lines) + "\n")
     assert main(["check-trajectory", str(plan), "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
-    for key in ("samples", "first_sample", "samples_below", "dominant_pair", "det_jd_min",
-                "omega_min_deg"):
-        assert key in result
     ind = robot.indices(poses)
+    assert result["samples"] == len(poses)
+    # (the plan file rounds the poses to 1e-6 m / deg)
+    closest = ind.det_jd[int(np.argmin(np.abs(ind.det_jd)))]          # signed, nearest to 0
+    assert result["det_jd_min"] == pytest.approx(float(closest), abs=1e-7)
+    assert result["omega_min_deg"] == pytest.approx(float(np.min(ind.omega_min_deg)), abs=1e-4)
     below = (np.abs(ind.det_jd) < 0.015) | (ind.omega_min_deg < 1.8) | (np.sign(ind.det_jd) < 0)
     assert result["first_sample"] == int(np.argmax(below))
     assert result["samples_below"] == int(below.sum())

@@ -13,7 +13,7 @@ from pr_msgs.msg import SingularityStatus
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.monitoring.decision import Reason
 
-from rosutil import DrivenMonitor
+from rosutil import DrivenMonitor, pose_msg
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])                                        # det 0.021
 SAFE_B = np.array([0.0, 0.7, 0.0, 0.0])                                      # det 0.027
@@ -295,3 +295,98 @@ def test_problems_are_logged_once_per_episode(driven, robot: Robot) -> None:
     rejected = [line for line in lines if "pose rejected" in line]
     assert len(rejected) == 2, lines
     assert sum("cleared" in line and "pose_input" in line for line in lines) == 1
+
+
+# --- inputs: frames, transforms, workspace, publisher restarts ---------------------------------
+
+def test_mocap_frame_id_is_enforced(driven, robot: Robot) -> None:
+    m = driven(mocap_frame_id="optitrack")
+    for _ in range(10):
+        m.joints(robot.inverse(SAFE)[0])
+        m.pose(SAFE, frame_id="optitrack")
+        m.advance(DT)
+    assert not m.stop
+    m.joints(robot.inverse(SAFE)[0])
+    m.pose(SAFE, frame_id="world")
+    assert m.stop and m.status[-1].reason & Reason.BAD_INPUT
+    assert "frame 'world' is not 'optitrack'" in m.status[-1].reason_text
+
+
+def _transform(rotation: np.ndarray, translation) -> np.ndarray:
+    out = np.eye(4)
+    out[:3, :3], out[:3, 3] = rotation, translation
+    return out
+
+
+def _rot(axis: int, angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    i, j = [k for k in range(3) if k != axis]
+    r = np.eye(3)
+    r[i, i], r[i, j], r[j, i], r[j, j] = c, -s, s, c
+    return r
+
+
+def _quat(r: np.ndarray) -> list[float]:
+    """(x, y, z, w) of a rotation matrix (w > 0 branch is enough for these test rotations)."""
+    w = math.sqrt(max(0.0, 1.0 + r[0, 0] + r[1, 1] + r[2, 2])) / 2.0
+    return [(r[2, 1] - r[1, 2]) / (4 * w), (r[0, 2] - r[2, 0]) / (4 * w),
+            (r[1, 0] - r[0, 1]) / (4 * w), w]
+
+
+def test_both_frame_transforms_through_the_node(driven, robot: Robot) -> None:
+    """Body pose in a Y-up mocap frame with the marker body offset from O_m: the node must
+    recover the platform pose exactly (inverse transforms computed here with 4x4 matrices)."""
+    from pr_singularity_monitor.kinematics import rotation
+
+    base_mocap = _transform(_rot(0, math.pi / 2), [0.1, -0.2, 0.3])        # mocap in base
+    body_platform = _transform(_rot(2, math.radians(10.0)), [0.01, -0.02, -0.05])
+    m = driven(mocap_to_base=[*base_mocap[:3, 3], *_quat(base_mocap[:3, :3])],
+               body_to_platform=[*body_platform[:3, 3], *_quat(body_platform[:3, :3])])
+    for x in (SAFE, SAFE_B):
+        platform = _transform(rotation(x[2], x[3]), [x[0], 0.0, x[1]])
+        body = np.linalg.inv(base_mocap) @ platform @ np.linalg.inv(body_platform)
+        for _ in range(30):
+            m.joints(robot.inverse(x)[0])
+            m.node.on_pose(body_pose_msg(body[:3, 3], _quat(body[:3, :3]), m.t))
+            m.advance(DT)
+        np.testing.assert_allclose(m.status[-1].pose, x, atol=1e-9)
+        assert m.status[-1].ik_residual < 1e-9
+        assert m.status[-1].reason in (Reason.NONE, Reason.LATCHED), m.status[-1].reason_text
+    assert m.reset().success and not m.stop       # the jump from SAFE to SAFE_B latched nothing
+
+
+def body_pose_msg(position, quat, stamp_s: float):
+    msg = pose_msg((0.0, 0.0, 0.0, 0.0), stamp_s)
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in position)
+    (msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z,
+     msg.pose.orientation.w) = (float(v) for v in quat)
+    return msg
+
+
+def test_out_of_workspace_stops(driven, robot: Robot) -> None:
+    m = driven()
+    clean_run(m, robot)
+    beyond = np.array([0.1, 0.7, 0.0, robot.geometry.psi_max + math.radians(2.0)])
+    m.joints(robot.inverse(beyond)[0])
+    m.pose(beyond)
+    assert m.stop and m.status[-1].reason & Reason.OUT_OF_WORKSPACE
+    assert "psi" in m.status[-1].reason_text
+
+
+def test_a_publisher_restart_whose_stamps_start_earlier(driven, robot: Robot) -> None:
+    """A simulation (or a replay with /clock) restarts: the node clock and both streams' stamps
+    start 5 s earlier. The first samples go backwards (rejected, the stop latches), the streams
+    are followed from their new stamps on, and a reset after reset_window_s of clean input
+    clears the stop; nothing clears it by itself."""
+    m = driven()
+    clean_run(m, robot)
+    m.node_offset = -5.0
+    m.joints(robot.inverse(SAFE)[0], m.node_now)
+    m.pose(SAFE, m.node_now)
+    assert m.stop and "backwards" in m.status[-1].reason_text
+    for _ in range(40):
+        m.joints(robot.inverse(SAFE)[0], m.node_now)
+        m.pose(SAFE, m.node_now)
+        m.advance(DT)
+    assert m.stop and m.status[-1].reason == Reason.LATCHED
+    assert m.reset().success and not m.stop
