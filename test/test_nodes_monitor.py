@@ -167,7 +167,13 @@ def test_pose_without_joint_states_is_not_safe(graph) -> None:
 def test_stale_joint_states_raise_the_stop(graph, robot: Robot) -> None:
     executor, monitor, probe = graph({"joint_state_timeout_s": 0.1, "pose_timeout_s": 5.0})
     assert not send(executor, monitor, probe, robot, SAFE).stop
+    last_joint = time.monotonic()
+    assert spin_until(executor, lambda: probe.last_stop() is False, 1.0)
     assert spin_until(executor, lambda: probe.last_stop() is True, 1.0)
+    # timeout + watchdog period + this machine's scheduling stalls (up to ~60 ms seen)
+    assert time.monotonic() - last_joint < 0.1 + 0.01 + 0.09
+    assert monitor.core.latch.latched == Reason.STALE_INPUT
+    assert any(item.startswith("joint state silent") for item in monitor.core.stale)
 
 
 def test_bad_configuration_is_refused(ros_context) -> None:

@@ -12,7 +12,7 @@ import pytest
 from rclpy.executors import SingleThreadedExecutor
 
 from pr_singularity_monitor.bagio import BagError, read_bag
-from pr_singularity_monitor.monitoring.decision import Level, Limits, judge
+from pr_singularity_monitor.monitoring.decision import Level, Limits, Reason, judge
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.nodes.pipeline import replay_through_monitor
 from pr_singularity_monitor.errors import ConfigError
@@ -164,3 +164,104 @@ def test_shipped_bag_through_the_monitor(robot: Robot) -> None:
                     if judge(ind.det_jd[k], ind.omega_min_deg[k], mode, Limits())[0] == Level.STOP)
     stops = [s.stop for s in statuses]
     assert stops.index(True, first_valid) == expected
+
+
+def _collector(context, topics: dict) -> tuple:
+    """A node recording every message of the given {topic: type} with reliable, deep QoS."""
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    node = Node("collector", context=context)
+    got: dict[str, list] = {topic: [] for topic in topics}
+    qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
+    for topic, msgtype in topics.items():
+        node.create_subscription(msgtype, topic, got[topic].append, qos)
+    return node, got
+
+
+def test_replay_parameters_at_run_time(ros_context, bag: pathlib.Path) -> None:
+    """rate, start_offset_s, remap and publish_clock of a real ReplayNode, seen by a subscriber."""
+    import threading
+    import time
+
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.parameter import Parameter
+    from rosgraph_msgs.msg import Clock as ClockMsg
+
+    from pr_singularity_monitor.nodes.replay import ReplayNode
+
+    collector, got = _collector(ros_context, {"/renamed/pose": PoseStamped, "/clock": ClockMsg})
+    replay = ReplayNode(context=ros_context, parameter_overrides=[
+        Parameter("bag", value=str(bag)), Parameter("rate", value=2.0),
+        Parameter("start_offset_s", value=0.1), Parameter("topics", value="/mocap/platform/pose"),
+        Parameter("remap", value="/mocap/platform/pose:=/renamed/pose"),
+        Parameter("publish_clock", value=True), Parameter("wait_for_subscribers_s", value=5.0)])
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(collector)
+    executor.add_node(replay)
+    try:
+        content = read_bag(bag, ["/mocap/platform/pose"]).messages
+        t_first = content[0].timestamp_ns
+        expected = [m for m in content if m.timestamp_ns >= t_first + 100_000_000]
+        thread = threading.Thread(target=replay.play)
+        start = time.monotonic()
+        thread.start()
+        while thread.is_alive():
+            executor.spin_once(timeout_sec=0.01)
+        elapsed = time.monotonic() - start - 0.3          # minus the discovery settle pause
+        assert spin_until(executor, lambda: len(got["/renamed/pose"]) >= len(expected)
+                          and len(got["/clock"]) >= len(expected), 5.0)
+    finally:
+        executor.shutdown()
+        replay.destroy_node()
+        collector.destroy_node()
+    stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in got["/renamed/pose"]]
+    assert stamps == [m.timestamp_ns for m in expected]            # offset, order, no restamp
+    clock = [c.clock.sec * 10**9 + c.clock.nanosec for c in got["/clock"]]
+    assert clock == [m.timestamp_ns for m in expected]
+    span = (expected[-1].timestamp_ns - expected[0].timestamp_ns) * 1e-9
+    assert span / 2 - 0.02 <= elapsed <= span / 2 + 0.5, (elapsed, span)
+
+
+def test_a_looped_replay_with_sim_time_stops_the_monitor_at_the_loop(
+        ros_context, robot: Robot, tmp_path: pathlib.Path) -> None:
+    """loop + publish_clock into a monitor on use_sim_time: at the loop the recording's
+    stamps (and /clock) go back to the start, which the monitor must not take as new data."""
+    import threading
+
+    from pr_msgs.msg import SingularityStatus
+    from rclpy.parameter import Parameter
+
+    from pr_singularity_monitor.nodes.monitor import MonitorNode
+    from pr_singularity_monitor.nodes.replay import ReplayNode
+
+    safe_b = np.array([0.05, 0.7, 0.0, 0.0])
+    n = 41
+    loop_bag = trajectory_bag(tmp_path / "loop", robot, out_and_back(SAFE, safe_b, n))
+    monitor = MonitorNode(context=ros_context, parameter_overrides=overrides({
+        "use_sim_time": True, "sensor_qos_reliable": True, "sensor_qos_depth": 1000,
+        "pose_timeout_s": 1.0, "joint_state_timeout_s": 1.0,
+        "state_file": str(tmp_path / "state.json")}))
+    collector, got = _collector(ros_context, {"/singularity/status": SingularityStatus})
+    replay = ReplayNode(context=ros_context, parameter_overrides=[
+        Parameter("bag", value=str(loop_bag)), Parameter("loop", value=True),
+        Parameter("publish_clock", value=True), Parameter("wait_for_subscribers_s", value=5.0)])
+    executor = SingleThreadedExecutor(context=ros_context)
+    for node in (monitor, collector, replay):
+        executor.add_node(node)
+    stop = threading.Event()
+    thread = threading.Thread(target=replay.play, args=(stop,))
+    try:
+        thread.start()
+        assert spin_until(executor, lambda: len(got["/singularity/status"]) >= n + 10, 20.0)
+    finally:
+        stop.set()
+        thread.join()
+        executor.shutdown()
+        for node in (monitor, collector, replay):
+            node.destroy_node()
+    statuses = got["/singularity/status"]
+    first_pass = statuses[:n]
+    assert not first_pass[-1].stop, first_pass[-1].reason_text      # safe all the way
+    assert all(s.stop for s in statuses[n:])                        # from the loop on
+    assert statuses[n].reason & Reason.BAD_INPUT and "backwards" in statuses[n].reason_text
