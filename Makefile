@@ -8,7 +8,7 @@ VENV_STAMP := $(VENV)/.installed
 BUILD_STAMP := install/.built
 SRC_FILES := $(shell find src -type f -not -path '*/__pycache__/*' -not -name '*.pyc' 2>/dev/null)
 
-.PHONY: setup test demo bench lock clean
+.PHONY: setup test fuzz demo bench lock clean
 
 setup: $(BUILD_STAMP)
 
@@ -26,6 +26,9 @@ $(BUILD_STAMP): $(VENV_STAMP) $(SRC_FILES) colcon.meta
 
 test: setup
 	$(WITH_ENV) python -m pytest test
+
+fuzz: setup
+	FUZZ_SCALE=10 $(WITH_ENV) python -m pytest test/test_failsafe_stateful.py
 
 demo: setup
 	$(WITH_ENV) python -m pr_singularity_monitor demo

@@ -208,3 +208,26 @@ def test_branch_tracking_follows_a_smooth_trajectory(graph, robot: Robot) -> Non
     for k, x in enumerate(path):
         status = send(executor, monitor, probe, robot, x)
         assert not status.reason & Reason.ASSEMBLY_MODE, status.reason_text
+
+
+def test_the_shipped_parameter_file_lists_every_parameter(ros_context_factory) -> None:
+    """config/monitor.yaml (installed to share/) documents each declared parameter, with the
+    declared default, and the node starts from it."""
+    import pathlib
+
+    import yaml
+    from ament_index_python.packages import get_package_share_directory
+
+    from pr_singularity_monitor.nodes.monitor import PARAMETERS
+
+    path = pathlib.Path(get_package_share_directory("pr_singularity_monitor")) / "config" / \
+        "monitor.yaml"
+    values = yaml.safe_load(path.read_text())["singularity_monitor"]["ros__parameters"]
+    assert set(values) == {spec.name for spec in PARAMETERS}
+    for spec in PARAMETERS:
+        assert values[spec.name] == spec.default, spec.name
+    node = MonitorNode(context=ros_context_factory(["--ros-args", "--params-file", str(path)]))
+    try:
+        assert node.core.config.pose_source == "both"
+    finally:
+        node.destroy_node()

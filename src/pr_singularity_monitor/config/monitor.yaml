@@ -6,7 +6,9 @@ singularity_monitor:
   ros__parameters:
     pose_topic: /mocap/platform/pose
     joint_states_topic: /joint_states
-    joint_names: [q13, q23, q33, q42]
+    joint_names: [q13, q23, q33, q42]   # other joints in the same JointState are ignored
+    pose_source: both               # both | mocap | encoders (see docs/fail-safety.md)
+    initial_pose: [0.0, 0.70, 0.0, 0.0]  # encoders: start of the tracked branch (m, m, rad, rad)
     base_frame_id: base_link
     mocap_frame_id: ""              # required frame of incoming poses; "" accepts any
     mocap_to_base: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]     # x y z (m) qx qy qz qw
@@ -21,8 +23,14 @@ singularity_monitor:
     ik_residual_max_m: 0.01         # stop when mocap and encoders disagree by more (m)
     branch_tolerance_m: 0.02        # stop when O_m leaves the starting assembly branch by more (m)
     branch_tolerance_deg: 5.0       # ... or its angles by more (deg)
-    pose_timeout_s: 0.05            # stop when the mocap is silent this long (s)
-    joint_state_timeout_s: 0.05     # stop when the encoders are silent this long (s)
+    pose_timeout_s: 0.05            # stop when no pose was accepted for this long (s)
+    joint_state_timeout_s: 0.05     # stop when no joint state was accepted for this long (s)
+    max_sample_age_s: 0.1           # reject samples older than this (node clock - stamp, s);
+                                    # 0 disables it (unsynchronised hosts; use chrony / NTP)
+    max_future_s: 0.1               # reject stamps later than now + this (s)
+    max_stamp_skew_s: 0.05          # pose vs its joint state, and vs the newest joint state (s)
+    reset_window_s: 0.2             # a reset needs this long of clean input (s)
+    state_file: ""                  # "" = $ROS_HOME/pr_singularity_monitor/<node name>.json
     watchdog_period_s: 0.01         # steady-clock watchdog period (s)
     stop_publish_rate_hz: 20.0      # /singularity/stop republish rate (Hz)
     diagnostics_period_s: 1.0       # /diagnostics period (s)

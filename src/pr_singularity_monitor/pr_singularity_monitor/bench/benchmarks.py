@@ -13,6 +13,7 @@ import pathlib
 import platform
 import subprocess
 import sys
+import tempfile
 import time
 import typing
 
@@ -189,7 +190,10 @@ def bench_live(rates: typing.Sequence[float], duration_s: float) -> list[dict[st
     lib = _tool_dir()
     results = []
     for rate in rates:
-        monitor = subprocess.Popen([str(lib / "monitor"), "--ros-args", "-p", "pose_timeout_s:=1.0",
+        state_dir = tempfile.TemporaryDirectory(prefix="pr-monitor-bench-")
+        monitor = subprocess.Popen([str(lib / "monitor"), "--ros-args",
+                                    "-p", f"state_file:={state_dir.name}/state.json",
+                                    "-p", "pose_timeout_s:=1.0",
                                     "-p", "joint_state_timeout_s:=1.0", "-p",
                                     "sensor_qos_depth:=100", "-p", "max_stamp_skew_s:=1.0",
                                     "--log-level", "error"],
@@ -214,7 +218,7 @@ def bench_live(rates: typing.Sequence[float], duration_s: float) -> list[dict[st
         while not stops and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
         cpu0 = _cpu_seconds(monitor.pid)
-        publisher = subprocess.Popen([sys.executable, "-m", "pr_singularity_monitor.benchmarks",
+        publisher = subprocess.Popen([sys.executable, "-m", "pr_singularity_monitor.bench.benchmarks",
                                       "publish", str(rate), str(duration_s)],
                                      stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
         t_start = time.monotonic()
@@ -241,6 +245,7 @@ def bench_live(rates: typing.Sequence[float], duration_s: float) -> list[dict[st
         executor.shutdown()
         probe.destroy_node()
         context.try_shutdown()
+        state_dir.cleanup()
         lat = _percentiles(got) if got else {"p50": math.nan, "p99": math.nan, "max": math.nan}
         elapsed = max(duration_s, 1e-9)
         results.append({"rate_hz": rate, "sent": sent, "received": len(got),

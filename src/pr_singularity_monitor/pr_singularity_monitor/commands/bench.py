@@ -20,6 +20,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--bags", default="bags", help="shipped bags for the offline benchmark")
     parser.add_argument("--soak-s", type=float, default=0.0,
                         help="also run the live monitor at 1 kHz for this long (soak)")
+    parser.add_argument("--false-stops", type=float, default=0.0, metavar="S",
+                        help="also count false stops of a default monitor on a safe live stream "
+                             "for S seconds")
+    parser.add_argument("--faults", action="store_true",
+                        help="also measure the fault-detection table (defaults and relaxed)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -51,6 +56,18 @@ def run(args: argparse.Namespace) -> int:
     if args.soak_s > 0:
         out["soak"] = bench_live([1000.0], args.soak_s)
         print(f"soak {args.soak_s:.0f} s at 1 kHz: {out['soak'][0]}")
+    if args.false_stops > 0:
+        from ..bench.failsafe import false_stop_rate
+        out["false_stops"] = fs = false_stop_rate(args.false_stops)
+        print(f"false stops of the defaults on a safe stream: {fs['false_stops']} in "
+              f"{args.false_stops:.0f} s ({fs['per_minute']:.1f} per minute)")
+    if args.faults:
+        from ..bench.failsafe import fault_table
+        out["faults"] = rows = fault_table(str(pathlib.Path(args.bags) / "TT6"))
+        for r in rows:
+            latency = "-" if r["latency_ms"] is None else f"{r['latency_ms']:.0f} ms"
+            print(f"fault {r['fault']} ({r['profile']}): {latency}, {r['reason']}"
+                  f"{', stopped before the fault' if r['stopped_before_fault'] else ''}")
     m = out["machine"]
     print(f"machine: {m['cores']} cores, {m['cpu']}, Python {m['python']}, numpy {m['numpy']}; "
           f"total {time.perf_counter() - t0:.1f} s")

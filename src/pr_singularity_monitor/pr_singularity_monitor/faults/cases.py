@@ -15,9 +15,13 @@ JOINTS = "/joint_states"
 FAULT_START_S = 2.0
 PLAY_S = 3.5
 TIMEOUT_S = 0.25
-MONITOR_PARAMS = {"pose_timeout_s": TIMEOUT_S, "joint_state_timeout_s": TIMEOUT_S}
+MONITOR_PARAMS = {"pose_timeout_s": TIMEOUT_S, "joint_state_timeout_s": TIMEOUT_S,
+                  "max_sample_age_s": TIMEOUT_S, "max_stamp_skew_s": TIMEOUT_S}
 """Timeouts well above this machine's measured scheduling stalls (up to ~60 ms idle, more under
-load), below the 0.5 s cuts injected."""
+load), below the 0.5 s cuts injected. The tests assert the bounds with these."""
+PROFILES = {"default": {}, "relaxed": MONITOR_PARAMS}
+"""Monitor parameters of the fault table: the node's defaults (50 ms timeouts, 0.1 s sample
+age) and the relaxed ones above."""
 SLACK_S = 0.1
 """Allowance for scheduling on this shared machine in every bound."""
 
@@ -62,10 +66,11 @@ class FaultResult(typing.NamedTuple):
     stop_reason: Reason
 
 
-def run_case(bag: str, case: FaultCase) -> FaultResult:
+def run_case(bag: str, case: FaultCase,
+             params: dict[str, typing.Any] | None = None) -> FaultResult:
     """Replay PLAY_S seconds of a safe bag with the fault; measure when the stop rose."""
-    run = replay_through_monitor(bag, monitor_params=MONITOR_PARAMS, topics=(POSE, JOINTS),
-                                 faults=case.spec, duration_s=PLAY_S)
+    run = replay_through_monitor(bag, monitor_params=MONITOR_PARAMS if params is None else params,
+                                 topics=(POSE, JOINTS), faults=case.spec, duration_s=PLAY_S)
     t0 = run.sent[0][1].timestamp_ns if run.sent else 0
     topic = case.spec.split(":")[1]
     fault_ns = t0 + int(FAULT_START_S * 1e9)

@@ -9,19 +9,17 @@ and the reset window, so that a paused /clock cannot hide silent inputs.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import typing
 
 from ..kinematics import Robot
-from .assess import InputTolerances
-from .decision import Level, Limits, Reason, StopLatch, judge, reason_text
+from .config import CoreConfig
+from .decision import Level, Reason, StopLatch, judge, reason_text
 from .floats import Pose, PoseConverter, track
 from .persist import LatchState
-from .pose_input import InputError, Transform
-from .stamps import JointHistory, StampPolicy, StampTracker, skew_problem
+from .pose_input import InputError
+from .stamps import JointHistory, StampTracker, skew_problem
 
-POSE_SOURCES = ("both", "mocap", "encoders")
 SOURCE_MOCAP, SOURCE_ENCODERS = 1, 2      # pr_msgs/SingularityStatus SOURCE_*
 TRACK_TOL_M = 1e-6
 """An encoder-tracked pose whose leg lengths miss the encoders by more than this is not found."""
@@ -29,37 +27,6 @@ FIRST_TRACK_ITERATIONS = 50
 """Newton iterations when the branch is seeded from far away (initial_pose, a restored state)."""
 NAN4 = (math.nan,) * 4
 NAN6 = (math.nan,) * 6
-
-
-@dataclasses.dataclass(frozen=True)
-class CoreConfig:
-    limits: Limits = Limits()
-    tolerances: InputTolerances = InputTolerances()
-    stamps: StampPolicy = StampPolicy()
-    pose_timeout_s: float = 0.05
-    joint_timeout_s: float = 0.05
-    reset_window_s: float = 0.2
-    pose_source: str = "both"
-    joint_names: tuple[str, ...] = ("q13", "q23", "q33", "q42")
-    mocap_frame_id: str = ""
-    mocap_to_base: Transform = Transform.identity()
-    body_to_platform: Transform = Transform.identity()
-    branch_tolerance_m: float = 0.02
-    branch_tolerance_deg: float = 5.0
-    initial_pose: Pose = (0.0, 0.70, 0.0, 0.0)
-    assembly_mode: int = 0
-
-    def __post_init__(self) -> None:
-        if self.pose_source not in POSE_SOURCES:
-            raise ValueError(f"pose_source must be one of {', '.join(POSE_SOURCES)}, "
-                             f"got {self.pose_source!r}")
-        names = list(self.joint_names)
-        if len(names) != 4 or len(set(names)) != 4 or not all(names):
-            raise ValueError(f"joint_names needs 4 distinct non-empty names, got {names}")
-        if len(self.initial_pose) != 4 or not all(map(math.isfinite, self.initial_pose)):
-            raise ValueError(f"initial_pose needs 4 finite numbers, got {list(self.initial_pose)}")
-        if self.assembly_mode not in (-1, 0, 1):
-            raise ValueError(f"assembly_mode must be -1, 0 or 1, got {self.assembly_mode}")
 
 
 class Status(typing.NamedTuple):

@@ -28,8 +28,8 @@ from pr_msgs.msg import SingularityLimits, SingularityStatus
 from ..errors import ConfigError
 from ..kinematics import GeometryError, Robot
 from ..monitoring import persist
-from ..monitoring.assess import InputTolerances
-from ..monitoring.core import POSE_SOURCES, CoreConfig, MonitorCore, Status
+from ..monitoring.config import POSE_SOURCES, CoreConfig, InputTolerances
+from ..monitoring.core import MonitorCore, Status
 from ..monitoring.decision import Level, Limits, LimitsError, Reason, reason_text
 from ..monitoring.pose_input import InputError, Transform
 from ..monitoring.stamps import StampPolicy
