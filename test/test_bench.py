@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import pathlib
 
 from pr_singularity_monitor.cli import main
@@ -14,16 +15,28 @@ def test_bench_quick_writes_valid_json(tmp_path: pathlib.Path, capsys) -> None:
     out = tmp_path / "bench.json"
     assert main(["bench", "--quick", "--json", str(out), "--bags", str(BAGS)]) == 0
     data = json.loads(out.read_text())
-    assert set(data) >= {"machine", "single_pose", "batch", "live", "forward", "offline"}
+    assert set(data) >= {"machine", "single_pose", "callback", "batch", "live", "forward",
+                         "offline"}
     assert {"cores", "cpu", "python", "numpy"} <= set(data["machine"])
-    assert {"ours_us", "newton_warm_us", "scipy_root_cold_us", "ratio_vs_warm_p50",
-            "max_abs_difference"} <= set(data["single_pose"])
-    assert data["single_pose"]["max_abs_difference"] < 1e-6      # same indices, both methods
-    assert {"vectorised_poses_per_s", "loop_poses_per_s", "ratio"} <= set(data["batch"])
-    assert [r["rate_hz"] for r in data["live"]] == [120.0, 1000.0, 2000.0, 0.0]
-    for r in data["live"]:
-        assert {"sent", "received", "dropped", "latency_ms", "monitor_cpu_percent"} <= set(r)
-        assert r["sent"] > 0
+    single = data["single_pose"]
+    assert {"ours_us_p50", "newton_us_p50", "newton_tol", "newton_iterations_mean",
+            "ratio"} <= set(single)
+    assert single["newton_tol"] == 1e-7 and 1.0 <= single["newton_iterations_mean"] <= 30.0
+    # same indices by both methods: the Newton residual 1e-7 bounds the angle error far below
+    assert single["max_abs_difference"] < 1e-6
+    callback = data["callback"]
+    assert {"us_per_pair_p50", "us_per_pair_p99", "single_pose_us_p50"} <= set(callback)
+    assert callback["pairs"] >= 1000 and callback["stopped_at_end"] is False
+    live = data["live"]
+    assert {(r["node"], r["rate_hz"]) for r in live} >= {("echo", 1000.0), ("monitor", 1000.0),
+                                                         ("echo", 0.0), ("monitor", 0.0)}
+    for r in live:
+        assert {"sent", "received", "dropped", "latency_ms", "cpu_percent",
+                "dropped_not_received_by_node", "dropped_status_not_delivered"} <= set(r)
+        assert {"p50", "p99", "max"} <= set(r["latency_ms"])
+        assert r["sent"] > 0 and r["received"] > 0
+        assert r["dropped"] == r["dropped_not_received_by_node"] + r["dropped_status_not_delivered"]
+        assert math.isfinite(r["cpu_percent"])
     assert {"ours_ms", "multistart_ms", "ratio_p50"} <= set(data["forward"])
     assert data["offline"]["bags"] == 15
     assert "machine:" in capsys.readouterr().out

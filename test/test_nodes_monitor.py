@@ -20,7 +20,9 @@ from rosutil import Probe, overrides, spin_for, spin_until
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])                                       # det 0.021, O34 2.67
 UNSAFE = np.array([0.087, 0.705, math.radians(-3.93), math.radians(3.38)])  # VT2 end: det 0.014
-RELAXED = {"pose_timeout_s": 1.0, "joint_state_timeout_s": 1.0}
+RELAXED = {"pose_timeout_s": 1.0, "joint_state_timeout_s": 1.0, "max_sample_age_s": 1.0}
+"""Timeouts and sample age far above this shared machine's stalls: these tests are about values
+and the latch, not about timing (test_failsafe*.py are)."""
 
 
 @pytest.fixture()

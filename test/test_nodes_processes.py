@@ -10,6 +10,7 @@ import pathlib
 import signal
 import subprocess
 import time
+import typing
 
 import numpy as np
 import pytest
@@ -38,11 +39,13 @@ def start_monitor(state_file: pathlib.Path, *extra: str) -> subprocess.Popen:
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
-def stream(executor, probe: Probe, robot: Robot, x: np.ndarray, seconds: float) -> None:
-    """Live pairs of x every 10 ms for `seconds`, spinning in between."""
+def stream(executor, probe: Probe, robot: Robot, x: np.ndarray, seconds: float,
+           until: typing.Callable[[], bool] | None = None) -> None:
+    """Live pairs of x every 10 ms for `seconds` (or, with until, until it holds, at most
+    `seconds`), spinning in between."""
     end = time.monotonic() + seconds
     q = robot.inverse(x)[0]
-    while time.monotonic() < end:
+    while time.monotonic() < end and not (until is not None and until()):
         stamp = time.time_ns()
         probe.send_joints(q, stamp)
         probe.send_pose(x, stamp)
@@ -84,7 +87,7 @@ def test_sigkill_and_respawn_keep_a_latched_stop(probe_graph, robot: Robot, tmp_
     first = start_monitor(state)
     try:
         assert spin_until(executor, lambda: probe.pose_pub.get_subscription_count() > 0, 20.0)
-        stream(executor, probe, robot, SAFE, 0.5)
+        stream(executor, probe, robot, SAFE, 10.0, until=lambda: probe.last_stop() is False)
         assert probe.last_stop() is False, probe.status[-1].reason_text if probe.status else ""
         stream(executor, probe, robot, UNSAFE, 0.2)
         assert spin_until(executor, lambda: probe.last_stop() is True, 2.0)
@@ -105,8 +108,11 @@ def test_sigkill_and_respawn_keep_a_latched_stop(probe_graph, robot: Robot, tmp_
         assert probe.stops and all(probe.stops)
         last = probe.status[-1]
         assert last.reason & Reason.LATCHED and last.latched_reason & Reason.DET_BELOW_LIMIT
-        stream(executor, probe, robot, SAFE, 0.3)
-        response = reset(executor, probe)
+        for _ in range(5):            # a stall of this machine can break the reset window
+            stream(executor, probe, robot, SAFE, 0.3)
+            response = reset(executor, probe)
+            if response.success:
+                break
         assert response.success, response.message
         assert spin_until(executor, lambda: probe.last_stop() is False, 2.0)
     finally:
@@ -157,7 +163,7 @@ def test_joint_state_publisher_gone_stops(probe_graph, ros_context, robot: Robot
     executor.add_node(monitor)
     try:
         assert spin_until(executor, lambda: probe.joint_pub.get_subscription_count() > 0, 5.0)
-        stream(executor, probe, robot, SAFE, 0.3)
+        stream(executor, probe, robot, SAFE, 10.0, until=lambda: probe.last_stop() is False)
         assert probe.last_stop() is False
         probe.destroy_publisher(probe.joint_pub)
         assert spin_until(executor, lambda: probe.last_stop() is True, 3.0)

@@ -35,5 +35,5 @@ singularity_monitor:
     stop_publish_rate_hz: 20.0      # /singularity/stop republish rate (Hz)
     diagnostics_period_s: 1.0       # /diagnostics period (s)
     calibration_source: ""          # provenance of the limits; the calibrate tool fills it
-    sensor_qos_depth: 10            # pose / joint-state subscription depth
+    sensor_qos_depth: 1             # 1: judge the newest sample (live); deep + reliable: every one
     sensor_qos_reliable: false      # true: reliable inputs (lossless replays in CI)

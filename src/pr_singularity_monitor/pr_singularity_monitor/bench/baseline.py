@@ -1,6 +1,7 @@
 """The robot builders' method, reimplemented for the benchmark: each OTS from the paper's
 nonlinear system (eqs. 6, 18, 20 with v_y = 0; 5 unknowns per actuator) solved by
-Newton-Raphson warm-started from the previous sample, or cold by scipy.optimize.root.
+Newton-Raphson warm-started from the previous sample in plain floats (FloatNewton, at the
+builders' tolerance), or cold by scipy.optimize.root.
 Only the benchmark and tests use it; the product uses the closed form.
 """
 
@@ -38,23 +39,6 @@ def _system(tws: np.ndarray, i: int, theta: float):
     return f, jac
 
 
-def newton_ots(robot: Robot, pose: np.ndarray, start: np.ndarray | None,
-               tol: float = 1e-12, max_iter: int = 30) -> np.ndarray:
-    """The four OTSs (4, 5) by Newton-Raphson, warm-started from start (4, 5) when given."""
-    tws = _tws(robot, pose)
-    out = np.empty((4, 5))
-    for i in range(4):
-        f, jac = _system(tws, i, float(pose[2]))
-        u = np.array([0.0, 1.0, 0.0, 0.0, 0.0]) if start is None else start[i].copy()
-        for _ in range(max_iter):
-            fu = f(u)
-            if np.max(np.abs(fu)) < tol:
-                break
-            u = u - np.linalg.solve(jac(u), fu)
-        out[i] = u
-    return out
-
-
 def root_ots(robot: Robot, pose: np.ndarray) -> np.ndarray:
     """The four OTSs (4, 5) by scipy.optimize.root from a fixed cold start."""
     tws = _tws(robot, pose)
@@ -72,3 +56,80 @@ def indices_from_ots(robot: Robot, pose: np.ndarray, ots: np.ndarray) -> tuple[f
     w = ots[:, :3] / np.linalg.norm(ots[:, :3], axis=1, keepdims=True)
     omega = np.array([math.degrees(math.acos(min(1.0, abs(float(w[i] @ w[j]))))) for i, j in PAIRS])
     return det, omega
+
+
+def solve_dense(a: list[list[float]], b: list[float]) -> list[float] | None:
+    """x with a x = b (n x n, plain floats, Gaussian elimination with partial pivoting)."""
+    n = len(b)
+    m = [row[:] + [rhs] for row, rhs in zip(a, b)]
+    for col in range(n):
+        piv = max(range(col, n), key=lambda r: abs(m[r][col]))
+        if abs(m[piv][col]) < 1e-14:
+            return None
+        m[col], m[piv] = m[piv], m[col]
+        top = m[col]
+        for r in range(col + 1, n):
+            row = m[r]
+            f = row[col] / top[col]
+            if f:
+                for c in range(col, n + 1):
+                    row[c] -= f * top[c]
+    x = [0.0] * n
+    for r in range(n - 1, -1, -1):
+        row = m[r]
+        x[r] = (row[n] - sum(row[c] * x[c] for c in range(r + 1, n))) / row[r]
+    return x
+
+
+class FloatNewton:
+    """The builders' method written as we would write our own: per OTS, Newton-Raphson on the
+    5-equation system (three reciprocity equations with the locked actuators' TWS, |w| = 1 and
+    the RPU constraint cos(theta) w_x = sin(theta) w_z), warm-started from the previous sample,
+    at their tolerance (max |F| < 1e-7) and iteration cap (30), in plain floats; det_jd as the
+    determinant of dq/dX by the same closed form as ours, Omega from acos of the axis dots."""
+
+    def __init__(self, robot: Robot, tol: float = 1e-7, max_iter: int = 30) -> None:
+        self.base = [tuple(float(v) for v in row) for row in robot.geometry.base_points]
+        self.plat = [tuple(float(v) for v in row) for row in robot.geometry.platform_points]
+        self.tol, self.max_iter = tol, max_iter
+        self.prev: list[list[float]] | None = None
+        self.iterations: list[int] = []
+
+    def indices(self, x: float, z: float, theta: float, psi: float) -> tuple[float, list[float]]:
+        from ..kinematics.closed_form import adjugate, leg_rows
+
+        ct, st, cp, sp = math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
+        tws = []
+        for (bx, by, bz), (px, py, pz) in zip(self.base, self.plat):
+            rx, ry, rz = ct * (cp * px - sp * py) + st * pz, sp * px + cp * py, \
+                -st * (cp * px - sp * py) + ct * pz           # R p
+            lx, ly, lz = x + rx - bx, ry - by, z + rz - bz
+            n = math.sqrt(lx * lx + ly * ly + lz * lz)
+            fx, fy, fz = lx / n, ly / n, lz / n
+            tws.append((fx, fy, fz, ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx))
+        out = []
+        for i in range(4):
+            lin = [[t[3], t[4], t[5], t[0], t[2]] for j, t in enumerate(tws) if j != i]
+            u = [0.0, 1.0, 0.0, 0.0, 0.0] if self.prev is None else self.prev[i][:]
+            k = 0
+            for k in range(self.max_iter):
+                f = [sum(a * b for a, b in zip(row, u)) for row in lin]
+                f += [u[0] * u[0] + u[1] * u[1] + u[2] * u[2] - 1.0, ct * u[0] - st * u[2]]
+                if max(abs(v) for v in f) < self.tol:
+                    break
+                jac = lin + [[2 * u[0], 2 * u[1], 2 * u[2], 0.0, 0.0], [ct, 0.0, -st, 0.0, 0.0]]
+                step = solve_dense(jac, f)
+                if step is None:
+                    break
+                u = [a - b for a, b in zip(u, step)]
+            self.iterations.append(k)
+            out.append(u)
+        self.prev = out
+        det, _ = adjugate(leg_rows(math, self.base, self.plat, x, z, theta, psi)[0])
+        omega = []
+        for i, j in PAIRS:
+            wi, wj = out[i][:3], out[j][:3]
+            ni, nj = math.sqrt(sum(v * v for v in wi)), math.sqrt(sum(v * v for v in wj))
+            dot = abs(sum(a * b for a, b in zip(wi, wj))) / (ni * nj)
+            omega.append(math.degrees(math.acos(min(1.0, dot))))
+        return det, omega

@@ -1,8 +1,8 @@
 """Benchmarks (`bench`): the project's figure next to a baseline measured in the same run.
 
 Never run by the tests for timing; a smoke test only checks that `bench --quick` writes every
-field. `python -m pr_singularity_monitor.benchmarks publish RATE DURATION` is the publisher
-process of the live benchmark.
+field. `python -m pr_singularity_monitor.bench.benchmarks publish RATE DURATION` is the
+publisher process of the live benchmark; bench/echo.py its baseline node.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import typing
 
 import numpy as np
 
-from .baseline import indices_from_ots, newton_ots, root_ots
+from .baseline import FloatNewton, indices_from_ots, root_ots
 from ..kinematics import Robot
 from ..sim.trajectories import BY_NAME
 
@@ -43,39 +43,105 @@ def _percentiles(samples: typing.Sequence[float]) -> dict[str, float]:
             "max": float(np.max(arr))}
 
 
-def bench_single_pose(robot: Robot, quick: bool) -> dict[str, typing.Any]:
-    """1. Indices of one pose: closed form vs the paper's nonlinear OTS system (Newton warm /
-    scipy root cold), over the same poses (TT6 at 120 Hz)."""
+def moving_path(n: int) -> np.ndarray:
+    """n poses of the TT6 reference at 120 Hz: a moving platform (branch tracking iterates)."""
     ref = BY_NAME["TT6"].poses()
     t = np.arange(len(ref)) * 0.1
-    fine_t = np.arange(0, t[-1], 1 / 120)[: 300 if quick else 1800]
-    poses = np.column_stack([np.interp(fine_t, t, ref[:, i]) for i in range(4)])
-    ours, warm, cold, diff = [], [], [], 0.0
-    prev = None
+    fine_t = np.arange(0, t[-1], 1 / 120)
+    fine_t = np.resize(fine_t, n)                      # cycles for long runs
+    return np.column_stack([np.interp(fine_t, t, ref[:, i]) for i in range(4)])
+
+
+def bench_single_pose(robot: Robot, quick: bool) -> dict[str, typing.Any]:
+    """1. Indices of one pose: our closed form vs the builders' method written fairly (plain-float
+    Newton per OTS at their tolerance 1e-7 and 30 iterations, warm-started), and scipy's root
+    from a cold start, over the same moving poses (TT6 at 120 Hz)."""
+    poses = moving_path(300 if quick else 1800).tolist()
+    newton = FloatNewton(robot)
+    ours, fair, cold, diff = [], [], [], 0.0
     for k, pose in enumerate(poses):
-        args = tuple(float(v) for v in pose)
         t0 = time.perf_counter()
-        one = robot.single.indices(*args)
+        one = robot.single.indices(*pose)
         ours.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
-        ots = newton_ots(robot, pose, prev)
-        det, omega = indices_from_ots(robot, pose, ots)
-        warm.append(time.perf_counter() - t0)
-        prev = ots
+        det, omega = newton.indices(*pose)
+        fair.append(time.perf_counter() - t0)
         if k % (10 if quick else 5) == 0:
+            arr = np.array(pose)
             t0 = time.perf_counter()
-            ots_cold = root_ots(robot, pose)
-            indices_from_ots(robot, pose, ots_cold)
+            indices_from_ots(robot, arr, root_ots(robot, arr))
             cold.append(time.perf_counter() - t0)
-        diff = max(diff, float(np.max(np.abs(np.array(one.omega_deg) - omega))),
+        diff = max(diff, max(abs(a - b) for a, b in zip(one.omega_deg, omega)),
                    abs(one.det_jd - det))
-    o, w, c = _percentiles(ours), _percentiles(warm), _percentiles(cold)
-    return {"poses": len(poses), "ours_us": {k: v * 1e6 for k, v in o.items()},
-            "newton_warm_us": {k: v * 1e6 for k, v in w.items()},
-            "scipy_root_cold_us": {k: v * 1e6 for k, v in c.items()},
-            "ratio_vs_warm_p50": w["p50"] / o["p50"], "ratio_vs_cold_p50": c["p50"] / o["p50"],
-            "max_abs_difference": diff,
-            "targets": {"p50_us": 30.0, "ratio_vs_warm": 10.0, "difference": 1e-9}}
+    o, w, c = _percentiles(ours), _percentiles(fair), _percentiles(cold)
+    return {"poses": len(poses), "ours_us_p50": o["p50"] * 1e6, "ours_us_p99": o["p99"] * 1e6,
+            "newton_us_p50": w["p50"] * 1e6, "newton_us_p99": w["p99"] * 1e6,
+            "newton_tol": newton.tol, "newton_max_iterations": newton.max_iter,
+            "newton_iterations_mean": float(np.mean(newton.iterations)),
+            "ratio": w["p50"] / o["p50"], "scipy_root_cold_us_p50": c["p50"] * 1e6,
+            "ratio_vs_scipy_cold": c["p50"] / o["p50"], "max_abs_difference": diff,
+            "targets": {"ratio": 10.0, "difference": 1e-9}}
+
+
+def bench_callback(robot: Robot, quick: bool) -> dict[str, typing.Any]:
+    """The monitor node's own two subscription callbacks (one joint state + one pose) called
+    directly on a moving path with live stamps, defaults (pose_source both), real publishers;
+    and the bare single-pose indices call in the same run."""
+    import tempfile
+
+    import rclpy
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.context import Context
+    from rclpy.parameter import Parameter
+    from sensor_msgs.msg import JointState
+
+    from ..kinematics import quaternion_from_angles
+    from ..nodes.monitor import MonitorNode
+
+    n = 1000 if quick else 5000
+    poses = moving_path(n)
+    qs = robot.inverse(poses)
+    pose_msgs, joint_msgs = [], []
+    for x, q in zip(poses, qs):
+        p = PoseStamped()
+        p.header.frame_id = "mocap"
+        p.pose.position.x, p.pose.position.z = float(x[0]), float(x[1])
+        (p.pose.orientation.x, p.pose.orientation.y, p.pose.orientation.z,
+         p.pose.orientation.w) = (float(v) for v in quaternion_from_angles(x[2], x[3]))
+        j = JointState()
+        j.name = ["q13", "q23", "q33", "q42"]
+        j.position = [float(v) for v in q]
+        pose_msgs.append(p)
+        joint_msgs.append(j)
+    context = Context()
+    rclpy.init(context=context)
+    state = tempfile.TemporaryDirectory(prefix="pr-monitor-bench-")
+    node = MonitorNode(context=context, parameter_overrides=[
+        Parameter("state_file", value=f"{state.name}/state.json")])
+    pair = []
+    try:
+        for pm, jm in zip(pose_msgs, joint_msgs):
+            sec, nsec = divmod(time.time_ns(), 1_000_000_000)
+            jm.header.stamp.sec, jm.header.stamp.nanosec = sec, nsec
+            pm.header.stamp.sec, pm.header.stamp.nanosec = sec, nsec
+            t0 = time.perf_counter()
+            node.on_joint_state(jm)
+            node.on_pose(pm)
+            pair.append(time.perf_counter() - t0)
+        stopped = node.core.latch.stopped
+    finally:
+        node.destroy_node()
+        context.try_shutdown()
+        state.cleanup()
+    single = []
+    for x in poses[: min(n, 2000)].tolist():
+        t0 = time.perf_counter()
+        robot.single.indices(*x)
+        single.append(time.perf_counter() - t0)
+    p, s1 = _percentiles(pair), _percentiles(single)
+    return {"pairs": n, "us_per_pair_p50": p["p50"] * 1e6, "us_per_pair_p99": p["p99"] * 1e6,
+            "single_pose_us_p50": s1["p50"] * 1e6, "ratio_p50": p["p50"] / s1["p50"],
+            "stopped_at_end": stopped, "targets": {"ratio_p50": 5.0}}
 
 
 def bench_batch(robot: Robot, quick: bool) -> dict[str, typing.Any]:
@@ -174,86 +240,115 @@ def _rss_mb(pid: int) -> float:
     return math.nan
 
 
-def bench_live(rates: typing.Sequence[float], duration_s: float) -> list[dict[str, typing.Any]]:
-    """3. The monitor process fed by a publisher process over DDS on loopback; a probe here
-    records every status: latency (pose stamp -> receipt), drops, the monitor's CPU and RSS."""
+def _start_node(node: str, lib: pathlib.Path, state_file: str) -> subprocess.Popen:
+    """The node under test as its own process: the monitor with its defaults (a private state
+    file; /diagnostics every 0.2 s so that its input count can be read right after the window),
+    or the echo node."""
+    if node == "monitor":
+        cmd = [str(lib / "monitor"), "--ros-args", "-p", f"state_file:={state_file}",
+               "-p", "diagnostics_period_s:=0.2", "--log-level", "error"]
+    else:
+        cmd = [sys.executable, "-m", "pr_singularity_monitor.bench.echo", "--ros-args",
+               "--log-level", "error"]
+    return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def bench_live(rates: typing.Sequence[float], duration_s: float,
+               nodes: typing.Sequence[str] = ("echo", "monitor")) -> list[dict[str, typing.Any]]:
+    """3. Each node as a process, fed by a publisher process over DDS on loopback with a moving
+    path (poses + joint states, live stamps); a probe here records every status. Latency = probe
+    receipt - pose stamp. CPU of the node over the publisher's window only. Drops split into
+    samples the node never received (its own input count, from /diagnostics) and statuses that
+    did not reach the probe."""
     import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
-    from std_msgs.msg import Bool
 
     from pr_msgs.msg import SingularityStatus
 
-    from ..nodes.qos import STATUS_QOS, STOP_QOS
-    from ..nodes.replay import ReplayNode  # noqa: F401  (import check: nodes installed)
+    from ..nodes.qos import DIAGNOSTICS_QOS, STATUS_QOS
 
     lib = _tool_dir()
     results = []
     for rate in rates:
-        state_dir = tempfile.TemporaryDirectory(prefix="pr-monitor-bench-")
-        monitor = subprocess.Popen([str(lib / "monitor"), "--ros-args",
-                                    "-p", f"state_file:={state_dir.name}/state.json",
-                                    "-p", "pose_timeout_s:=1.0",
-                                    "-p", "joint_state_timeout_s:=1.0", "-p",
-                                    "sensor_qos_depth:=100", "-p", "max_stamp_skew_s:=1.0",
-                                    "--log-level", "error"],
-                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        context = Context()
-        rclpy.init(context=context)
-        probe = rclpy.create_node("bench_probe", context=context)
-        got: list[float] = []
-        got_at: list[float] = []
-        stops: list[bool] = []
+        for node in nodes:
+            state = tempfile.TemporaryDirectory(prefix="pr-monitor-bench-")
+            proc = _start_node(node, lib, f"{state.name}/state.json")
+            context = Context()
+            rclpy.init(context=context)
+            probe = rclpy.create_node("bench_probe", context=context)
+            got: list[float] = []
+            got_at: list[float] = []
+            received = {"poses": None}
+            window = {"open": False}
 
-        def on_status(m: typing.Any) -> None:
-            now = time.time()
-            got.append(now - (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9))
-            got_at.append(now)
+            def on_status(m: typing.Any) -> None:
+                now = time.time()
+                if window["open"]:
+                    got.append(now - (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9))
+                    got_at.append(now)
 
-        probe.create_subscription(SingularityStatus, "/singularity/status", on_status, STATUS_QOS)
-        probe.create_subscription(Bool, "/singularity/stop", lambda m: stops.append(m.data), STOP_QOS)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(probe)
-        deadline = time.monotonic() + 20
-        while not stops and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        cpu0 = _cpu_seconds(monitor.pid)
-        publisher = subprocess.Popen([sys.executable, "-m", "pr_singularity_monitor.bench.benchmarks",
-                                      "publish", str(rate), str(duration_s)],
-                                     stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-        t_start = time.monotonic()
-        rss_samples = []
-        next_rss = t_start
-        while publisher.poll() is None and time.monotonic() - t_start < duration_s + 30:
-            executor.spin_once(timeout_sec=0.01)
-            if time.monotonic() >= next_rss:
-                rss_samples.append((round(time.monotonic() - t_start, 1), _rss_mb(monitor.pid)))
-                next_rss += max(duration_s / 20, 1.0)
-        drain = time.monotonic() + 1.0
-        while time.monotonic() < drain:
-            executor.spin_once(timeout_sec=0.01)
-        lines = [ln.strip() for ln in (publisher.stdout.read() or "").splitlines()]
-        sent = next((int(ln) for ln in reversed(lines) if ln.isdigit()), 0)
-        cpu = _cpu_seconds(monitor.pid) - cpu0
-        rss = _rss_mb(monitor.pid)
-        monitor.terminate()
-        try:
-            monitor.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            monitor.kill()
-            monitor.wait(timeout=5)
-        executor.shutdown()
-        probe.destroy_node()
-        context.try_shutdown()
-        state_dir.cleanup()
-        lat = _percentiles(got) if got else {"p50": math.nan, "p99": math.nan, "max": math.nan}
-        elapsed = max(duration_s, 1e-9)
-        results.append({"rate_hz": rate, "sent": sent, "received": len(got),
-                        "dropped": sent - len(got), "achieved_hz": sent / elapsed,
-                        "latency_ms": {k: v * 1e3 for k, v in lat.items()},
-                        "monitor_cpu_percent": 100.0 * cpu / elapsed, "monitor_rss_mb": rss,
-                        "rss_mb_over_time": rss_samples,
-                        "latency_p99_ms_by_window": _windows(got_at, got, duration_s)})
+            def on_diag(m: typing.Any) -> None:
+                for st in m.status:
+                    for kv in st.values:
+                        if kv.key == "poses_received_total":
+                            received["poses"] = int(kv.value)
+
+            probe.create_subscription(SingularityStatus, "/singularity/status", on_status,
+                                      STATUS_QOS)
+            probe.create_subscription(DiagnosticArray, "/diagnostics", on_diag, DIAGNOSTICS_QOS)
+            executor = SingleThreadedExecutor(context=context)
+            executor.add_node(probe)
+            deadline = time.monotonic() + 20
+            while received["poses"] is None and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.05)
+            before = received["poses"] or 0
+            publisher = subprocess.Popen(
+                [sys.executable, "-m", "pr_singularity_monitor.bench.benchmarks", "publish",
+                 str(rate), str(duration_s)], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                text=True)
+            while publisher.stdout and not publisher.stdout.readline().startswith("start"):
+                if publisher.poll() is not None:
+                    break
+            window["open"] = True
+            cpu0, t0 = _cpu_seconds(proc.pid), time.monotonic()
+            rss = [(0.0, _rss_mb(proc.pid))]
+            next_rss = t0 + max(duration_s / 20, 1.0)
+            line = ""
+            while publisher.poll() is None and time.monotonic() - t0 < duration_s + 30:
+                executor.spin_once(timeout_sec=0.005)
+                if time.monotonic() >= next_rss:
+                    rss.append((round(time.monotonic() - t0, 1), _rss_mb(proc.pid)))
+                    next_rss += max(duration_s / 20, 1.0)
+            cpu, elapsed = _cpu_seconds(proc.pid) - cpu0, time.monotonic() - t0
+            line = (publisher.stdout.read() or "") if publisher.stdout else ""
+            sent = next((int(w) for w in reversed(line.split()) if w.isdigit()), 0)
+            drain = time.monotonic() + 1.0                      # late statuses, final count
+            while time.monotonic() < drain:
+                executor.spin_once(timeout_sec=0.01)
+            window["open"] = False
+            node_rx = (received["poses"] or 0) - before
+            proc.terminate()
+            try:
+                proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(timeout=5)
+            executor.shutdown()
+            probe.destroy_node()
+            context.try_shutdown()
+            state.cleanup()
+            lat = _percentiles(got) if got else {"p50": math.nan, "p99": math.nan, "max": math.nan}
+            results.append({
+                "node": node, "rate_hz": rate, "sent": sent, "received": len(got),
+                "dropped": sent - len(got),
+                "dropped_not_received_by_node": sent - node_rx,
+                "dropped_status_not_delivered": node_rx - len(got),
+                "achieved_hz": sent / max(duration_s, 1e-9),
+                "latency_ms": {k: v * 1e3 for k, v in lat.items()},
+                "cpu_percent": 100.0 * cpu / max(elapsed, 1e-9), "rss_mb_over_time": rss,
+                "latency_p99_ms_by_window": _windows(got_at, got, duration_s)})
     return results
 
 
@@ -280,11 +375,14 @@ def _tool_dir() -> pathlib.Path:
 
 
 def publish(rate: float, duration_s: float) -> int:
-    """The live benchmark's publisher: poses + joint states at `rate` (0 = as fast as it can)."""
+    """The live benchmark's publisher: a moving path (TT6, cycled) as poses + joint states
+    stamped now, at `rate` pairs per second (0 = as fast as it can). Prints 'start' when the
+    window opens and the number of pairs sent at the end."""
     import rclpy
     from geometry_msgs.msg import PoseStamped
     from sensor_msgs.msg import JointState
 
+    from ..kinematics import quaternion_from_angles
     from ..nodes.qos import REPLAY_QOS
 
     rclpy.init()
@@ -292,37 +390,40 @@ def publish(rate: float, duration_s: float) -> int:
     pose_pub = node.create_publisher(PoseStamped, "/mocap/platform/pose", REPLAY_QOS)
     joint_pub = node.create_publisher(JointState, "/joint_states", REPLAY_QOS)
     robot = Robot.default()
-    pose = np.array([0.1, 0.7, 0.0, 0.0])
-    q = [float(v) for v in robot.inverse(pose)[0]]
+    path = moving_path(2000)
+    quats = quaternion_from_angles(path[:, 2], path[:, 3]).tolist()
+    qs = robot.inverse(path).tolist()
+    xs = path.tolist()
     deadline = time.monotonic() + 10
     while (pose_pub.get_subscription_count() == 0 or joint_pub.get_subscription_count() == 0) \
             and time.monotonic() < deadline:
         time.sleep(0.01)
     time.sleep(0.5)
+    js, msg = JointState(), PoseStamped()
+    js.name = ["q13", "q23", "q33", "q42"]
+    msg.header.frame_id = "mocap"
+    print("start", flush=True)
     sent = 0
     start = time.monotonic()
     period = 1.0 / rate if rate > 0 else 0.0
     while time.monotonic() - start < duration_s:
-        now = time.time()
-        sec, nsec = int(now), int((now % 1) * 1e9)
-        js = JointState()
+        k = sent % len(xs)
+        sec, nsec = divmod(time.time_ns(), 1_000_000_000)
         js.header.stamp.sec, js.header.stamp.nanosec = sec, nsec
-        js.name = ["q13", "q23", "q33", "q42"]
-        js.position = q
+        js.position = qs[k]
         joint_pub.publish(js)
-        msg = PoseStamped()
         msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nsec
-        msg.pose.position.x, msg.pose.position.z = 0.1, 0.7
-        msg.pose.orientation.w = 1.0
+        msg.pose.position.x, msg.pose.position.z = xs[k][0], xs[k][1]
+        (msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z,
+         msg.pose.orientation.w) = quats[k]
         pose_pub.publish(msg)
         sent += 1
         if period:
-            next_due = start + sent * period
-            delay = next_due - time.monotonic()
+            delay = start + sent * period - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
     time.sleep(0.3)
-    print(sent)
+    print(sent, flush=True)
     node.destroy_node()
     rclpy.try_shutdown()
     return 0

@@ -10,12 +10,20 @@ import json
 import pathlib
 import time
 
-from ..bench.benchmarks import bench_batch, bench_forward, bench_live, bench_offline, bench_single_pose, machine
+from ..bench.benchmarks import (
+    bench_batch,
+    bench_callback,
+    bench_forward,
+    bench_live,
+    bench_offline,
+    bench_single_pose,
+    machine,
+)
 from .common import load_robot
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--quick", action="store_true", help="smaller sizes, < 60 s")
+    parser.add_argument("--quick", action="store_true", help="smaller sizes, about a minute")
     parser.add_argument("--json", metavar="OUT", help="also write the results as JSON")
     parser.add_argument("--bags", default="bags", help="shipped bags for the offline benchmark")
     parser.add_argument("--soak-s", type=float, default=0.0,
@@ -32,21 +40,28 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     out = {"machine": machine(), "quick": args.quick, "date": time.strftime("%Y-%m-%d")}
     out["single_pose"] = s = bench_single_pose(robot, args.quick)
-    print(f"1. indices, one pose: ours p50 {s['ours_us']['p50']:.1f} us | Newton warm "
-          f"{s['newton_warm_us']['p50']:.1f} us (x{s['ratio_vs_warm_p50']:.1f}) | scipy root cold "
-          f"{s['scipy_root_cold_us']['p50']:.1f} us (x{s['ratio_vs_cold_p50']:.1f}) | "
+    print(f"1. indices, one pose: ours p50 {s['ours_us_p50']:.1f} us | builders' Newton (floats, "
+          f"tol {s['newton_tol']:g}, {s['newton_iterations_mean']:.2f} iterations per screw) "
+          f"{s['newton_us_p50']:.1f} us (x{s['ratio']:.1f}) | scipy root cold "
+          f"{s['scipy_root_cold_us_p50']:.1f} us (x{s['ratio_vs_scipy_cold']:.1f}) | "
           f"max |difference| {s['max_abs_difference']:.1e}")
+    out["callback"] = c = bench_callback(robot, args.quick)
+    print(f"   the monitor's two callbacks on a moving path: p50 {c['us_per_pair_p50']:.1f} us, "
+          f"p99 {c['us_per_pair_p99']:.1f} us per pair = x{c['ratio_p50']:.1f} the bare "
+          f"single-pose call ({c['single_pose_us_p50']:.1f} us)")
     out["batch"] = b = bench_batch(robot, args.quick)
     print(f"2. batch of {b['poses']}: {b['vectorised_poses_per_s']:.3g} poses/s vectorised | "
           f"{b['loop_poses_per_s']:.3g} poses/s Python loop (x{b['ratio']:.1f})")
-    rates = [120.0, 1000.0, 2000.0, 0.0]
-    out["live"] = live = bench_live(rates, 1.5 if args.quick else 5.0)
+    rates = [1000.0, 0.0] if args.quick else [120.0, 1000.0, 2000.0, 0.0]
+    out["live"] = live = bench_live(rates, 3.0 if args.quick else 5.0)
     for r in live:
         label = "max" if r["rate_hz"] == 0 else f"{r['rate_hz']:.0f} Hz"
-        print(f"3. live monitor over DDS, {label}: sent {r['sent']} ({r['achieved_hz']:.0f}/s), "
-              f"dropped {r['dropped']}, latency p50 {r['latency_ms']['p50']:.2f} ms p99 "
-              f"{r['latency_ms']['p99']:.2f} ms max {r['latency_ms']['max']:.2f} ms, monitor CPU "
-              f"{r['monitor_cpu_percent']:.0f}%")
+        print(f"3. live {r['node']:7s} over DDS, {label}: sent {r['sent']} "
+              f"({r['achieved_hz']:.0f}/s), statuses {r['received']}, not received by the node "
+              f"{r['dropped_not_received_by_node']}, status lost "
+              f"{r['dropped_status_not_delivered']}, latency p50 {r['latency_ms']['p50']:.2f} ms "
+              f"p99 {r['latency_ms']['p99']:.2f} ms max {r['latency_ms']['max']:.2f} ms, CPU "
+              f"{r['cpu_percent']:.0f}%")
     out["forward"] = f = bench_forward(robot, args.quick)
     print(f"4. forward(q): median {f['ours_ms']['p50']:.2f} ms p99 {f['ours_ms']['p99']:.2f} ms | "
           f"multistart {f['multistart_ms']['p50']:.1f} ms (x{f['ratio_p50']:.1f}); solutions "
@@ -54,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     out["offline"] = o = bench_offline(pathlib.Path(args.bags))
     print(f"5. analyze + calibrate + verify over {o['bags']} bags: {o['wall_s']:.2f} s")
     if args.soak_s > 0:
-        out["soak"] = bench_live([1000.0], args.soak_s)
+        out["soak"] = bench_live([1000.0], args.soak_s, nodes=("monitor",))
         print(f"soak {args.soak_s:.0f} s at 1 kHz: {out['soak'][0]}")
     if args.false_stops > 0:
         from ..bench.failsafe import false_stop_rate

@@ -49,24 +49,19 @@ def leg_rows(m: typing.Any, base: typing.Sequence[typing.Sequence[float]],
     return rows, qs
 
 
-def indices_core(m: typing.Any, base: typing.Sequence[typing.Sequence[float]],
-                 plat: typing.Sequence[typing.Sequence[float]], x: typing.Any, z: typing.Any,
-                 theta: typing.Any, psi: typing.Any,
-                 inverse_norm: typing.Callable[[typing.Any, typing.Any], typing.Any]) -> Core:
-    """Indices for pose(s) (x, z, theta, psi); m is `math` or `numpy`.
+def adjugate(rows: typing.Sequence[typing.Sequence[typing.Any]]) -> tuple[typing.Any, tuple]:
+    """det(A) and the columns of adj(A) of a 4x4 matrix by Laplace expansion in 2x2 minors.
 
-    inverse_norm(n, scale) returns 1 / n, or NaN where the OTS has no screw axis (n ~ 0).
+    For A = dq/dX, column i of adj(A) is X_dot_i (the platform twist that moves actuator i
+    alone), and A^-1 b = sum_i b_i * column_i / det(A): the Newton step of branch tracking.
     """
-    rows, qs = leg_rows(m, base, plat, x, z, theta, psi)
-    ct, st = m.cos(theta), m.sin(theta)
     (a00, a01, a02, a03), (a10, a11, a12, a13), (a20, a21, a22, a23), (a30, a31, a32, a33) = rows
     s0, s1, s2 = a00 * a11 - a10 * a01, a00 * a12 - a10 * a02, a00 * a13 - a10 * a03
     s3, s4, s5 = a01 * a12 - a11 * a02, a01 * a13 - a11 * a03, a02 * a13 - a12 * a03
     c5, c4, c3 = a22 * a33 - a32 * a23, a21 * a33 - a31 * a23, a21 * a32 - a31 * a22
     c2, c1, c0 = a20 * a33 - a30 * a23, a20 * a32 - a30 * a22, a20 * a31 - a30 * a21
-    det_jd = s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0
-    det_jd_raw = 16.0 * det_jd * qs[0] * qs[1] * qs[2] * qs[3]
-    x_dots = (
+    det = s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0
+    columns = (
         (a11 * c5 - a12 * c4 + a13 * c3, -a10 * c5 + a12 * c2 - a13 * c1,
          a10 * c4 - a11 * c2 + a13 * c0, -a10 * c3 + a11 * c1 - a12 * c0),
         (-a01 * c5 + a02 * c4 - a03 * c3, a00 * c5 - a02 * c2 + a03 * c1,
@@ -76,6 +71,23 @@ def indices_core(m: typing.Any, base: typing.Sequence[typing.Sequence[float]],
         (-a21 * s5 + a22 * s4 - a23 * s3, a20 * s5 - a22 * s2 + a23 * s1,
          -a20 * s4 + a21 * s2 - a23 * s0, a20 * s3 - a21 * s1 + a22 * s0),
     )
+    return det, columns
+
+
+def indices_core(m: typing.Any, base: typing.Sequence[typing.Sequence[float]],
+                 plat: typing.Sequence[typing.Sequence[float]], x: typing.Any, z: typing.Any,
+                 theta: typing.Any, psi: typing.Any,
+                 inverse_norm: typing.Callable[[typing.Any, typing.Any], typing.Any],
+                 legs: tuple[list, list] | None = None) -> Core:
+    """Indices for pose(s) (x, z, theta, psi); m is `math` or `numpy`.
+
+    inverse_norm(n, scale) returns 1 / n, or NaN where the OTS has no screw axis (n ~ 0).
+    legs: leg_rows() of this very pose when the caller has them already (branch tracking).
+    """
+    rows, qs = leg_rows(m, base, plat, x, z, theta, psi) if legs is None else legs
+    ct, st = m.cos(theta), m.sin(theta)
+    det_jd, x_dots = adjugate(rows)
+    det_jd_raw = 16.0 * det_jd * qs[0] * qs[1] * qs[2] * qs[3]
     ws, vs = [], []
     for xd, zd, thd, psd in x_dots:                 # w = (st psd, thd, ct psd), |w|^2 = thd^2 + psd^2
         inv = inverse_norm(m.sqrt(thd * thd + psd * psd),

@@ -35,8 +35,10 @@ class SinglePose:
         self.base = [tuple(float(v) for v in row) for row in base_points]
         self.plat = [tuple(float(v) for v in row) for row in platform_points]
 
-    def indices(self, x: float, z: float, theta: float, psi: float) -> SingleIndices:
-        core = indices_core(math, self.base, self.plat, x, z, theta, psi, _inverse_norm)
+    def indices(self, x: float, z: float, theta: float, psi: float,
+                legs: tuple[list, list] | None = None) -> SingleIndices:
+        """legs: closed_form.leg_rows of this pose, when already computed (branch tracking)."""
+        core = indices_core(math, self.base, self.plat, x, z, theta, psi, _inverse_norm, legs)
         omega = core.omega_deg
         best = min(range(6), key=lambda p: math.inf if math.isnan(omega[p]) else omega[p])
         i, j = PAIRS[best]

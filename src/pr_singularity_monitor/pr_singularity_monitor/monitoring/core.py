@@ -265,7 +265,7 @@ class MonitorCore:
         self._branch_far = False
         if not judged:
             return Level.OK, Reason.NONE, "", _Joint(q, tracked.pose, math.nan, math.nan), None
-        ind = self.single.indices(*tracked.pose)
+        ind = self.single.indices(*tracked.pose, legs=tracked.legs)
         level, reason = judge(ind.det_jd, ind.omega_min_deg, self.mode_sign, self.config.limits)
         broken = self.robot.pose_violations(tracked.pose, ind.q)
         if broken:

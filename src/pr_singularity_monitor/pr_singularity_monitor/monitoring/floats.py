@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import typing
 
-from ..kinematics.closed_form import leg_rows
+from ..kinematics.closed_form import adjugate, leg_rows
 from .pose_input import InputError, Transform
 
 Matrix3 = tuple[float, float, float, float, float, float, float, float, float]  # row-major
@@ -102,54 +102,36 @@ def off_model_angle(r: Matrix3, theta: float, psi: float) -> float:
     return math.atan2(math.sqrt(sx * sx + sy * sy + sz * sz), trace - 1.0)
 
 
-def solve4(a: list, b: list) -> list | None:
-    """x with a x = b for a 4x4 system (Gaussian elimination, partial pivoting); None if
-    singular to working precision."""
-    m = [list(row) + [rhs] for row, rhs in zip(a, b)]
-    for col in range(4):
-        piv = max(range(col, 4), key=lambda r: abs(m[r][col]))
-        if abs(m[piv][col]) < 1e-12:
-            return None
-        if piv != col:
-            m[col], m[piv] = m[piv], m[col]
-        pivot_row = m[col]
-        inv = 1.0 / pivot_row[col]
-        for r in range(col + 1, 4):
-            row = m[r]
-            f = row[col] * inv
-            if f:
-                for c in range(col, 5):
-                    row[c] -= f * pivot_row[c]
-    x = [0.0, 0.0, 0.0, 0.0]
-    for r in range(3, -1, -1):
-        row = m[r]
-        x[r] = (row[4] - sum(row[c] * x[c] for c in range(r + 1, 4))) / row[r]
-    return x
-
-
 class Tracked(typing.NamedTuple):
     pose: Pose
     residual_m: float      # max |q(pose) - q| after the iterations (m); inf when the step failed
     iterations: int
+    legs: tuple | None     # leg_rows(pose): reusable for the indices of the tracked pose
 
 
 def track(base: typing.Sequence, plat: typing.Sequence, start: Pose, q: typing.Sequence[float],
           iterations: int = 8, tol_m: float = 1e-11) -> Tracked:
     """Newton on q(X) = q from start: the forward-kinematics solution on start's branch.
 
-    Warm-started from the last branch pose, one or two iterations suffice at sensor rates.
+    Warm-started from the last branch pose, one or two iterations suffice at sensor rates. The
+    step A^-1 dq comes from the adjugate in closed form (no elimination loop).
     """
     x, z, th, ps = start
     for k in range(iterations + 1):
-        rows, qs = leg_rows(math, base, plat, x, z, th, ps)
-        dq = [qs[0] - q[0], qs[1] - q[1], qs[2] - q[2], qs[3] - q[3]]
-        residual = max(abs(dq[0]), abs(dq[1]), abs(dq[2]), abs(dq[3]))
+        legs = leg_rows(math, base, plat, x, z, th, ps)
+        qs = legs[1]
+        d0, d1, d2, d3 = qs[0] - q[0], qs[1] - q[1], qs[2] - q[2], qs[3] - q[3]
+        residual = max(abs(d0), abs(d1), abs(d2), abs(d3))
         if not math.isfinite(residual):
-            return Tracked(start, math.inf, k)
+            return Tracked(start, math.inf, k, None)
         if residual < tol_m or k == iterations:
-            return Tracked((x, z, th, ps), residual, k)
-        step = solve4(rows, dq)
-        if step is None:
-            return Tracked((x, z, th, ps), residual, k)
-        x, z, th, ps = x - step[0], z - step[1], th - step[2], ps - step[3]
+            return Tracked((x, z, th, ps), residual, k, legs)
+        det, (c0, c1, c2, c3) = adjugate(legs[0])
+        if not abs(det) > 1e-12:
+            return Tracked((x, z, th, ps), residual, k, legs)
+        f0, f1, f2, f3 = d0 / det, d1 / det, d2 / det, d3 / det
+        x -= c0[0] * f0 + c1[0] * f1 + c2[0] * f2 + c3[0] * f3
+        z -= c0[1] * f0 + c1[1] * f1 + c2[1] * f2 + c3[1] * f3
+        th -= c0[2] * f0 + c1[2] * f1 + c2[2] * f2 + c3[2] * f3
+        ps -= c0[3] * f0 + c1[3] * f1 + c2[3] * f2 + c3[3] * f3
     raise AssertionError("unreachable")

@@ -104,8 +104,10 @@ PARAMETERS = (
     ParameterSpec("diagnostics_period_s", 1.0, "period of /diagnostics messages (s)", 0.01, 60.0),
     ParameterSpec("calibration_source", "",
                   "provenance of the limits (written by the calibrate tool), logged at start"),
-    ParameterSpec("sensor_qos_depth", 10, "history depth of the pose and joint-state subscriptions",
-                  1, 1000),
+    ParameterSpec("sensor_qos_depth", 1,
+                  "history depth of the pose and joint-state subscriptions: 1 judges always the "
+                  "newest sample (a backlog is dropped by the middleware and counted as lost); "
+                  "deeper with sensor_qos_reliable judges every sample (replays, CI)", 1, 10000),
     ParameterSpec("sensor_qos_reliable", False,
                   "subscribe to the inputs with reliable QoS instead of best effort (lossless "
                   "replays, e.g. in CI); the publishers must then be reliable too"),
@@ -165,6 +167,7 @@ class MonitorNode(Node):
         self.publishers_seen = {"pose": False, "joint state": False}
         self._status_msg = SingularityStatus()
         self._status_msg.header.frame_id = self.base_frame_id
+        self._status_msg.limits = self._limits_msg()
         self._diag_counts = self._counts()
         self._diag_time = time.monotonic()
 
@@ -173,14 +176,19 @@ class MonitorNode(Node):
         self.status_pub = self.create_publisher(SingularityStatus, STATUS_TOPIC, STATUS_QOS)
         self.stop_pub = self.create_publisher(Bool, STOP_TOPIC, STOP_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
-        events = SubscriptionEventCallbacks(incompatible_qos=self.on_incompatible_qos)
+        self.lost = {"pose": 0, "joint state": 0}
+        pose_events = SubscriptionEventCallbacks(incompatible_qos=self.on_incompatible_qos,
+                                                 message_lost=lambda e: self._lost("pose", e))
+        joint_events = SubscriptionEventCallbacks(
+            incompatible_qos=self.on_incompatible_qos,
+            message_lost=lambda e: self._lost("joint state", e))
         self.pose_sub = None
         if self.core.config.pose_source != "encoders":
             self.pose_sub = self.create_subscription(PoseStamped, p["pose_topic"], self.on_pose,
-                                                     input_qos, event_callbacks=events)
+                                                     input_qos, event_callbacks=pose_events)
         self.joint_sub = self.create_subscription(JointState, p["joint_states_topic"],
                                                   self.on_joint_state, input_qos,
-                                                  event_callbacks=events)
+                                                  event_callbacks=joint_events)
         self.create_service(Trigger, RESET_SERVICE, self.on_reset)
         self.create_service(Trigger, ACCEPT_ASSEMBLY_MODE_SERVICE, self.on_accept_assembly_mode)
         self.create_timer(p["watchdog_period_s"], self.on_watchdog, clock=steady)
@@ -198,8 +206,14 @@ class MonitorNode(Node):
     # --- clocks (one place, so that tests can drive them) -------------------------------
 
     def _node_now(self) -> float:
-        """Node clock (s): what input stamps are judged against (/clock under use_sim_time)."""
-        return self.get_clock().now().nanoseconds * 1e-9
+        """Node clock (s): what input stamps are judged against (/clock under use_sim_time).
+
+        Without sim time the ROS clock is the system clock: read it directly (rclpy's Time
+        objects cost several microseconds per sample)."""
+        clock = self.get_clock()
+        if clock.ros_time_is_active:
+            return clock.now().nanoseconds * 1e-9
+        return time.time()
 
     def _steady_now(self) -> float:
         """Monotonic clock (s): receipt times, timeouts, the reset window."""
@@ -232,6 +246,11 @@ class MonitorNode(Node):
             elif self.publishers_seen[key]:
                 lost.append(f"{key} publisher gone")
         self.core.tick(self._steady_now(), lost)
+
+    def _lost(self, stream: str, event: typing.Any) -> None:
+        """Samples the middleware dropped before the callback (a backlog under the newest-sample
+        policy, or losses on the network): counted for /diagnostics."""
+        self.lost[stream] += int(event.total_count_change)
 
     def on_incompatible_qos(self, event: typing.Any) -> None:
         """A publisher on an input topic whose QoS cannot match: its data will never arrive."""
@@ -282,17 +301,19 @@ class MonitorNode(Node):
         out.header.stamp = stamp
         out.source = s.source
         out.det_jd, out.det_jd_raw = s.det_jd, s.det_jd_raw
-        out.omega_deg = s.omega_deg
-        out.dominant_pair = s.dominant_pair
+        # fixed-size arrays are numpy arrays in rclpy messages: fill them in place (the setters
+        # would validate and convert every element on each sample)
+        out.omega_deg[:] = s.omega_deg
+        out.dominant_pair[:] = s.dominant_pair
         out.omega_min_deg, out.linear_gap = s.omega_min_deg, s.linear_gap
-        out.pose, out.q, out.ik_residual = s.pose, s.q, s.ik_residual
-        out.encoder_pose = s.encoder_pose
+        out.pose[:], out.q[:], out.ik_residual = s.pose, s.q, s.ik_residual
+        out.encoder_pose[:] = s.encoder_pose
         out.encoder_det_jd, out.encoder_omega_min_deg = s.encoder_det_jd, s.encoder_omega_min_deg
         out.age = s.age_s
         out.level, out.stop, out.reason, out.latched_reason = (s.level, s.stop, s.reason,
                                                                s.latched_reason)
         out.reason_text = s.reason_text
-        out.limits = self._limits_msg()
+        out.limits.assembly_mode_sign = self.core.mode_sign
         self.status_pub.publish(out)
 
     def _limits_msg(self) -> SingularityLimits:
@@ -338,6 +359,10 @@ class MonitorNode(Node):
             "joint_state_since_accepted_s": _since(steady, core.joints.last_rx),
             "pose_sample_age_s": _fmt(core.pose.last_age),
             "joint_state_sample_age_s": _fmt(core.joints.last_age),
+            "poses_received_total": str(counts["poses"]),
+            "joint_states_received_total": str(counts["joint_states"]),
+            "poses_lost_total": str(self.lost["pose"]),
+            "joint_states_lost_total": str(self.lost["joint state"]),
             "rejected_total": str(counts["rejected"]),
             "rejected_for_age_pose": str(core.pose.rejected_age),
             "rejected_for_age_joint_state": str(core.joints.rejected_age),
