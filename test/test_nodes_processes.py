@@ -103,6 +103,8 @@ def test_sigkill_and_respawn_keep_a_latched_stop(probe_graph, robot: Robot, tmp_
     second = start_monitor(state)
     try:
         assert spin_until(executor, lambda: bool(probe.stops), 20.0)    # the respawned node
+        # (the killed process's reader may linger in discovery: wait for the new one's status)
+        stream(executor, probe, robot, SAFE, 10.0, until=lambda: bool(probe.status))
         stream(executor, probe, robot, SAFE, 1.0)       # a long, clean, safe stream
         assert probe.status and all(s.stop for s in probe.status)
         assert probe.stops and all(probe.stops)
