@@ -20,6 +20,9 @@ import math
 import typing
 
 import numpy as np
+from scipy.signal import convolve2d
+
+from .closed_form import adjugate, leg_rows
 
 THETA_OFFSET = 0.6180339887
 """theta = phi + offset (rad): moves the resultant's point at infinity off any special pose."""
@@ -40,11 +43,9 @@ _H = np.array([1.0, 0.0, 1.0])    # 1 + t^2
 
 
 def _pmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Product of two bivariate polynomials given as coefficient arrays [deg_t, deg_u]."""
-    out = np.zeros((a.shape[0] + b.shape[0] - 1, a.shape[1] + b.shape[1] - 1))
-    for i, j in zip(*np.nonzero(a)):
-        out[i:i + b.shape[0], j:j + b.shape[1]] += a[i, j] * b
-    return out
+    """Product of two bivariate polynomials given as coefficient arrays [deg_t, deg_u]: their
+    full 2-D convolution (scipy's compiled loop, no Python loop over terms)."""
+    return convolve2d(a, b)
 
 
 def _padd(*terms: np.ndarray) -> np.ndarray:
@@ -182,7 +183,7 @@ def solve(robot: typing.Any, q: np.ndarray) -> ForwardResult:
     theta, psi = _angle_candidates(e1, near_real)
     candidates = _xz(robot, theta, psi, q)
     poses, res = _polish(robot, candidates, q)
-    feasible = np.array([not _infeasible(robot, p) for p in poses], dtype=bool)
+    feasible = _feasible(robot, poses)
     return ForwardResult(poses, feasible, res, n_complex, "")
 
 
@@ -248,37 +249,36 @@ def _polish(robot: typing.Any, candidates: np.ndarray,
     x = np.array(candidates, dtype=float)
     x[:, 2:] = _wrap(x[:, 2:])
     x = np.unique(np.round(x, 4), axis=0)          # seeds from clustered roots coincide
+    base, plat = robot.single.base, robot.single.plat
     with np.errstate(all="ignore"):
-        for _ in range(NEWTON_ITERATIONS):
-            dq = robot.inverse(x) - q
+        for _ in range(NEWTON_ITERATIONS + 1):
+            # closed form, elementwise over the candidates: dq/dX rows, and the step
+            # (dq/dX)^-1 dq from the adjugate (kinematics/closed_form.py)
+            rows, qs = leg_rows(np, base, plat, x[:, 0], x[:, 1], x[:, 2], x[:, 3])
+            dq = np.column_stack(qs) - q
             res = np.max(np.abs(dq), axis=1)
-            alive = np.isfinite(res) & (res < 1.0)          # drop seeds that went nowhere
-            x, dq, res = x[alive], dq[alive], res[alive]
-            if len(x) == 0 or np.all(res < 1e-13):
+            if _ == NEWTON_ITERATIONS or np.all(~np.isfinite(res) | (res < 1e-13)):
                 break
-            a = robot.dq_dx(x)
-            ok = np.abs(np.linalg.det(a)) > 1e-14
-            step = np.zeros_like(x)
-            step[ok] = np.linalg.solve(a[ok], dq[ok][..., None])[..., 0]
-            x = x - step
-        res = np.max(np.abs(robot.inverse(x) - q), axis=1) if len(x) else np.zeros(0)
+            det, cols = adjugate(rows)
+            f = np.where(np.abs(det) > 1e-14, 1.0 / det, 0.0)[:, None] * dq   # (K, 4)
+            step = sum(np.column_stack(cols[k]) * f[:, k:k + 1] for k in range(4))
+            x = x - np.where(np.isfinite(step), step, 0.0)
     keep = np.isfinite(res) & (res <= ACCEPT_RESIDUAL_M)
     x, res = x[keep], res[keep]
     x[:, 2:] = _wrap(x[:, 2:])
     order = np.lexsort((x[:, 0], x[:, 1]))
     x, res = x[order], res[order]
-    keep_rows: list[int] = []
-    for k in range(len(x)):
-        if all(np.max(np.abs(_diff(x[k], x[j]))) > 1e-7 for j in keep_rows):
-            keep_rows.append(k)
-    return x[keep_rows].reshape(-1, 4), res[keep_rows]
+    # duplicates: all pairwise differences at once (angles wrapped), keep the first of each
+    d = x[:, None, :] - x[None, :, :]
+    d[..., 2:] = _wrap(d[..., 2:])
+    same = np.max(np.abs(d), axis=2) <= 1e-7
+    first = ~np.any(np.tril(same, k=-1), axis=1)
+    return x[first].reshape(-1, 4), res[first]
 
 
-def _diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    d = a - b
-    d[2:] = _wrap(d[2:])
-    return d
-
-
-def _infeasible(robot: typing.Any, pose: np.ndarray) -> bool:
-    return bool(robot.workspace_violations(pose)[0])
+def _feasible(robot: typing.Any, poses: np.ndarray) -> np.ndarray:
+    """Inside the workspace bounds (z_min, |theta|, |psi|); q itself was checked against the
+    strokes before solving, and every solution reproduces it to ACCEPT_RESIDUAL_M."""
+    g = robot.geometry
+    return ((poses[:, 1] >= g.z_min) & (np.abs(poses[:, 2]) <= g.theta_max)
+            & (np.abs(poses[:, 3]) <= g.psi_max))
