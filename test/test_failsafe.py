@@ -111,8 +111,11 @@ def test_publisher_gone_raises_the_stop(node, robot: Robot) -> None:
 def test_joint_state_burst_does_not_delay_the_watchdog(node, robot: Robot) -> None:
     timeout = 0.25
     # The load generator shares this jittery machine: allow its own gaps in the joint stream.
+    # Depth 100: the monitor must really take the 2 kHz load (with the default depth 1 it
+    # would judge only the newest joint state and the middleware would drop the rest).
     executor, monitor, probe = node({"pose_timeout_s": timeout, "joint_state_timeout_s": 5.0,
-                                     "max_stamp_skew_s": 0.3})
+                                     "max_stamp_skew_s": 0.3, "max_sample_age_s": 0.3,
+                                     "sensor_qos_depth": 100})
     q = robot.inverse(SAFE)[0]
     stop_burst = threading.Event()
     sent = [0]

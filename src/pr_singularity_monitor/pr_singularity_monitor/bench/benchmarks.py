@@ -244,9 +244,11 @@ def _start_node(node: str, lib: pathlib.Path, state_file: str) -> subprocess.Pop
     """The node under test as its own process: the monitor with its defaults (a private state
     file; /diagnostics every 0.2 s so that its input count can be read right after the window),
     or the echo node."""
-    if node == "monitor":
+    if node.startswith("monitor"):
         cmd = [str(lib / "monitor"), "--ros-args", "-p", f"state_file:={state_file}",
                "-p", "diagnostics_period_s:=0.2", "--log-level", "error"]
+        if node == "monitor_every":          # the lossless policy: every sample is judged
+            cmd[2:2] = ["-p", "sensor_qos_reliable:=true", "-p", "sensor_qos_depth:=10000"]
     else:
         cmd = [sys.executable, "-m", "pr_singularity_monitor.bench.echo", "--ros-args",
                "--log-level", "error"]
@@ -254,9 +256,12 @@ def _start_node(node: str, lib: pathlib.Path, state_file: str) -> subprocess.Pop
 
 
 def bench_live(rates: typing.Sequence[float], duration_s: float,
-               nodes: typing.Sequence[str] = ("echo", "monitor")) -> list[dict[str, typing.Any]]:
+               nodes: typing.Sequence[str] = ("echo", "monitor", "monitor_every"),
+               ) -> list[dict[str, typing.Any]]:
     """3. Each node as a process, fed by a publisher process over DDS on loopback with a moving
-    path (poses + joint states, live stamps); a probe here records every status. Latency = probe
+    path (poses + joint states, live stamps); a probe here records every status. Nodes: the
+    echo baseline, the monitor with its defaults (newest sample), and the monitor judging every
+    sample (reliable, deep input queues: the replay/CI policy). Latency = probe
     receipt - pose stamp. CPU of the node over the publisher's window only. Drops split into
     samples the node never received (its own input count, from /diagnostics) and statuses that
     did not reach the probe."""
@@ -324,9 +329,13 @@ def bench_live(rates: typing.Sequence[float], duration_s: float,
             cpu, elapsed = _cpu_seconds(proc.pid) - cpu0, time.monotonic() - t0
             line = (publisher.stdout.read() or "") if publisher.stdout else ""
             sent = next((int(w) for w in reversed(line.split()) if w.isdigit()), 0)
-            drain = time.monotonic() + 1.0                      # late statuses, final count
-            while time.monotonic() < drain:
+            # Late statuses and the node's final input count: wait until both stop growing
+            # (a node judging every sample may still work through its backlog), at most 15 s.
+            drain_end, settled, last = time.monotonic() + 15.0, time.monotonic(), None
+            while time.monotonic() < drain_end and time.monotonic() - settled < 0.6:
                 executor.spin_once(timeout_sec=0.01)
+                if (len(got), received["poses"]) != last:
+                    last, settled = (len(got), received["poses"]), time.monotonic()
             window["open"] = False
             node_rx = (received["poses"] or 0) - before
             proc.terminate()

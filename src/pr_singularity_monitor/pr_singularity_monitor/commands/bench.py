@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     out["live"] = live = bench_live(rates, 3.0 if args.quick else 5.0)
     for r in live:
         label = "max" if r["rate_hz"] == 0 else f"{r['rate_hz']:.0f} Hz"
-        print(f"3. live {r['node']:7s} over DDS, {label}: sent {r['sent']} "
+        print(f"3. live {r['node']:13s} over DDS, {label}: sent {r['sent']} "
               f"({r['achieved_hz']:.0f}/s), statuses {r['received']}, not received by the node "
               f"{r['dropped_not_received_by_node']}, status lost "
               f"{r['dropped_status_not_delivered']}, latency p50 {r['latency_ms']['p50']:.2f} ms "
