@@ -22,8 +22,9 @@ def test_bench_quick_writes_valid_json(tmp_path: pathlib.Path, capsys) -> None:
     assert {"ours_us_p50", "newton_us_p50", "newton_tol", "newton_iterations_mean",
             "ratio"} <= set(single)
     assert single["newton_tol"] == 1e-7 and 1.0 <= single["newton_iterations_mean"] <= 30.0
-    # same indices by both methods: the Newton residual 1e-7 bounds the angle error far below
-    assert single["max_abs_difference"] < 1e-6
+    # same indices by both methods on this deterministic path (Newton converges quadratically
+    # past its 1e-7 residual tolerance: measured 3.8e-13)
+    assert single["max_abs_difference"] < 1e-9
     callback = data["callback"]
     assert {"us_per_pair_p50", "us_per_pair_p99", "single_pose_us_p50"} <= set(callback)
     assert callback["pairs"] >= 1000 and callback["stopped_at_end"] is False
