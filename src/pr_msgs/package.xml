@@ -3,7 +3,7 @@
 <package format="3">
   <name>pr_msgs</name>
   <version>0.1.0</version>
-  <description>Message types of pr-singularity-monitor: Type II singularity indices and stop state of the 3UPS+RPU knee-rehabilitation parallel robot.</description>
+  <description>Message types of pr-singularity-monitor (Type II singularity indices and stop state of the 3UPS+RPU knee-rehabilitation parallel robot), and the robot builders' pr_4dof interfaces, wire-compatible, so that one pr_msgs serves both stacks.</description>
   <maintainer email="maintainers@pr-singularity-monitor.org">pr-singularity-monitor maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -11,6 +11,7 @@
   <buildtool_depend>rosidl_default_generators</buildtool_depend>
 
   <depend>std_msgs</depend>
+  <depend>builtin_interfaces</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
 

@@ -1,0 +1,7 @@
+# The builders' (pr_4dof) stamped four-vector, wire-compatible with their pr_msgs/PRArrayH:
+# x_mocap_sync (pose x, z, theta, psi) and joint_position (actuator lengths, m).
+std_msgs/Header header                  # stamp of the sample; the lab puts an iteration counter in frame_id
+builtin_interfaces/Time init_time      # when the producing node received its input
+builtin_interfaces/Time current_time   # when it published this message
+
+float64[4] data

@@ -1,0 +1,32 @@
+"""One pr_msgs for both stacks: our built interfaces carry the type hashes of the builders'
+pr_4dof interfaces (expected values kept as data, measured from their package built apart)."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+from ament_index_python.packages import get_package_share_directory
+
+EXPECTED = json.loads((pathlib.Path(__file__).parent / "data" / "pr4dof_type_hashes.json")
+                      .read_text())["type_hashes"]
+
+
+def test_all_eleven_type_hashes_equal_the_builders() -> None:
+    share = pathlib.Path(get_package_share_directory("pr_msgs"))
+    assert len(EXPECTED) == 11
+    for type_name, expected in EXPECTED.items():
+        _, kind, name = type_name.split("/")
+        described = json.loads((share / kind / f"{name}.json").read_text())
+        hashes = {t["type_name"]: t["hash_string"] for t in described["type_hashes"]}
+        assert hashes[type_name] == expected, type_name
+
+
+def test_the_builders_types_are_importable_and_sized_as_theirs() -> None:
+    from pr_msgs.msg import PRArrayH, PRMat, PROTS
+    from pr_msgs.srv import Trajectory
+
+    ots = PROTS()
+    assert len(ots.ots_ang) == 6 and isinstance(ots.ots, PRMat)
+    assert len(PRArrayH().data) == 4
+    assert Trajectory.Request().is_cart is False
