@@ -17,7 +17,7 @@ from .config import CoreConfig
 from .decision import Level, Reason, StopLatch, judge, reason_text
 from .floats import Pose, PoseConverter, track
 from .persist import LatchState
-from .pose_input import InputError
+from .pose_input import InputError, joint_lengths
 from .stamps import JointHistory, StampTracker, skew_problem
 
 SOURCE_MOCAP, SOURCE_ENCODERS = 1, 2      # pr_msgs/SingularityStatus SOURCE_*
@@ -68,6 +68,11 @@ class _Stream:
         self.rejected_age = 0
         self.last_age: float = math.nan          # age of the newest judged sample (s)
 
+    def received_at(self, now_steady: float) -> None:
+        self.received += 1
+        if self.first_rx is None:
+            self.first_rx = now_steady
+
 
 class _Joint(typing.NamedTuple):
     """An accepted joint state with the encoder-tracked pose at it."""
@@ -92,8 +97,10 @@ class MonitorCore:
         self.converter = PoseConverter(config.mocap_to_base, config.body_to_platform)
         self.pose = _Stream("pose")
         self.joints = _Stream("joint state")
+        timeouts = {self.pose: config.pose_timeout_s, self.joints: config.joint_timeout_s}
         self.required = {"both": (self.pose, self.joints), "mocap": (self.pose, self.joints),
                          "encoders": (self.joints,)}[config.pose_source]
+        self._watched = [(stream, timeouts[stream]) for stream in self.required]
         self.history = JointHistory()
         self.latch = StopLatch()
         self.latch_note = ""                    # why a restored latch holds, e.g. corrupt file
@@ -152,6 +159,12 @@ class MonitorCore:
         if stop_changed and self.on_stop_change is not None:
             self.on_stop_change(self.latch.stopped)
 
+    def _learn_mode_sign(self, det_jd: float) -> None:
+        """The assembly mode, unless set, is det_jd's sign at the first safe judged pose."""
+        if self.mode_sign == 0 and det_jd != 0.0:
+            self.mode_sign = 1 if det_jd > 0 else -1
+            self._changed(stop_changed=False)
+
     def _verdict(self, stream: _Stream, reason: Reason, now_steady: float) -> None:
         """Book one judged sample of a stream: any reason breaks its clean run."""
         if reason:
@@ -188,16 +201,14 @@ class MonitorCore:
                        stamp: float, now_node: float, now_steady: float) -> Status | None:
         """Judge one joint state; a Status only with pose_source 'encoders'."""
         s = self.joints
-        s.received += 1
-        if s.first_rx is None:
-            s.first_rx = now_steady
+        s.received_at(now_steady)
         previous = s.stamps.last
         reason, text = self._check_stamp(s, stamp, now_node)
         if previous is not None and s.stamps.last is not None and s.stamps.last < previous:
             self.history.clear()                    # the stream was re-based (publisher restart)
         if not reason:
             try:
-                q = self._joint_lengths(names, positions)
+                q = joint_lengths(names, positions, self.config.joint_names)
             except InputError as err:
                 reason, text = Reason.BAD_INPUT, str(err)
         if reason:
@@ -227,26 +238,6 @@ class MonitorCore:
         return self._make_status(stamp, SOURCE_ENCODERS, entry.branch, ind, 0.0, entry,
                                  s.last_age, level, reason, detail)
 
-    def _joint_lengths(self, names: typing.Sequence[str],
-                       positions: typing.Sequence[float]) -> tuple:
-        if len(names) != len(positions):
-            raise InputError(f"joint state has {len(names)} names but {len(positions)} positions")
-        index = {}
-        for k, name in enumerate(names):
-            if name in index:
-                raise InputError(f"joint state repeats joint name {name}")
-            index[name] = k
-        try:
-            q = tuple(float(positions[index[w]]) for w in self.config.joint_names)
-        except KeyError:
-            missing = [w for w in self.config.joint_names if w not in index]
-            raise InputError(f"joint state lacks joint(s) {', '.join(missing)}") from None
-        if not all(map(math.isfinite, q)):
-            raise InputError("joint state has a NaN or infinite position")
-        if min(q) <= 0.0:
-            raise InputError(f"actuator length must be > 0 m, got {list(q)}")
-        return q
-
     def _track_and_judge(self, q: tuple, judged: bool) -> tuple[Level, Reason, str, _Joint,
                                                                    typing.Any]:
         """Follow the branch to q; with judged, the encoder pose's own indices and decision."""
@@ -274,10 +265,8 @@ class MonitorCore:
             level = Level.STOP
         if self.config.pose_source == "encoders":
             self.last_level, self.last_indices = level, ind
-        if (self.config.pose_source == "encoders" and self.mode_sign == 0 and not reason
-                and ind.det_jd != 0.0):
-            self.mode_sign = 1 if ind.det_jd > 0 else -1
-            self._changed(stop_changed=False)
+        if self.config.pose_source == "encoders" and not reason:
+            self._learn_mode_sign(ind.det_jd)
         return level, reason, "; ".join(broken), _Joint(q, tracked.pose, ind.det_jd,
                                                         ind.omega_min_deg), ind
 
@@ -290,9 +279,7 @@ class MonitorCore:
         if self.config.pose_source == "encoders":
             return None
         s = self.pose
-        s.received += 1
-        if s.first_rx is None:
-            s.first_rx = now_steady
+        s.received_at(now_steady)
         reason, text = Reason.NONE, ""
         if self.config.mocap_frame_id and frame_id != self.config.mocap_frame_id:
             reason, text = Reason.BAD_INPUT, (f"frame '{frame_id}' is not "
@@ -370,9 +357,8 @@ class MonitorCore:
                 joint = self._judge_first_joint(joint, now_steady)
         if reason:
             level = Level.STOP
-        if self.mode_sign == 0 and level != Level.STOP and ind.det_jd != 0.0:
-            self.mode_sign = 1 if ind.det_jd > 0 else -1
-            self._changed(stop_changed=False)
+        if level != Level.STOP:
+            self._learn_mode_sign(ind.det_jd)
         self.last_pose_reason, self.last_pose = reason, x
         self.last_level, self.last_indices = level, ind
         detail = "; ".join(details)
@@ -468,10 +454,7 @@ class MonitorCore:
         """Watchdog: a required stream whose last accepted sample is older than its timeout,
         or whose publisher is gone (lost: stream names), raises STALE_INPUT. Returns why."""
         stale = list(lost)
-        for stream, timeout in ((self.pose, self.config.pose_timeout_s),
-                                (self.joints, self.config.joint_timeout_s)):
-            if stream not in self.required:
-                continue
+        for stream, timeout in self._watched:
             ref = stream.last_rx if stream.last_rx is not None else stream.first_rx
             if ref is not None and now_steady - ref > timeout:
                 stale.append(f"{stream.name} silent {now_steady - ref:.3f} s" if stream.last_rx
@@ -491,10 +474,7 @@ class MonitorCore:
         """Clear the stop, only if every required stream was accepted, fresh and safe without
         a break for the last reset_window_s. Never commands motion."""
         window = self.config.reset_window_s
-        for stream, timeout in ((self.pose, self.config.pose_timeout_s),
-                                (self.joints, self.config.joint_timeout_s)):
-            if stream not in self.required:
-                continue
+        for stream, timeout in self._watched:
             if stream.last_rx is None or now_steady - stream.last_rx > timeout:
                 return False, f"reset refused: no fresh accepted {stream.name}"
             if stream.clean_since is None or now_steady - stream.clean_since < window:
@@ -505,7 +485,7 @@ class MonitorCore:
         if not self.latch.stopped:
             return True, "not stopped; nothing to reset"
         cleared = reason_text(self.latch.latched)
-        self.latch.reset(Level.OK, Reason.NONE)
+        self.latch.clear()
         self.latch_note = ""
         self._changed(stop_changed=True)
         return True, f"stop cleared (was {cleared})"

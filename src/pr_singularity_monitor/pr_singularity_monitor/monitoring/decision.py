@@ -143,7 +143,11 @@ class StopLatch:
         if not self.stopped:
             return True, "not stopped; nothing to reset"
         cleared = reason_text(self.latched)
+        self.clear()
+        return True, f"stop cleared (was {cleared})"
+
+    def clear(self) -> None:
+        """Clear the stop unconditionally: for a caller that has checked the reset conditions."""
         self.stopped = False
         self.latched = Reason.NONE
         self._armed = True
-        return True, f"stop cleared (was {cleared})"

@@ -7,6 +7,7 @@ returned, not dropped, so that the caller can reject it.
 
 from __future__ import annotations
 
+import math
 import typing
 
 import numpy as np
@@ -80,22 +81,26 @@ def platform_pose(position: typing.Sequence[float], quaternion: typing.Sequence[
 
 
 def joint_lengths(names: typing.Sequence[str], positions: typing.Sequence[float],
-                  wanted: typing.Sequence[str]) -> np.ndarray:
-    """Actuator lengths (4,) picked from a JointState by name; InputError on any mismatch."""
+                  wanted: typing.Sequence[str]) -> tuple[float, ...]:
+    """Actuator lengths picked from a JointState by name (other joints are ignored, as the ROS
+    convention has every joint of a robot in one message); InputError on any mismatch.
+
+    Plain floats: the monitor calls it for every joint state."""
     if len(names) != len(positions):
         raise InputError(f"joint state has {len(names)} names but {len(positions)} positions")
-    if len(set(names)) != len(names):
-        dupes = sorted({n for n in names if list(names).count(n) > 1})
-        raise InputError(f"joint state repeats joint name(s) {', '.join(dupes)}")
-    index = {name: k for k, name in enumerate(names)}
+    index: dict[str, int] = {}
+    for k, name in enumerate(names):
+        if name in index:
+            raise InputError(f"joint state repeats joint name(s) {name}")
+        index[name] = k
     missing = [w for w in wanted if w not in index]
     if missing:
         raise InputError(f"joint state lacks joint(s) {', '.join(missing)}")
-    q = np.array([float(positions[index[w]]) for w in wanted])
-    if not np.all(np.isfinite(q)):
+    q = tuple(float(positions[index[w]]) for w in wanted)
+    if not all(map(math.isfinite, q)):
         raise InputError("joint state has a NaN or infinite position")
-    if np.any(q <= 0.0):
-        raise InputError(f"actuator length must be > 0 m, got {q.tolist()}")
+    if min(q) <= 0.0:
+        raise InputError(f"actuator length must be > 0 m, got {list(q)}")
     return q
 
 

@@ -28,7 +28,7 @@ from pr_msgs.msg import SingularityLimits, SingularityStatus
 from ..errors import ConfigError
 from ..kinematics import GeometryError, Robot
 from ..monitoring import persist
-from ..monitoring.config import POSE_SOURCES, CoreConfig, InputTolerances
+from ..monitoring.config import CoreConfig, InputTolerances
 from ..monitoring.core import MonitorCore, Status
 from ..monitoring.decision import Level, Limits, LimitsError, Reason, reason_text
 from ..monitoring.pose_input import InputError, Transform
@@ -151,9 +151,6 @@ class MonitorNode(Node):
             robot = Robot.from_yaml(p["geometry_file"]) if p["geometry_file"] else Robot.default()
         except GeometryError as err:
             raise ConfigError(str(err)) from err
-        if p["pose_source"] not in POSE_SOURCES:
-            raise ConfigError(f"pose_source must be one of {', '.join(POSE_SOURCES)}, "
-                              f"got {p['pose_source']!r}")
         self.core = MonitorCore(robot, core_config(p))
         self.limits = self.core.config.limits
         self.base_frame_id = p["base_frame_id"]
