@@ -29,9 +29,10 @@ def test_bench_quick_writes_valid_json(tmp_path: pathlib.Path, capsys) -> None:
     assert {"us_per_pair_p50", "us_per_pair_p99", "single_pose_us_p50"} <= set(callback)
     assert callback["pairs"] >= 1000 and callback["stopped_at_end"] is False
     live = data["live"]
-    assert {(r["node"], r["rate_hz"]) for r in live} >= {("echo", 1000.0), ("monitor", 1000.0),
+    assert {(r["node"], r["rate_hz"]) for r in live} == {("echo", 1000.0), ("monitor", 1000.0),
                                                          ("echo", 0.0), ("monitor", 0.0)}
-    for r in live:
+    assert {r["node"] for r in data["live_every_sample"]} == {"monitor_every"}
+    for r in live + data["live_every_sample"]:
         assert {"sent", "received", "dropped", "latency_ms", "cpu_percent",
                 "dropped_not_received_by_node", "dropped_status_not_delivered"} <= set(r)
         assert {"p50", "p99", "max"} <= set(r["latency_ms"])

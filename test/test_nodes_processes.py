@@ -19,6 +19,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+from pr_singularity_monitor.bench.benchmarks import stop_process
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.monitoring.decision import Reason
 from pr_singularity_monitor.nodes.monitor import MonitorNode
@@ -52,6 +53,20 @@ def stream(executor, probe: Probe, robot: Robot, x: np.ndarray, seconds: float,
         spin_for(executor, 0.01)
 
 
+def run_clear(executor, probe: Probe, robot: Robot) -> None:
+    """Stream SAFE until the monitor's stop reads False: the start-up stop clears by itself, or,
+    if a stall of this machine latched a stale stop during start-up (as the rules say it must),
+    a reset after a clean stretch clears it. Asserts that it did."""
+    stream(executor, probe, robot, SAFE, 3.0, until=lambda: probe.last_stop() is False)
+    for _ in range(5):
+        if probe.last_stop() is False:
+            break
+        stream(executor, probe, robot, SAFE, 0.3)
+        reset(executor, probe)
+        stream(executor, probe, robot, SAFE, 1.0, until=lambda: probe.last_stop() is False)
+    assert probe.last_stop() is False, probe.status[-1].reason_text if probe.status else ""
+
+
 def reset(executor, probe: Probe) -> Trigger.Response:
     client = probe.create_client(Trigger, "/singularity/reset")
     assert client.wait_for_service(timeout_sec=10.0)
@@ -71,24 +86,13 @@ def probe_graph(ros_context):
     probe.destroy_node()
 
 
-def stop_process(proc: subprocess.Popen) -> None:
-    if proc.poll() is None:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=10)
-
-
 def test_sigkill_and_respawn_keep_a_latched_stop(probe_graph, robot: Robot, tmp_path) -> None:
     executor, probe = probe_graph
     state = tmp_path / "monitor.json"
     first = start_monitor(state)
     try:
         assert spin_until(executor, lambda: probe.pose_pub.get_subscription_count() > 0, 20.0)
-        stream(executor, probe, robot, SAFE, 10.0, until=lambda: probe.last_stop() is False)
-        assert probe.last_stop() is False, probe.status[-1].reason_text if probe.status else ""
+        run_clear(executor, probe, robot)
         stream(executor, probe, robot, UNSAFE, 0.2)
         assert spin_until(executor, lambda: probe.last_stop() is True, 2.0)
         assert json.loads(state.read_text())["stopped"] is True
@@ -165,8 +169,7 @@ def test_joint_state_publisher_gone_stops(probe_graph, ros_context, robot: Robot
     executor.add_node(monitor)
     try:
         assert spin_until(executor, lambda: probe.joint_pub.get_subscription_count() > 0, 5.0)
-        stream(executor, probe, robot, SAFE, 10.0, until=lambda: probe.last_stop() is False)
-        assert probe.last_stop() is False
+        run_clear(executor, probe, robot)
         probe.destroy_publisher(probe.joint_pub)
         assert spin_until(executor, lambda: probe.last_stop() is True, 3.0)
         assert monitor.core.latch.latched & Reason.STALE_INPUT

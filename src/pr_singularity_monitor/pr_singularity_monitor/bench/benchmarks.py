@@ -240,6 +240,18 @@ def _rss_mb(pid: int) -> float:
     return math.nan
 
 
+def stop_process(proc: subprocess.Popen, timeout_s: float = 10.0) -> None:
+    """SIGTERM a node process, SIGKILL it if it does not exit in time (one that ignores SIGTERM
+    must not outlive the run)."""
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=timeout_s)
+
+
 def _start_node(node: str, lib: pathlib.Path, state_file: str) -> subprocess.Popen:
     """The node under test as its own process: the monitor with its defaults (a private state
     file; /diagnostics every 0.2 s so that its input count can be read right after the window),
@@ -256,12 +268,11 @@ def _start_node(node: str, lib: pathlib.Path, state_file: str) -> subprocess.Pop
 
 
 def bench_live(rates: typing.Sequence[float], duration_s: float,
-               nodes: typing.Sequence[str] = ("echo", "monitor", "monitor_every"),
-               ) -> list[dict[str, typing.Any]]:
+               nodes: typing.Sequence[str] = ("echo", "monitor")) -> list[dict[str, typing.Any]]:
     """3. Each node as a process, fed by a publisher process over DDS on loopback with a moving
-    path (poses + joint states, live stamps); a probe here records every status. Nodes: the
-    echo baseline, the monitor with its defaults (newest sample), and the monitor judging every
-    sample (reliable, deep input queues: the replay/CI policy). Latency = probe
+    path (poses + joint states, live stamps); a probe here records every status. Nodes: "echo"
+    (the baseline), "monitor" (its defaults: the newest sample), "monitor_every" (judging every
+    sample: reliable, deep input queues, the replay/CI policy). Latency = probe
     receipt - pose stamp. CPU of the node over the publisher's window only. Drops split into
     samples the node never received (its own input count, from /diagnostics) and statuses that
     did not reach the probe."""
@@ -338,12 +349,7 @@ def bench_live(rates: typing.Sequence[float], duration_s: float,
                     last, settled = (len(got), received["poses"]), time.monotonic()
             window["open"] = False
             node_rx = (received["poses"] or 0) - before
-            proc.terminate()
-            try:
-                proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(timeout=5)
+            stop_process(proc)
             executor.shutdown()
             probe.destroy_node()
             context.try_shutdown()

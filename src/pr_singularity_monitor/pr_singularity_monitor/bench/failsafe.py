@@ -49,7 +49,7 @@ def false_stop_rate(duration_s: float, monitor_args: typing.Sequence[str] = (),
     from pr_msgs.msg import SingularityStatus
 
     from ..nodes.qos import STATUS_QOS, STOP_QOS
-    from .benchmarks import _tool_dir
+    from .benchmarks import _tool_dir, stop_process
 
     sink = open(log, "w") if log else subprocess.DEVNULL   # noqa: SIM115 (closed below)
     state_dir = tempfile.TemporaryDirectory(prefix="pr-monitor-bench-")
@@ -96,11 +96,7 @@ def false_stop_rate(duration_s: float, monitor_args: typing.Sequence[str] = (),
                 resets += bool(pending.result() and pending.result().success)
                 pending = None
     finally:
-        monitor.terminate()
-        try:
-            monitor.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            monitor.kill()
+        stop_process(monitor)
         executor.shutdown()
         probe.destroy_node()
         context.try_shutdown()

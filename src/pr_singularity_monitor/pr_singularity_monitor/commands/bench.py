@@ -53,8 +53,11 @@ def run(args: argparse.Namespace) -> int:
     print(f"2. batch of {b['poses']}: {b['vectorised_poses_per_s']:.3g} poses/s vectorised | "
           f"{b['loop_poses_per_s']:.3g} poses/s Python loop (x{b['ratio']:.1f})")
     rates = [1000.0, 0.0] if args.quick else [120.0, 1000.0, 2000.0, 0.0]
-    out["live"] = live = bench_live(rates, 3.0 if args.quick else 5.0)
-    for r in live:
+    duration = 3.0 if args.quick else 5.0
+    out["live"] = live = bench_live(rates, duration)
+    # the other falling-behind policy (judge every sample), beside the default: its own key
+    out["live_every_sample"] = every = bench_live(rates, duration, nodes=("monitor_every",))
+    for r in live + every:
         label = "max" if r["rate_hz"] == 0 else f"{r['rate_hz']:.0f} Hz"
         print(f"3. live {r['node']:13s} over DDS, {label}: sent {r['sent']} "
               f"({r['achieved_hz']:.0f}/s), statuses {r['received']}, not received by the node "
