@@ -4,6 +4,7 @@
 # this layout with limits measured on your robot. Every parameter is read-only at run time.
 singularity_monitor:
   ros__parameters:
+    input_profile: ros              # ros (PoseStamped + JointState) | pr4dof (the builders' topics)
     pose_topic: /mocap/platform/pose
     joint_states_topic: /joint_states
     joint_names: [q13, q23, q33, q42]   # other joints in the same JointState are ignored
@@ -37,3 +38,12 @@ singularity_monitor:
     calibration_source: ""          # provenance of the limits; the calibrate tool fills it
     sensor_qos_depth: 1             # 1: judge the newest sample (live); deep + reliable: every one
     sensor_qos_reliable: false      # true: reliable inputs (lossless replays in CI)
+    # input_profile pr4dof (docs/rehab-stack.md): the builders' relative topic names
+    pr4dof_pose_input: sync         # sync = PRArrayH x_mocap_sync | mocap = PRMocap x_coord_mocap
+    x_mocap_sync_topic: x_mocap_sync
+    x_coord_mocap_topic: x_coord_mocap
+    joint_position_topic: joint_position  # PRArrayH, data = q13 q23 q33 q42 (m)
+    ang_ots_topic: ang_ots_med      # PROTS out (six Omega, four OTS)
+    for_jac_det_topic: for_jac_det_med  # PRFloatH out (det_jd)
+    pr4dof_stop_topic: singularity_stop  # PRBoolH out (the stop flag)
+    max_repeated_poses: 10          # sync: stop after this many exactly repeated poses; 0 = off

@@ -22,6 +22,8 @@ class SingleIndices(typing.NamedTuple):
     dominant_pair: tuple[int, int]
     omega_min_deg: float
     linear_gap: float
+    w: tuple = ()          # 4 x (wx, wy, wz): unit OTS axes, sign of adj(dq/dX)'s columns
+    v: tuple = ()          # 4 x (vx, vz): their linear parts at O_m (v_y = 0)
 
 
 def _inverse_norm(n: float, scale: float) -> float:
@@ -46,4 +48,4 @@ class SinglePose:
         (vix, viz), (vjx, vjz) = core.v[i], core.v[j]
         gap = math.hypot(vix - s * vjx, viz - s * vjz)
         return SingleIndices(core.q, core.det_jd, core.det_jd_raw, omega, (i + 1, j + 1),
-                             omega[best], gap)
+                             omega[best], gap, core.w, core.v)

@@ -48,6 +48,7 @@ class CoreConfig:
     branch_tolerance_deg: float = 5.0
     initial_pose: Pose = (0.0, 0.70, 0.0, 0.0)
     assembly_mode: int = 0
+    max_repeated_poses: int = 0          # 0: off (stamps show a frozen source)
 
     def __post_init__(self) -> None:
         if self.pose_source not in POSE_SOURCES:
@@ -58,5 +59,7 @@ class CoreConfig:
             raise ValueError(f"joint_names needs 4 distinct non-empty names, got {names}")
         if len(self.initial_pose) != 4 or not all(map(math.isfinite, self.initial_pose)):
             raise ValueError(f"initial_pose needs 4 finite numbers, got {list(self.initial_pose)}")
+        if not 0 <= self.max_repeated_poses:
+            raise ValueError(f"max_repeated_poses must be >= 0, got {self.max_repeated_poses}")
         if self.assembly_mode not in (-1, 0, 1):
             raise ValueError(f"assembly_mode must be -1, 0 or 1, got {self.assembly_mode}")

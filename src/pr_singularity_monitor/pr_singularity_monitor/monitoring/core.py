@@ -15,7 +15,7 @@ import typing
 from ..kinematics import Robot
 from .config import CoreConfig
 from .decision import Level, Reason, StopLatch, judge, reason_text
-from .floats import Pose, PoseConverter, track
+from .floats import Pose, PoseConverter, robot_pose, track
 from .persist import LatchState
 from .pose_input import InputError, joint_lengths
 from .stamps import JointHistory, StampTracker, skew_problem
@@ -52,6 +52,8 @@ class Status(typing.NamedTuple):
     reason: int
     latched_reason: int
     reason_text: str
+    w: tuple = ()              # 4 unit OTS axes of the judged pose (empty when rejected)
+    v: tuple = ()              # their linear parts (vx, vz)
 
 
 class _Stream:
@@ -119,6 +121,8 @@ class MonitorCore:
         self.on_stop_change: typing.Callable[[bool], None] | None = None
         self.on_problem: typing.Callable[[str, bool, str], None] | None = None
         self._tol_rad = math.radians(config.branch_tolerance_deg)
+        self._last_values: tuple | None = None     # the previous pose's raw numbers
+        self._repeats = 0
 
     # --- persistence --------------------------------------------------------------------
 
@@ -278,21 +282,36 @@ class MonitorCore:
         """Judge one mocap pose (x, y, z; qx, qy, qz, qw); None with pose_source 'encoders'."""
         if self.config.pose_source == "encoders":
             return None
+        if self.config.mocap_frame_id and frame_id != self.config.mocap_frame_id:
+            return self._pose_in(stamp, None, now_node, now_steady, Reason.BAD_INPUT,
+                                 f"frame '{frame_id}' is not '{self.config.mocap_frame_id}'")
+        return self._pose_in(stamp, (*position, *orientation), now_node, now_steady)
+
+    def on_robot_pose(self, stamp: float, pose: typing.Sequence[float], now_node: float,
+                      now_steady: float) -> Status | None:
+        """Judge one pose given in robot coordinates (x, z, theta, psi), as the builders' stack
+        publishes it (pr_msgs/PRArrayH, PRMocap); the same rules as on_pose, no transform."""
+        if self.config.pose_source == "encoders":
+            return None
+        return self._pose_in(stamp, tuple(pose), now_node, now_steady)
+
+    def _pose_in(self, stamp: float, values: tuple | None, now_node: float, now_steady: float,
+                 reason: Reason = Reason.NONE, text: str = "") -> Status:
+        """values: 7 numbers (mocap position + quaternion) or 4 (robot coordinates)."""
         s = self.pose
         s.received_at(now_steady)
-        reason, text = Reason.NONE, ""
-        if self.config.mocap_frame_id and frame_id != self.config.mocap_frame_id:
-            reason, text = Reason.BAD_INPUT, (f"frame '{frame_id}' is not "
-                                              f"'{self.config.mocap_frame_id}'")
-        else:
+        if not reason:
             reason, text = self._check_stamp(s, stamp, now_node)
+        if not reason:
+            reason, text = self._repeat_problem(values)
         paired = newest = None
         if not reason:
             paired, newest = self.history.nearest(stamp), self.history.newest()
             reason, text = self._pairing_problem(stamp, paired, newest)
         if not reason:
             try:
-                measured = self.converter.convert(*position, *orientation)
+                measured = (self.converter.convert(*values) if len(values) == 7
+                            else robot_pose(values))
             except InputError as err:
                 reason, text = Reason.BAD_INPUT, str(err)
         if reason:
@@ -302,6 +321,20 @@ class MonitorCore:
         self._problem(f"{s.name}_input", False)
         s.last_rx = now_steady
         return self._judge_pose(stamp, measured, paired, now_steady)
+
+    def _repeat_problem(self, values: tuple) -> tuple[Reason, str]:
+        """A pose stream whose numbers repeat exactly, sample after sample, under fresh stamps
+        is a frozen source re-published (the builders' x_mocap_sync does that when the cameras
+        drop out): STALE_INPUT after max_repeated_poses repeats."""
+        limit = self.config.max_repeated_poses
+        if values == self._last_values:
+            self._repeats += 1
+        else:
+            self._last_values, self._repeats = values, 0
+        if limit and self._repeats >= limit:
+            return Reason.STALE_INPUT, (f"pose values repeated {self._repeats} times "
+                                        f"(max_repeated_poses {limit}): the source is frozen")
+        return Reason.NONE, ""
 
     def _pairing_problem(self, stamp: float, paired: typing.Any,
                          newest: typing.Any) -> tuple[Reason, str]:
@@ -437,7 +470,7 @@ class MonitorCore:
                       ind.dominant_pair, ind.omega_min_deg, ind.linear_gap, ik_residual,
                       enc.branch or NAN4, enc.det_jd, enc.omega_min_deg, age,
                       int(Level.STOP if self.latch.stopped else level), self.latch.stopped,
-                      int(shown), int(self.latch.latched), text)
+                      int(shown), int(self.latch.latched), text, ind.w, ind.v)
 
     def _rejected_status(self, stamp: float, source: int, reason: Reason, text: str,
                          q: tuple = NAN4, age: float = math.nan) -> Status:

@@ -89,6 +89,17 @@ class PoseConverter:
         return MeasuredPose((tx, tz, theta, psi), ty, off_model_angle(r, theta, psi))
 
 
+def robot_pose(values: typing.Sequence[float]) -> MeasuredPose:
+    """A pose already in robot coordinates (x m, z m, theta rad, psi rad); InputError unless it
+    is four finite numbers. It lies on the model by construction (y = 0, rotation Ry*Rz)."""
+    if len(values) != 4:
+        raise InputError(f"a robot pose needs 4 values (x, z, theta, psi), got {len(values)}")
+    x, z, theta, psi = (float(v) for v in values)
+    if not all(map(math.isfinite, (x, z, theta, psi))):
+        raise InputError("pose has a NaN or infinite value")
+    return MeasuredPose((x, z, theta, psi), 0.0, 0.0)
+
+
 def off_model_angle(r: Matrix3, theta: float, psi: float) -> float:
     """Rotation angle of Ry(theta) Rz(psi)^T r (rad): 0 when r is in the robot's set."""
     ct, st, cp, sp = math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)

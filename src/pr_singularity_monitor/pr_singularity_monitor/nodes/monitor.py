@@ -34,6 +34,7 @@ from ..monitoring.decision import Level, Limits, LimitsError, Reason, reason_tex
 from ..monitoring.pose_input import InputError, Transform
 from ..monitoring.stamps import StampPolicy
 from .episodes import EpisodeLog
+from . import pr4dof_io
 from .parameters import ParameterSpec, declare_all
 from .qos import DIAGNOSTICS_QOS, STATUS_QOS, STOP_QOS, sensor_qos
 
@@ -41,6 +42,9 @@ NODE_NAME = "singularity_monitor"
 IDENTITY = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
 
 PARAMETERS = (
+    ParameterSpec("input_profile", "ros",
+                  "ros: PoseStamped + JointState; pr4dof: the builders' pr_msgs topics in and "
+                  "out (PRArrayH / PRMocap in, PROTS + PRFloatH + PRBoolH out; docs/rehab-stack.md)"),
     ParameterSpec("pose_topic", "/mocap/platform/pose",
                   "geometry_msgs/PoseStamped of the tracked platform rigid body (sensor-data QoS)"),
     ParameterSpec("joint_states_topic", "/joint_states",
@@ -111,7 +115,8 @@ PARAMETERS = (
     ParameterSpec("sensor_qos_reliable", False,
                   "subscribe to the inputs with reliable QoS instead of best effort (lossless "
                   "replays, e.g. in CI); the publishers must then be reliable too"),
-)
+) + pr4dof_io.PARAMETERS
+INPUT_PROFILES = ("ros", "pr4dof")
 
 STATUS_TOPIC = "/singularity/status"
 STOP_TOPIC = "/singularity/stop"
@@ -122,6 +127,11 @@ DIAGNOSTICS_TOPIC = "/diagnostics"
 
 def core_config(p: dict[str, typing.Any]) -> CoreConfig:
     """The pure core's configuration from the declared parameters; ConfigError when invalid."""
+    if p["input_profile"] not in INPUT_PROFILES:
+        raise ConfigError(f"input_profile must be one of {', '.join(INPUT_PROFILES)}, got "
+                          f"{p['input_profile']!r}")
+    pr4dof_sync = p["input_profile"] == "pr4dof" and p["pr4dof_pose_input"] == "sync"
+    pr4dof_io.check(p)
     try:
         return CoreConfig(
             limits=Limits(p["det_jd_limit"], p["omega_limit_deg"], p["warn_margin"]),
@@ -136,7 +146,8 @@ def core_config(p: dict[str, typing.Any]) -> CoreConfig:
             branch_tolerance_m=p["branch_tolerance_m"],
             branch_tolerance_deg=p["branch_tolerance_deg"],
             initial_pose=tuple(float(v) for v in p["initial_pose"]),
-            assembly_mode=int(p["assembly_mode"]))
+            assembly_mode=int(p["assembly_mode"]),
+            max_repeated_poses=int(p["max_repeated_poses"]) if pr4dof_sync else 0)
     except (LimitsError, InputError, ValueError, TypeError) as err:
         raise ConfigError(str(err)) from err
 
@@ -179,23 +190,32 @@ class MonitorNode(Node):
         joint_events = SubscriptionEventCallbacks(
             incompatible_qos=self.on_incompatible_qos,
             message_lost=lambda e: self._lost("joint state", e))
-        self.pose_sub = None
-        if self.core.config.pose_source != "encoders":
-            self.pose_sub = self.create_subscription(PoseStamped, p["pose_topic"], self.on_pose,
-                                                     input_qos, event_callbacks=pose_events)
-        self.joint_sub = self.create_subscription(JointState, p["joint_states_topic"],
-                                                  self.on_joint_state, input_qos,
-                                                  event_callbacks=joint_events)
+        self.pose_sub = self.pr4dof = None
+        if p["input_profile"] == "pr4dof":
+            self.pr4dof = pr4dof_io.Pr4dofIo(
+                self, self.core, p, self._publish_status,
+                lambda: self._node_now(), lambda: self._steady_now(),  # noqa: E731 (tests swap)
+                pose_events, joint_events)
+            self.pose_sub, self.joint_sub = self.pr4dof.pose_sub, self.pr4dof.joint_sub
+            inputs = self.pr4dof.inputs
+        else:
+            if self.core.config.pose_source != "encoders":
+                self.pose_sub = self.create_subscription(PoseStamped, p["pose_topic"],
+                                                         self.on_pose, input_qos,
+                                                         event_callbacks=pose_events)
+            self.joint_sub = self.create_subscription(JointState, p["joint_states_topic"],
+                                                      self.on_joint_state, input_qos,
+                                                      event_callbacks=joint_events)
+            inputs = (p["joint_states_topic"] if self.pose_sub is None
+                      else f"{p['pose_topic']} + {p['joint_states_topic']}")
         self.create_service(Trigger, RESET_SERVICE, self.on_reset)
         self.create_service(Trigger, ACCEPT_ASSEMBLY_MODE_SERVICE, self.on_accept_assembly_mode)
         self.create_timer(p["watchdog_period_s"], self.on_watchdog, clock=steady)
         self.create_timer(1.0 / p["stop_publish_rate_hz"], self.publish_stop, clock=steady)
         self.create_timer(p["diagnostics_period_s"], self.publish_diagnostics, clock=steady)
         self.publish_stop()
-        inputs = (p["joint_states_topic"] if self.pose_sub is None
-                  else f"{p['pose_topic']} + {p['joint_states_topic']}")
         self.get_logger().info(
-            f"monitoring {inputs} (pose_source {p['pose_source']}, joints "
+            f"monitoring {inputs} ({p['input_profile']} profile, pose_source {p['pose_source']}, joints "
             f"{', '.join(p['joint_names'])}); limits |det_jd| {self.limits.det_jd_limit}, "
             f"Omega {self.limits.omega_limit_deg} deg "
             f"({p['calibration_source'] or 'paper defaults'}); state file {self.state_path}")
@@ -292,6 +312,8 @@ class MonitorNode(Node):
 
     def publish_stop(self) -> None:
         self.stop_pub.publish(Bool(data=self.core.latch.stopped))
+        if self.pr4dof is not None:
+            self.pr4dof.publish_stop(self.core.latch.stopped)
 
     def _publish_status(self, s: Status, stamp: typing.Any) -> None:
         out = self._status_msg                   # reused: publish() serialises at once

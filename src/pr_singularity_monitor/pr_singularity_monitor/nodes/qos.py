@@ -35,3 +35,9 @@ REPLAY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 """Replayed topics: reliable publishers match every subscriber, best effort or reliable."""
+
+RCLCPP_DEFAULT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                                reliability=ReliabilityPolicy.RELIABLE,
+                                durability=DurabilityPolicy.VOLATILE)
+"""The builders' topics (pr4dof profile): rclcpp's default QoS at depth 1, as their nodes create
+every publisher and subscription; matches them both ways and keeps only the newest sample."""

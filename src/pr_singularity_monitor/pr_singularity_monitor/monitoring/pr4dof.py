@@ -1,0 +1,42 @@
+"""The builders' (Lab-Robotica-UPV/pr_4dof) conventions for their singularity topics, pure.
+
+Interface facts read from their code (no code taken from it):
+- `PROTS.ots_ang`: the six Omega in degrees, pairs 12 13 14 23 24 34, the acute angle between
+  the OTS axes (an angle above 90 deg is folded to 180 - angle): our omega_deg as it is.
+- `PROTS.ots`: a PRMat of rows = 6, cols = 4, one OTS per column (wx, wy, wz, vx, vy, vz) with
+  |w| = 1 and vy = 0, written row-major (data[r * 4 + c] = OTS(r, c)).
+- `PRFloatH` on `for_jac_det_*`: det of their `ForwardJacobian`, whose row i is d q_i / dX:
+  our det_jd.
+Their Newton solver leaves the sign of each OTS where it converged; ours is fixed: column i is
+the platform twist produced by extending actuator i alone (q_i_dot > 0), so that it does not
+flip from one sample to the next.
+"""
+
+from __future__ import annotations
+
+import typing
+
+OTS_ROWS, OTS_COLS = 6, 4
+
+
+def ots_row_major(w: typing.Sequence[typing.Sequence[float]],
+                  v: typing.Sequence[typing.Sequence[float]], det_jd: float) -> list[float]:
+    """The four OTS as the builders lay them out: 24 floats, 6 x 4 row-major.
+
+    w, v: SingleIndices.w / .v (the adjugate's columns normalised by |w|); dividing the
+    adjugate by det_jd gives (dq/dX)^-1, whose column i is the twist of q_i_dot = 1, so the sign
+    of det_jd orients every column that way.
+    """
+    s = -1.0 if det_jd < 0 else 1.0
+    cols = [(s * wi[0], s * wi[1], s * wi[2], s * vi[0], 0.0, s * vi[1]) for wi, vi in zip(w, v)]
+    return [cols[c][r] for r in range(OTS_ROWS) for c in range(OTS_COLS)]
+
+
+def mocap_stamp(header_s: float, current_time_s: float) -> float:
+    """The time of a PRMocap sample: header.stamp when set; the builders' mocap node leaves it
+    zero and fills only current_time (its publish time), so that one then. 0 when neither is
+    set (the monitor rejects a zero stamp)."""
+    if header_s > 0.0:
+        return header_s
+    return current_time_s if current_time_s > 0.0 else 0.0
+
