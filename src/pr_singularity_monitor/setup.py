@@ -35,6 +35,8 @@ setup(
             f"report = {PACKAGE}.cli:report_main",
             f"fk = {PACKAGE}.cli:fk_main",
             f"bench = {PACKAGE}.cli:bench_main",
+            f"import-motive = {PACKAGE}.cli:import_motive_main",
+            f"import-pr4dof = {PACKAGE}.cli:import_pr4dof_main",
             f"monitor = {PACKAGE}.nodes.monitor:main",
             f"replay = {PACKAGE}.nodes.replay:main",
         ],

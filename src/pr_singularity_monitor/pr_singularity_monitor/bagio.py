@@ -4,16 +4,43 @@ that replay publishes exactly what was recorded.
 
 from __future__ import annotations
 
+import os
 import pathlib
 import typing
 
 import numpy as np
 from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer, WriterError
-from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 POSE_TYPE = "geometry_msgs/msg/PoseStamped"
 JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
+PROTS_TYPE = "pr_msgs/msg/PROTS"
+
+
+def _pr_msgs_dir() -> pathlib.Path | None:
+    """Our pr_msgs .msg files: installed (share/pr_msgs/msg on AMENT_PREFIX_PATH) or, in a
+    source checkout, beside this package."""
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        if prefix and (pathlib.Path(prefix) / "share/pr_msgs/msg/PROTS.msg").is_file():
+            return pathlib.Path(prefix) / "share/pr_msgs/msg"
+    here = pathlib.Path(__file__).resolve().parents[2] / "pr_msgs/msg"
+    return here if (here / "PROTS.msg").is_file() else None
+
+
+def _register_pr_msgs() -> None:
+    """Teach rosbags our pr_msgs types (the builders' PROTS and friends, our status), so that
+    bags holding them can be written and read without rclpy."""
+    folder = _pr_msgs_dir()
+    if folder is None:
+        return
+    types: dict = {}
+    for path in sorted(folder.glob("*.msg")):
+        types.update(get_types_from_msg(path.read_text(), f"pr_msgs/msg/{path.stem}"))
+    TYPESTORE.register(types)
+
+
+_register_pr_msgs()
 
 
 class BagError(Exception):
@@ -106,11 +133,16 @@ def joint_state_message(t_ns: int, names: typing.Sequence[str],
 
 
 def write_bag(path: str | pathlib.Path,
-              messages: typing.Iterable[tuple[int, str, str, typing.Any]]) -> None:
-    """Write (timestamp_ns, topic, msgtype, rosbags message) tuples to a new MCAP bag."""
+              messages: typing.Iterable[tuple[int, str, str, typing.Any]],
+              custom_data: dict[str, str] | None = None) -> None:
+    """Write (timestamp_ns, topic, msgtype, rosbags message) tuples to a new MCAP bag; the
+    messages may be a generator (written as they come, constant memory). custom_data goes into
+    metadata.yaml (rosbag2's custom_data)."""
     path = pathlib.Path(path)
     try:
         with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+            for key, value in (custom_data or {}).items():
+                writer.set_custom_data(key, value)
             conns: dict[str, typing.Any] = {}
             for t_ns, topic, msgtype, msg in messages:
                 if topic not in conns:

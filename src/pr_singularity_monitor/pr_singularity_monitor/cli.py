@@ -18,6 +18,8 @@ from .commands import (
     check_trajectory,
     demo,
     fk,
+    import_motive,
+    import_pr4dof,
     indices,
     make_bags,
     plot,
@@ -42,6 +44,8 @@ COMMANDS: dict[str, typing.Any] = {
     "report": report,
     "fk": fk,
     "bench": bench,
+    "import-motive": import_motive,
+    "import-pr4dof": import_pr4dof,
 }
 
 
@@ -87,3 +91,5 @@ plot_main = _entry("plot")
 report_main = _entry("report")
 fk_main = _entry("fk")
 bench_main = _entry("bench")
+import_motive_main = _entry("import-motive")
+import_pr4dof_main = _entry("import-pr4dof")

@@ -108,7 +108,27 @@ def analyze(rec: Recording, robot: Robot, limits: Limits,
                            "end": _modes(rec, robot, t[:valid], x[:valid], -1)},
         "smoothing": {"method": "loess, local linear, tricube", "span_s": span_s},
     }
+    if len(rec.t_controller):
+        summary["controller_omega_max_diff_deg"] = controller_omega_diff(rec, robot)
     return Analysis(rec, t, measured, reference, valid, levels, classes, summary)
+
+
+def controller_omega_diff(rec: Recording, robot: Robot, tol_s: float = 5e-4) -> float | None:
+    """max |our Omega - the controller's| (deg) over the samples in both: our Omega on the
+    recorded poses as they are (not smoothed), paired with the controller's sample of the same
+    time (within tol_s). None when no sample is in both."""
+    if not len(rec.t_pose):
+        return None
+    k = np.clip(np.searchsorted(rec.t_pose, rec.t_controller), 0, len(rec.t_pose) - 1)
+    prev = np.clip(k - 1, 0, len(rec.t_pose) - 1)
+    near = np.where(np.abs(rec.t_pose[prev] - rec.t_controller)
+                    < np.abs(rec.t_pose[k] - rec.t_controller), prev, k)
+    both = np.abs(rec.t_pose[near] - rec.t_controller) <= tol_s
+    if not np.any(both):
+        return None
+    ours = robot.indices(rec.x_pose[near[both]]).omega_deg
+    diff = np.abs(ours - rec.omega_controller[both])
+    return float(np.nanmax(diff)) if np.any(np.isfinite(diff)) else None
 
 
 def _ik_residual(rec: Recording, robot: Robot, t: np.ndarray, x: np.ndarray) -> float | None:

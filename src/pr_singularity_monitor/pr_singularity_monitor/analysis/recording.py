@@ -8,13 +8,14 @@ import typing
 
 import numpy as np
 
-from ..bagio import JOINT_STATE_TYPE, POSE_TYPE, BagError, deserialize, read_bag
+from ..bagio import JOINT_STATE_TYPE, POSE_TYPE, PROTS_TYPE, BagError, deserialize, read_bag
 from ..monitoring.pose_input import InputError, Transform, joint_lengths, platform_pose
 
 POSE_TOPIC = "/mocap/platform/pose"
 JOINT_STATES_TOPIC = "/joint_states"
 REFERENCE_TOPIC = "/reference/pose"
 EXECUTION_TOPIC = "/trajectory/execution"
+CONTROLLER_OTS_TOPIC = "/controller/ang_ots"
 JOINT_NAMES = ("q13", "q23", "q33", "q42")
 
 
@@ -33,6 +34,8 @@ class Recording(typing.NamedTuple):
     q_joint: np.ndarray         # (K, 4) m
     execution: dict[str, typing.Any] | None   # the controller's end-of-trajectory report
     rejected: int               # pose messages that could not be converted
+    t_controller: np.ndarray = np.zeros(0)        # (C,) the controller's online Omega (PROTS)
+    omega_controller: np.ndarray = np.zeros((0, 6))   # (C, 6) deg, pairs 12 13 14 23 24 34
 
 
 def _poses(messages: list, transform_in: Transform) -> tuple[np.ndarray, ...]:
@@ -85,7 +88,14 @@ def load_recording(path: str | pathlib.Path, *, pose_topic: str = POSE_TOPIC,
             execution = json.loads(deserialize(m).data)
         except (ValueError, AttributeError):
             execution = None
+    tc, oc = [], []
+    for m in by_topic.get(CONTROLLER_OTS_TOPIC, []):
+        if m.msgtype == PROTS_TYPE:
+            tc.append(m.timestamp_ns)
+            oc.append(np.asarray(deserialize(m).ots_ang, dtype=float))
     return Recording(
+        t_controller=(np.array(tc, dtype=np.int64) - t0) * 1e-9,
+        omega_controller=np.array(oc).reshape(-1, 6),
         name=bag.path.name, path=bag.path,
         t_pose=(tp - t0) * 1e-9, x_pose=xp, y_offset=yp, off_model_rad=offp,
         t_ref=(np.array(tr, dtype=np.int64) - t0) * 1e-9, x_ref=xr,
