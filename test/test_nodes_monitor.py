@@ -112,7 +112,8 @@ def test_latch_and_reset(graph, robot: Robot) -> None:
     assert bad.stop and bad.reason & Reason.DET_BELOW_LIMIT and bad.reason & Reason.OMEGA_BELOW_LIMIT
     assert not call_reset(executor, probe).success            # values still unsafe
     back = send(executor, monitor, probe, robot, SAFE)
-    assert back.stop and back.reason == Reason.LATCHED         # latched after recovery
+    # (PREDICTED may be set too: the last 0.1 s of r jumped down and back, a steep slope)
+    assert back.stop and back.reason & ~Reason.PREDICTED == Reason.LATCHED  # latched after recovery
     assert "latched: DET_BELOW_LIMIT|OMEGA_BELOW_LIMIT" in back.reason_text
     response = call_reset(executor, probe)                      # safe, but not for 0.2 s yet
     assert not response.success and "0.2 s" in response.message

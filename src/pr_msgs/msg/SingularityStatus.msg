@@ -20,6 +20,8 @@ uint32 REASON_NO_DATA=64
 uint32 REASON_IK_MISMATCH=128
 uint32 REASON_OUT_OF_WORKSPACE=256
 uint32 REASON_LATCHED=512
+# WARN, not a stop: time_to_limit_s is below the monitor's prediction_horizon_s.
+uint32 REASON_PREDICTED=1024
 
 # Where the index fields (pose, q, det_jd, omega_deg, ...) come from.
 uint8 SOURCE_MOCAP=1
@@ -57,6 +59,18 @@ float64 encoder_omega_min_deg
 # Age of the input when it was judged: node clock minus header.stamp (s); NaN when rejected
 # before its stamp was read.
 float64 age
+
+# Approaching the limits (docs/approach.md). r = min(|det_jd| / det_jd_limit,
+# omega_min_deg / omega_limit_deg), the worse of the mocap and encoder poses where both are judged.
+# speed_scale = clip((r - 1) / warn_margin, 0, 1), 0 whenever stop is true: a velocity factor for
+# the controller (also on /singularity/speed_scale).
+float64 speed_scale
+# Seconds until r reaches 1 at the current rate of change of r (least squares over the monitor's
+# velocity_window_s); +inf when r is not falling, 0 when r <= 1, NaN with too few samples.
+float64 time_to_limit_s
+# Unit direction in actuator space (dq13, dq23, dq33, dq42) along which r grows fastest: the
+# way out. NaN where dq/dX is singular.
+float64[4] escape_q
 
 # Decision: LEVEL_* constant, latched stop flag, this sample's reason bit flags (LATCHED when
 # the stop is held by an earlier event), every reason latched since the last reset, and text.

@@ -17,7 +17,10 @@ singularity_monitor:
     geometry_file: ""               # "" = shipped Table 1 geometry
     det_jd_limit: 0.015             # stop below |det_jd| (dimensionless)
     omega_limit_deg: 1.80           # stop below min Omega_ij (deg)
-    warn_margin: 0.2                # WARN below 1.2 x each limit
+    warn_margin: 0.2                # WARN below 1.2 x each limit; the speed_scale band
+    speed_scale_leaving_multiplier: 1.0  # > 1: speed_scale rises slower when leaving (MoveIt: 2)
+    velocity_window_s: 0.1          # time_to_limit_s: slope of r over this window (s)
+    prediction_horizon_s: 0.5       # REASON_PREDICTED (WARN) while time_to_limit_s is below (s)
     assembly_mode: 0                # +1 / -1, or 0 = learn from the first valid pose
     y_offset_max_m: 0.01            # reject |y| of O_m above this (m)
     off_model_max_deg: 3.0          # reject rotations further than this from Ry*Rz (deg)

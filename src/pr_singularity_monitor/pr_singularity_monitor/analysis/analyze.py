@@ -12,11 +12,13 @@ import typing
 
 import numpy as np
 
+from ..monitoring.approach import ApproachConfig
 from ..monitoring.decision import Level, Limits, judge
 from ..kinematics import PAIR_LABELS, Classification, Indices, Robot, classify
 from ..paper import SAMPLE_PERIOD_S
 from .recording import Recording
 from .smoothing import DEFAULT_SPAN_S, loess, resample_grid
+from .warnings import approach_along, false_warnings, lead_time
 
 
 class Analysis(typing.NamedTuple):
@@ -65,8 +67,10 @@ def minima(ind: Indices, count: int | None = None) -> dict[str, typing.Any]:
 
 
 def analyze(rec: Recording, robot: Robot, limits: Limits,
-            span_s: float = DEFAULT_SPAN_S) -> Analysis:
+            span_s: float = DEFAULT_SPAN_S,
+            approach: ApproachConfig = ApproachConfig()) -> Analysis:
     """Analysis of one recording (see the module docstring)."""
+    raw = robot.indices(rec.x_pose)
     start = float(rec.t_ref[0]) if len(rec.t_ref) else float(rec.t_pose[0])
     t = resample_grid(start, float(rec.t_pose[-1]), SAMPLE_PERIOD_S)
     t = t[t >= rec.t_pose[0] - 1e-9]
@@ -107,6 +111,18 @@ def analyze(rec: Recording, robot: Robot, limits: Limits,
         "assembly_modes": {"start": _modes(rec, robot, t[:valid], x[:valid], 0),
                            "end": _modes(rec, robot, t[:valid], x[:valid], -1)},
         "smoothing": {"method": "loess, local linear, tricube", "span_s": span_s},
+    }
+    along = approach_along(rec.t_pose, raw, levels_along(raw, limits), limits, approach)
+    summary["approach"] = {
+        "on": "recorded poses as they are (the live monitor's view), not smoothed",
+        "speed_scale_min": float(np.min(along.speed_scale)) if len(along.speed_scale) else None,
+        "first_predicted_s": (float(rec.t_pose[np.argmax(along.predicted)])
+                              if np.any(along.predicted) else None),
+        "stop_s": None if along.stop_sample is None else float(rec.t_pose[along.stop_sample]),
+        "lead_time_s": lead_time(rec.t_pose, along, approach.velocity_window_s),
+        "false_warnings": false_warnings(rec.t_pose, along, approach.prediction_horizon_s),
+        "prediction_horizon_s": approach.prediction_horizon_s,
+        "velocity_window_s": approach.velocity_window_s,
     }
     if len(rec.t_controller):
         summary["controller_omega_max_diff_deg"] = controller_omega_diff(rec, robot)

@@ -90,9 +90,14 @@ def run(args: argparse.Namespace) -> int:
             "-" if s["stop_sample"] is None else str(s["stop_sample"]),
             str(s["ac_points"]["count"]), str(s["assembly_mode"]["sign_changes"] or "-"),
             execution_text(ex),
+            "-" if s["approach"]["lead_time_s"] is None else fmt(s["approach"]["lead_time_s"], 2),
+            str(s["approach"]["false_warnings"]),
         ])
     print(format_table(["bag", "samples", "det_min", "at", "Omin_deg", "pair", "ref_det_min",
-                        "ref_Omin", "stop_at", "AC", "sign_chg", "execution"], rows))
+                        "ref_Omin", "stop_at", "AC", "sign_chg", "execution", "lead_s",
+                        "false_warn"], rows))
     print(f"limits: |det_jd| {limits.det_jd_limit}, Omega {limits.omega_limit_deg} deg; measured = "
-          "Loess-smoothed mocap at 0.1 s, minima before any loss of control")
+          "Loess-smoothed mocap at 0.1 s, minima before any loss of control; lead_s = PREDICTED "
+          "warning before the stop and false_warn = warnings with no stop within the horizon, "
+          "both on the recorded poses as the live monitor sees them")
     return 0

@@ -1,5 +1,6 @@
 """Pre-flight check of a planned trajectory (CSV t,x,z,theta_deg,psi_deg) against the limits:
-the samples below them, the first one, the dominant pair and the time left before it.
+the samples below them, the first one, the dominant pair and the time left before it; the
+lowest speed_scale and the first PREDICTED warning the live monitor would give along it.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import numpy as np
 
 from ..analysis.analyze import levels_along
 from ..analysis.calibration import read_limits_yaml
+from ..analysis.warnings import approach_along
 from ..monitoring.decision import Level, Limits, LimitsError
 from .common import (
     CliError,
@@ -54,7 +56,11 @@ def run(args: argparse.Namespace) -> int:
     t, x = read_plan(args.plan)
     checked_poses(robot, x)
     ind = robot.indices(x)
-    below = [k for k, level in enumerate(levels_along(ind, limits)) if level == Level.STOP]
+    levels = levels_along(ind, limits)
+    below = [k for k, level in enumerate(levels) if level == Level.STOP]
+    along = approach_along(t, ind, levels, limits)
+    predicted = np.nonzero(along.predicted)[0]
+    first_predicted = int(predicted[0]) if len(predicted) else None
     first = below[0] if below else None
     k_om = int(np.argmin(ind.omega_min_deg))
     k_det = int(np.argmin(np.abs(ind.det_jd)))
@@ -70,16 +76,20 @@ def run(args: argparse.Namespace) -> int:
         "omega_min_deg": float(ind.omega_min_deg[k_om]),
         "omega_min_sample": k_om,
         "limits": {"det_jd_limit": limits.det_jd_limit, "omega_limit_deg": limits.omega_limit_deg},
+        "speed_scale_min": float(np.min(along.speed_scale)),
+        "first_predicted_sample": first_predicted,
+        "first_predicted_time_s": None if first_predicted is None else float(t[first_predicted]),
     }
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
     print(format_table(["samples", "below limits", "first", "t_first_s", "pair", "det_min",
-                        "Omega_min_deg"],
+                        "Omega_min_deg", "speed_min", "first_predicted"],
                        [[str(len(t)), str(len(below)), "-" if first is None else str(first),
                          "-" if first is None else f"{t[first]:.2f}",
                          "{}{}".format(*result["dominant_pair"]), fmt(result["det_jd_min"], 4),
-                         fmt(result["omega_min_deg"], 3)]]))
+                         fmt(result["omega_min_deg"], 3), fmt(result["speed_scale_min"], 3),
+                         "-" if first_predicted is None else str(first_predicted)]]))
     if first is None:
         print(f"the plan stays above the limits (|det_jd| {limits.det_jd_limit}, "
               f"Omega {limits.omega_limit_deg} deg)")

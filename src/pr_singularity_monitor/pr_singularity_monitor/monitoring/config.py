@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from .approach import ApproachConfig
 from .decision import Limits, LimitsError
 from .floats import Pose
 from .pose_input import Transform
@@ -48,6 +49,7 @@ class CoreConfig:
     branch_tolerance_deg: float = 5.0
     initial_pose: Pose = (0.0, 0.70, 0.0, 0.0)
     assembly_mode: int = 0
+    approach: ApproachConfig = ApproachConfig()
     max_repeated_poses: int = 0          # 0: off (stamps show a frozen source)
 
     def __post_init__(self) -> None:

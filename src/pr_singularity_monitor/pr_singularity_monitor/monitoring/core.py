@@ -13,6 +13,8 @@ import math
 import typing
 
 from ..kinematics import Robot
+from ..kinematics.gradients import escape
+from .approach import Approach, relative_indices
 from .config import CoreConfig
 from .decision import Level, Reason, StopLatch, judge, reason_text
 from .floats import Pose, PoseConverter, robot_pose, track
@@ -52,6 +54,9 @@ class Status(typing.NamedTuple):
     reason: int
     latched_reason: int
     reason_text: str
+    speed_scale: float = 0.0
+    time_to_limit_s: float = math.nan
+    escape_q: tuple = NAN4
     w: tuple = ()              # 4 unit OTS axes of the judged pose (empty when rejected)
     v: tuple = ()              # their linear parts (vx, vz)
 
@@ -121,6 +126,7 @@ class MonitorCore:
         self.on_stop_change: typing.Callable[[bool], None] | None = None
         self.on_problem: typing.Callable[[str, bool, str], None] | None = None
         self._tol_rad = math.radians(config.branch_tolerance_deg)
+        self.approach = Approach(config.approach, config.limits.warn_margin)
         self._last_values: tuple | None = None     # the previous pose's raw numbers
         self._repeats = 0
 
@@ -465,18 +471,35 @@ class MonitorCore:
     def _make_status(self, stamp: float, source: int, x: Pose, ind: typing.Any,
                      ik_residual: float, enc: _Joint, age: float, level: Level, reason: Reason,
                      detail: str) -> Status:
+        lim = self.config.limits
+        r_det, r_om = relative_indices(ind.det_jd, ind.omega_min_deg, lim.det_jd_limit,
+                                       lim.omega_limit_deg)
+        if enc.branch is not None and source == SOURCE_MOCAP:
+            e_det, e_om = relative_indices(enc.det_jd, enc.omega_min_deg, lim.det_jd_limit,
+                                           lim.omega_limit_deg)
+            if math.isfinite(e_det) and math.isfinite(e_om):   # the worse of the two poses
+                r_det, r_om = min(r_det, e_det), min(r_om, e_om)
+        scale, ttl = self.approach.update(stamp, r_det, r_om,
+                                          self.latch.stopped or level == Level.STOP)
+        if self.approach.predicted(ttl):
+            reason |= Reason.PREDICTED
+            level = max(level, Level.WARN)
+        way_out = escape(self.single.base, self.single.plat, x, lim.det_jd_limit,
+                         lim.omega_limit_deg).escape_q
         shown, text = self._text(reason, detail)
         return Status(stamp, source, x, ind.q, ind.det_jd, ind.det_jd_raw, ind.omega_deg,
                       ind.dominant_pair, ind.omega_min_deg, ind.linear_gap, ik_residual,
                       enc.branch or NAN4, enc.det_jd, enc.omega_min_deg, age,
                       int(Level.STOP if self.latch.stopped else level), self.latch.stopped,
-                      int(shown), int(self.latch.latched), text, ind.w, ind.v)
+                      int(shown), int(self.latch.latched), text, scale, ttl, way_out,
+                      ind.w, ind.v)
 
     def _rejected_status(self, stamp: float, source: int, reason: Reason, text: str,
                          q: tuple = NAN4, age: float = math.nan) -> Status:
         shown, full = self._text(reason, text)
         if not stamp > 0.0:
             age = math.nan
+        self.approach.update(stamp, math.nan, math.nan, True)
         return Status(stamp, source, NAN4, q, math.nan, math.nan, NAN6, (0, 0), math.nan,
                       math.nan, math.nan, NAN4, math.nan, math.nan, age, int(Level.STOP),
                       True, int(shown), int(self.latch.latched), full)

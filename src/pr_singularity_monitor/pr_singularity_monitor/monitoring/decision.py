@@ -34,6 +34,7 @@ class Reason(enum.IntFlag):
     IK_MISMATCH = 128
     OUT_OF_WORKSPACE = 256
     LATCHED = 512
+    PREDICTED = 1024       # WARN: the limit is less than prediction_horizon_s away; not a stop
 
 
 @functools.lru_cache(maxsize=4096)

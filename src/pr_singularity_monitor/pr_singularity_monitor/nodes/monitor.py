@@ -20,7 +20,7 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool
+from std_msgs.msg import Bool, Float64
 from std_srvs.srv import Trigger
 
 from pr_msgs.msg import SingularityLimits, SingularityStatus
@@ -28,6 +28,7 @@ from pr_msgs.msg import SingularityLimits, SingularityStatus
 from ..errors import ConfigError
 from ..kinematics import GeometryError, Robot
 from ..monitoring import persist
+from ..monitoring.approach import ApproachConfig
 from ..monitoring.config import CoreConfig, InputTolerances
 from ..monitoring.core import MonitorCore, Status
 from ..monitoring.decision import Level, Limits, LimitsError, Reason, reason_text
@@ -36,7 +37,7 @@ from ..monitoring.stamps import StampPolicy
 from .episodes import EpisodeLog
 from . import pr4dof_io
 from .parameters import ParameterSpec, declare_all
-from .qos import DIAGNOSTICS_QOS, STATUS_QOS, STOP_QOS, sensor_qos
+from .qos import DIAGNOSTICS_QOS, SPEED_SCALE_QOS, STATUS_QOS, STOP_QOS, sensor_qos
 
 NODE_NAME = "singularity_monitor"
 IDENTITY = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
@@ -68,7 +69,16 @@ PARAMETERS = (
     ParameterSpec("det_jd_limit", 0.015, "stop when |det_jd| is below this (dimensionless)",
                   1e-6, 0.999),
     ParameterSpec("omega_limit_deg", 1.80, "stop when min Omega_ij is below this (deg)", 1e-3, 89.0),
-    ParameterSpec("warn_margin", 0.2, "WARN below (1 + margin) * limit (fraction)", 0.0, 10.0),
+    ParameterSpec("warn_margin", 0.2, "WARN below (1 + margin) * limit (fraction); also the "
+                  "speed_scale band", 0.0, 10.0),
+    ParameterSpec("speed_scale_leaving_multiplier", 1.0,
+                  "hysteresis of speed_scale when r rises again: it rises no faster than over a "
+                  "band this many times warn_margin (MoveIt Servo uses 2); 1 = off", 1.0, 100.0),
+    ParameterSpec("velocity_window_s", 0.1,
+                  "time_to_limit_s: least-squares slope of r over this much of the newest "
+                  "judged samples (s)", 1e-3, 10.0),
+    ParameterSpec("prediction_horizon_s", 0.5,
+                  "REASON_PREDICTED (WARN) while time_to_limit_s is below this (s)", 0.0, 60.0),
     ParameterSpec("assembly_mode", 0,
                   "expected sign of det_jd: +1 or -1, or 0 to learn it from the first valid pose",
                   -1, 1),
@@ -120,6 +130,7 @@ INPUT_PROFILES = ("ros", "pr4dof")
 
 STATUS_TOPIC = "/singularity/status"
 STOP_TOPIC = "/singularity/stop"
+SPEED_SCALE_TOPIC = "/singularity/speed_scale"
 RESET_SERVICE = "/singularity/reset"
 ACCEPT_ASSEMBLY_MODE_SERVICE = "/singularity/accept_assembly_mode"
 DIAGNOSTICS_TOPIC = "/diagnostics"
@@ -147,6 +158,8 @@ def core_config(p: dict[str, typing.Any]) -> CoreConfig:
             branch_tolerance_deg=p["branch_tolerance_deg"],
             initial_pose=tuple(float(v) for v in p["initial_pose"]),
             assembly_mode=int(p["assembly_mode"]),
+            approach=ApproachConfig(p["speed_scale_leaving_multiplier"], p["velocity_window_s"],
+                                    p["prediction_horizon_s"]),
             max_repeated_poses=int(p["max_repeated_poses"]) if pr4dof_sync else 0)
     except (LimitsError, InputError, ValueError, TypeError) as err:
         raise ConfigError(str(err)) from err
@@ -183,6 +196,8 @@ class MonitorNode(Node):
         input_qos = sensor_qos(p["sensor_qos_depth"], reliable=p["sensor_qos_reliable"])
         self.status_pub = self.create_publisher(SingularityStatus, STATUS_TOPIC, STATUS_QOS)
         self.stop_pub = self.create_publisher(Bool, STOP_TOPIC, STOP_QOS)
+        self.speed_pub = self.create_publisher(Float64, SPEED_SCALE_TOPIC, SPEED_SCALE_QOS)
+        self._speed_msg = Float64()
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
         self.lost = {"pose": 0, "joint state": 0}
         pose_events = SubscriptionEventCallbacks(incompatible_qos=self.on_incompatible_qos,
@@ -332,8 +347,12 @@ class MonitorNode(Node):
         out.level, out.stop, out.reason, out.latched_reason = (s.level, s.stop, s.reason,
                                                                s.latched_reason)
         out.reason_text = s.reason_text
+        out.speed_scale, out.time_to_limit_s = s.speed_scale, s.time_to_limit_s
+        out.escape_q[:] = s.escape_q
         out.limits.assembly_mode_sign = self.core.mode_sign
         self.status_pub.publish(out)
+        self._speed_msg.data = s.speed_scale
+        self.speed_pub.publish(self._speed_msg)
 
     def _limits_msg(self) -> SingularityLimits:
         return SingularityLimits(det_jd_limit=self.limits.det_jd_limit,

@@ -26,6 +26,13 @@ STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
                         durability=DurabilityPolicy.VOLATILE)
 """One status per processed pose: reliable so that loggers and tests see every one."""
 
+SPEED_SCALE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.VOLATILE)
+"""/singularity/speed_scale, one per status: reliable, so a controller never misses a slow-down;
+volatile, since an old scale is worth nothing to a controller that starts late (it reads 0 from
+the latched stop until the first status)."""
+
 DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                              reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.VOLATILE)
