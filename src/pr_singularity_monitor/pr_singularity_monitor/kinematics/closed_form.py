@@ -22,6 +22,7 @@ class Core(typing.NamedTuple):
     dots: tuple                # 6, w_i . w_j
     w: tuple                   # 4 x (wx, wy, wz) unit OTS axes
     v: tuple                   # 4 x (vx, vz) normalised linear parts
+    x_dots: tuple = ()         # 4 columns of adj(dq/dX): det_jd * X_dot_i (unnormalised)
 
 
 def leg_rows(m: typing.Any, base: typing.Sequence[typing.Sequence[float]],
@@ -101,4 +102,5 @@ def indices_core(m: typing.Any, base: typing.Sequence[typing.Sequence[float]],
         cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
         omega.append(m.degrees(m.atan2(m.sqrt(cx * cx + cy * cy + cz * cz), abs(dot))))
         dots.append(dot)
-    return Core(tuple(qs), det_jd, det_jd_raw, tuple(omega), tuple(dots), tuple(ws), tuple(vs))
+    return Core(tuple(qs), det_jd, det_jd_raw, tuple(omega), tuple(dots), tuple(ws), tuple(vs),
+                x_dots)

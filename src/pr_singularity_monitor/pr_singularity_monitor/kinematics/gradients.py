@@ -73,22 +73,29 @@ def _mat_vec(h: typing.Sequence[float], v: typing.Sequence[float]) -> tuple:
 
 
 def escape(base: typing.Sequence, plat: typing.Sequence, pose: typing.Sequence[float],
-           det_jd_limit: float, omega_limit_deg: float) -> Escape:
+           det_jd_limit: float, omega_limit_deg: float, known: typing.Any = None) -> Escape:
     """The binding relative index r at pose and the unit actuator direction along which it
-    grows fastest (NaN where dq/dX is singular or the binding Omega is 0)."""
+    grows fastest (NaN where dq/dX is singular or the binding Omega is 0).
+
+    known: the SingleIndices of this very pose (det_jd, omega_deg, x_dots), when the caller has
+    them: their adjugate and angles are then not computed again."""
     x, z, theta, psi = pose
     rows, hess = _legs(base, plat, x, z, theta, psi)
-    det, cols = adjugate(rows)                       # cols[i] = u_i = det * X_dot_i
     ct, st = math.cos(theta), math.sin(theta)
-    ws = [(st * c[3], c[2], ct * c[3]) for c in cols]
-    omega, best = math.inf, 0
-    for p, (i, j) in enumerate(PAIRS):
-        (ax, ay, az), (bx, by, bz) = ws[i], ws[j]
-        cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
-        angle = math.degrees(math.atan2(math.sqrt(cx * cx + cy * cy + cz * cz),
-                                        abs(ax * bx + ay * by + az * bz)))
-        if angle < omega:
-            omega, best = angle, p
+    if known is not None and known.x_dots:
+        det, cols = known.det_jd, known.x_dots
+        angles = known.omega_deg
+    else:
+        det, cols = adjugate(rows)                   # cols[i] = u_i = det * X_dot_i
+        angles = []
+        for i, j in PAIRS:
+            (ax, ay, az) = (st * cols[i][3], cols[i][2], ct * cols[i][3])
+            (bx, by, bz) = (st * cols[j][3], cols[j][2], ct * cols[j][3])
+            cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+            angles.append(math.degrees(math.atan2(math.sqrt(cx * cx + cy * cy + cz * cz),
+                                                  abs(ax * bx + ay * by + az * bz))))
+    best = min(range(6), key=lambda p: math.inf if math.isnan(angles[p]) else angles[p])
+    omega = angles[best]
     r_det, r_om = abs(det) / det_jd_limit, omega / omega_limit_deg
     if not (math.isfinite(det) and abs(det) >= SINGULAR_DET):
         return Escape("det_jd", r_det, NAN4, NAN4)
@@ -103,7 +110,8 @@ def escape(base: typing.Sequence, plat: typing.Sequence, pose: typing.Sequence[f
     dw = {n: [(st * du[n][k][1] + (ct * cols[n][3] if k == 2 else 0.0), du[n][k][0],
                ct * du[n][k][1] - (st * cols[n][3] if k == 2 else 0.0)) for k in range(4)]
           for n in (i, j)}
-    a, b = ws[i], ws[j]
+    a = (st * cols[i][3], cols[i][2], ct * cols[i][3])
+    b = (st * cols[j][3], cols[j][2], ct * cols[j][3])
     c = (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
     d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
     nc = math.sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2])

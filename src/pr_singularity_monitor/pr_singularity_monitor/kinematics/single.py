@@ -24,6 +24,7 @@ class SingleIndices(typing.NamedTuple):
     linear_gap: float
     w: tuple = ()          # 4 x (wx, wy, wz): unit OTS axes, sign of adj(dq/dX)'s columns
     v: tuple = ()          # 4 x (vx, vz): their linear parts at O_m (v_y = 0)
+    x_dots: tuple = ()     # the columns of adj(dq/dX) they come from (for escape_q)
 
 
 def _inverse_norm(n: float, scale: float) -> float:
@@ -48,4 +49,4 @@ class SinglePose:
         (vix, viz), (vjx, vjz) = core.v[i], core.v[j]
         gap = math.hypot(vix - s * vjx, viz - s * vjz)
         return SingleIndices(core.q, core.det_jd, core.det_jd_raw, omega, (i + 1, j + 1),
-                             omega[best], gap, core.w, core.v)
+                             omega[best], gap, core.w, core.v, core.x_dots)

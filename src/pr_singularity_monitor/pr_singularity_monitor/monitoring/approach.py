@@ -24,6 +24,9 @@ import dataclasses
 import math
 
 MIN_SAMPLES = 3
+REBASE_S = 10.0
+"""Running sums are kept relative to a reference time, re-based (and recomputed from the
+window, flushing rounding) once the newest sample is this far from it."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,10 +71,29 @@ class Approach:
         self.warn_margin = warn_margin
         self.window: collections.deque[tuple[float, float, float]] = collections.deque()
         self.scale = 0.0
+        self._t0 = 0.0
+        self._sums = [0.0] * 6          # dt, dt^2, r_det, dt r_det, r_om, dt r_om
 
     def clear(self) -> None:
         """Forget the slope's samples (a re-based or restarted stream)."""
         self.window.clear()
+        self._sums = [0.0] * 6
+
+    def _add(self, sample: tuple[float, float, float], sign: float) -> None:
+        t, r1, r2 = sample
+        d = t - self._t0
+        s = self._sums
+        s[0] += sign * d
+        s[1] += sign * d * d
+        s[2] += sign * r1
+        s[3] += sign * d * r1
+        s[4] += sign * r2
+        s[5] += sign * d * r2
+
+    def _rebase(self, t0: float) -> None:
+        self._t0, self._sums = t0, [0.0] * 6
+        for sample in self.window:
+            self._add(sample, 1.0)
 
     def update(self, stamp: float, r_det: float, r_om: float,
                stopped: bool) -> tuple[float, float]:
@@ -83,10 +105,16 @@ class Approach:
             return 0.0, math.nan
         w = self.window
         if w and stamp < w[-1][0]:
-            w.clear()
-        w.append((stamp, r_det, r_om))
+            self.clear()
+        if not w:
+            self._t0 = stamp
+        sample = (stamp, r_det, r_om)
+        w.append(sample)
+        self._add(sample, 1.0)
         while stamp - w[0][0] > self.config.velocity_window_s:
-            w.popleft()
+            self._add(w.popleft(), -1.0)
+        if stamp - self._t0 > REBASE_S:
+            self._rebase(w[0][0])
         ttl = 0.0 if r <= 1.0 else min(self._time_to_limit(1), self._time_to_limit(2))
         if stopped:
             self.scale = 0.0
@@ -99,17 +127,17 @@ class Approach:
 
     def _time_to_limit(self, index: int) -> float:
         """Time until window column `index` (1: r_det, 2: r_omega) reaches 1, from its newest
-        value and its least-squares slope."""
+        value and its least-squares slope (running sums: O(1) per sample at any rate)."""
         w = self.window
         n = len(w)
         if n < MIN_SAMPLES:
             return math.nan
-        t_mean = sum(s[0] for s in w) / n
-        r_mean = sum(s[index] for s in w) / n
-        stt = sum((s[0] - t_mean) ** 2 for s in w)
-        if stt <= 0.0:
+        s_t, s_tt = self._sums[0], self._sums[1]
+        s_r, s_tr = self._sums[2 * index], self._sums[2 * index + 1]
+        stt = s_tt - s_t * s_t / n
+        if not stt > 1e-12 * max(s_tt, 1e-300):
             return math.nan
-        slope = sum((s[0] - t_mean) * (s[index] - r_mean) for s in w) / stt
+        slope = (s_tr - s_t * s_r / n) / stt
         if not slope < 0.0:
             return math.inf
         return (w[-1][index] - 1.0) / -slope

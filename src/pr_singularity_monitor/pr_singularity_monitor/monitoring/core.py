@@ -485,7 +485,7 @@ class MonitorCore:
             reason |= Reason.PREDICTED
             level = max(level, Level.WARN)
         way_out = escape(self.single.base, self.single.plat, x, lim.det_jd_limit,
-                         lim.omega_limit_deg).escape_q
+                         lim.omega_limit_deg, ind).escape_q
         shown, text = self._text(reason, detail)
         return Status(stamp, source, x, ind.q, ind.det_jd, ind.det_jd_raw, ind.omega_deg,
                       ind.dominant_pair, ind.omega_min_deg, ind.linear_gap, ik_residual,
