@@ -10,7 +10,8 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
-    package_data={f"{PACKAGE}.kinematics": ["geometry.yaml"]},
+    package_data={f"{PACKAGE}.kinematics": ["geometry.yaml"],
+                  f"{PACKAGE}.dashboard": ["static/*"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
@@ -39,6 +40,8 @@ setup(
             f"import-pr4dof = {PACKAGE}.cli:import_pr4dof_main",
             f"monitor = {PACKAGE}.nodes.monitor:main",
             f"replay = {PACKAGE}.nodes.replay:main",
+            f"dashboard = {PACKAGE}.nodes.dashboard:main",
+            f"incident_recorder = {PACKAGE}.nodes.incident_recorder:main",
         ],
     },
 )

@@ -25,10 +25,15 @@ class LatchState(typing.NamedTuple):
     branch_pose: tuple[float, ...] | None   # x, z (m), theta, psi (rad) of the tracked branch
 
 
-def default_path(node_name: str, ros_home: str | None = None) -> pathlib.Path:
-    """$ROS_HOME/pr_singularity_monitor/<node name>.json, ROS_HOME defaulting to ~/.ros."""
+def state_dir(ros_home: str | None = None) -> pathlib.Path:
+    """$ROS_HOME/pr_singularity_monitor, ROS_HOME defaulting to ~/.ros: this project's state."""
     home = ros_home or os.environ.get("ROS_HOME") or os.path.join(os.path.expanduser("~"), ".ros")
-    return pathlib.Path(home) / "pr_singularity_monitor" / f"{node_name}.json"
+    return pathlib.Path(home) / "pr_singularity_monitor"
+
+
+def default_path(node_name: str, ros_home: str | None = None) -> pathlib.Path:
+    """$ROS_HOME/pr_singularity_monitor/<node name>.json."""
+    return state_dir(ros_home) / f"{node_name}.json"
 
 
 def load(path: pathlib.Path) -> tuple[LatchState | None, str]:

@@ -1,0 +1,2 @@
+"""The operator's dashboard: pure state, the token, the HTTP server and the page (no ROS here;
+the node in nodes/dashboard.py feeds it)."""

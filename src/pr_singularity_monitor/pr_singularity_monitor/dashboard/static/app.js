@@ -1,0 +1,131 @@
+// The dashboard page: server-sent events from /api/events, drawn into the page. No library,
+// no network beyond this host. A lost connection or no event for 1 s shows NO DATA.
+"use strict";
+
+const SILENCE_MS = 1000;
+const HISTORY_S = 30;
+const PAIRS = ["12", "13", "14", "23", "24", "34"];
+let history = [];          // [t_ms (client clock), det_ratio, omega_ratio]
+let lastEvent = 0;
+let lastSnapshot = null;
+
+function $(id) { return document.getElementById(id); }
+
+function fixed(value, digits) {
+  return value === null || value === undefined ? "-" : Number(value).toFixed(digits);
+}
+
+function showState(state) {
+  const light = $("light");
+  $("state").textContent = state;
+  light.className = "light " + ({"OK": "ok", "WARN": "warn", "STOP": "stop"}[state] || "nodata");
+}
+
+function noData(why) {
+  showState("NO DATA");
+  $("reason").textContent = why;
+  $("way-out").textContent = "";
+}
+
+function bar(label, value, limit, scale) {
+  const width = value === null ? 0 : Math.min(value / scale, 1) * 100;
+  const cls = value === null || value < limit ? "low" : (value < limit * 1.2 ? "near" : "");
+  return `<div class="bar"><span>${label}</span><div class="track">` +
+    `<div class="fill ${cls}" style="width:${width}%"></div>` +
+    `<div class="limit" style="left:${Math.min(limit / scale, 1) * 100}%"></div></div>` +
+    `<span>${fixed(value, 2)}</span></div>`;
+}
+
+function render(s) {
+  lastSnapshot = s;
+  showState(s.state);
+  if (s.state === "NO DATA") {
+    $("reason").textContent = "no status from the monitor (inputs or monitor silent)";
+  } else {
+    $("reason").textContent = s.reason_text || "";
+  }
+  $("way-out").textContent = s.stop && s.state !== "NO DATA" ? s.way_out : "";
+  $("det-jd").textContent = s.det_jd === null ? "-" : Math.abs(s.det_jd).toFixed(4);
+  $("omega-min").textContent = fixed(s.omega_min_deg, 2);
+  $("det-limit").textContent = s.det_jd_limit ? `limit ${s.det_jd_limit}` : "";
+  $("omega-limit").textContent = s.omega_limit_deg ? `limit ${s.omega_limit_deg} deg` : "";
+  $("dominant-pair").textContent = s.dominant_pair || "-";
+  $("speed-scale").textContent = fixed(s.speed_scale, 2);
+  $("time-to-limit").textContent = s.time_to_limit_s === "inf" ? "not approaching" :
+    (s.time_to_limit_s === null || s.time_to_limit_s === undefined ? "-" : `${fixed(s.time_to_limit_s, 2)} s`);
+  $("age").textContent = s.age_s === null ? "-" : `${fixed(s.age_s, 3)} s`;
+  const omegaLimit = s.omega_limit_deg || 1.8, detLimit = s.det_jd_limit || 0.015;
+  let bars = bar("|det_jd|", s.det_jd === null ? null : Math.abs(s.det_jd), detLimit, detLimit * 4);
+  (s.omega_deg || []).forEach((v, k) => { bars += bar(`Omega ${PAIRS[k]}`, v, omegaLimit, 90); });
+  $("bars").innerHTML = bars;
+  $("inputs").innerHTML = Object.entries(s.inputs || {}).map(
+    ([k, v]) => `<tr><th>${k}</th><td>${v}</td></tr>`).join("") || "<tr><td>no diagnostics yet</td></tr>";
+  const now = Date.now();
+  if (s.history) {
+    history = s.history.map(([dt, d, o]) => [now + dt * 1000, ratio(d, detLimit), ratio(o, omegaLimit)]);
+  } else if (s.state !== "NO DATA") {
+    history.push([now, ratio(s.det_jd, detLimit), ratio(s.omega_min_deg, omegaLimit)]);
+  }
+  history = history.filter(([t]) => now - t <= HISTORY_S * 1000);
+  draw();
+}
+
+function ratio(value, limit) { return value === null ? null : Math.abs(value) / limit; }
+
+function draw() {
+  const c = $("plot"), g = c.getContext("2d"), w = c.width, h = c.height, now = Date.now();
+  g.clearRect(0, 0, w, h);
+  const top = 3;                                 // y axis: index / limit, 0..3
+  const y = (v) => h - Math.min(v, top) / top * h;
+  g.strokeStyle = "#c0161b"; g.lineWidth = 1.5;  // the limit line (ratio 1)
+  g.beginPath(); g.moveTo(0, y(1)); g.lineTo(w, y(1)); g.stroke();
+  g.fillStyle = "#666"; g.fillText("limit", 4, y(1) - 4);
+  for (const [k, color] of [[1, "#1f5fbf"], [2, "#b5520c"]]) {
+    g.strokeStyle = color; g.lineWidth = 2; g.beginPath();
+    let pen = false;
+    for (const p of history) {
+      const x = w - (now - p[0]) / (HISTORY_S * 1000) * w;
+      if (p[k] === null) { pen = false; continue; }
+      if (pen) g.lineTo(x, y(p[k])); else g.moveTo(x, y(p[k]));
+      pen = true;
+    }
+    g.stroke();
+  }
+}
+
+function connect() {
+  const events = new EventSource("/api/events");
+  events.onopen = () => { $("connection").textContent = "connected"; };
+  events.onmessage = (e) => { lastEvent = Date.now(); render(JSON.parse(e.data)); };
+  events.onerror = () => {
+    $("connection").textContent = "connection lost";
+    noData("connection to the dashboard lost");
+  };
+}
+
+setInterval(() => {
+  if (Date.now() - lastEvent > SILENCE_MS) noData("no update from the dashboard for over 1 s");
+}, 250);
+
+async function loadIncidents() {
+  try {
+    const r = await fetch("/api/incidents");
+    const list = (await r.json()).incidents;
+    $("incidents").innerHTML = list.length ? "<tr><th>time</th><th>reason</th><th>size</th><th></th></tr>" +
+      list.map((i) => `<tr><td>${i.time}</td><td>${i.reason}</td><td>${(i.size_bytes / 1024).toFixed(0)} KiB</td>` +
+        `<td><a href="/api/incidents/${encodeURIComponent(i.name)}.zip">download</a></td></tr>`).join("")
+      : "<tr><td>none</td></tr>";
+  } catch (err) { /* the status view matters more; retried below */ }
+}
+
+$("reset").onclick = async () => {
+  const token = window.prompt("Reset token (from the dashboard's token file):");
+  if (!token) return;
+  const r = await fetch("/api/reset", {method: "POST", headers: {"Authorization": "Bearer " + token}});
+  const body = await r.json();
+  $("reset-result").textContent = r.status === 200 ? body.message : `refused (${r.status}): ${body.message}`;
+};
+
+connect();
+loadIncidents();
+setInterval(loadIncidents, 5000);

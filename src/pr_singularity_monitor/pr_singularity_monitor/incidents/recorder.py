@@ -1,0 +1,136 @@
+"""Keep every stop: a ring buffer of serialized messages, and on each rising edge of the stop
+flag (after it was clear) an MCAP bag of the window incident_pre_s before to incident_post_s
+after, with the disk use of all incidents bounded (oldest removed first)."""
+
+from __future__ import annotations
+
+import collections
+import datetime
+import pathlib
+import re
+import shutil
+import typing
+
+from rosbags.rosbag2 import StoragePlugin, Writer
+
+from ..bagio import TYPESTORE, BagError
+
+
+class Sample(typing.NamedTuple):
+    t_ns: int            # receipt time (node clock, ns): the bag's log time
+    topic: str
+    msgtype: str
+    cdr: bytes           # the message as it came over the wire
+
+
+class Incident(typing.NamedTuple):
+    stop_ns: int
+    due_ns: int          # write once the node clock passes this (stop + post)
+
+
+class Recorder:
+    """Pure: feed samples and stop flags with their times; `due(now)` says which incidents are
+    ready; `window(incident)` the samples to write."""
+
+    def __init__(self, pre_s: float, post_s: float) -> None:
+        self.pre_ns, self.post_ns = int(pre_s * 1e9), int(post_s * 1e9)
+        self.buffer: collections.deque[Sample] = collections.deque()
+        self.pending: list[Incident] = []
+        self.stopped: bool | None = None     # the start-up stop (no False before) is no incident
+
+    def add(self, sample: Sample) -> None:
+        self.buffer.append(sample)
+        horizon = sample.t_ns - self.pre_ns - self.post_ns - 1_000_000_000
+        while self.buffer and self.buffer[0].t_ns < horizon and not self._needed(
+                self.buffer[0].t_ns):
+            self.buffer.popleft()
+
+    def _needed(self, t_ns: int) -> bool:
+        return any(t_ns >= inc.stop_ns - self.pre_ns for inc in self.pending)
+
+    def on_stop(self, stopped: bool, t_ns: int) -> Incident | None:
+        """A rising edge after the flag was clear opens an incident."""
+        incident = None
+        if stopped and self.stopped is False:
+            incident = Incident(t_ns, t_ns + self.post_ns)
+            self.pending.append(incident)
+        self.stopped = stopped
+        return incident
+
+    def due(self, now_ns: int, flush: bool = False) -> list[Incident]:
+        ready = [inc for inc in self.pending if flush or now_ns >= inc.due_ns]
+        self.pending = [inc for inc in self.pending if inc not in ready]
+        return ready
+
+    def window(self, incident: Incident) -> list[Sample]:
+        lo, hi = incident.stop_ns - self.pre_ns, incident.stop_ns + self.post_ns
+        return [s for s in self.buffer if lo <= s.t_ns <= hi]
+
+
+def incident_name(stop_ns: int, reason: str) -> str:
+    """incident_20261212T221530.123Z_DET_BELOW_LIMIT-OMEGA_BELOW_LIMIT (UTC, filesystem-safe)."""
+    when = datetime.datetime.fromtimestamp(stop_ns / 1e9, tz=datetime.timezone.utc)
+    stamp = when.strftime("%Y%m%dT%H%M%S.") + f"{when.microsecond // 1000:03d}Z"
+    safe = re.sub(r"[^A-Za-z0-9_]+", "-", reason).strip("-")[:80] or "UNKNOWN"
+    return f"incident_{stamp}_{safe}"
+
+
+def write_incident(folder: pathlib.Path, samples: typing.Sequence[Sample],
+                   custom: dict[str, str]) -> pathlib.Path:
+    """The samples as a rosbag2 MCAP bag (raw CDR as received, types from the typestore)."""
+    if folder.exists():
+        raise BagError(f"{folder} exists")
+    try:
+        with Writer(folder, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+            for key, value in custom.items():
+                writer.set_custom_data(key, value)
+            conns: dict[tuple[str, str], typing.Any] = {}
+            for s in sorted(samples, key=lambda s: s.t_ns):
+                key = (s.topic, s.msgtype)
+                if key not in conns:
+                    conns[key] = writer.add_connection(s.topic, s.msgtype, typestore=TYPESTORE)
+                writer.write(conns[key], s.t_ns, s.cdr)
+    except Exception as err:  # noqa: BLE001 - report any writer failure as one error
+        shutil.rmtree(folder, ignore_errors=True)
+        raise BagError(f"cannot write incident {folder}: {err}") from err
+    return folder
+
+
+def folder_size(folder: pathlib.Path) -> int:
+    return sum(p.stat().st_size for p in folder.rglob("*") if p.is_file())
+
+
+def listing(root: pathlib.Path) -> list[dict[str, typing.Any]]:
+    """The incidents in root, newest first: name, time (UTC), reason, size."""
+    out = []
+    if not root.is_dir():
+        return out
+    for folder in sorted(root.glob("incident_*"), reverse=True):
+        if not (folder / "metadata.yaml").is_file():
+            continue
+        parts = folder.name.split("_", 2)
+        when = parts[1] if len(parts) > 1 else ""
+        out.append({"name": folder.name,
+                    "time": f"{when[0:4]}-{when[4:6]}-{when[6:8]} {when[9:11]}:{when[11:13]}:"
+                            f"{when[13:19]} UTC" if len(when) >= 19 else when,
+                    "reason": parts[2].replace("-", "|") if len(parts) > 2 else "",
+                    "size_bytes": folder_size(folder)})
+    return out
+
+
+def enforce_limit(root: pathlib.Path, max_bytes: int,
+                  log: typing.Callable[[str], None]) -> list[str]:
+    """Remove the oldest incidents until all of them fit in max_bytes; the names removed."""
+    folders = sorted((f for f in root.glob("incident_*") if f.is_dir()), key=lambda f: f.name)
+    sizes = {f: folder_size(f) for f in folders}
+    total = sum(sizes.values())
+    removed = []
+    while folders and total > max_bytes and len(folders) > 1:
+        oldest = folders.pop(0)
+        shutil.rmtree(oldest, ignore_errors=True)
+        total -= sizes[oldest]
+        removed.append(oldest.name)
+        log(f"incident_max_mb: removed the oldest incident {oldest.name} "
+            f"({sizes[oldest] / 1e6:.1f} MB)")
+    return removed
+
