@@ -8,9 +8,13 @@ VENV_STAMP := $(VENV)/.installed
 BUILD_STAMP := install/.built
 SRC_FILES := $(shell find src -type f -not -path '*/__pycache__/*' -not -name '*.pyc' 2>/dev/null)
 
-.PHONY: setup test fuzz demo bench lock clean
+.PHONY: setup browser test fuzz demo bench lock clean
 
-setup: $(BUILD_STAMP)
+setup: $(BUILD_STAMP) browser
+
+# Headless Chromium + chromedriver for the dashboard's browser tests (Debian packages).
+browser:
+	@tools/ensure-browser
 
 $(VENV_STAMP): requirements.lock tools/repair_ros_wheels.py
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)

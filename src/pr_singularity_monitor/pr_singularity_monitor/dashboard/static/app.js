@@ -27,13 +27,13 @@ function noData(why) {
   $("way-out").textContent = "";
 }
 
-function bar(label, value, limit, scale) {
+function bar(label, value, limit, scale, digits) {
   const width = value === null ? 0 : Math.min(value / scale, 1) * 100;
   const cls = value === null || value < limit ? "low" : (value < limit * 1.2 ? "near" : "");
   return `<div class="bar"><span>${label}</span><div class="track">` +
     `<div class="fill ${cls}" style="width:${width}%"></div>` +
     `<div class="limit" style="left:${Math.min(limit / scale, 1) * 100}%"></div></div>` +
-    `<span>${fixed(value, 2)}</span></div>`;
+    `<span>${fixed(value, digits)}</span></div>`;
 }
 
 function render(s) {
@@ -55,8 +55,8 @@ function render(s) {
     (s.time_to_limit_s === null || s.time_to_limit_s === undefined ? "-" : `${fixed(s.time_to_limit_s, 2)} s`);
   $("age").textContent = s.age_s === null ? "-" : `${fixed(s.age_s, 3)} s`;
   const omegaLimit = s.omega_limit_deg || 1.8, detLimit = s.det_jd_limit || 0.015;
-  let bars = bar("|det_jd|", s.det_jd === null ? null : Math.abs(s.det_jd), detLimit, detLimit * 4);
-  (s.omega_deg || []).forEach((v, k) => { bars += bar(`Omega ${PAIRS[k]}`, v, omegaLimit, 90); });
+  let bars = bar("|det_jd|", s.det_jd === null ? null : Math.abs(s.det_jd), detLimit, detLimit * 4, 4);
+  (s.omega_deg || []).forEach((v, k) => { bars += bar(`Omega ${PAIRS[k]}`, v, omegaLimit, 90, 2); });
   $("bars").innerHTML = bars;
   $("inputs").innerHTML = Object.entries(s.inputs || {}).map(
     ([k, v]) => `<tr><th>${k}</th><td>${v}</td></tr>`).join("") || "<tr><td>no diagnostics yet</td></tr>";

@@ -1,0 +1,10 @@
+# Parameters of the dashboard node (`ros2 run pr_singularity_monitor dashboard --ros-args
+# --params-file share/pr_singularity_monitor/config/dashboard.yaml`). docs/dashboard.md.
+singularity_dashboard:
+  ros__parameters:
+    host: 127.0.0.1                 # this computer only; another address exposes the page
+    port: 8080
+    allow_reset: false              # true: the page's reset button works, with the token
+    token_file: ""                  # "" = $ROS_HOME/pr_singularity_monitor/dashboard_token (0600)
+    stale_after_s: 0.5              # NO DATA when no status came for this long (s)
+    incident_dir: ""                # "" = $ROS_HOME/pr_singularity_monitor/incidents
