@@ -29,8 +29,8 @@ from pr_singularity_monitor.nodes.monitor import MonitorNode
 from rosutil import Probe, overrides
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])                                        # r ~ 1.39: OK
-NEAR = np.array([0.094, 0.702, math.radians(-1.5), math.radians(1.4)])       # WARN band
 UNSAFE = np.array([0.087, 0.705, math.radians(-3.93), math.radians(3.38)])   # below: STOP
+NEAR = SAFE + 0.6 * (UNSAFE - SAFE)                                          # r ~ 1.08: WARN
 SHOTS = pathlib.Path(__file__).resolve().parents[1] / "build" / "dashboard"
 RELAXED = {"pose_timeout_s": 0.3, "joint_state_timeout_s": 0.3, "max_sample_age_s": 0.3,
            "max_stamp_skew_s": 0.2, "reset_window_s": 0.2}
@@ -109,7 +109,7 @@ class Graph:
         for node in (self.monitor, self.dashboard, self.probe):
             self.executor.add_node(node)
         self.url = f"http://127.0.0.1:{self.dashboard.port}"
-        self.pose = SAFE
+        self.pose = self.current = SAFE
         self.sending = True
         self.running = True
         self.thread = threading.Thread(target=self._spin, daemon=True)
@@ -120,9 +120,14 @@ class Graph:
         while self.running:
             self.executor.spin_once(timeout_sec=0.002)
             if self.sending and time.monotonic() >= next_send:
-                stamp = time.time_ns()
-                self.probe.send_joints(self.robot.inverse(self.pose)[0], stamp)
-                self.probe.send_pose(self.pose, stamp)
+                # the platform moves to self.pose at about 0.1 m/s (1 mm per 10 ms): a jump
+                # would pair a new pose with the previous joint state (IK_MISMATCH)
+                delta = self.pose - self.current
+                size = float(np.linalg.norm(delta[:2]) + 0.3 * np.linalg.norm(delta[2:]))
+                self.current = self.current + (delta if size <= 1e-3 else delta * 1e-3 / size)
+                stamp, pose = time.time_ns(), self.current   # one pose for the pair
+                self.probe.send_joints(self.robot.inverse(pose)[0], stamp)
+                self.probe.send_pose(pose, stamp)
                 next_send += 0.01
             elif not self.sending:
                 next_send = time.monotonic()
@@ -264,7 +269,12 @@ def test_the_page_in_headless_chromium(graph) -> None:
         assert text("dominant-pair") == "3-4"
         browser.save_screenshot(str(SHOTS / "dashboard-ok.png"))
         g.pose = NEAR
-        wait_for("WARN", 3.0)
+        wait_for("WARN", 3.0)                      # PREDICTED on the way, then the band
+        end = time.monotonic() + 3.0
+        while not np.allclose(g.current, NEAR) and time.monotonic() < end:
+            time.sleep(0.02)
+        time.sleep(0.3)
+        wait_for("WARN", 1.0)
         browser.save_screenshot(str(SHOTS / "dashboard-warn.png"))
         g.pose = UNSAFE
         flag_at = None

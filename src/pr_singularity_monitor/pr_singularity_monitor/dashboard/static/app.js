@@ -41,6 +41,10 @@ function render(s) {
   showState(s.state);
   if (s.state === "NO DATA") {
     $("reason").textContent = "no status from the monitor (inputs or monitor silent)";
+  } else if (s.state === "WARN" && (s.reason_text || "NONE") === "NONE") {
+    $("reason").textContent = "near the limits (within the warning margin): slow down";
+  } else if (s.state === "OK") {
+    $("reason").textContent = "clear of the limits";
   } else {
     $("reason").textContent = s.reason_text || "";
   }
