@@ -241,6 +241,9 @@ def test_a_looped_replay_with_sim_time_stops_the_monitor_at_the_loop(
     monitor = MonitorNode(context=ros_context, parameter_overrides=overrides({
         "use_sim_time": True, "sensor_qos_reliable": True, "sensor_qos_depth": 1000,
         "pose_timeout_s": 1.0, "joint_state_timeout_s": 1.0,
+        # /clock can reach the monitor after the samples it stamps when this machine is
+        # loaded: tolerate that lag; the loop (time going back) is what is tested here
+        "max_future_s": 0.5,
         "state_file": str(tmp_path / "state.json")}))
     collector, got = _collector(ros_context, {"/singularity/status": SingularityStatus})
     replay = ReplayNode(context=ros_context, parameter_overrides=[

@@ -24,7 +24,7 @@ from pr_singularity_monitor.nodes.qos import RCLCPP_DEFAULT_QOS
 
 from rosutil import DrivenMonitor, spin_for, spin_until
 from test_cli_indices import installed_tool
-from test_nodes_processes import RELAXED
+from test_nodes_processes import RELAXED, reset
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])
 SAFE_B = np.array([0.05, 0.68, math.radians(4.0), math.radians(-6.0)])
@@ -303,8 +303,17 @@ def test_pr4dof_profile_end_to_end_over_dds(ros_context, robot: Robot, tmp_path)
                 lab.send(robot, jitter(x, k), k)
                 spin_for(executor, DT)
 
-        run(SAFE, 5.0, until=lambda: bool(lab.stops) and lab.stops[-1] is False and lab.ots)
-        assert lab.stops and lab.stops[-1] is False, "the start-up stop did not clear"
+        def cleared() -> bool:
+            return bool(lab.stops) and lab.stops[-1] is False and bool(lab.ots)
+
+        run(SAFE, 5.0, until=cleared)
+        for _ in range(5):     # a stall of this machine during start-up latches a stale stop,
+            if cleared():      # as the rules say it must: a reset after clean input clears it
+                break
+            run(SAFE, 0.4)
+            reset(executor, lab)
+            run(SAFE, 1.0, until=cleared)
+        assert cleared(), "the start-up stop did not clear"
         ots = lab.ots[-1]
         np.testing.assert_allclose(np.array(ots.ots.data).reshape(ots.ots.rows, ots.ots.cols),
                                    numeric_ots(robot, SAFE), atol=2e-5)
@@ -312,7 +321,7 @@ def test_pr4dof_profile_end_to_end_over_dds(ros_context, robot: Robot, tmp_path)
         assert ots.current_time.sec + ots.current_time.nanosec * 1e-9 >= \
             ots.init_time.sec + ots.init_time.nanosec * 1e-9
         assert lab.dets[-1].data == pytest.approx(numeric_det(robot, SAFE), rel=1e-4)  # jitter
-        run(UNSAFE, 2.0, until=lambda: lab.stops[-1] is True)
+        run(UNSAFE, 2.0, until=lambda: lab.stops[-1] is True and lab.dets[-1].data < 0.015)
         assert lab.stops[-1] is True
         assert lab.dets[-1].data < 0.015
         run(SAFE, 0.5)

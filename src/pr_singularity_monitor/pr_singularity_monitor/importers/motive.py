@@ -23,11 +23,11 @@ import typing
 
 import numpy as np
 
+from ..analysis.recording import POSE_TOPIC
 from ..bagio import POSE_TYPE, pose_message
 from ..kinematics import matrix_from_quaternion
 from .common import ImportInputError, Progress, Summary
 
-POSE_TOPIC = "/mocap/platform/pose"
 BASE_FRAME = "base_link"
 UNITS = {"meters": 1.0, "m": 1.0, "centimeters": 0.01, "cm": 0.01, "millimeters": 0.001,
          "mm": 0.001}

@@ -18,14 +18,16 @@ import numpy as np
 
 from ..bagio import JOINT_STATE_TYPE, POSE_TYPE, PROTS_TYPE, TYPESTORE, joint_state_message, \
     pose_message
+from ..analysis.recording import (
+    CONTROLLER_OTS_TOPIC,
+    JOINT_NAMES,
+    JOINT_STATES_TOPIC,
+    POSE_TOPIC,
+    REFERENCE_TOPIC,
+)
 from ..kinematics import quaternion_from_angles
 from .common import ImportInputError, Progress, Summary
 
-POSE_TOPIC = "/mocap/platform/pose"
-JOINT_STATES_TOPIC = "/joint_states"
-REFERENCE_TOPIC = "/reference/pose"
-CONTROLLER_OTS_TOPIC = "/controller/ang_ots"
-JOINT_NAMES = ("q13", "q23", "q33", "q42")
 BASE_FRAME = "base_link"
 POSE_NOTE = ("the poses on /mocap/platform/pose are the controller's measured poses, computed by "
              "forward kinematics of its encoders (not motion capture)")

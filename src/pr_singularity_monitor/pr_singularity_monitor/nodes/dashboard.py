@@ -4,13 +4,11 @@ operator's page on 127.0.0.1:8080 (dashboard/), and relays a reset only with the
 from __future__ import annotations
 
 import pathlib
-import sys
 import threading
 import typing
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
@@ -25,6 +23,7 @@ from ..monitoring import persist
 from .monitor import RESET_SERVICE, STATUS_TOPIC, STOP_TOPIC
 from .parameters import ParameterSpec, declare_all
 from .qos import DIAGNOSTICS_QOS, STATUS_QOS, STOP_QOS
+from .runner import run_node
 
 NODE_NAME = "singularity_dashboard"
 RESET_TIMEOUT_S = 5.0
@@ -110,20 +109,5 @@ class DashboardNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """`ros2 run pr_singularity_monitor dashboard`; exit 1 on bad configuration."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = DashboardNode()
-        executor = MultiThreadedExecutor(num_threads=2)
-        executor.add_node(node)
-        executor.spin()
-    except ConfigError as err:
-        print(f"{NODE_NAME}: configuration error: {err}", file=sys.stderr)
-        return 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(NODE_NAME, DashboardNode, args,
+                    executor=lambda: MultiThreadedExecutor(num_threads=2))

@@ -5,13 +5,9 @@ bag in incident_dir. Pure logic in incidents/recorder.py."""
 from __future__ import annotations
 
 import pathlib
-import sys
 import typing
 
-import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Bool
 
@@ -23,7 +19,9 @@ from ..incidents import recorder
 from ..monitoring import persist
 from ..monitoring.decision import Reason, reason_text
 from .parameters import ParameterSpec, declare_all
+from .qos import sensor_qos
 from .replay import message_class
+from .runner import run_node
 
 NODE_NAME = "incident_recorder"
 STOP_TOPIC = "/singularity/stop"
@@ -49,13 +47,9 @@ PARAMETERS = (
                   "topics recorded, as TOPIC=package/msg/Type; /singularity/stop must be one"),
 )
 
-RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
+RELIABLE = sensor_qos(200, reliable=True)
 """The monitor's own outputs (reliable publishers): nothing of an incident may be lost."""
-BEST_EFFORT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
-                         reliability=ReliabilityPolicy.BEST_EFFORT,
-                         durability=DurabilityPolicy.VOLATILE)
+BEST_EFFORT = sensor_qos(200)
 """Sensor inputs: best effort matches best-effort and reliable publishers alike."""
 
 
@@ -139,22 +133,7 @@ class IncidentRecorderNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    """`ros2 run pr_singularity_monitor incident_recorder`; exit 1 on bad configuration."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = IncidentRecorderNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        executor.spin()
-    except ConfigError as err:
-        print(f"{NODE_NAME}: configuration error: {err}", file=sys.stderr)
-        return 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.on_timer(flush=True)         # what is pending is written, not lost
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    """`ros2 run pr_singularity_monitor incident_recorder`; exit 1 on bad configuration.
+    Incidents still pending at the end are written (what was recorded is not lost)."""
+    return run_node(NODE_NAME, IncidentRecorderNode, args,
+                    before_destroy=lambda node: node.on_timer(flush=True))

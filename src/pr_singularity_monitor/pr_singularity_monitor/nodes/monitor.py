@@ -8,16 +8,13 @@ from __future__ import annotations
 
 import math
 import pathlib
-import sys
 import time
 import typing
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64
@@ -38,6 +35,7 @@ from .episodes import EpisodeLog
 from . import pr4dof_io
 from .parameters import ParameterSpec, declare_all
 from .qos import DIAGNOSTICS_QOS, SPEED_SCALE_QOS, STATUS_QOS, STOP_QOS, sensor_qos
+from .runner import run_node
 
 NODE_NAME = "singularity_monitor"
 IDENTITY = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
@@ -429,20 +427,4 @@ def _fmt(value: float) -> str:
 
 def main(args: list[str] | None = None) -> int:
     """`ros2 run pr_singularity_monitor monitor [--ros-args ...]`; exit 1 on bad configuration."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = MonitorNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        executor.spin()
-    except ConfigError as err:
-        print(f"{NODE_NAME}: configuration error: {err}", file=sys.stderr)
-        return 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(NODE_NAME, MonitorNode, args)

@@ -7,13 +7,11 @@ Exits 0 at the end of the bag (unless loop), 1 with a clear message for a bad ba
 from __future__ import annotations
 
 import importlib
-import sys
 import threading
 import time
 import typing
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -23,6 +21,7 @@ from ..errors import ConfigError
 from ..faults.inject import FaultSpecError, apply_faults, parse_faults
 from .parameters import ParameterSpec, declare_all
 from .qos import REPLAY_QOS
+from .runner import run_node
 
 NODE_NAME = "bag_replay"
 PARAMETERS = (
@@ -189,34 +188,22 @@ LINGER_S = 0.5
 """Time spent spinning after the last message so that it leaves the process before exit."""
 
 
-def main(args: list[str] | None = None) -> int:
-    """Entry point of `ros2 run pr_singularity_monitor replay`."""
-    rclpy.init(args=args)
-    node = None
-    code = 0
+def _play(node: ReplayNode, executor: typing.Any) -> None:
+    stop = threading.Event()
+    player = threading.Thread(target=node.play, args=(stop,), daemon=True)
+    player.start()
     try:
-        node = ReplayNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        stop = threading.Event()
-        player = threading.Thread(target=node.play, args=(stop,), daemon=True)
-        player.start()
-        try:
-            while rclpy.ok() and player.is_alive():
-                executor.spin_once(timeout_sec=0.1)
-        finally:
-            stop.set()
-            player.join()
-        linger_end = time.monotonic() + LINGER_S
-        while rclpy.ok() and time.monotonic() < linger_end:
-            executor.spin_once(timeout_sec=0.05)
-    except (ConfigError, BagError) as err:
-        print(f"{NODE_NAME}: error: {err}", file=sys.stderr)
-        code = 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        while rclpy.ok() and player.is_alive():
+            executor.spin_once(timeout_sec=0.1)
     finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+        stop.set()
+        player.join()
+    linger_end = time.monotonic() + LINGER_S
+    while rclpy.ok() and time.monotonic() < linger_end:
+        executor.spin_once(timeout_sec=0.05)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of `ros2 run pr_singularity_monitor replay`; exit 1 on a bad bag or
+    configuration."""
+    return run_node(NODE_NAME, ReplayNode, args, spin=_play, errors=(ConfigError, BagError))
