@@ -341,3 +341,19 @@ def test_parameter_files_list_every_parameter(module: str, file: str) -> None:
     assert set(values) == {spec.name for spec in node.PARAMETERS}
     for spec in node.PARAMETERS:
         assert values[spec.name] == spec.default, spec.name
+
+
+def test_events_are_pushed_at_most_30_per_second(graph) -> None:
+    """Statuses arrive at 100 Hz; the event stream carries at most 30 a second (plus the
+    first), each one JSON with a state."""
+    g = graph()
+    reach_ok(g)
+    events = 0
+    with urllib.request.urlopen(g.url + "/api/events", timeout=5) as stream:
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            line = stream.readline().decode()
+            if line.startswith("data: "):
+                assert json.loads(line[6:])["state"] in ("OK", "WARN", "STOP", "NO DATA")
+                events += 1
+    assert 10 <= events <= 32, events

@@ -272,3 +272,41 @@ def test_motive_take_with_joint_log_replays_through_the_monitor(tmp_path, robot:
     judged = [s for s in run.statuses if not math.isnan(s.det_jd)]
     assert len(judged) >= 200
     assert not any(s.stop for s in judged[-100:])
+
+
+def test_progress_bar_only_on_a_terminal() -> None:
+    import io
+
+    from pr_singularity_monitor.importers.common import Progress
+
+    class Tty(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    tty, pipe = Tty(), io.StringIO()
+    for stream in (tty, pipe):
+        p = Progress(1000, "import-x", stream=stream)
+        p.update(500)
+        p.close()
+    assert "import-x [" in tty.getvalue() and "50.0%" in tty.getvalue()
+    assert "100.0%" in tty.getvalue() and pipe.getvalue() == ""
+
+
+def test_motive_import_streams_in_constant_memory(tmp_path) -> None:
+    """Peak Python memory while importing 3x the frames stays about the same (the rows are
+    streamed into the bag, not collected)."""
+    import tracemalloc
+
+    from pr_singularity_monitor.importers import motive
+    from pr_singularity_monitor.importers.common import Summary, write_whole
+
+    peaks = []
+    for n in (6_000, 18_000):
+        take = tmp_path / f"take{n}.csv"
+        write_take(take, path_poses(n))
+        tracemalloc.start()
+        _, frames = motive.frames(take, "Platform", motive.Y_UP_TO_Z_UP, Summary())
+        write_whole(tmp_path / f"bag{n}", frames, {})
+        peaks.append(tracemalloc.get_traced_memory()[1])
+        tracemalloc.stop()
+    assert peaks[1] < 1.5 * peaks[0], peaks
