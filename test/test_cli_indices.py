@@ -84,6 +84,8 @@ def test_demo_runs_the_main_job(tmp_path: pathlib.Path, capsys: pytest.CaptureFi
         assert name in out
     assert "Verification **PASSED**" in out
     assert "stop raised at pose" in out and "OMEGA_BELOW_LIMIT" in out
+    incidents = list((tmp_path / "incidents").glob("incident_*"))     # the stop was kept
+    assert len(incidents) == 1 and str(incidents[0]) in out
     report = (tmp_path / "report.md").read_text()
     assert "SYNTHETIC DATA" in report and "Table 5" in report
     code, _, err = run_cli(capsys, "demo", "--bags", str(tmp_path / "none"))

@@ -6,24 +6,16 @@ from __future__ import annotations
 
 import math
 import pathlib
-import tempfile
-import threading
-import time
 
 import numpy as np
 import pytest
-import rclpy
 from mcap.reader import make_reader
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
 from pr_singularity_monitor.bagio import deserialize, read_bag
 from pr_singularity_monitor.incidents import recorder
 from pr_singularity_monitor.nodes.incident_recorder import IncidentRecorderNode
-from pr_singularity_monitor.nodes.monitor import MonitorNode
 from pr_singularity_monitor.nodes.pipeline import replay_through_monitor
-from pr_singularity_monitor.nodes.replay import ReplayNode
 
 BAGS = pathlib.Path(__file__).resolve().parents[1] / "bags"
 RELAXED = {"pose_timeout_s": 0.25, "joint_state_timeout_s": 0.25, "max_sample_age_s": 0.25,
@@ -76,46 +68,19 @@ def test_disk_bound_removes_the_oldest(tmp_path) -> None:
 
 
 def record_replay(bag: pathlib.Path, incident_dir: pathlib.Path) -> list[pathlib.Path]:
-    """Replay bag (restamped) through a monitor with the incident recorder beside it."""
-    context = Context()
-    rclpy.init(context=context)
-    state = tempfile.TemporaryDirectory()
-    nodes = []
-    try:
-        monitor = MonitorNode(context=context, parameter_overrides=[
-            Parameter(k, value=v) for k, v in {
-                "sensor_qos_reliable": True, "sensor_qos_depth": 1000,
-                "state_file": f"{state.name}/s.json", **RELAXED}.items()])
-        rec = IncidentRecorderNode(context=context, parameter_overrides=[
-            Parameter("incident_dir", value=str(incident_dir))])
-        nodes += [monitor, rec]
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(monitor)
-        executor.add_node(rec)
-        replay = ReplayNode(context=context, parameter_overrides=[
-            Parameter("bag", value=str(bag)), Parameter("restamp", value=True),
-            Parameter("wait_for_subscribers_s", value=5.0),
-            Parameter("topics", value="/mocap/platform/pose,/joint_states")])
-        nodes.append(replay)
-        stop = threading.Event()
-        player = threading.Thread(target=replay.play, args=(stop,), daemon=True)
-        player.start()
-        end = time.monotonic() + 60
-        while player.is_alive() and time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.01)
-        stop.set()
-        player.join()
-        drain = time.monotonic() + 2.5                 # the post window elapses
-        while time.monotonic() < drain:
-            executor.spin_once(timeout_sec=0.01)
-        rec.on_timer(flush=True)
-        executor.shutdown()
-        return list(rec.written)
-    finally:
-        for node in nodes:
-            node.destroy_node()
-        context.try_shutdown()
-        state.cleanup()
+    """Replay bag (restamped) through a monitor with the incident recorder beside it, until the
+    post window has passed; the incident folders written."""
+    made: list[IncidentRecorderNode] = []
+
+    def recorder_node(context) -> list:
+        made.append(IncidentRecorderNode(context=context, parameter_overrides=[
+            Parameter("incident_dir", value=str(incident_dir))]))
+        return made
+
+    replay_through_monitor(bag, monitor_params=RELAXED, extra_nodes=recorder_node,
+                           topics=("/mocap/platform/pose", "/joint_states"), drain_s=2.5,
+                           on_end=lambda: made[0].on_timer(flush=True))
+    return list(made[0].written)
 
 
 def first_stop_after_clear(statuses) -> object:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import math
 import pathlib
+import typing
 
 import numpy as np
 
@@ -55,15 +56,29 @@ def published_pose_table(robot: Robot) -> str:
     return format_table(header, rows)
 
 
-def replay_demo(bag: pathlib.Path, rate: float, geometry: str | None) -> str:
-    """Replay one bag through the monitor node; say where the stop rose and why."""
+def replay_demo(bag: pathlib.Path, rate: float, geometry: str | None,
+                incident_dir: pathlib.Path) -> str:
+    """Replay one bag through the monitor node with the incident recorder beside it; say where
+    the stop rose, why, and which incident bag it left."""
+    from rclpy.parameter import Parameter
+
+    from ..nodes.incident_recorder import IncidentRecorderNode
     from ..nodes.pipeline import replay_through_monitor
 
     params = dict(DEMO_PARAMS)
     if geometry:
         params["geometry_file"] = geometry
+    recorders: list[IncidentRecorderNode] = []
+
+    def recorder(context: typing.Any) -> list:
+        recorders.append(IncidentRecorderNode(context=context, parameter_overrides=[
+            Parameter("incident_dir", value=str(incident_dir))]))
+        return recorders
+
     statuses = replay_through_monitor(bag, rate=rate, monitor_params=params,
-                                      topics=(POSE_TOPIC, JOINT_STATES_TOPIC)).statuses
+                                      topics=(POSE_TOPIC, JOINT_STATES_TOPIC),
+                                      extra_nodes=recorder, drain_s=2.2,
+                                      on_end=lambda: recorders[0].on_timer(flush=True)).statuses
     if not statuses:
         return f"{bag.name}: the monitor published no status"
     t0 = _stamp(statuses[0])
@@ -80,6 +95,11 @@ def replay_demo(bag: pathlib.Path, rate: float, geometry: str | None) -> str:
                  f"{s.limits.det_jd_limit}), Omega_{s.dominant_pair[0]},{s.dominant_pair[1]} "
                  f"{s.omega_min_deg:.3f} deg (limit {s.limits.omega_limit_deg}); {s.reason_text}")
     lines.append(f"stop still latched at the last pose: {stops[-1]}")
+    for folder in recorders[0].written:
+        lines.append(f"incident bag (5 s before to 2 s after the stop; replay it with the "
+                     f"replay node or `analyze`): {folder}")
+    if not recorders[0].written:
+        lines.append("no incident bag was written (see the log above)")
     return "\n".join(lines)
 
 
@@ -112,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"   full report: {report}")
     print(f"\n3. Replay of {replay} (SYNTHETIC) through the monitor node, paper limits, "
           f"input timeouts {DEMO_PARAMS['pose_timeout_s']} s")
-    print(replay_demo(replay, args.rate, args.geometry))
+    print(replay_demo(replay, args.rate, args.geometry, pathlib.Path(args.out) / "incidents"))
     return 0
 
 

@@ -38,7 +38,11 @@ class PipelineRun(typing.NamedTuple):
 def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
                            monitor_params: dict[str, typing.Any] | None = None,
                            topics: typing.Sequence[str] = (), faults: str = "",
-                           duration_s: float = 0.0, timeout_s: float = 120.0) -> PipelineRun:
+                           duration_s: float = 0.0, timeout_s: float = 120.0,
+                           extra_nodes: typing.Callable[[Context], typing.Sequence[Node]]
+                           | None = None,
+                           drain_s: float = 0.5,
+                           on_end: typing.Callable[[], None] | None = None) -> PipelineRun:
     """Everything the monitor published while the bag (or its topics) played.
 
     The monitor subscribes with reliable, 1000-deep input QoS here (unless monitor_params say
@@ -46,6 +50,8 @@ def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
     when this process stalls for a while. The replay re-stamps the recording to the present
     (restamp) so that the monitor's sample-age check applies as it does live; the monitor's
     latch state goes to a state file of this run only (state_file), never the user's.
+    extra_nodes(context) adds nodes to the same executor (e.g. the incident recorder); after
+    the bag, the graph spins drain_s more, then on_end() runs before the nodes are destroyed.
     """
     context = Context()
     rclpy.init(context=context)
@@ -73,6 +79,9 @@ def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(monitor)
         executor.add_node(collector)
+        for node in (extra_nodes(context) if extra_nodes is not None else ()):
+            nodes.append(node)
+            executor.add_node(node)
         matched = time.monotonic() + 5.0
         while monitor.status_pub.get_subscription_count() == 0 and time.monotonic() < matched:
             executor.spin_once(timeout_sec=0.01)
@@ -91,9 +100,11 @@ def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
             executor.spin_once(timeout_sec=0.01)
         stop.set()
         player.join()
-        drain = time.monotonic() + 0.5
+        drain = time.monotonic() + drain_s
         while time.monotonic() < drain:
             executor.spin_once(timeout_sec=0.01)
+        if on_end is not None:
+            on_end()
         executor.shutdown()
         if not replay.done:
             raise TimeoutError(f"replay of {bag} did not finish within {timeout_s} s")
