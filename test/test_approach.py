@@ -284,3 +284,26 @@ def test_analyze_reports_the_lead_time_on_a_stopping_bag(robot: Robot) -> None:
     safe = analyze(load_recording(bags / "TT7"), robot, Limits()).summary["approach"]
     assert safe["lead_time_s"] is None and safe["stop_s"] is None
     assert safe["speed_scale_min"] > 0.5
+
+
+def test_a_warning_that_turns_back_never_stops(ros_context, robot: Robot, tmp_path) -> None:
+    """A fast approach that turns back before the limit: PREDICTED (WARN) while the limit is
+    near at that pace, never a stop, nothing latched, and speed_scale back to 1 afterwards."""
+    m = DrivenMonitor(ros_context, {"state_file": str(tmp_path / "s.json")})
+    try:
+        dt = 1 / 120
+        near = SAFE + 0.72 * (UNSAFE - SAFE)            # r ~ 1.01, just above the limit
+        path = [SAFE] * 30 + [SAFE + (near - SAFE) * s for s in np.linspace(0, 1, 60)] + \
+            [near + (SAFE - near) * s for s in np.linspace(0, 1, 60)] + [SAFE] * 30
+        for x in path:
+            m.joints(robot.inverse(x)[0])
+            m.pose(x)
+            m.advance(dt)
+        judged = m.status[5:]
+        assert any(s.reason & Reason.PREDICTED for s in judged)
+        assert not any(s.stop for s in judged)
+        assert m.status[-1].latched_reason == 0 and m.status[-1].level == Level.OK
+        assert m.status[-1].speed_scale == 1.0
+        assert min(s.speed_scale for s in judged) < 0.2
+    finally:
+        m.destroy()
