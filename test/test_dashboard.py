@@ -291,6 +291,7 @@ def test_the_page_in_headless_chromium(graph) -> None:
         browser.save_screenshot(str(SHOTS / "dashboard-stop.png"))
         g.sending = False                                   # the inputs stop
         wait_for("NO DATA", 3.0)
+        assert text("det-jd") == "-" and text("omega-min") == "-"   # no stale numbers
         browser.save_screenshot(str(SHOTS / "dashboard-nodata.png"))
         assert browser.execute_script(
             "return [...document.querySelectorAll('script[src],link[href]')]"

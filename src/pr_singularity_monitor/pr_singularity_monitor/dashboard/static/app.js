@@ -21,10 +21,19 @@ function showState(state) {
   light.className = "light " + ({"OK": "ok", "WARN": "warn", "STOP": "stop"}[state] || "nodata");
 }
 
+function blank() {
+  // no number may outlive its data: a stale value on screen could be read as current
+  for (const id of ["det-jd", "omega-min", "dominant-pair", "speed-scale", "time-to-limit", "age"]) {
+    $(id).textContent = "-";
+  }
+  $("bars").innerHTML = "";
+}
+
 function noData(why) {
   showState("NO DATA");
   $("reason").textContent = why;
   $("way-out").textContent = "";
+  blank();
 }
 
 function bar(label, value, limit, scale, digits) {
@@ -55,8 +64,9 @@ function render(s) {
   $("omega-limit").textContent = s.omega_limit_deg ? `limit ${s.omega_limit_deg} deg` : "";
   $("dominant-pair").textContent = s.dominant_pair || "-";
   $("speed-scale").textContent = fixed(s.speed_scale, 2);
-  $("time-to-limit").textContent = s.time_to_limit_s === "inf" ? "not approaching" :
-    (s.time_to_limit_s === null || s.time_to_limit_s === undefined ? "-" : `${fixed(s.time_to_limit_s, 2)} s`);
+  const ttl = s.time_to_limit_s;
+  $("time-to-limit").textContent = ttl === "inf" || ttl > 60 ? "not approaching" :
+    (ttl === null || ttl === undefined ? "-" : `${fixed(ttl, 2)} s`);
   $("age").textContent = s.age_s === null ? "-" : `${fixed(s.age_s, 3)} s`;
   const omegaLimit = s.omega_limit_deg || 1.8, detLimit = s.det_jd_limit || 0.015;
   let bars = bar("|det_jd|", s.det_jd === null ? null : Math.abs(s.det_jd), detLimit, detLimit * 4, 4);
@@ -64,6 +74,7 @@ function render(s) {
   $("bars").innerHTML = bars;
   $("inputs").innerHTML = Object.entries(s.inputs || {}).map(
     ([k, v]) => `<tr><th>${k}</th><td>${v}</td></tr>`).join("") || "<tr><td>no diagnostics yet</td></tr>";
+  if (s.state === "NO DATA") blank();
   const now = Date.now();
   if (s.history) {
     history = s.history.map(([dt, d, o]) => [now + dt * 1000, ratio(d, detLimit), ratio(o, omegaLimit)]);
