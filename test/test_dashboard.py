@@ -296,6 +296,11 @@ def test_the_page_in_headless_chromium(graph) -> None:
         assert browser.execute_script(
             "return [...document.querySelectorAll('script[src],link[href]')]"
             ".every(e => (e.src || e.href).startsWith(location.origin))")   # no CDN
+        g.sending = True                                    # inputs back: the stop is latched
+        wait_for("STOP", 3.0)
+        browser.execute_script("window.dashboardEvents.close()")     # the push goes silent
+        silent = wait_for("NO DATA", 3.0)
+        assert 0.5 <= silent <= 2.0, silent                 # the page's own 1 s silence rule
     finally:
         browser.quit()
     for name in ("ok", "warn", "stop", "nodata"):

@@ -110,6 +110,7 @@ function draw() {
 
 function connect() {
   const events = new EventSource("/api/events");
+  window.dashboardEvents = events;          // (tests close it to check the silence rule)
   events.onopen = () => { $("connection").textContent = "connected"; };
   events.onmessage = (e) => { lastEvent = Date.now(); render(JSON.parse(e.data)); };
   events.onerror = () => {
