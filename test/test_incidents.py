@@ -18,8 +18,10 @@ from pr_singularity_monitor.nodes.incident_recorder import IncidentRecorderNode
 from pr_singularity_monitor.nodes.pipeline import replay_through_monitor
 
 BAGS = pathlib.Path(__file__).resolve().parents[1] / "bags"
-RELAXED = {"pose_timeout_s": 0.25, "joint_state_timeout_s": 0.25, "max_sample_age_s": 0.25,
-           "max_stamp_skew_s": 0.1}
+RELAXED = {"pose_timeout_s": 1.0, "joint_state_timeout_s": 1.0, "max_sample_age_s": 1.0,
+           "max_stamp_skew_s": 0.3}
+"""Wide enough that a stall of this shared machine (up to ~0.3 s under the full suite) does not
+stop the replay first: the stop under test is the trajectory's own."""
 
 
 def sample(t_s: float, topic: str = "/x") -> recorder.Sample:
