@@ -16,6 +16,7 @@ import typing
 import numpy as np
 
 from ..kinematics import Robot
+from ..monitoring.pose_input import stamp_seconds
 from ..paper import PUBLISHED_END_POSES
 from ..analysis.recording import JOINT_STATES_TOPIC, POSE_TOPIC
 from ..paper import SAMPLE_PERIOD_S
@@ -113,7 +114,7 @@ def first_latched_stop(stops: list[bool]) -> int | None:
 
 
 def _stamp(status) -> float:
-    return status.header.stamp.sec + status.header.stamp.nanosec * 1e-9
+    return stamp_seconds(status.header.stamp)
 
 
 def run(args: argparse.Namespace) -> int:

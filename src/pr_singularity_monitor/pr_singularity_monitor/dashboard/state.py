@@ -10,6 +10,8 @@ import threading
 import time
 import typing
 
+from ..monitoring.pose_input import stamp_seconds
+
 HISTORY_S = 30.0
 LEVELS = {0: "OK", 1: "WARN", 2: "STOP"}
 ACTUATORS = ("1 (q13)", "2 (q23)", "3 (q33)", "4 (q42)")
@@ -104,9 +106,7 @@ class DashboardState:
             else:
                 out = dict(self.status)
                 out["age_s"] = number(now - self.received_at) if self.received_at else None
-            if state == "NO DATA":
-                out["stop"], out["level"] = True, "STOP"   # silence never reads safe
-            elif self.stop_flag:
+            if state in ("NO DATA", "STOP"):           # silence never reads safe
                 out["stop"], out["level"] = True, "STOP"
             out["state"] = state
             out["way_out"] = way_out(out.get("escape_q") or [None] * 4, out["stop"])
@@ -134,7 +134,7 @@ def status_fields(msg: typing.Any) -> dict[str, typing.Any]:
         "dominant_pair": f"{pair[0]}-{pair[1]}" if all(pair) else "",
         "reason": int(msg.reason),
         "reason_text": msg.reason_text,
-        "stamp": msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9,
+        "stamp": stamp_seconds(msg.header.stamp),
         "det_jd_limit": number(msg.limits.det_jd_limit),
         "omega_limit_deg": number(msg.limits.omega_limit_deg),
         "warn_margin": number(msg.limits.warn_margin),

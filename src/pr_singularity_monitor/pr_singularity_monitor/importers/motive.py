@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import csv
 import datetime
-import io
 import math
 import pathlib
 import typing
@@ -114,12 +113,17 @@ def read_header(rows: typing.Iterator[list[str]], path: pathlib.Path, rigid_body
     return Take(meta, start_ns, UNITS[units.lower()], columns, len(row), line + 1)
 
 
+def _cells(text: str) -> list[str]:
+    """One CSV line's cells."""
+    return next(csv.reader([text]))
+
+
 def frames(path: pathlib.Path, rigid_body: str, mocap_to_base: typing.Sequence[float],
            summary: Summary) -> tuple[Take, typing.Iterator[tuple[int, str, str, typing.Any]]]:
     """The take's header (checked now) and a generator of (t_ns, topic, type, PoseStamped)."""
     fh = open(path, newline="", encoding="utf-8-sig")
-    try:
-        take = read_header(csv.reader(fh), path, rigid_body)
+    try:             # one pass over the file: the header rows, then the frames where it stopped
+        take = read_header((_cells(text) for text in fh), path, rigid_body)
     except (csv.Error, UnicodeDecodeError) as err:
         fh.close()
         raise ImportInputError(f"{path}: {err}") from err
@@ -132,21 +136,15 @@ def frames(path: pathlib.Path, rigid_body: str, mocap_to_base: typing.Sequence[f
 
     def generate() -> typing.Iterator[tuple[int, str, str, typing.Any]]:
         with fh:
-            fh.seek(0)
-            raw = iter(fh)
-            for _ in range(take.data_line - 1):
-                next(raw)
             progress = Progress(path.stat().st_size, f"import-motive {path.name}")
             line = take.data_line - 1
             done = 0
-            for text in raw:
+            for text in fh:
                 line += 1
                 done += len(text)
                 progress.update(done)
-                if not text.strip():
-                    continue
-                row = next(csv.reader(io.StringIO(text)))
-                yield from _frame(row, line)
+                if text.strip():
+                    yield from _frame(_cells(text), line)
             progress.close()
 
     c = take.columns

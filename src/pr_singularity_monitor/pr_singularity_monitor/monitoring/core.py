@@ -333,6 +333,8 @@ class MonitorCore:
         is a frozen source re-published (the builders' x_mocap_sync does that when the cameras
         drop out): STALE_INPUT after max_repeated_poses repeats."""
         limit = self.config.max_repeated_poses
+        if not limit:
+            return Reason.NONE, ""
         if values == self._last_values:
             self._repeats += 1
         else:

@@ -104,6 +104,6 @@ def joint_lengths(names: typing.Sequence[str], positions: typing.Sequence[float]
     return q
 
 
-def stamp_seconds(sec: int, nanosec: int) -> float:
-    """builtin_interfaces/Time as float seconds."""
-    return float(sec) + float(nanosec) * 1e-9
+def stamp_seconds(stamp: typing.Any) -> float:
+    """A builtin_interfaces/Time (rclpy or rosbags message) as float seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9

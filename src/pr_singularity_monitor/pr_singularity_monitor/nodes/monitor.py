@@ -29,7 +29,7 @@ from ..monitoring.approach import ApproachConfig
 from ..monitoring.config import CoreConfig, InputTolerances
 from ..monitoring.core import MonitorCore, Status
 from ..monitoring.decision import Level, Limits, LimitsError, Reason, reason_text
-from ..monitoring.pose_input import InputError, Transform
+from ..monitoring.pose_input import InputError, Transform, stamp_seconds
 from ..monitoring.stamps import StampPolicy
 from .episodes import EpisodeLog
 from . import pr4dof_io
@@ -253,14 +253,14 @@ class MonitorNode(Node):
 
     def on_joint_state(self, msg: JointState) -> None:
         st = msg.header.stamp
-        status = self.core.on_joint_state(msg.name, msg.position, st.sec + st.nanosec * 1e-9,
+        status = self.core.on_joint_state(msg.name, msg.position, stamp_seconds(st),
                                           self._node_now(), self._steady_now())
         if status is not None:
             self._publish_status(status, st)
 
     def on_pose(self, msg: PoseStamped) -> None:
         st, pos, ori = msg.header.stamp, msg.pose.position, msg.pose.orientation
-        status = self.core.on_pose(msg.header.frame_id, st.sec + st.nanosec * 1e-9,
+        status = self.core.on_pose(msg.header.frame_id, stamp_seconds(st),
                                    (pos.x, pos.y, pos.z), (ori.x, ori.y, ori.z, ori.w),
                                    self._node_now(), self._steady_now())
         if status is not None:

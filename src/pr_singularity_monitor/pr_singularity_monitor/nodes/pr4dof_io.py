@@ -17,6 +17,7 @@ from pr_msgs.msg import PRArrayH, PRBoolH, PRFloatH, PRMocap, PROTS
 
 from ..errors import ConfigError
 from ..monitoring.core import MonitorCore, Status
+from ..monitoring.pose_input import stamp_seconds
 from ..monitoring.pr4dof import OTS_COLS, OTS_ROWS, mocap_stamp, ots_row_major
 from .parameters import ParameterSpec
 from .qos import RCLCPP_DEFAULT_QOS
@@ -67,26 +68,22 @@ class Pr4dofIo:
         self.node_now, self.steady_now = node_now, steady_now
         qos = RCLCPP_DEFAULT_QOS
         self.names = core.config.joint_names
+        sync = p["pr4dof_pose_input"] == "sync"
+        pose_topic = p["x_mocap_sync_topic"] if sync else p["x_coord_mocap_topic"]
         self.pose_sub = None
         if core.config.pose_source != "encoders":
-            if p["pr4dof_pose_input"] == "sync":
-                self.pose_sub = node.create_subscription(
-                    PRArrayH, p["x_mocap_sync_topic"], self.on_sync_pose, qos,
-                    event_callbacks=pose_events)
-            else:
-                self.pose_sub = node.create_subscription(
-                    PRMocap, p["x_coord_mocap_topic"], self.on_mocap_pose, qos,
-                    event_callbacks=pose_events)
+            self.pose_sub = node.create_subscription(
+                PRArrayH if sync else PRMocap, pose_topic,
+                self.on_sync_pose if sync else self.on_mocap_pose, qos,
+                event_callbacks=pose_events)
         self.joint_sub = node.create_subscription(PRArrayH, p["joint_position_topic"],
                                                   self.on_joint_position, qos,
                                                   event_callbacks=joint_events)
         self.ots_pub = node.create_publisher(PROTS, p["ang_ots_topic"], qos)
         self.det_pub = node.create_publisher(PRFloatH, p["for_jac_det_topic"], qos)
         self.stop_pub = node.create_publisher(PRBoolH, p["pr4dof_stop_topic"], qos)
-        self.inputs = " + ".join(
-            t for t in ((p["x_mocap_sync_topic"] if p["pr4dof_pose_input"] == "sync"
-                         else p["x_coord_mocap_topic"]) if self.pose_sub else "",
-                        p["joint_position_topic"]) if t)
+        self.inputs = (p["joint_position_topic"] if self.pose_sub is None
+                       else f"{pose_topic} + {p['joint_position_topic']}")
         self._ots = PROTS()
         self._ots.ots.rows, self._ots.ots.cols = OTS_ROWS, OTS_COLS
         self._det = PRFloatH()
@@ -96,23 +93,23 @@ class Pr4dofIo:
     def on_joint_position(self, msg: PRArrayH) -> None:
         now = self.node_now()
         st = msg.header.stamp
-        status = self.core.on_joint_state(self.names, msg.data.tolist(),
-                                          st.sec + st.nanosec * 1e-9, now, self.steady_now())
+        status = self.core.on_joint_state(self.names, msg.data.tolist(), stamp_seconds(st),
+                                          now, self.steady_now())
         if status is not None:
             self._out(status, st, msg.header.frame_id, now)
 
     def on_sync_pose(self, msg: PRArrayH) -> None:
         now = self.node_now()
         st = msg.header.stamp
-        status = self.core.on_robot_pose(st.sec + st.nanosec * 1e-9, tuple(msg.data.tolist()),
-                                         now, self.steady_now())
+        status = self.core.on_robot_pose(stamp_seconds(st), tuple(msg.data.tolist()), now,
+                                         self.steady_now())
         if status is not None:
             self._out(status, st, msg.header.frame_id, now)
 
     def on_mocap_pose(self, msg: PRMocap) -> None:
         now = self.node_now()
-        h, c = msg.header.stamp, msg.current_time
-        stamp = mocap_stamp(h.sec + h.nanosec * 1e-9, c.sec + c.nanosec * 1e-9)
+        h = msg.header.stamp
+        stamp = mocap_stamp(stamp_seconds(h), stamp_seconds(msg.current_time))
         status = self.core.on_robot_pose(stamp, tuple(msg.x_coord.data.tolist()), now,
                                          self.steady_now())
         if status is not None:
