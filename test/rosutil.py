@@ -14,7 +14,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from pr_msgs.msg import SingularityStatus
+from pr_msgs.msg import PRArrayH, SingularityStatus
 from pr_singularity_monitor.kinematics import quaternion_from_angles
 from pr_singularity_monitor.nodes.qos import STATUS_QOS, STOP_QOS, sensor_qos
 
@@ -102,6 +102,16 @@ def joint_msg(q: typing.Sequence[float], stamp_s: float,
                                                             1_000_000_000)
     msg.name = list(names)
     msg.position = [float(v) for v in q]
+    return msg
+
+
+def array_h(values: typing.Sequence[float], stamp_s: float, frame_id: str = "") -> PRArrayH:
+    """The builders' pr_msgs/PRArrayH (x_mocap_sync, joint_position): four values, stamped."""
+    msg = PRArrayH()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(round(stamp_s * 1e9)),
+                                                            1_000_000_000)
+    msg.header.frame_id = frame_id
+    msg.data = [float(v) for v in values]
     return msg
 
 

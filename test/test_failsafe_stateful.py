@@ -28,7 +28,7 @@ from rclpy.context import Context
 
 from pr_singularity_monitor.kinematics import Robot
 
-from rosutil import DrivenMonitor
+from rosutil import DrivenMonitor, array_h
 
 ROBOT = Robot.default()
 MEMBERS = {
@@ -75,6 +75,7 @@ class MonitorSequences(RuleBasedStateMachine):
     """Sequences for one pose_source; subclasses set SOURCE."""
 
     SOURCE = "both"
+    PROFILE: dict = {}            # extra parameters of the input profile under test
     context: Context | None = None
 
     def __init__(self) -> None:
@@ -96,9 +97,16 @@ class MonitorSequences(RuleBasedStateMachine):
     # --- plumbing ---------------------------------------------------------------------------
 
     def _start(self) -> DrivenMonitor:
-        params = {**PARAMS, "pose_source": self.SOURCE,
+        params = {**PARAMS, **self.PROFILE, "pose_source": self.SOURCE,
                   "state_file": os.path.join(self.dir.name, "state.json")}
         return DrivenMonitor(self.context, params, t=self.t / 1000, record=False)
+
+    def _send_joints(self, q: list, stamp_s: float, names: list) -> None:
+        self.monitor.joints(q, stamp_s, names=names)
+
+    def _send_pose(self, x: np.ndarray, stamp_s: float, kwargs: dict,
+                   garbage: str | None) -> None:
+        self.monitor.pose(x, stamp_s, **kwargs)
 
     def teardown(self) -> None:
         self.monitor.destroy()
@@ -191,7 +199,7 @@ class MonitorSequences(RuleBasedStateMachine):
         elif garbage == "extra":                       # ROS convention: other joints ride along
             names, q = names + ["knee_flexion"], q + [0.3]
         self.monitor.t = self.t / 1000
-        self.monitor.joints(q, stamp / 1000, names=names)
+        self._send_joints(q, stamp / 1000, names)
         self._received("joint")
         if not self._stamp_ok("joint", stamp) or garbage in ("nan", "negative", "missing"):
             self._condition("joint")
@@ -227,7 +235,7 @@ class MonitorSequences(RuleBasedStateMachine):
         elif garbage == "y_offset":
             kwargs["y"] = 0.05
         self.monitor.t = self.t / 1000
-        self.monitor.pose(x, stamp / 1000, **kwargs)
+        self._send_pose(x, stamp / 1000, kwargs, garbage)
         if self.SOURCE == "encoders":
             return                                        # not an input of this source
         self._received("pose")
@@ -351,6 +359,27 @@ class MonitorSequences(RuleBasedStateMachine):
         assert not published or published[-1] is False
 
 
+class Pr4dofSequences(MonitorSequences):
+    """The same sequences through the builders' topics (input_profile pr4dof, PRArrayH on
+    x_mocap_sync and joint_position): the oracle is unchanged. Their messages carry robot
+    coordinates and four lengths by position, so every kind of garbage becomes a non-finite
+    value (a missing joint: no fourth length) and extra joints cannot ride along. The frozen-
+    value rule is off here (these members repeat exactly); test_pr4dof_profile holds it."""
+
+    PROFILE = {"input_profile": "pr4dof", "max_repeated_poses": 0}
+
+    def _send_joints(self, q: list, stamp_s: float, names: list) -> None:
+        values = list(q[:4]) if "q42" in names else [*q[:3], math.nan]
+        self.monitor.node.pr4dof.on_joint_position(array_h(values, stamp_s))
+
+    def _send_pose(self, x: np.ndarray, stamp_s: float, kwargs: dict,
+                   garbage: str | None) -> None:
+        values = [float(v) for v in x]
+        if garbage is not None:
+            values[1] = math.nan
+        self.monitor.node.pr4dof.on_sync_pose(array_h(values, stamp_s))
+
+
 @pytest.fixture(scope="module")
 def shared_context():
     context = Context()
@@ -359,10 +388,12 @@ def shared_context():
     context.try_shutdown()
 
 
-@pytest.mark.parametrize(("source", "examples"), [("both", 1000), ("mocap", 500),
-                                                  ("encoders", 500)])
-def test_stop_never_reads_false_without_cause(shared_context, source: str, examples: int) -> None:
-    machine = type(f"Sequences_{source}", (MonitorSequences,),
+@pytest.mark.parametrize(("source", "examples", "base"), [
+    ("both", 1000, MonitorSequences), ("mocap", 500, MonitorSequences),
+    ("encoders", 500, MonitorSequences), ("both", 500, Pr4dofSequences)])
+def test_stop_never_reads_false_without_cause(shared_context, source: str, examples: int,
+                                              base: type) -> None:
+    machine = type(f"{base.__name__}_{source}", (base,),
                    {"SOURCE": source, "context": shared_context})
     machine.TestCase.settings = settings(
         max_examples=examples * SCALE, stateful_step_count=STEPS, deadline=None,

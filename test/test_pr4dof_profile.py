@@ -22,7 +22,7 @@ from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.monitoring.decision import Reason
 from pr_singularity_monitor.nodes.qos import RCLCPP_DEFAULT_QOS
 
-from rosutil import DrivenMonitor, spin_for, spin_until
+from rosutil import DrivenMonitor, array_h, spin_for, spin_until
 from test_cli_indices import installed_tool
 from test_nodes_processes import RELAXED, reset
 
@@ -30,19 +30,6 @@ SAFE = np.array([0.1, 0.7, 0.0, 0.0])
 SAFE_B = np.array([0.05, 0.68, math.radians(4.0), math.radians(-6.0)])
 UNSAFE = np.array([0.087, 0.705, math.radians(-3.93), math.radians(3.38)])
 DT = 0.01                      # the builders' controller period
-
-
-def _stamp(msg, seconds: float) -> None:
-    ns = int(round(seconds * 1e9))
-    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
-
-
-def array_h(values, stamp_s: float, frame_id: str = "") -> PRArrayH:
-    msg = PRArrayH()
-    _stamp(msg, stamp_s)
-    msg.header.frame_id = frame_id
-    msg.data = [float(v) for v in values]
-    return msg
 
 
 def jitter(x, k: int) -> np.ndarray:
