@@ -19,6 +19,12 @@ from pr_singularity_monitor.kinematics import quaternion_from_angles
 from pr_singularity_monitor.nodes.qos import STATUS_QOS, STOP_QOS, sensor_qos
 
 
+STALL_PROOF = {"pose_timeout_s": 5.0, "joint_state_timeout_s": 5.0, "max_sample_age_s": 5.0}
+"""Monitor limits for tests about values, latching and data flow, not about timing: far above
+this shared machine's stalls (up to ~0.3 s under the full suite; CI once saw a sample judged over
+1 s after its stamp). The timing rules have tests of their own (test_failsafe*.py)."""
+
+
 def spin_until(executor: typing.Any, predicate: typing.Callable[[], bool], timeout: float,
                step: float = 0.01) -> bool:
     """Spin until predicate() is true or timeout (s) passes; return predicate()."""
@@ -32,6 +38,11 @@ def spin_for(executor: typing.Any, duration: float) -> None:
     deadline = time.monotonic() + duration
     while time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.005)
+
+
+def ros_params(params: dict[str, typing.Any]) -> list[str]:
+    """The same overrides as command-line arguments (after --ros-args)."""
+    return [arg for k, v in params.items() for arg in ("-p", f"{k}:={v}")]
 
 
 def overrides(params: dict[str, typing.Any]) -> list[Parameter]:

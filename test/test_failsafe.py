@@ -96,7 +96,16 @@ def test_future_stamps_are_rejected_under_sim_time(node, robot: Robot) -> None:
                                      "joint_state_timeout_s": 5.0})
     feed(executor, monitor, probe, robot, [1_000_000_000])      # /clock never published: now = 0
     assert spin_until(executor, lambda: bool(probe.status), 2.0)
-    assert probe.status[-1].stop and "in the future" in probe.status[-1].reason_text
+    assert probe.status[-1].stop and "no /clock" in probe.status[-1].reason_text
+    assert not monitor.core.latch.latched & Reason.BAD_INPUT    # not judged: nothing latched
+    clock_pub = probe.create_publisher(ClockMsg, "/clock", 10)
+    clock = ClockMsg()
+    clock.clock.sec = 2
+    assert spin_until(executor, lambda: (clock_pub.publish(clock),
+                                         monitor.get_clock().now().nanoseconds > 0)[1], 2.0)
+    feed(executor, monitor, probe, robot, [3_000_000_000])      # 1 s after /clock
+    assert spin_until(executor, lambda: "in the future" in probe.status[-1].reason_text, 2.0)
+    assert probe.status[-1].stop and monitor.core.latch.latched & Reason.BAD_INPUT
 
 
 def test_publisher_gone_raises_the_stop(node, robot: Robot) -> None:

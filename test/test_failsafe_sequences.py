@@ -390,3 +390,29 @@ def test_a_publisher_restart_whose_stamps_start_earlier(driven, robot: Robot) ->
         m.advance(DT)
     assert m.stop and m.status[-1].reason == Reason.LATCHED
     assert m.reset().success and not m.stop
+
+
+def test_samples_before_the_first_clock_message_are_not_judged(driven, robot: Robot) -> None:
+    """use_sim_time: the node clock reads 0 until /clock arrives, which may be after the first
+    samples. Those are NO_DATA (stop held, nothing latched); once /clock runs, the first clean
+    pair clears the start-up stop. After that, a clock back at 0 is a latched stop."""
+    m = driven()
+    m.node_offset = -m.t                                   # node clock 0: no /clock yet
+    stamp = 1700000000.0
+    for k in range(5):
+        m.joints(robot.inverse(SAFE)[0], stamp + k * DT)
+        m.pose(SAFE, stamp + k * DT)
+        m.advance(DT)
+        m.node_offset = -m.t
+    assert m.stop and all(s.stop for s in m.status) and all(m.stops)
+    assert all(s.reason & Reason.NO_DATA and not s.reason & Reason.BAD_INPUT for s in m.status)
+    assert "no /clock" in m.status[-1].reason_text
+    m.node_offset = stamp + 5 * DT - m.t                   # /clock arrives
+    clean_run(m, robot)
+    assert not m.stop and not m.status[-1].stop and m.status[-1].reason == Reason.NONE
+    m.node_offset = -m.t                                   # the clock reads 0 again
+    pair(m, robot, SAFE, pose_stamp=stamp + 1.0)
+    assert m.stop and m.status[-1].reason & Reason.NO_DATA
+    m.node_offset = stamp + 2.0 - m.t
+    clean_run(m, robot)
+    assert m.stop and m.status[-1].reason == Reason.LATCHED

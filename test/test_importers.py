@@ -20,14 +20,14 @@ from pr_singularity_monitor.analysis.recording import load_recording
 from pr_singularity_monitor.bagio import deserialize, read_bag
 from pr_singularity_monitor.kinematics import Robot, quaternion_from_angles
 from pr_singularity_monitor.nodes.pipeline import replay_through_monitor
+from rosutil import STALL_PROOF
 
 START = "2016-01-05 03.49.50.755 PM"
 START_NS = int(datetime.datetime(2016, 1, 5, 15, 49, 50, 755000,
                                  tzinfo=datetime.timezone.utc).timestamp() * 1e9)
 RATE = 120.0
-REPLAY_PARAMS = {"pose_timeout_s": 1.0, "joint_state_timeout_s": 1.0, "max_sample_age_s": 1.0,
-                 "max_stamp_skew_s": 0.3}
-"""Replays here test the imported bags, not this shared machine's stalls (up to ~0.3 s)."""
+REPLAY_PARAMS = {**STALL_PROOF, "max_stamp_skew_s": 0.3}
+"""Replays here test the imported bags, not this shared machine's stalls."""
 
 
 def cli(*args: str) -> subprocess.CompletedProcess:

@@ -16,12 +16,12 @@ from pr_singularity_monitor.bagio import deserialize, read_bag
 from pr_singularity_monitor.incidents import recorder
 from pr_singularity_monitor.nodes.incident_recorder import IncidentRecorderNode
 from pr_singularity_monitor.nodes.pipeline import replay_through_monitor
+from rosutil import STALL_PROOF
 
 BAGS = pathlib.Path(__file__).resolve().parents[1] / "bags"
-RELAXED = {"pose_timeout_s": 1.0, "joint_state_timeout_s": 1.0, "max_sample_age_s": 1.0,
-           "max_stamp_skew_s": 0.3}
-"""Wide enough that a stall of this shared machine (up to ~0.3 s under the full suite) does not
-stop the replay first: the stop under test is the trajectory's own."""
+RELAXED = {**STALL_PROOF, "max_stamp_skew_s": 0.3}
+"""A stall of this shared machine must not stop the replay first: the stop under test is the
+trajectory's own."""
 
 
 def sample(t_s: float, topic: str = "/x") -> recorder.Sample:

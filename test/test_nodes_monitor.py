@@ -16,13 +16,11 @@ from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.nodes.monitor import RESET_SERVICE, MonitorNode
 from pr_singularity_monitor.errors import ConfigError
 
-from rosutil import Probe, overrides, spin_for, spin_until
+from rosutil import STALL_PROOF, Probe, overrides, spin_for, spin_until
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])                                       # det 0.021, O34 2.67
 UNSAFE = np.array([0.087, 0.705, math.radians(-3.93), math.radians(3.38)])  # VT2 end: det 0.014
-RELAXED = {"pose_timeout_s": 1.0, "joint_state_timeout_s": 1.0, "max_sample_age_s": 1.0}
-"""Timeouts and sample age far above this shared machine's stalls: these tests are about values
-and the latch, not about timing (test_failsafe*.py are)."""
+RELAXED = STALL_PROOF
 
 
 @pytest.fixture()

@@ -19,7 +19,7 @@ from pr_singularity_monitor.errors import ConfigError
 from pr_singularity_monitor.nodes.replay import parse_remap
 
 from pr_singularity_monitor.sim.ideal import out_and_back, trajectory_bag
-from rosutil import Probe, overrides, spin_until
+from rosutil import STALL_PROOF, Probe, overrides, ros_params, spin_until
 from test_cli_indices import installed_tool
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])
@@ -71,9 +71,7 @@ def test_remap_parsing() -> None:
 
 def test_replay_through_monitor_in_one_process(bag: pathlib.Path, robot: Robot) -> None:
     """Real replay and monitor nodes on one Context: every pose yields one status."""
-    run = replay_through_monitor(bag, monitor_params={"pose_timeout_s": 1.0,
-                                                      "joint_state_timeout_s": 1.0,
-                                                      "max_sample_age_s": 1.0})
+    run = replay_through_monitor(bag, monitor_params=STALL_PROOF)
     statuses = run.statuses
     sent = [m for _, m in run.sent if m.topic == "/mocap/platform/pose"]
     assert len(sent) == N_POSES
@@ -82,7 +80,8 @@ def test_replay_through_monitor_in_one_process(bag: pathlib.Path, robot: Robot) 
     stamps = np.array([s.header.stamp.sec * 10**9 + s.header.stamp.nanosec for s in statuses])
     recorded = np.array([m.timestamp_ns for m in sent])
     assert np.max(np.abs(np.diff(stamps) - np.diff(recorded))) <= 1          # ns
-    assert all(0.0 <= s.age < 1.0 for s in statuses)
+    ages = [s.age for s in statuses]
+    assert all(0.0 <= a < STALL_PROOF["max_sample_age_s"] for a in ages), ages
     poses = out_and_back(SAFE, UNSAFE, N_POSES)
     ind = robot.indices(poses)
     np.testing.assert_allclose([s.det_jd for s in statuses], ind.det_jd, rtol=1e-9)
@@ -108,8 +107,8 @@ def test_two_processes_over_dds(ros_context, bag: pathlib.Path, robot: Robot) ->
     """replay process -> monitor process -> probe in this process, over DDS on loopback."""
     env = dict(os.environ)
     monitor = subprocess.Popen(
-        [str(installed_tool("monitor")), "--ros-args", "-p", "pose_timeout_s:=1.0",
-         "-p", "joint_state_timeout_s:=1.0", "-p", "max_sample_age_s:=1.0", "-p", "sensor_qos_reliable:=true",
+        [str(installed_tool("monitor")), "--ros-args", *ros_params(STALL_PROOF),
+         "-p", "sensor_qos_reliable:=true",
          "-p", "sensor_qos_depth:=1000"], env=env, stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT, text=True)
     probe = Probe(ros_context)
@@ -148,9 +147,7 @@ def test_shipped_bag_through_the_monitor(robot: Robot) -> None:
     bag = pathlib.Path(__file__).resolve().parent.parent / "bags" / "TT2"
     rec = load_recording(bag)
     statuses = replay_through_monitor(bag, rate=2.0, topics=(POSE_TOPIC, JOINT_STATES_TOPIC),
-                                      monitor_params={"pose_timeout_s": 1.0,
-                                                      "joint_state_timeout_s": 1.0,
-                                                      "max_sample_age_s": 1.0,
+                                      monitor_params={**STALL_PROOF,
                                                       "ik_residual_max_m": 0.05}).statuses
     assert len(statuses) == len(rec.t_pose)
     got = np.array([s.pose for s in statuses])
@@ -265,6 +262,6 @@ def test_a_looped_replay_with_sim_time_stops_the_monitor_at_the_loop(
             node.destroy_node()
     statuses = got["/singularity/status"]
     first_pass = statuses[:n]
-    assert not first_pass[-1].stop, first_pass[-1].reason_text      # safe all the way
+    assert not first_pass[-1].stop, [s.reason_text for s in first_pass]  # safe all the way
     assert all(s.stop for s in statuses[n:])                        # from the loop on
     assert statuses[n].reason & Reason.BAD_INPUT and "backwards" in statuses[n].reason_text

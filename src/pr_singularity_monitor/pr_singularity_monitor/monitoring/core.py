@@ -196,6 +196,11 @@ class MonitorCore:
 
     def _check_stamp(self, stream: _Stream, stamp: float, now_node: float) -> tuple[Reason, str]:
         policy = self.config.stamps
+        if now_node <= 0.0:
+            # Under use_sim_time the node clock reads 0 until the first /clock message, which
+            # can reach the node after the first samples: they cannot be judged (no data yet,
+            # not a fault of the input), and their stamps are not remembered.
+            return Reason.NO_DATA, f"{stream.name} not judged: node clock not started (no /clock yet)"
         problem = stream.stamps.check(stamp, now_node, policy)
         if problem:
             return Reason.BAD_INPUT, problem
