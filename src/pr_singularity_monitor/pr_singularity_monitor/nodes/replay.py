@@ -161,14 +161,16 @@ class ReplayNode(Node):
             # discovery too, or the first best-effort samples can be lost.
             stop.wait(DISCOVERY_SETTLE_S)
         while not stop.is_set():
-            start = time.monotonic()
+            # The base stamp is read before the steady start, so that a restamped message is
+            # never stamped later than the moment it is published (a negative age).
             self.restamp_base_ns = self.get_clock().now().nanoseconds
+            start = time.monotonic()
             last_progress = start
             for index, msg in enumerate(self.messages):
                 due = start + (msg.timestamp_ns - self.t0) * 1e-9 / self.rate
-                delay = due - time.monotonic()
-                if delay > 0 and stop.wait(delay):
-                    return
+                while (delay := due - time.monotonic()) > 0:      # never early
+                    if stop.wait(delay):
+                        return
                 self._publish(msg)
                 now = time.monotonic()
                 if now - last_progress >= self.progress_period:
