@@ -266,3 +266,41 @@ def test_a_looped_replay_with_sim_time_stops_the_monitor_at_the_loop(
     assert not first_pass[-1].stop, [s.reason_text for s in first_pass]  # safe all the way
     assert all(s.stop for s in statuses[n:])                        # from the loop on
     assert statuses[n].reason & Reason.BAD_INPUT and "backwards" in statuses[n].reason_text
+
+
+def test_restamped_messages_are_never_stamped_after_they_are_sent(
+        ros_context, bag: pathlib.Path) -> None:
+    """restamp: each header.stamp <= the wall time at which it was published, even when the
+    replay thread is held up (here: a clock read taking 50 ms) while the pass starts."""
+    import time
+
+    from rclpy.parameter import Parameter
+
+    from pr_singularity_monitor.nodes.replay import ReplayNode
+
+    replay = ReplayNode(context=ros_context, parameter_overrides=[
+        Parameter("bag", value=str(bag)), Parameter("restamp", value=True),
+        Parameter("rate", value=4.0), Parameter("wait_for_subscribers_s", value=0.0)])
+    real_clock = replay.get_clock()
+
+    class SlowClock:
+        def now(self):
+            time.sleep(0.05)
+            return real_clock.now()
+
+    replay.get_clock = lambda: SlowClock()
+    sent: list[tuple[int, int]] = []
+    for topic, pub in replay.publishers_by_topic.items():
+        def publish(msg, _topic=topic) -> None:
+            if hasattr(msg, "header"):
+                sent.append((msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec,
+                             time.time_ns()))
+        pub.publish = publish
+    try:
+        replay.play()
+    finally:
+        replay.get_clock = lambda: real_clock
+        replay.destroy_node()
+    assert len(sent) == len(read_bag(bag).messages)
+    ahead = [stamp - sent_ns for stamp, sent_ns in sent if stamp > sent_ns]
+    assert not ahead, f"{len(ahead)} stamps ahead of their send time, up to {max(ahead)} ns"

@@ -121,15 +121,15 @@ class ReplayNode(Node):
         return all(pub.get_subscription_count() > 0 for pub in self.publishers_by_topic.values())
 
     def _publish(self, msg: typing.Any) -> None:
+        if self.clock_pub is not None:          # the clock first: a sample is never ahead of it
+            clock = ClockMsg()
+            clock.clock.sec, clock.clock.nanosec = divmod(msg.timestamp_ns, 1_000_000_000)
+            self.clock_pub.publish(clock)
         cls = self.restamped.get(msg.topic)
         if cls is None:
             self.publishers_by_topic[msg.topic].publish(msg.rawdata)
         else:
             self.publishers_by_topic[msg.topic].publish(self._restamp(msg.rawdata, cls))
-        if self.clock_pub is not None:
-            clock = ClockMsg()
-            clock.clock.sec, clock.clock.nanosec = divmod(msg.timestamp_ns, 1_000_000_000)
-            self.clock_pub.publish(clock)
         self.played += 1
         if self.on_sent is not None:
             self.on_sent(msg)
