@@ -89,7 +89,8 @@ def test_status_values_equal_the_core(graph, robot: Robot) -> None:
     assert status.header.frame_id == "base_link"
     sent = probe.sent_stamps[-1]
     assert status.header.stamp.sec * 1_000_000_000 + status.header.stamp.nanosec == sent
-    assert 0.0 <= status.age < 0.1 and status.source == SingularityStatus.SOURCE_MOCAP
+    assert 0.0 <= status.age < RELAXED["max_sample_age_s"]         # judged, so not stale
+    assert status.source == SingularityStatus.SOURCE_MOCAP
     np.testing.assert_allclose(status.encoder_pose, SAFE, atol=1e-9)
     assert status.limits.det_jd_limit == 0.015 and status.limits.assembly_mode_sign == 1
 
