@@ -86,6 +86,8 @@ def test_token_file_is_created_0600_and_checked(tmp_path) -> None:
     assert not auth.authorized("Bearer wrong", token)
     assert not auth.authorized(token, token)                      # no scheme
     assert not auth.authorized(None, token)
+    assert auth.authorized(f"bearer  {token}", token)            # the scheme in any case
+    assert not auth.authorized("Bearer ", token) and not auth.authorized(f"Basic {token}", token)
     os.chmod(path, 0o644)
     with pytest.raises(PermissionError):
         auth.load_or_create(path)

@@ -30,7 +30,9 @@ def load_or_create(path: pathlib.Path) -> str:
 
 
 def authorized(header: str | None, token: str) -> bool:
-    """`Authorization: Bearer <token>`, compared in constant time."""
-    if not header or not header.startswith("Bearer "):
+    """`Authorization: Bearer <token>` (the scheme in any case, RFC 7235), the token compared
+    in constant time."""
+    scheme, _, credentials = (header or "").strip().partition(" ")
+    if scheme.lower() != "bearer" or not credentials.strip():
         return False
-    return hmac.compare_digest(header[len("Bearer "):].strip().encode(), token.encode())
+    return hmac.compare_digest(credentials.strip().encode(), token.encode())
