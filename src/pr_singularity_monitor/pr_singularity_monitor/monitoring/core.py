@@ -200,7 +200,8 @@ class MonitorCore:
             # Under use_sim_time the node clock reads 0 until the first /clock message, which
             # can reach the node after the first samples: they cannot be judged (no data yet,
             # not a fault of the input), and their stamps are not remembered.
-            return Reason.NO_DATA, f"{stream.name} not judged: node clock not started (no /clock yet)"
+            return Reason.NO_DATA, (f"{stream.name} not judged: node clock not started "
+                                    "(no /clock yet)")
         problem = stream.stamps.check(stamp, now_node, policy)
         if problem:
             return Reason.BAD_INPUT, problem
