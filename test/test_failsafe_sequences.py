@@ -407,6 +407,7 @@ def test_samples_before_the_first_clock_message_are_not_judged(driven, robot: Ro
     assert m.stop and all(s.stop for s in m.status) and all(m.stops)
     assert all(s.reason & Reason.NO_DATA and not s.reason & Reason.BAD_INPUT for s in m.status)
     assert "no /clock" in m.status[-1].reason_text
+    assert all(math.isnan(s.age) for s in m.status)        # no age without a running clock
     m.node_offset = stamp + 5 * DT - m.t                   # /clock arrives
     clean_run(m, robot)
     assert not m.stop and not m.status[-1].stop and m.status[-1].reason == Reason.NONE
@@ -416,3 +417,21 @@ def test_samples_before_the_first_clock_message_are_not_judged(driven, robot: Ro
     m.node_offset = stamp + 2.0 - m.t
     clean_run(m, robot)
     assert m.stop and m.status[-1].reason == Reason.LATCHED
+
+
+def test_poses_before_the_first_joint_state_hold_the_start_up_stop_only(
+        driven, robot: Robot) -> None:
+    """The mocap stream starts 0.2 s (four pose timeouts) before the joint states: its poses
+    are judged NO_DATA and keep the pose stream fresh, nothing latches, and the first clean
+    pairs clear the start-up stop. Once that is over, poses without joint states latch."""
+    m = driven(pose_timeout_s=0.05, joint_state_timeout_s=0.05)
+    for _ in range(25):
+        m.pose(SAFE)
+        m.advance(DT)
+    assert m.stop and all(s.reason == Reason.NO_DATA for s in m.status)
+    assert not m.node.core.latch.latched & ~Reason.NO_DATA
+    clean_run(m, robot, seconds=0.05)
+    assert not m.stop and m.status[-1].reason == Reason.NONE
+    m.node.core.history.clear()                      # as a re-based joint stream does
+    m.pose(SAFE)
+    assert m.stop and m.status[-1].reason & Reason.NO_DATA

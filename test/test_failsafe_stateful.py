@@ -76,6 +76,7 @@ class MonitorSequences(RuleBasedStateMachine):
 
     SOURCE = "both"
     PROFILE: dict = {}            # extra parameters of the input profile under test
+    REJECTED_GARBAGE = ("nan", "zero_quat")   # garbage refused before the pose is judged
     context: Context | None = None
 
     def __init__(self) -> None:
@@ -243,7 +244,16 @@ class MonitorSequences(RuleBasedStateMachine):
             self._condition("pose")
             return
         if not self.joint_history:
-            # NO_DATA: a stop condition once the start-up stop is over
+            if garbage in self.REJECTED_GARBAGE:
+                self._condition("pose")                  # rejected (content): no refresh
+                return
+            # Accepted (it refreshes the pose stream) and judged without a partner: NO_DATA,
+            # a stop condition once the start-up stop is over; unsafe or off-model as well, a
+            # stop condition at any time.
+            self.streams["pose"].last_accepted_rx = self.t
+            if garbage is not None or not SAFE[member]:
+                self._condition("pose")
+                return
             self.streams["pose"].newest_ok = False
             self.streams["pose"].clean_since = None
             if self.armed:
@@ -367,6 +377,7 @@ class Pr4dofSequences(MonitorSequences):
     value rule is off here (these members repeat exactly); test_pr4dof_profile holds it."""
 
     PROFILE = {"input_profile": "pr4dof", "max_repeated_poses": 0}
+    REJECTED_GARBAGE = ("nan", "off_model", "y_offset", "zero_quat")   # all: a NaN coordinate
 
     def _send_joints(self, q: list, stamp_s: float, names: list) -> None:
         values = list(q[:4]) if "q42" in names else [*q[:3], math.nan]

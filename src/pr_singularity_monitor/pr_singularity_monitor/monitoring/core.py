@@ -231,7 +231,7 @@ class MonitorCore:
             self.last_joint_reason = reason
             self._reject(s, reason, text, now_steady)
             return self._rejected_status(stamp, SOURCE_ENCODERS, reason, text,
-                                         age=now_node - stamp) \
+                                         now_node=now_node) \
                 if self.config.pose_source == "encoders" else None
         self._problem(f"{s.name}_input", False)
         s.last_rx = now_steady
@@ -329,7 +329,7 @@ class MonitorCore:
         if reason:
             self.last_pose_reason = reason
             self._reject(s, reason, text, now_steady)
-            return self._rejected_status(stamp, SOURCE_MOCAP, reason, text, age=now_node - stamp)
+            return self._rejected_status(stamp, SOURCE_MOCAP, reason, text, now_node=now_node)
         self._problem(f"{s.name}_input", False)
         s.last_rx = now_steady
         return self._judge_pose(stamp, measured, paired, now_steady)
@@ -503,10 +503,10 @@ class MonitorCore:
                       ind.w, ind.v)
 
     def _rejected_status(self, stamp: float, source: int, reason: Reason, text: str,
-                         q: tuple = NAN4, age: float = math.nan) -> Status:
+                         q: tuple = NAN4, now_node: float = math.nan) -> Status:
         shown, full = self._text(reason, text)
-        if not stamp > 0.0:
-            age = math.nan
+        # no age without a stamp or a running node clock (sim time before /clock)
+        age = now_node - stamp if stamp > 0.0 and now_node > 0.0 else math.nan
         self.approach.update(stamp, math.nan, math.nan, True)
         return Status(stamp, source, NAN4, q, math.nan, math.nan, NAN6, (0, 0), math.nan,
                       math.nan, math.nan, NAN4, math.nan, math.nan, age, int(Level.STOP),
