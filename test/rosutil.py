@@ -21,8 +21,8 @@ from pr_singularity_monitor.nodes.qos import STATUS_QOS, STOP_QOS, sensor_qos
 
 STALL_PROOF = {"pose_timeout_s": 5.0, "joint_state_timeout_s": 5.0, "max_sample_age_s": 5.0}
 """Monitor limits for tests about values, latching and data flow, not about timing: far above
-this shared machine's stalls (up to ~0.3 s under the full suite; CI once saw a sample judged over
-1 s after its stamp). The timing rules have tests of their own (test_failsafe*.py)."""
+this shared machine's stalls (up to ~0.3 s seen under the full suite). The timing rules have
+tests of their own (test_failsafe*.py)."""
 
 
 def spin_until(executor: typing.Any, predicate: typing.Callable[[], bool], timeout: float,
