@@ -23,8 +23,8 @@ from pr_singularity_monitor.nodes.pipeline import replay_through_monitor
 from rosutil import STALL_PROOF
 
 START = "2016-01-05 03.49.50.755 PM"
-START_NS = int(datetime.datetime(2016, 1, 5, 15, 49, 50, 755000,
-                                 tzinfo=datetime.timezone.utc).timestamp() * 1e9)
+START_NS = int(datetime.datetime(2016, 1, 5, 15, 49, 50,
+                                 tzinfo=datetime.timezone.utc).timestamp()) * 10**9 + 755_000_000
 RATE = 120.0
 REPLAY_PARAMS = {**STALL_PROOF, "max_stamp_skew_s": 0.3}
 """Replays here test the imported bags, not this shared machine's stalls."""
@@ -53,11 +53,12 @@ def to_motive(x: np.ndarray) -> tuple[list[float], list[float]]:
 
 def write_take(path: pathlib.Path, poses: np.ndarray, *, units: str = "Meters",
                rotation: str = "Quaternion", gaps: tuple[int, ...] = (),
-               newline: str = "\r\n", bad_row: int | None = None) -> None:
+               newline: str = "\r\n", bad_row: int | None = None, start: str = START,
+               parent_row: bool = False) -> None:
     scale = {"Meters": 1.0, "Millimeters": 1000.0, "Centimeters": 100.0}.get(units, 1.0)
     meta = ["Format Version", "1.23", "Take Name", "knee_session", "Take Notes", "",
             "Capture Frame Rate", "120.000000", "Export Frame Rate", "120.000000",
-            "Capture Start Time", START, "Capture Start Frame", "0",
+            "Capture Start Time", start, "Capture Start Frame", "0",
             "Total Frames in Take", str(len(poses)), "Total Exported Frames", str(len(poses)),
             "Rotation Type", rotation, "Length Units", units, "Coordinate Space", "Global"]
     # columns: decoy rigid body (8), platform (8), one platform marker (4), one loose marker (3)
@@ -70,7 +71,8 @@ def write_take(path: pathlib.Path, poses: np.ndarray, *, units: str = "Meters",
     kind_row = ["", ""] + kinds + kinds + ["Position"] * 3 + ["Marker Quality"] + ["Position"] * 3
     axes = ["Frame", "Time (Seconds)"] + ["X", "Y", "Z", "W", "X", "Y", "Z", ""] * 2 + \
         ["X", "Y", "Z", ""] + ["X", "Y", "Z"]
-    lines = [",".join(meta), "", ",".join(types), ",".join(names), ",".join(ids),
+    parent = [",".join(["", "Parent"] + [""] * (len(types) - 2))] if parent_row else []
+    lines = [",".join(meta), "", ",".join(types), ",".join(names), ",".join(ids), *parent,
              ",".join(kind_row), ",".join(axes)]
     for k, x in enumerate(poses):
         quat, pos = to_motive(x)
@@ -138,6 +140,22 @@ def _refused(tmp_path, r: subprocess.CompletedProcess, out: pathlib.Path, text: 
     assert len(lines) == 1 and text in lines[0], r.stderr
     assert not out.exists()
     assert not list(tmp_path.glob(".bag.*"))            # no scratch folder left either
+
+
+@pytest.mark.parametrize(("start", "parent_row"), [
+    ("2016-01-05 03.49.50.755 P.M.", False), ("2016-01-05 03.49.50.755 p. m.", True),
+    ("2016-01-05 15.49.50.755", True)])
+def test_motive_header_variants(tmp_path, start: str, parent_row: bool) -> None:
+    """Motive 3's Parent row below ID; the 12 h suffix as other Windows locales write it."""
+    poses = path_poses(24)
+    take, out = tmp_path / "take.csv", tmp_path / "bag"
+    write_take(take, poses, start=start, parent_row=parent_row)
+    r = cli("import-motive", str(take), "--rigid-body", "Platform", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    got, stamps = poses_in_bag(out)
+    np.testing.assert_allclose(got, poses, atol=1e-9)
+    assert stamps[0] == START_NS                            # frame 0 at Time 0.000000
+    assert abs(stamps[-1] - (START_NS + round(23 / RATE * 1e9))) <= 1000   # 6 decimals
 
 
 def test_motive_refusals(tmp_path) -> None:

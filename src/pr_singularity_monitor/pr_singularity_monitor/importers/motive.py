@@ -2,7 +2,8 @@
 
 Layout (OptiTrack's "Data Export: CSV"): row 1 key,value pairs (parsed by key: newer versions add
 keys); row 2 empty; rows 3-6 Type, Name, ID and Rotation / Position / error per column (the
-first two columns are labels); row 7 `Frame, Time (Seconds), X, Y, Z, W, X, Y, Z, ...`; then one
+first two columns are labels; Motive 3 adds a Parent row after ID, so the rows are found by
+their labels); then `Frame, Time (Seconds), X, Y, Z, W, X, Y, Z, ...`; then one
 row per frame. A rigid body has Rotation X Y Z W, Position X Y Z and maybe an error column; an
 untracked frame is empty cells, written as no message (a gap the monitor must see).
 
@@ -18,6 +19,7 @@ import csv
 import datetime
 import math
 import pathlib
+import re
 import typing
 
 import numpy as np
@@ -43,13 +45,22 @@ class Take(typing.NamedTuple):
     data_line: int                # line number of the first frame row
 
 
+_AM_PM = re.compile(r"\s*([ap])\.?\s*m\.?\s*$", re.IGNORECASE)
+"""The 12 h suffix as Windows locales write it: `PM`, `P.M.`, `p. m.` (Spanish), ..."""
+
+
 def parse_start_time(text: str) -> int:
-    """Capture Start Time, e.g. `2016-01-05 03.49.50.755 PM` (12 h) or without AM/PM (24 h),
-    taken as UTC (a take does not say its time zone), in ns since the epoch."""
+    """Capture Start Time, e.g. `2016-01-05 03.49.50.755 PM` (12 h, also `P.M.` or `p. m.`) or
+    without AM/PM (24 h), taken as UTC (a take does not say its time zone), in ns since the
+    epoch."""
+    text = text.strip()
+    suffix = _AM_PM.search(text)
+    if suffix:
+        text = f"{text[:suffix.start()]} {suffix.group(1).upper()}M"
     for fmt in ("%Y-%m-%d %I.%M.%S.%f %p", "%Y-%m-%d %H.%M.%S.%f", "%Y-%m-%d %I.%M.%S %p",
                 "%Y-%m-%d %H.%M.%S"):
         try:
-            stamp = datetime.datetime.strptime(text.strip(), fmt)
+            stamp = datetime.datetime.strptime(text, fmt)
         except ValueError:
             continue
         stamp = stamp.replace(tzinfo=datetime.timezone.utc)
@@ -87,10 +98,16 @@ def read_header(rows: typing.Iterator[list[str]], path: pathlib.Path, rigid_body
         header.append(row)
     else:
         raise ImportInputError(f"{path}: no 'Frame, Time (Seconds), ...' header row")
-    if len(header) < 4:
-        raise ImportInputError(f"{path}:{line}: expected Type, Name, ID and kind rows above "
-                               "the Frame row")
-    types, names, _ids, kinds = (r + [""] * (len(row) - len(r)) for r in header[-4:])
+    # Rows found by the label in their second cell (Motive 3 adds a `Parent` row after `ID`);
+    # the row right above the Frame row says Rotation / Position / error per column.
+    labelled = {r[1].strip(): r for r in header if len(r) > 1 and r[1].strip()}
+    kind_row = header[-1] if header else []
+    if ("Type" not in labelled or "Name" not in labelled
+            or (len(kind_row) > 1 and kind_row[1].strip() in labelled)):
+        raise ImportInputError(f"{path}:{line}: expected Type and Name rows and a Rotation / "
+                               "Position row above the Frame row")
+    types, names, kinds = (r + [""] * (len(row) - len(r))
+                           for r in (labelled["Type"], labelled["Name"], kind_row))
     axes = row
     columns: dict[str, int] = {}
     present = sorted({names[k].strip() for k in range(2, len(row))
