@@ -218,6 +218,16 @@ def test_reset_is_forbidden_unless_allowed(graph) -> None:
     g = graph(allow_reset=False)
     code, body = g.reset(g.token)
     assert code == 403 and body["success"] is False
+    import http.client
+    import urllib.parse
+    url = urllib.parse.urlsplit(g.url)
+    conn = http.client.HTTPConnection(url.hostname, url.port, timeout=10)
+    conn.putrequest("POST", "/api/reset")
+    conn.putheader("Content-Length", "not-a-number")
+    conn.endheaders()
+    assert conn.getresponse().status == 400                        # a clear error, no crash
+    conn.close()
+    assert "state" in g.get("/api/status")                         # and the server still serves
 
 
 def test_the_dashboard_binds_to_loopback_by_default(ros_context, tmp_path) -> None:

@@ -145,8 +145,12 @@ class _Handler(http.server.BaseHTTPRequestHandler):
     # --- POST --------------------------------------------------------------------------
 
     def do_POST(self) -> None:  # noqa: N802 (stdlib API)
-        length = int(self.headers.get("Content-Length") or 0)
-        if length:
+        try:
+            length = int(self.headers.get("Content-Length") or 0)
+        except ValueError:
+            self._json(400, {"success": False, "message": "bad Content-Length"})
+            return
+        if length > 0:
             self.rfile.read(min(length, 65536))
         if self.path.split("?", 1)[0] != "/api/reset":
             self._json(404, {"error": "not found"})
