@@ -94,6 +94,7 @@ class MonitorSequences(RuleBasedStateMachine):
         # Joint states are judged (encoder-tracked pose) once a branch is known: from the
         # start with encoders (initial_pose), after the first usable mocap pose with both.
         self.branch_known = self.SOURCE == "encoders"
+        self.clock_zero = False       # sim time before /clock: the node clock reads 0
 
     # --- plumbing ---------------------------------------------------------------------------
 
@@ -176,6 +177,19 @@ class MonitorSequences(RuleBasedStateMachine):
         if s.clean_since is None:
             s.clean_since = self.t
 
+    def _no_data(self, stream: str) -> None:
+        """A sample that cannot be judged (NO_DATA): the newest is not ok, the clean run
+        breaks, a stop condition once the start-up stop is over."""
+        s = self.streams[stream]
+        s.newest_ok = False
+        s.clean_since = None
+        if self.armed:
+            self.pending = True
+
+    def _set_clock(self) -> None:
+        self.monitor.t = self.t / 1000
+        self.monitor.node_offset = -self.monitor.t if self.clock_zero else 0.0
+
     def _received(self, stream: str) -> None:
         if self.streams[stream].first_rx is None:
             self.streams[stream].first_rx = self.t
@@ -199,9 +213,12 @@ class MonitorSequences(RuleBasedStateMachine):
             names, q = names[:3], q[:3]
         elif garbage == "extra":                       # ROS convention: other joints ride along
             names, q = names + ["knee_flexion"], q + [0.3]
-        self.monitor.t = self.t / 1000
+        self._set_clock()
         self._send_joints(q, stamp / 1000, names)
         self._received("joint")
+        if self.clock_zero:
+            self._no_data("joint")                   # not judged, stamp not remembered
+            return
         if not self._stamp_ok("joint", stamp) or garbage in ("nan", "negative", "missing"):
             self._condition("joint")
             return
@@ -235,11 +252,14 @@ class MonitorSequences(RuleBasedStateMachine):
             kwargs["quat"] = (math.sin(0.1), 0.0, 0.0, math.cos(0.1))   # 11.5 deg about x
         elif garbage == "y_offset":
             kwargs["y"] = 0.05
-        self.monitor.t = self.t / 1000
+        self._set_clock()
         self._send_pose(x, stamp / 1000, kwargs, garbage)
         if self.SOURCE == "encoders":
             return                                        # not an input of this source
         self._received("pose")
+        if self.clock_zero:
+            self._no_data("pose")                         # not judged, stamp not remembered
+            return
         if not self._stamp_ok("pose", stamp):
             self._condition("pose")
             return
@@ -254,10 +274,7 @@ class MonitorSequences(RuleBasedStateMachine):
             if garbage is not None or not SAFE[member]:
                 self._condition("pose")
                 return
-            self.streams["pose"].newest_ok = False
-            self.streams["pose"].clean_since = None
-            if self.armed:
-                self.pending = True
+            self._no_data("pose")
             return
         paired_stamp, paired = min(self.joint_history, key=lambda e: abs(e[0] - stamp))
         newest_stamp = self.joint_history[-1][0]
@@ -287,6 +304,12 @@ class MonitorSequences(RuleBasedStateMachine):
     @rule(dt=st.one_of(st.integers(1, 20), st.integers(21, 300)))
     def advance(self, dt: int) -> None:
         self._tick(dt)
+
+    @rule(zero=st.sampled_from([False, False, True]))
+    def node_clock(self, zero: bool) -> None:
+        """use_sim_time: the node clock reads 0 (no /clock yet, or a sim clock gone back to 0)
+        or runs. The steady clock, timeouts and the watchdog go on either way."""
+        self.clock_zero = zero
 
     @rule(stream=st.sampled_from(["pose", "joint"]), delay=st.sampled_from([0, 0, 0, 152, 500]))
     def steady_delay(self, stream: str, delay: int) -> None:
