@@ -2,8 +2,8 @@
 
 Layout (OptiTrack's "Data Export: CSV"): row 1 key,value pairs (parsed by key: newer versions add
 keys); row 2 empty; rows 3-6 Type, Name, ID and Rotation / Position / error per column (the
-first two columns are labels; Motive 3 adds a Parent row after ID, so the rows are found by
-their labels); then `Frame, Time (Seconds), X, Y, Z, W, X, Y, Z, ...`; then one
+first two columns are labels; Motive 3-style exports add a Parent row after ID, so the rows
+are found by their labels); then `Frame, Time (Seconds), X, Y, Z, W, X, Y, Z, ...`; then one
 row per frame. A rigid body has Rotation X Y Z W, Position X Y Z and maybe an error column; an
 untracked frame is empty cells, written as no message (a gap the monitor must see).
 
@@ -98,7 +98,7 @@ def read_header(rows: typing.Iterator[list[str]], path: pathlib.Path, rigid_body
         header.append(row)
     else:
         raise ImportInputError(f"{path}: no 'Frame, Time (Seconds), ...' header row")
-    # Rows found by the label in their second cell (Motive 3 adds a `Parent` row after `ID`);
+    # Rows found by the label in their second cell (a `Parent` row may follow `ID`);
     # the row right above the Frame row says Rotation / Position / error per column.
     labelled = {r[1].strip(): r for r in header if len(r) > 1 and r[1].strip()}
     kind_row = header[-1] if header else []
