@@ -34,7 +34,8 @@ from ..monitoring.stamps import StampPolicy
 from .episodes import EpisodeLog
 from . import pr4dof_io
 from .parameters import ParameterSpec, declare_all
-from .qos import DIAGNOSTICS_QOS, SPEED_SCALE_QOS, STATUS_QOS, STOP_QOS, sensor_qos
+from .qos import (DIAGNOSTICS_QOS, SPEED_SCALE_QOS, STATUS_QOS, sensor_qos, stop_deadline_s,
+                  stop_qos)
 from .runner import run_node
 
 NODE_NAME = "singularity_monitor"
@@ -111,7 +112,9 @@ PARAMETERS = (
                   "latch state file; empty = $ROS_HOME/pr_singularity_monitor/<node name>.json "
                   "(ROS_HOME defaults to ~/.ros)"),
     ParameterSpec("watchdog_period_s", 0.01, "steady-clock watchdog period (s)", 1e-4, 10.0),
-    ParameterSpec("stop_publish_rate_hz", 20.0, "rate at which /singularity/stop is republished (Hz)",
+    ParameterSpec("stop_publish_rate_hz", 20.0,
+                  "rate at which /singularity/stop is republished (Hz); the topic offers a DDS "
+                  "deadline of twice its period (0.1 s at the default)",
                   0.1, 1000.0),
     ParameterSpec("diagnostics_period_s", 1.0, "period of /diagnostics messages (s)", 0.01, 60.0),
     ParameterSpec("calibration_source", "",
@@ -193,7 +196,8 @@ class MonitorNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         input_qos = sensor_qos(p["sensor_qos_depth"], reliable=p["sensor_qos_reliable"])
         self.status_pub = self.create_publisher(SingularityStatus, STATUS_TOPIC, STATUS_QOS)
-        self.stop_pub = self.create_publisher(Bool, STOP_TOPIC, STOP_QOS)
+        self.stop_pub = self.create_publisher(
+            Bool, STOP_TOPIC, stop_qos(stop_deadline_s(p["stop_publish_rate_hz"])))
         self.speed_pub = self.create_publisher(Float64, SPEED_SCALE_TOPIC, SPEED_SCALE_QOS)
         self._speed_msg = Float64()
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 
@@ -16,10 +17,30 @@ def sensor_qos(depth: int, reliable: bool = False) -> QoSProfile:
                       durability=DurabilityPolicy.VOLATILE)
 
 
-STOP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+DEFAULT_STOP_RATE_HZ = 20.0
+"""The monitor's default republish rate of the stop flag (parameter stop_publish_rate_hz)."""
+
+
+def stop_deadline_s(rate_hz: float = DEFAULT_STOP_RATE_HZ) -> float:
+    """The deadline the stop topic offers: twice its republish period (s)."""
+    return 2.0 / rate_hz
+
+
+def stop_qos(deadline_s: float = stop_deadline_s()) -> QoSProfile:
+    """The stop flag: reliable and latched (a controller that starts late gets the state at
+    once), with a DDS deadline. The monitor offers twice its republish period; a subscriber
+    that requests a deadline at least that long is told (a deadline-missed event) when the
+    monitor falls silent, and must then treat the flag as a stop: a dead monitor's last
+    transient-local False is otherwise indistinguishable from a healthy one's. A subscriber
+    requesting a shorter deadline than offered is incompatible and receives nothing."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                       reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
-"""The stop flag: reliable and latched, so a controller that starts late gets the state at once."""
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                      deadline=Duration(seconds=deadline_s))
+
+
+STOP_QOS = stop_qos()
+"""The stop flag at the default rate (deadline 0.1 s), for publisher and subscribers alike."""
 
 STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
                         reliability=ReliabilityPolicy.RELIABLE,
