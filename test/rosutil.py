@@ -19,10 +19,15 @@ from pr_singularity_monitor.kinematics import quaternion_from_angles
 from pr_singularity_monitor.nodes.qos import STATUS_QOS, STOP_QOS, sensor_qos
 
 
-STALL_PROOF = {"pose_timeout_s": 5.0, "joint_state_timeout_s": 5.0, "max_sample_age_s": 5.0}
+STALL_PROOF = {"pose_timeout_s": 5.0, "joint_state_timeout_s": 5.0, "max_sample_age_s": 0.0}
 """Monitor limits for tests about values, latching and data flow, not about timing: far above
-this shared machine's stalls (up to ~0.3 s seen under the full suite). The timing rules have
-tests of their own (test_failsafe*.py)."""
+this shared machine's stalls (up to ~0.3 s seen under the full suite; more than 1 s once in
+CI), with the node-clock age check off (its bound is 1 s; the pairing and lag checks stay). The
+timing rules have tests of their own (test_failsafe*.py)."""
+
+JUMPY = {"max_actuator_speed_m_s": 100.0}
+"""For tests whose samples jump between far poses (a safe pose, then a singular one 8 ms later)
+to test something else than the glitch rule, which has tests of its own."""
 
 
 def spin_until(executor: typing.Any, predicate: typing.Callable[[], bool], timeout: float,
@@ -134,6 +139,7 @@ class DrivenMonitor:
                  t: float = BASE_S, record: bool = True) -> None:
         from pr_singularity_monitor.nodes.monitor import MonitorNode
 
+        params = {**JUMPY, **params}
         self.t = t
         self.node_offset = 0.0             # node clock - steady clock (a restarted sim clock)
         # No parameter services and no /rosout: they cost most of a node's start-up time and

@@ -21,7 +21,7 @@ from pr_singularity_monitor.kinematics import Robot, angles_from_quaternion
 from pr_singularity_monitor.nodes.monitor import MonitorNode
 from pr_singularity_monitor.monitoring.stamps import JointHistory, StampPolicy, StampTracker, skew_problem
 
-from rosutil import Probe, overrides, spin_for, spin_until
+from rosutil import JUMPY, Probe, overrides, spin_for, spin_until
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])
 POLICY = StampPolicy(max_future_s=0.1, max_skew_s=0.05)
@@ -48,7 +48,8 @@ def node(ros_context):
     made = []
 
     def build(params: dict):
-        monitor = MonitorNode(context=ros_context, parameter_overrides=overrides(params))
+        monitor = MonitorNode(context=ros_context,
+                              parameter_overrides=overrides({**JUMPY, **params}))
         probe = Probe(ros_context)
         executor = SingleThreadedExecutor(context=ros_context)
         executor.add_node(monitor)

@@ -16,11 +16,11 @@ from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.nodes.monitor import RESET_SERVICE, MonitorNode
 from pr_singularity_monitor.errors import ConfigError
 
-from rosutil import STALL_PROOF, Probe, overrides, spin_for, spin_until
+from rosutil import JUMPY, STALL_PROOF, Probe, overrides, spin_for, spin_until
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])                                       # det 0.021, O34 2.67
 UNSAFE = np.array([0.087, 0.705, math.radians(-3.93), math.radians(3.38)])  # VT2 end: det 0.014
-RELAXED = STALL_PROOF
+RELAXED = {**STALL_PROOF, **JUMPY}
 
 
 @pytest.fixture()
@@ -89,7 +89,7 @@ def test_status_values_equal_the_core(graph, robot: Robot) -> None:
     assert status.header.frame_id == "base_link"
     sent = probe.sent_stamps[-1]
     assert status.header.stamp.sec * 1_000_000_000 + status.header.stamp.nanosec == sent
-    assert 0.0 <= status.age < RELAXED["max_sample_age_s"]         # judged, so not stale
+    assert 0.0 <= status.age < RELAXED["pose_timeout_s"]           # a value, not timing
     assert status.source == SingularityStatus.SOURCE_MOCAP
     np.testing.assert_allclose(status.encoder_pose, SAFE, atol=1e-9)
     assert status.limits.det_jd_limit == 0.015 and status.limits.assembly_mode_sign == 1

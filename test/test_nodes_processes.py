@@ -31,7 +31,8 @@ SAFE = np.array([0.1, 0.7, 0.0, 0.0])
 UNSAFE = np.array([0.087, 0.705, math.radians(-3.93), math.radians(3.38)])
 # This shared machine stalls processes by tens of ms: relaxed timeouts for the real processes.
 RELAXED = ["-p", "pose_timeout_s:=0.3", "-p", "joint_state_timeout_s:=0.3",
-           "-p", "max_sample_age_s:=0.3", "-p", "max_stamp_skew_s:=0.1"]
+           "-p", "max_sample_age_s:=0.3", "-p", "max_stamp_skew_s:=0.1",
+           "-p", "max_actuator_speed_m_s:=100.0"]     # these streams jump from safe to singular
 
 
 def start_monitor(state_file: pathlib.Path, *extra: str) -> subprocess.Popen:

@@ -82,7 +82,7 @@ def test_replay_through_monitor_in_one_process(bag: pathlib.Path, robot: Robot) 
     assert np.max(np.abs(np.diff(stamps) - np.diff(recorded))) <= 1          # ns
     ages = [s.age for s in statuses]
     # never stamped after it was sent; seconds since 1970 as float64 resolve 0.24 us
-    assert all(-1e-6 <= a < STALL_PROOF["max_sample_age_s"] for a in ages), ages
+    assert all(-1e-6 <= a < STALL_PROOF["pose_timeout_s"] for a in ages), ages
     poses = out_and_back(SAFE, UNSAFE, N_POSES)
     ind = robot.indices(poses)
     np.testing.assert_allclose([s.det_jd for s in statuses], ind.det_jd, rtol=1e-9)

@@ -9,7 +9,8 @@ singularity_monitor:
     joint_states_topic: /joint_states
     joint_names: [q13, q23, q33, q42]   # other joints in the same JointState are ignored
     pose_source: both               # both | mocap | encoders (see docs/fail-safety.md)
-    initial_pose: [0.0, 0.70, 0.0, 0.0]  # encoders: start of the tracked branch (m, m, rad, rad)
+    initial_pose: [0.0, 0.70, 0.0, 0.0]  # encoders: where the robot rests at start (m, m, rad, rad)
+    max_actuator_speed_m_s: 0.5     # a faster joint step is a glitch (BAD_INPUT) (m/s)
     base_frame_id: base_link
     mocap_frame_id: ""              # required frame of incoming poses; "" accepts any
     mocap_to_base: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]     # x y z (m) qx qy qz qw
@@ -33,7 +34,7 @@ singularity_monitor:
                                     # 0 disables it (unsynchronised hosts; use chrony / NTP)
     max_future_s: 0.1               # reject stamps later than now + this (s)
     max_stamp_skew_s: 0.05          # pose vs its joint state, and vs the newest joint state (s)
-    reset_window_s: 0.2             # a reset needs this long of clean input (s)
+    reset_window_s: 0.2             # a reset needs this long (and 3 samples) of clean input (s)
     state_file: ""                  # "" = $ROS_HOME/pr_singularity_monitor/<node name>.json
     watchdog_period_s: 0.01         # steady-clock watchdog period (s)
     stop_publish_rate_hz: 20.0      # /singularity/stop republish rate (Hz)

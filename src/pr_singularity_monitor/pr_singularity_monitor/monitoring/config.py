@@ -51,6 +51,7 @@ class CoreConfig:
     assembly_mode: int = 0
     approach: ApproachConfig = ApproachConfig()
     max_repeated_poses: int = 0          # 0: off (stamps show a frozen source)
+    max_actuator_speed_m_s: float = 0.5  # a faster joint step is a glitch (docs/fail-safety.md)
 
     def __post_init__(self) -> None:
         if self.pose_source not in POSE_SOURCES:
@@ -63,5 +64,8 @@ class CoreConfig:
             raise ValueError(f"initial_pose needs 4 finite numbers, got {list(self.initial_pose)}")
         if not 0 <= self.max_repeated_poses:
             raise ValueError(f"max_repeated_poses must be >= 0, got {self.max_repeated_poses}")
+        if not (math.isfinite(self.max_actuator_speed_m_s) and self.max_actuator_speed_m_s > 0):
+            raise ValueError(f"max_actuator_speed_m_s must be > 0, got "
+                             f"{self.max_actuator_speed_m_s}")
         if self.assembly_mode not in (-1, 0, 1):
             raise ValueError(f"assembly_mode must be -1, 0 or 1, got {self.assembly_mode}")

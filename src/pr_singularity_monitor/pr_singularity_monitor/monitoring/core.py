@@ -27,6 +27,25 @@ TRACK_TOL_M = 1e-6
 """An encoder-tracked pose whose leg lengths miss the encoders by more than this is not found."""
 FIRST_TRACK_ITERATIONS = 50
 """Newton iterations when the branch is seeded from far away (initial_pose, a restored state)."""
+JOINT_STEP_NOISE_M = 1e-3
+"""Allowed on top of max_actuator_speed_m_s * dt between two accepted joint states: encoder
+noise and stamp jitter, so that a sample stamped a little early is not called a glitch."""
+CONTINUITY_FACTOR, CONTINUITY_ABS = 0.5, 1e-6
+"""A tracked step may leave its first-order prediction A(X)^-1 dq by at most this fraction of
+it plus this much (m, rad): Newton's correction of a small step is of second order, a jump to
+another forward-kinematics branch is not."""
+SEED_MARGIN = 4.0
+"""pose_source encoders: a seed is ambiguous when another real forward-kinematics solution of
+the same lengths lies within this many branch tolerances of the seeded pose (docs/fail-safety.md)."""
+MIN_CLEAN_SAMPLES = 3
+"""A reset needs at least this many clean samples of each required stream (two input periods)
+besides reset_window_s of them."""
+SAME_SOLUTION = 1e-3
+"""Two poses closer than this many branch tolerances are one forward-kinematics solution."""
+INDEX_STOPS = (Reason.DET_BELOW_LIMIT | Reason.OMEGA_BELOW_LIMIT | Reason.AC_POINT
+               | Reason.ASSEMBLY_MODE)
+"""Reasons of a tracked pose near a singularity, where branches meet: with pose_source encoders
+the branch's identity is unverified from then on."""
 NAN4 = (math.nan,) * 4
 NAN6 = (math.nan,) * 6
 
@@ -70,6 +89,7 @@ class _Stream:
         self.first_rx: float | None = None      # steady time of the first message
         self.last_rx: float | None = None       # steady time of the last ACCEPTED message
         self.clean_since: float | None = None   # accepted and safe without a break since then
+        self.clean_count = 0                    # samples in that clean run
         self.received = 0
         self.rejected = 0
         self.rejected_age = 0
@@ -113,9 +133,19 @@ class MonitorCore:
         self.latch_note = ""                    # why a restored latch holds, e.g. corrupt file
         self.mode_sign = config.assembly_mode
         self.branch: Pose | None = None
-        self._branch_far = config.pose_source == "encoders"   # seeded from initial_pose
-        if self._branch_far:
-            self.branch = tuple(config.initial_pose)
+        self._branch_far = False               # restored from a state file: Newton from far
+        self._encoders = config.pose_source == "encoders"
+        # encoders: the branch's identity is known only from an unambiguous seed (initial_pose
+        # or a restored branch) and is lost near a singularity or at a jump
+        self._verified = not self._encoders
+        self._unverified_why = ""
+        self._restored_seed: Pose | None = None
+        self._refused_seed: tuple[tuple, str] | None = None   # (q, why) of the last refusal
+        self._last_joint: tuple[float, tuple] | None = None   # (stamp, q) last accepted
+        g = robot.geometry
+        span = max(hi - lo for lo, hi in zip(g.q_min, g.q_max))
+        self._q_range = (min(g.q_min) - span, max(g.q_max) + span)
+        self.persist_error = ""                 # set by the node while the state file fails
         self.last_pose_reason: Reason | None = None
         self.last_pose: Pose | None = None
         self.last_joint_reason: Reason | None = None
@@ -133,8 +163,9 @@ class MonitorCore:
     # --- persistence --------------------------------------------------------------------
 
     def state(self) -> LatchState:
-        return LatchState(self.latch.stopped, int(self.latch.latched), self.mode_sign,
-                          None if self.branch is None else tuple(self.branch))
+        branch = None if self.branch is None or not self._verified else tuple(self.branch)
+        return LatchState(self.latch.stopped, int(self.latch.latched), self.mode_sign, branch,
+                          self.latch.armed)
 
     def restore(self, saved: LatchState | None, error: str = "") -> None:
         """Start from the previous run's state file. A latched state keeps the stop until a
@@ -147,11 +178,13 @@ class MonitorCore:
             return
         if self.config.assembly_mode == 0 and saved.assembly_mode_sign:
             self.mode_sign = saved.assembly_mode_sign
-        if saved.stopped and Reason(saved.latched_reason) & ~Reason.NO_DATA:
-            # (stopped with NO_DATA alone is the start-up stop, which nothing latched)
+        if saved.stopped and saved.armed:
+            # any latched stop, NO_DATA included (the start-up stop is the one not armed)
             self.latch.restore(Reason(saved.latched_reason))
             self.latch_note = "stop latched before this start"
-            if saved.branch_pose is not None:
+            if saved.branch_pose is not None and self._encoders:
+                self._restored_seed = tuple(saved.branch_pose)   # a seed candidate only
+            elif saved.branch_pose is not None:
                 self.branch = tuple(saved.branch_pose)
                 self._branch_far = True
 
@@ -180,8 +213,10 @@ class MonitorCore:
         if reason:
             stream.clean_since = None
             self._latch(Level.STOP, reason)
-        elif stream.clean_since is None:
-            stream.clean_since = now_steady
+            return
+        if stream.clean_since is None:
+            stream.clean_since, stream.clean_count = now_steady, 0
+        stream.clean_count += 1
 
     def _reject(self, stream: _Stream, reason: Reason, text: str, now_steady: float) -> None:
         stream.rejected += 1
@@ -222,11 +257,14 @@ class MonitorCore:
         reason, text = self._check_stamp(s, stamp, now_node)
         if previous is not None and s.stamps.last is not None and s.stamps.last < previous:
             self.history.clear()                    # the stream was re-based (publisher restart)
+            self._last_joint = None
         if not reason:
             try:
                 q = joint_lengths(names, positions, self.config.joint_names)
             except InputError as err:
                 reason, text = Reason.BAD_INPUT, str(err)
+        if not reason:
+            reason, text = self._joint_step_problem(q, stamp)
         if reason:
             self.last_joint_reason = reason
             self._reject(s, reason, text, now_steady)
@@ -235,6 +273,7 @@ class MonitorCore:
                 if self.config.pose_source == "encoders" else None
         self._problem(f"{s.name}_input", False)
         s.last_rx = now_steady
+        self._last_joint = (stamp, q)
         judged = self.config.pose_source != "mocap"
         level, reason, detail, entry, ind = self._track_and_judge(q, judged)
         self.history.add(stamp, entry)
@@ -243,8 +282,8 @@ class MonitorCore:
             self._verdict(s, reason, now_steady)
             self._problem("encoder_unsafe", bool(reason) and reason != Reason.NO_DATA,
                           f"STOP (encoder pose): {reason_text(reason)} {detail}".strip())
-        elif s.clean_since is None:
-            s.clean_since = now_steady
+        else:
+            self._verdict(s, Reason.NONE, now_steady)      # accepted: all mocap mode asks
         if self.config.pose_source != "encoders":
             return None
         if ind is None:
@@ -254,19 +293,108 @@ class MonitorCore:
         return self._make_status(stamp, SOURCE_ENCODERS, entry.branch, ind, 0.0, entry,
                                  s.last_age, level, reason, detail)
 
+    def _joint_step_problem(self, q: tuple, stamp: float) -> tuple[Reason, str]:
+        """BAD_INPUT for lengths no actuator can have (beyond its stroke by more than a whole
+        stroke: overflow, a unit error) and for a step from the last accepted joint state
+        faster than max_actuator_speed_m_s: a glitch, which must not move the tracked branch."""
+        lo, hi = self._q_range
+        if not all(lo <= v <= hi for v in q):
+            shown = ", ".join(f"{v:.6g}" for v in q)
+            return Reason.BAD_INPUT, (f"actuator lengths [{shown}] m outside the physically "
+                                      f"possible [{lo:.3f}, {hi:.3f}] m")
+        if self._last_joint is None:
+            return Reason.NONE, ""
+        last_stamp, last_q = self._last_joint
+        dt = max(stamp - last_stamp, 0.0)
+        step = max(abs(a - b) for a, b in zip(q, last_q))
+        allowed = self.config.max_actuator_speed_m_s * dt + JOINT_STEP_NOISE_M
+        if step > allowed:
+            return Reason.BAD_INPUT, (f"joint step of {step * 1000:.1f} mm in {dt * 1000:.1f} ms "
+                                      f"is faster than max_actuator_speed_m_s "
+                                      f"{self.config.max_actuator_speed_m_s} (+{JOINT_STEP_NOISE_M * 1000:.0f} mm): "
+                                      "a glitch")
+        return Reason.NONE, ""
+
+    def _apart(self, a: Pose, b: Pose) -> float:
+        """Distance of two poses in branch tolerances (the larger of position and angles)."""
+        d_pos = math.hypot(a[0] - b[0], a[1] - b[1])
+        d_ang = max(abs((a[2] - b[2] + math.pi) % (2 * math.pi) - math.pi),
+                    abs((a[3] - b[3] + math.pi) % (2 * math.pi) - math.pi))
+        return max(d_pos / self.config.branch_tolerance_m, d_ang / self._tol_rad)
+
+    def _seed(self, q: tuple, candidates: typing.Sequence[tuple[str, Pose]]
+              ) -> tuple[Pose | None, str]:
+        """The forward-kinematics solution of q at a candidate pose, if it is unambiguous: within
+        one branch tolerance of the candidate, and no other real solution of q (complete FK)
+        within SEED_MARGIN tolerances of it. (None, why) otherwise."""
+        why = "no seed"
+        for name, seed in candidates:
+            tracked = track(self.single.base, self.single.plat, seed, q, FIRST_TRACK_ITERATIONS)
+            if not tracked.residual_m <= TRACK_TOL_M:
+                why = f"no forward-kinematics solution of the encoders near {name}"
+                continue
+            off = self._apart(tracked.pose, seed)
+            if off > 1.0:
+                why = (f"the encoders do not match {name}: the nearest solution is {off:.1f} "
+                       "branch tolerances away")
+                continue
+            if (self._refused_seed is not None
+                    and max(abs(a - b) for a, b in zip(q, self._refused_seed[0])) < 1e-4):
+                return None, self._refused_seed[1]          # the complete FK costs ~10 ms
+            apart = sorted(self._apart(tuple(p), tracked.pose) for p in self.robot.forward(q).poses)
+            if not apart or apart[0] > SAME_SOLUTION:
+                why = f"the complete forward kinematics does not confirm the pose at {name}"
+            elif len(apart) > 1 and apart[1] < SEED_MARGIN:
+                why = (f"ambiguous at {name}: another forward-kinematics solution lies "
+                       f"{apart[1]:.2f} branch tolerances away (< {SEED_MARGIN})")
+            else:
+                self._refused_seed = None
+                return tracked.pose, ""
+            self._refused_seed = (q, why)
+            return None, why
+        return None, why
+
+    def _seed_candidates(self) -> list[tuple[str, Pose]]:
+        out = [("the restored branch", self._restored_seed)] if self._restored_seed else []
+        return out + [("initial_pose", tuple(self.config.initial_pose))]
+
+    def _jumped(self, start: Pose, tracked: typing.Any) -> bool:
+        """The tracked step left its first-order prediction: another branch (a jump)."""
+        lin = tracked.linear_step
+        if lin is None:
+            return False
+        dev = max(abs(p - s0 - l) for p, s0, l in zip(tracked.pose, start, lin))
+        return dev > CONTINUITY_FACTOR * max(abs(v) for v in lin) + CONTINUITY_ABS
+
     def _track_and_judge(self, q: tuple, judged: bool) -> tuple[Level, Reason, str, _Joint,
                                                                    typing.Any]:
         """Follow the branch to q; with judged, the encoder pose's own indices and decision."""
+        if self._encoders and (self.branch is None or not self._verified):
+            seeded, why = self._seed(q, self._seed_candidates())
+            if seeded is not None:
+                self.branch, self._verified, self._restored_seed = seeded, True, None
+                self._changed(stop_changed=False)
+            elif self.branch is None:
+                return (Level.STOP, Reason.ASSEMBLY_MODE, f"branch unknown: {why}",
+                        _Joint(q, None, math.nan, math.nan, lost=True), None)
         if self.branch is None:
             return (Level.STOP, Reason.NO_DATA if judged else Reason.NONE,
                     "no branch pose yet (waiting for a valid mocap pose)",
                     _Joint(q, None, math.nan, math.nan), None)
         iterations = FIRST_TRACK_ITERATIONS if self._branch_far else 8
-        tracked = track(self.single.base, self.single.plat, self.branch, q, iterations)
+        start = self.branch
+        tracked = track(self.single.base, self.single.plat, start, q, iterations)
+        lost = ""
         if not tracked.residual_m <= TRACK_TOL_M:
-            return (Level.STOP, Reason.ASSEMBLY_MODE if judged else Reason.NONE,
-                    f"the encoder-tracked branch is lost (leg lengths missed by "
-                    f"{tracked.residual_m * 1000:.3g} mm)",
+            lost = (f"the encoder-tracked branch is lost (leg lengths missed by "
+                    f"{tracked.residual_m * 1000:.3g} mm)")
+        elif not self._branch_far and self._jumped(start, tracked):
+            lost = ("the encoder-tracked pose jumped off its first-order path (another forward-"
+                    "kinematics branch)")
+            self.branch = None      # re-learned: from the next valid mocap pose, or a seed
+            self._verified = not self._encoders
+        if lost:
+            return (Level.STOP, Reason.ASSEMBLY_MODE if judged else Reason.NONE, lost,
                     _Joint(q, None, math.nan, math.nan, lost=True), None)
         self.branch = tracked.pose
         self._branch_far = False
@@ -277,6 +405,13 @@ class MonitorCore:
         broken = self.robot.pose_violations(tracked.pose, ind.q)
         if broken:
             reason |= Reason.OUT_OF_WORKSPACE
+        if self._encoders and not self._verified:
+            reason |= Reason.ASSEMBLY_MODE
+            broken = [f"branch not verified ({self._unverified_why}): bring the robot to "
+                      "initial_pose", *broken]
+        elif self._encoders and reason & INDEX_STOPS:
+            self._verified = False
+            self._unverified_why = "the tracked pose came near a singularity, where branches meet"
         if reason:
             level = Level.STOP
         if self.config.pose_source == "encoders":
@@ -512,7 +647,14 @@ class MonitorCore:
                       math.nan, math.nan, NAN4, math.nan, math.nan, age, int(Level.STOP),
                       True, int(shown), int(self.latch.latched), full)
 
-    # --- watchdog, reset, assembly mode -------------------------------------------------
+    # --- watchdog, faults, reset, assembly mode -----------------------------------------
+
+    def fault(self) -> None:
+        """An exception while handling an input or a timer: whatever it was is unjudged, so a
+        latched BAD_INPUT stop, and no stream counts as clean from here."""
+        for stream in self.required:
+            stream.clean_since = None
+        self._latch(Level.STOP, Reason.BAD_INPUT)
 
     def tick(self, now_steady: float, lost: typing.Sequence[str] = ()) -> list[str]:
         """Watchdog: a required stream whose last accepted sample is older than its timeout,
@@ -537,11 +679,15 @@ class MonitorCore:
     def reset(self, now_steady: float) -> tuple[bool, str]:
         """Clear the stop, only if every required stream was accepted, fresh and safe without
         a break for the last reset_window_s. Never commands motion."""
+        if self.persist_error:
+            return False, (f"reset refused: the latch cannot be persisted ({self.persist_error});"
+                           " a restart would then clear the stop")
         window = self.config.reset_window_s
         for stream, timeout in self._watched:
             if stream.last_rx is None or now_steady - stream.last_rx > timeout:
                 return False, f"reset refused: no fresh accepted {stream.name}"
-            if stream.clean_since is None or now_steady - stream.clean_since < window:
+            if (stream.clean_since is None or now_steady - stream.clean_since < window
+                    or stream.clean_count < MIN_CLEAN_SAMPLES):
                 last = (self.last_pose_reason if stream is self.pose else self.last_joint_reason)
                 why = reason_text(last) if last else "not yet long enough"
                 return False, (f"reset refused: {stream.name} not valid, fresh and safe for the "
@@ -563,11 +709,9 @@ class MonitorCore:
             if (newest is None or self.joints.last_rx is None
                     or now_steady - self.joints.last_rx > self.config.joint_timeout_s):
                 return False, "refused: no fresh accepted joint state"
-            tracked = track(self.single.base, self.single.plat, tuple(self.config.initial_pose),
-                            newest[1].q, FIRST_TRACK_ITERATIONS)
-            if not tracked.residual_m <= TRACK_TOL_M:
-                return False, "refused: no forward-kinematics solution near initial_pose"
-            pose = tracked.pose
+            pose, why = self._seed(newest[1].q, [("initial_pose", tuple(self.config.initial_pose))])
+            if pose is None:
+                return False, f"refused: the branch cannot be disambiguated ({why})"
         else:
             if (self.last_pose is None or self.pose.last_rx is None
                     or now_steady - self.pose.last_rx > self.config.pose_timeout_s):
@@ -582,7 +726,8 @@ class MonitorCore:
             return False, f"refused: the current pose is not safe ({reason_text(reason)})"
         self.mode_sign = 1 if ind.det_jd > 0 else -1
         self.branch = tuple(pose)
-        self._branch_far = True
+        self._branch_far = not self._encoders     # encoders: an exact solution of the newest q
+        self._verified, self._restored_seed = True, None
         self._changed(stop_changed=False)
         return True, (f"assembly mode relearned: det_jd sign {self.mode_sign:+d}, branch at x "
                       f"{pose[0]:.4f} m, z {pose[1]:.4f} m, theta {math.degrees(pose[2]):.2f} deg, "

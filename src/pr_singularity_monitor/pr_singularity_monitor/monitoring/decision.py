@@ -125,6 +125,11 @@ class StopLatch:
             self._armed = True
         return self.stopped
 
+    @property
+    def armed(self) -> bool:
+        """False only during the start-up stop (nothing has gone wrong yet)."""
+        return self._armed
+
     def restore(self, latched: Reason) -> None:
         """Start in the stop that a previous run latched (persisted state): only reset() clears it."""
         self.stopped = True

@@ -118,6 +118,13 @@ class Tracked(typing.NamedTuple):
     residual_m: float      # max |q(pose) - q| after the iterations (m); inf when the step failed
     iterations: int
     legs: tuple | None     # leg_rows(pose): reusable for the indices of the tracked pose
+    linear_step: Pose | None = None   # the first Newton step: A(start)^-1 dq, the first-order
+    #                                   prediction of the pose change (None: no step was taken)
+
+
+MAX_TRACK_STEP = 10.0
+"""A Newton step larger than this (m or rad) is no step of a robot whose links are a metre long:
+overflow or garbage, refused before it reaches a trigonometric function."""
 
 
 def track(base: typing.Sequence, plat: typing.Sequence, start: Pose, q: typing.Sequence[float],
@@ -128,6 +135,7 @@ def track(base: typing.Sequence, plat: typing.Sequence, start: Pose, q: typing.S
     step A^-1 dq comes from the adjugate in closed form (no elimination loop).
     """
     x, z, th, ps = start
+    first: Pose | None = None
     for k in range(iterations + 1):
         legs = leg_rows(math, base, plat, x, z, th, ps)
         qs = legs[1]
@@ -136,13 +144,18 @@ def track(base: typing.Sequence, plat: typing.Sequence, start: Pose, q: typing.S
         if not math.isfinite(residual):
             return Tracked(start, math.inf, k, None)
         if residual < tol_m or k == iterations:
-            return Tracked((x, z, th, ps), residual, k, legs)
+            return Tracked((x, z, th, ps), residual, k, legs, first)
         det, (c0, c1, c2, c3) = adjugate(legs[0])
         if not abs(det) > 1e-12:
-            return Tracked((x, z, th, ps), residual, k, legs)
+            return Tracked((x, z, th, ps), residual, k, legs, first)
         f0, f1, f2, f3 = d0 / det, d1 / det, d2 / det, d3 / det
-        x -= c0[0] * f0 + c1[0] * f1 + c2[0] * f2 + c3[0] * f3
-        z -= c0[1] * f0 + c1[1] * f1 + c2[1] * f2 + c3[1] * f3
-        th -= c0[2] * f0 + c1[2] * f1 + c2[2] * f2 + c3[2] * f3
-        ps -= c0[3] * f0 + c1[3] * f1 + c2[3] * f2 + c3[3] * f3
+        step = (c0[0] * f0 + c1[0] * f1 + c2[0] * f2 + c3[0] * f3,
+                c0[1] * f0 + c1[1] * f1 + c2[1] * f2 + c3[1] * f3,
+                c0[2] * f0 + c1[2] * f1 + c2[2] * f2 + c3[2] * f3,
+                c0[3] * f0 + c1[3] * f1 + c2[3] * f2 + c3[3] * f3)
+        if not max(abs(v) for v in step) <= MAX_TRACK_STEP:     # also NaN
+            return Tracked(start, math.inf, k, None, first)
+        if first is None:
+            first = (-step[0], -step[1], -step[2], -step[3])
+        x, z, th, ps = x - step[0], z - step[1], th - step[2], ps - step[3]
     raise AssertionError("unreachable")

@@ -15,7 +15,9 @@ import time
 import typing
 
 FORMAT = "pr_singularity_monitor/latch-state"
-VERSION = 1
+VERSION = 2
+"""Version 2 adds `armed`; version-1 files are still read (a NO_DATA-only stop counts there as
+the start-up stop, as version 1 wrote it)."""
 
 
 class LatchState(typing.NamedTuple):
@@ -23,6 +25,7 @@ class LatchState(typing.NamedTuple):
     latched_reason: int                     # decision.Reason bits
     assembly_mode_sign: int                 # +1, -1 or 0 (not known)
     branch_pose: tuple[float, ...] | None   # x, z (m), theta, psi (rad) of the tracked branch
+    armed: bool = True                      # False: the start-up stop, which nothing latched
 
 
 def state_dir(ros_home: str | None = None) -> pathlib.Path:
@@ -32,8 +35,13 @@ def state_dir(ros_home: str | None = None) -> pathlib.Path:
 
 
 def default_path(node_name: str, ros_home: str | None = None) -> pathlib.Path:
-    """$ROS_HOME/pr_singularity_monitor/<node name>.json."""
-    return state_dir(ros_home) / f"{node_name}.json"
+    """$ROS_HOME/pr_singularity_monitor/<namespace>/<node name>.json for a fully qualified node
+    name (/robot1/singularity_monitor -> robot1/singularity_monitor.json): two monitors in
+    different namespaces never share a latch. A bare name stays at the top of the folder."""
+    parts = [part for part in node_name.split("/") if part]
+    if not parts or any(part in (".", "..") for part in parts):
+        raise ValueError(f"not a node name: {node_name!r}")
+    return state_dir(ros_home).joinpath(*parts[:-1], f"{parts[-1]}.json")
 
 
 def load(path: pathlib.Path) -> tuple[LatchState | None, str]:
@@ -47,8 +55,8 @@ def load(path: pathlib.Path) -> tuple[LatchState | None, str]:
         return None, f"cannot read {path}: {err}"
     try:
         data = json.loads(text)
-        if data.get("format") != FORMAT or data.get("version") != VERSION:
-            raise ValueError(f"not a version-{VERSION} {FORMAT} file")
+        if data.get("format") != FORMAT or data.get("version") not in (1, VERSION):
+            raise ValueError(f"not a version-1 or -{VERSION} {FORMAT} file")
         stopped, reason, sign = data["stopped"], data["latched_reason"], data["assembly_mode_sign"]
         branch = data["branch_pose"]
         if not isinstance(stopped, bool) or not isinstance(reason, int) or reason < 0:
@@ -60,7 +68,13 @@ def load(path: pathlib.Path) -> tuple[LatchState | None, str]:
                     or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in branch)):
                 raise ValueError("branch_pose is not 4 finite numbers")
             branch = tuple(float(v) for v in branch)
-        return LatchState(stopped, reason, sign, branch), ""
+        if data["version"] == 1:
+            armed = not (stopped and reason == 64)     # version 1: NO_DATA alone = start-up
+        else:
+            armed = data["armed"]
+            if not isinstance(armed, bool):
+                raise ValueError("armed is not true or false")
+        return LatchState(stopped, reason, sign, branch, armed), ""
     except (ValueError, KeyError, TypeError, AttributeError) as err:
         return None, f"{path} is corrupt: {err}"
 
@@ -72,6 +86,7 @@ def save(path: pathlib.Path, state: LatchState) -> None:
                "latched_reason": int(state.latched_reason),
                "assembly_mode_sign": int(state.assembly_mode_sign),
                "branch_pose": None if state.branch_pose is None else list(state.branch_pose),
+               "armed": bool(state.armed),
                "written_unix_s": time.time()}
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:

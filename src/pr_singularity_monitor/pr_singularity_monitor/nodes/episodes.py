@@ -12,11 +12,12 @@ class EpisodeLog:
         self._logger = logger
         self._active: dict[str, bool] = {}
 
-    def set(self, key: str, active: bool, message: str = "") -> None:
-        """Mark key active or not; message is logged when it becomes active."""
+    def set(self, key: str, active: bool, message: str = "", error: bool = False) -> None:
+        """Mark key active or not; message is logged when it becomes active (at ERROR with
+        error, else WARN)."""
         was = self._active.get(key, False)
         if active and not was:
-            self._logger.warning(message)
+            (self._logger.error if error else self._logger.warning)(message)
         elif was and not active:
             self._logger.info(f"{key}: cleared")
         self._active[key] = active

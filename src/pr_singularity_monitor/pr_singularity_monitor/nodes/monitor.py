@@ -14,6 +14,7 @@ import typing
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -56,7 +57,13 @@ PARAMETERS = (
                   "which pose is judged: both (mocap pose at every pose and encoder-tracked pose "
                   "at every joint state), mocap, or encoders (no motion capture)"),
     ParameterSpec("initial_pose", [0.0, 0.70, 0.0, 0.0],
-                  "pose_source encoders: start of the tracked branch [x m, z m, theta rad, psi rad]"),
+                  "pose_source encoders: where the robot rests at start [x m, z m, theta rad, "
+                  "psi rad]; the branch is seeded only when the encoders match it within the "
+                  "branch tolerances and no other forward-kinematics solution is near"),
+    ParameterSpec("max_actuator_speed_m_s", 0.5,
+                  "a joint state whose step from the last accepted one is faster than this "
+                  "(+1 mm) is a glitch: BAD_INPUT, and the tracked branch does not move (m/s)",
+                  1e-3, 100.0),
     ParameterSpec("base_frame_id", "base_link", "frame_id of the robot base O_f in published status"),
     ParameterSpec("mocap_frame_id", "",
                   "required frame_id of incoming poses; empty accepts any frame"),
@@ -88,9 +95,9 @@ PARAMETERS = (
                   "stop when max |q_IK(pose) - q_encoders| exceeds this (m)", 1e-6, 1.0),
     ParameterSpec("branch_tolerance_m", 0.02,
                   "stop (ASSEMBLY_MODE) when the measured O_m is further than this from the "
-                  "encoder-tracked assembly branch (m)", 1e-4, 1.0),
+                  "encoder-tracked assembly branch (m)", 1e-4, 0.05),
     ParameterSpec("branch_tolerance_deg", 5.0,
-                  "the same for the angles theta, psi (deg)", 1e-2, 90.0),
+                  "the same for the angles theta, psi (deg)", 1e-2, 15.0),
     ParameterSpec("pose_timeout_s", 0.05,
                   "stop when no pose was accepted for this long (s, steady clock)", 1e-3, 60.0),
     ParameterSpec("joint_state_timeout_s", 0.05,
@@ -99,19 +106,22 @@ PARAMETERS = (
     ParameterSpec("max_sample_age_s", 0.1,
                   "reject a sample older than this when judged (node clock - stamp, s); 0 "
                   "disables this check only, for hosts whose clocks are not synchronised",
-                  0.0, 3600.0),
+                  0.0, 1.0),
     ParameterSpec("max_future_s", 0.1,
-                  "reject input stamps later than now + this (s, node clock)", 0.0, 3600.0),
+                  "reject input stamps later than now + this (s, node clock)", 0.0, 1.0),
     ParameterSpec("max_stamp_skew_s", 0.05,
                   "reject a pose more than this from its paired joint state, or lagging the "
-                  "newest joint state by more (s)", 1e-4, 10.0),
+                  "newest joint state by more (s)", 1e-4, 0.5),
     ParameterSpec("reset_window_s", 0.2,
-                  "a reset needs every required input accepted, fresh and safe for this long (s)",
-                  0.0, 60.0),
+                  "a reset needs every required input accepted, fresh and safe for this long "
+                  "(s), and hold at least three clean samples of each (two input periods); at least twice "
+                  "watchdog_period_s", 1e-3, 60.0),
     ParameterSpec("state_file", "",
-                  "latch state file; empty = $ROS_HOME/pr_singularity_monitor/<node name>.json "
-                  "(ROS_HOME defaults to ~/.ros)"),
-    ParameterSpec("watchdog_period_s", 0.01, "steady-clock watchdog period (s)", 1e-4, 10.0),
+                  "latch state file; empty = $ROS_HOME/pr_singularity_monitor/<namespace>/"
+                  "<node name>.json (ROS_HOME defaults to ~/.ros)"),
+    ParameterSpec("watchdog_period_s", 0.01,
+                  "steady-clock watchdog period (s); at most half the smallest input timeout",
+                  1e-4, 10.0),
     ParameterSpec("stop_publish_rate_hz", 20.0,
                   "rate at which /singularity/stop is republished (Hz); the topic offers a DDS "
                   "deadline of twice its period (0.1 s at the default)",
@@ -144,6 +154,7 @@ def core_config(p: dict[str, typing.Any]) -> CoreConfig:
                           f"{p['input_profile']!r}")
     pr4dof_sync = p["input_profile"] == "pr4dof" and p["pr4dof_pose_input"] == "sync"
     pr4dof_io.check(p)
+    check_together(p)
     try:
         return CoreConfig(
             limits=Limits(p["det_jd_limit"], p["omega_limit_deg"], p["warn_margin"]),
@@ -161,9 +172,27 @@ def core_config(p: dict[str, typing.Any]) -> CoreConfig:
             assembly_mode=int(p["assembly_mode"]),
             approach=ApproachConfig(p["speed_scale_leaving_multiplier"], p["velocity_window_s"],
                                     p["prediction_horizon_s"]),
-            max_repeated_poses=int(p["max_repeated_poses"]) if pr4dof_sync else 0)
+            max_repeated_poses=int(p["max_repeated_poses"]) if pr4dof_sync else 0,
+            max_actuator_speed_m_s=p["max_actuator_speed_m_s"])
     except (LimitsError, InputError, ValueError, TypeError) as err:
         raise ConfigError(str(err)) from err
+
+
+def check_together(p: dict[str, typing.Any]) -> None:
+    """Parameters that are valid one by one but not together; ConfigError naming both."""
+    timeouts = {"pose_timeout_s": p["pose_timeout_s"],
+                "joint_state_timeout_s": p["joint_state_timeout_s"]}
+    if p["pose_source"] == "encoders":
+        del timeouts["pose_timeout_s"]
+    short = min(timeouts, key=timeouts.get)
+    if p["watchdog_period_s"] > 0.5 * timeouts[short]:
+        raise ConfigError(f"watchdog_period_s {p['watchdog_period_s']} must be at most half of "
+                          f"{short} {timeouts[short]}: a silent input would be seen up to a "
+                          "watchdog period late")
+    if p["reset_window_s"] < 2.0 * p["watchdog_period_s"]:
+        raise ConfigError(f"reset_window_s {p['reset_window_s']} must be at least twice "
+                          f"watchdog_period_s {p['watchdog_period_s']}: the watchdog must be able "
+                          "to see a silent input inside the window")
 
 
 class MonitorNode(Node):
@@ -181,7 +210,7 @@ class MonitorNode(Node):
         self.base_frame_id = p["base_frame_id"]
         self.episodes = EpisodeLog(self.get_logger())
         self.state_path = (pathlib.Path(p["state_file"]) if p["state_file"]
-                           else persist.default_path(self.get_name()))
+                           else persist.default_path(self.get_fully_qualified_name()))
         self._restore_state()
         self.core.on_state_change = self._save_state
         self.core.on_stop_change = lambda _stopped: self.publish_stop()
@@ -256,19 +285,47 @@ class MonitorNode(Node):
     # --- callbacks ----------------------------------------------------------------------
 
     def on_joint_state(self, msg: JointState) -> None:
-        st = msg.header.stamp
-        status = self.core.on_joint_state(msg.name, msg.position, stamp_seconds(st),
-                                          self._node_now(), self._steady_now())
-        if status is not None:
-            self._publish_status(status, st)
+        try:
+            st = msg.header.stamp
+            status = self.core.on_joint_state(msg.name, msg.position, stamp_seconds(st),
+                                              self._node_now(), self._steady_now())
+            if status is not None:
+                self._publish_status(status, st)
+        except Exception as err:  # noqa: BLE001 -- never crash on input: a latched stop
+            self.on_callback_error(err, "joint state")
 
     def on_pose(self, msg: PoseStamped) -> None:
-        st, pos, ori = msg.header.stamp, msg.pose.position, msg.pose.orientation
-        status = self.core.on_pose(msg.header.frame_id, stamp_seconds(st),
-                                   (pos.x, pos.y, pos.z), (ori.x, ori.y, ori.z, ori.w),
-                                   self._node_now(), self._steady_now())
-        if status is not None:
-            self._publish_status(status, st)
+        try:
+            st, pos, ori = msg.header.stamp, msg.pose.position, msg.pose.orientation
+            status = self.core.on_pose(msg.header.frame_id, stamp_seconds(st),
+                                       (pos.x, pos.y, pos.z), (ori.x, ori.y, ori.z, ori.w),
+                                       self._node_now(), self._steady_now())
+            if status is not None:
+                self._publish_status(status, st)
+        except Exception as err:  # noqa: BLE001 -- never crash on input: a latched stop
+            self.on_callback_error(err, "pose")
+
+    def on_callback_error(self, err: BaseException, where: str = "a callback") -> None:
+        """Any exception while handling input, a timer or a service: the sample or event is
+        unjudged, so a latched BAD_INPUT stop; logged once per kind, and the node runs on."""
+        self.episodes.set(f"callback_error:{where}", True,
+                          f"STOP: {type(err).__name__} in {where}: {err}; stop latched "
+                          "(BAD_INPUT)", error=True)
+        try:
+            self.core.fault()
+        finally:
+            self.publish_stop(force=True)
+
+    def last_word(self) -> None:
+        """On the way out (a signal, an exception out of the executor, a normal end): stop True
+        to every subscriber, waiting briefly for reliable delivery. A restart starts from the
+        state file; a subscriber asking for the stop topic's deadline is told of a silence."""
+        msg = Bool(data=True)
+        self.stop_pub.publish(msg)
+        if self.pr4dof is not None:
+            self.pr4dof.publish_stop(True)
+        self.stop_pub.wait_for_all_acked(Duration(seconds=0.5))
+        self.get_logger().info("shutting down: published stop True as the last word")
 
     def on_watchdog(self) -> None:
         lost = []
@@ -293,6 +350,8 @@ class MonitorNode(Node):
                           f"{event.last_policy_kind}); its data cannot be received")
 
     def on_reset(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        if self.core.persist_error:
+            self._save_state(self.core.state())        # the disk may have recovered
         response.success, response.message = self.core.reset(self._steady_now())
         self.get_logger().info(f"reset requested: {response.message}")
         self.publish_stop()
@@ -319,18 +378,22 @@ class MonitorNode(Node):
     def _save_state(self, state: persist.LatchState) -> None:
         try:
             persist.save(self.state_path, state)
+            self.core.persist_error = ""
             self.episodes.set("state_file", False)
         except OSError as err:
+            self.core.persist_error = f"cannot write the state file {self.state_path}: {err}"
             self.episodes.set("state_file", True,
-                              f"cannot write the state file {self.state_path}: {err}; a restart "
-                              "would not see the current stop")
+                              f"{self.core.persist_error}; a restart would not see the current "
+                              "stop, so resets are refused until it can be written", error=True)
 
     # --- publishing ---------------------------------------------------------------------
 
-    def publish_stop(self) -> None:
-        self.stop_pub.publish(Bool(data=self.core.latch.stopped))
+    def publish_stop(self, force: bool = False) -> None:
+        """The flag; with force, True whatever the core says (its state may be the fault)."""
+        stopped = True if force else self.core.latch.stopped
+        self.stop_pub.publish(Bool(data=stopped))
         if self.pr4dof is not None:
-            self.pr4dof.publish_stop(self.core.latch.stopped)
+            self.pr4dof.publish_stop(stopped)
 
     def _publish_status(self, s: Status, stamp: typing.Any) -> None:
         out = self._status_msg                   # reused: publish() serialises at once
@@ -375,7 +438,9 @@ class MonitorNode(Node):
         self._diag_counts, self._diag_time = counts, now
         core, latch = self.core, self.core.latch
         status = DiagnosticStatus(name=f"{NODE_NAME}: Type II singularity", hardware_id="3UPS+RPU")
-        if latch.stopped and latch.latched == Reason.NO_DATA:
+        if core.persist_error:
+            status.level, status.message = DiagnosticStatus.ERROR, core.persist_error
+        elif latch.stopped and latch.latched == Reason.NO_DATA and not latch.armed:
             status.level, status.message = DiagnosticStatus.ERROR, "no data"
         elif core.stale:
             status.level, status.message = DiagnosticStatus.STALE, "stale input"
@@ -431,4 +496,6 @@ def _fmt(value: float) -> str:
 
 def main(args: list[str] | None = None) -> int:
     """`ros2 run pr_singularity_monitor monitor [--ros-args ...]`; exit 1 on bad configuration."""
-    return run_node(NODE_NAME, MonitorNode, args)
+    return run_node(NODE_NAME, MonitorNode, args,
+                    guard=lambda node, err: node.on_callback_error(err, "the executor"),
+                    last_word=lambda node: node.last_word())

@@ -1,40 +1,101 @@
 """The one `main()` of every node: init, spin, one-line error and exit 1 on bad configuration,
-clean shutdown on Ctrl-C or an external shutdown."""
+clean shutdown on Ctrl-C or an external shutdown.
+
+A node that carries a safety flag (the monitor) passes `guard`: then no exception from a
+callback ends the process (the node is told, latches a stop and spins on), SIGINT and SIGTERM
+are handled here instead of by rclpy (whose handlers shut the context down before the node
+could speak), and `last_word` runs on every way out while the context can still publish.
+"""
 
 from __future__ import annotations
 
+import signal
 import sys
 import typing
 
 import rclpy
+from rclpy.logging import get_logger
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from ..errors import ConfigError
+
+
+class _Stop:
+    """Set by the signal handlers; polled by the guarded spin loop."""
+
+    def __init__(self) -> None:
+        self.signal: int | None = None
+
+    def __call__(self, signum: int, _frame: typing.Any) -> None:
+        self.signal = signum
+
+
+def guarded_spin(node: Node, executor: Executor, on_error: typing.Callable[[BaseException], None],
+                 stop: _Stop, period_s: float = 0.05) -> None:
+    """Spin until a signal or shutdown; an exception out of a callback goes to on_error and the
+    loop goes on (rclpy raises a callback's exception out of spin_once)."""
+    while stop.signal is None and executor.context.ok():
+        try:
+            executor.spin_once(timeout_sec=period_s)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            raise
+        except Exception as err:  # noqa: BLE001 -- any callback fault becomes a latched stop
+            on_error(err)
 
 
 def run_node(name: str, make: typing.Callable[[], Node], args: list[str] | None, *,
              executor: typing.Callable[[], Executor] = SingleThreadedExecutor,
              spin: typing.Callable[[Node, Executor], None] = lambda _n, e: e.spin(),
              errors: tuple[type[BaseException], ...] = (ConfigError,),
-             before_destroy: typing.Callable[[Node], None] | None = None) -> int:
-    """0 on a normal end; 1 (one line on stderr) when the node refuses its configuration."""
-    rclpy.init(args=args)
+             before_destroy: typing.Callable[[Node], None] | None = None,
+             guard: typing.Callable[[Node, BaseException], None] | None = None,
+             last_word: typing.Callable[[Node], None] | None = None) -> int:
+    """0 on a normal end (a signal included); 1 (one line on stderr) when the node refuses its
+    configuration. With guard, callback exceptions go to guard(node, err) instead of ending
+    the process; last_word(node) runs before the node is destroyed on every way out."""
+    stop = _Stop()
+    if guard is not None:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        signal.signal(signal.SIGINT, stop)
+        signal.signal(signal.SIGTERM, stop)
+    else:
+        rclpy.init(args=args)
     node = None
     try:
         node = make()
         ex = executor()
         ex.add_node(node)
-        spin(node, ex)
+        if guard is not None:
+            made = node
+            guarded_spin(node, ex, lambda err: guard(made, err), stop)
+        else:
+            spin(node, ex)
     except errors as err:
         print(f"{name}: configuration error: {err}", file=sys.stderr)
+        if node is None:
+            _log_error(name, err)
         return 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         if node is not None:
+            if last_word is not None:
+                try:
+                    last_word(node)
+                except Exception as err:  # noqa: BLE001 -- best effort on the way out
+                    print(f"{name}: last word failed: {err}", file=sys.stderr)
             if before_destroy is not None:
                 before_destroy(node)
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def _log_error(name: str, err: BaseException) -> None:
+    """A configuration error through the ROS logger too (/rosout, log files), best effort."""
+    try:
+        get_logger(name).error(f"configuration error: {err}")
+    except Exception:  # noqa: BLE001 -- stderr has it already
+        pass
