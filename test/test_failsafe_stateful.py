@@ -14,6 +14,7 @@ the number of sequences.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import tempfile
@@ -53,7 +54,16 @@ TIMEOUT_MS, WINDOW_MS, MAX_AGE_MS, SKEW_MS, FUTURE_MS = 50.5, 200.5, 100.5, 50.5
 PARAMS = {"pose_timeout_s": TIMEOUT_MS / 1000, "joint_state_timeout_s": TIMEOUT_MS / 1000,
           "reset_window_s": WINDOW_MS / 1000, "max_sample_age_s": MAX_AGE_MS / 1000,
           "max_stamp_skew_s": SKEW_MS / 1000, "max_future_s": FUTURE_MS / 1000,
-          "initial_pose": [float(v) for v in MEMBERS["safe_a"]]}
+          "initial_pose": [float(v) for v in MEMBERS["safe_a"]],
+          "max_actuator_speed_m_s": 0.5}
+SPEED_M_PER_MS, STEP_NOISE_M = 0.5 / 1000, 0.001
+"""The glitch rule: a joint step from the last accepted joint state larger than speed * dt
++ 1 mm is BAD_INPUT (docs/fail-safety.md)."""
+BAND_M = (0.5 * 0.45, 1.5 * 1.10)
+"""Lengths outside half the shortest and 1.5 times the longest stroke end are BAD_INPUT."""
+SEEDS_AT = "safe_a"
+"""pose_source encoders: initial_pose, where an unambiguous seed is possible (the other real
+forward-kinematics solutions of its lengths are more than 4 branch tolerances away)."""
 BASE_MS = 1_000_000
 # Stamps: joint states at 4k+1 ms, poses at 4k ms, so a pose is never equally far from two
 # joint states (the pairing is unambiguous).
@@ -68,6 +78,7 @@ class OracleStream:
         self.first_rx: int | None = None
         self.last_accepted_rx: int | None = None
         self.clean_since: int | None = None
+        self.clean_count = 0          # clean samples since clean_since
         self.newest_ok = False
 
 
@@ -91,9 +102,13 @@ class MonitorSequences(RuleBasedStateMachine):
         self.streams = {"pose": OracleStream(), "joint": OracleStream()}
         self.joint_history: list[tuple[int, str]] = []
         self.delay = {"pose": 0, "joint": 0}      # steady delay of each stream's stamps (ms)
-        # Joint states are judged (encoder-tracked pose) once a branch is known: from the
-        # start with encoders (initial_pose), after the first usable mocap pose with both.
-        self.branch_known = self.SOURCE == "encoders"
+        # Joint states are judged (encoder-tracked pose) once a branch is known: after the
+        # first usable mocap pose with both; with encoders once seeded unambiguously (a joint
+        # state at initial_pose or at the restored branch), and again after every unsafe
+        # encoder pose (the branch's identity is unverified near a singularity).
+        self.branch_known = False
+        self.restored_member: str | None = None
+        self.last_joint: tuple[int, str] | None = None   # (stamp, member) last accepted
         self.clock_zero = False       # sim time before /clock: the node clock reads 0
 
     # --- plumbing ---------------------------------------------------------------------------
@@ -164,6 +179,7 @@ class MonitorSequences(RuleBasedStateMachine):
             s.last_stamp = stamp
             if stream == "joint":
                 self.joint_history.clear()
+                self.last_joint = None            # no glitch reference across a re-base
             return False
         if stamp > self.t + FUTURE_MS:
             return False
@@ -174,8 +190,13 @@ class MonitorSequences(RuleBasedStateMachine):
         s = self.streams[stream]
         s.newest_ok = True
         s.last_accepted_rx = self.t
+        self._clean(s)
+
+    def _clean(self, s: OracleStream) -> None:
+        """One more clean sample in the stream's clean run (a new run starts now if broken)."""
         if s.clean_since is None:
-            s.clean_since = self.t
+            s.clean_since, s.clean_count = self.t, 0
+        s.clean_count += 1
 
     def _no_data(self, stream: str) -> None:
         """A sample that cannot be judged (NO_DATA): the newest is not ok, the clean run
@@ -199,8 +220,10 @@ class MonitorSequences(RuleBasedStateMachine):
     @rule(member=st.sampled_from(sorted(MEMBERS)), kind=st.sampled_from(
         ["fresh"] * 6 + ["jitter", "frozen", "backwards", "future", "old"]),
         k=st.integers(0, 10_000),
-        garbage=st.sampled_from([None] * 6 + ["nan", "negative", "missing", "extra"]))
-    def joint_state(self, member: str, kind: str, k: int, garbage: str | None) -> None:
+        garbage=st.sampled_from([None] * 6 + ["nan", "negative", "missing", "extra", "float"]),
+        value=st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True))
+    def joint_state(self, member: str, kind: str, k: int, garbage: str | None,
+                    value: float = 0.0) -> None:
         self._tick(4)
         stamp = self._stamp("joint", kind, k)
         q = list(Q[member])
@@ -213,18 +236,49 @@ class MonitorSequences(RuleBasedStateMachine):
             names, q = names[:3], q[:3]
         elif garbage == "extra":                       # ROS convention: other joints ride along
             names, q = names + ["knee_flexion"], q + [0.3]
+        elif garbage == "float":
+            # the whole float64 range outside the lengths an actuator can have (+-1e308,
+            # subnormals, -0.0, inf, NaN); plausible values are the glitch rule's
+            q[k % 4] = value if not BAND_M[0] <= value <= BAND_M[1] else 1e308
         self._set_clock()
         self._send_joints(q, stamp / 1000, names)
+        self._joint_outcome(member, stamp, garbage not in (None, "extra"))
+
+    def _too_fast(self, q_step: float, stamp: int) -> bool:
+        """The glitch rule against the last accepted joint state."""
+        if self.last_joint is None:
+            return False
+        return q_step > SPEED_M_PER_MS * max(stamp - self.last_joint[0], 0) + STEP_NOISE_M
+
+    def _joint_outcome(self, member: str, stamp: int, bad_content: bool,
+                       q_step: float | None = None) -> None:
+        """What the rules make of a joint state of member's lengths (q_step: the glitch's own
+        step instead of the member's)."""
         self._received("joint")
         if self.clock_zero:
             self._no_data("joint")                   # not judged, stamp not remembered
             return
-        if not self._stamp_ok("joint", stamp) or garbage in ("nan", "negative", "missing"):
+        if not self._stamp_ok("joint", stamp) or bad_content:
             self._condition("joint")
             return
+        if q_step is None and self.last_joint is not None:
+            q_step = float(np.max(np.abs(Q[member] - Q[self.last_joint[1]])))
+        if q_step is not None and self._too_fast(q_step, stamp):
+            self._condition("joint")                 # a glitch: rejected, the branch stays
+            return
+        self.last_joint = (stamp, member)
         self.joint_history.append((stamp, member))
         if self.SOURCE == "mocap":
             self._ok("joint")                       # accepted; only the mocap pose is judged
+        elif self.SOURCE == "encoders":
+            if not self.branch_known and member in (SEEDS_AT, self.restored_member):
+                self.branch_known = True             # seeded unambiguously
+                self.restored_member = None
+            if not self.branch_known or not SAFE[member]:
+                self.branch_known = False            # unknown, or unverified near a singularity
+                self._condition("joint")
+            else:
+                self._ok("joint")
         elif not self.branch_known:                 # unjudged: holds the start-up stop only
             s = self.streams["joint"]
             s.newest_ok, s.clean_since, s.last_accepted_rx = False, None, self.t
@@ -232,6 +286,22 @@ class MonitorSequences(RuleBasedStateMachine):
             self._ok("joint")
         else:
             self._condition("joint")
+
+    @rule(k=st.integers(0, 10_000))
+    def joint_glitch(self, k: int) -> None:
+        """One plausible joint state 0.3 m off the last accepted one on one actuator (a second
+        publisher, a bit error): rejected whenever that is faster than the actuators."""
+        self._tick(4)
+        if self.last_joint is None or self.clock_zero:
+            return
+        stamp = self._stamp("joint", "fresh", k)
+        if not self._too_fast(0.3, stamp):
+            return          # slow enough to be real: its pose is not one the oracle knows
+        q = list(Q[self.last_joint[1]])
+        q[k % 4] += 0.3
+        self._set_clock()
+        self._send_joints(q, stamp / 1000, ["q13", "q23", "q33", "q42"])
+        self._joint_outcome(self.last_joint[1], stamp, False, q_step=0.3)
 
     # --- rules: poses -----------------------------------------------------------------------
 
@@ -290,8 +360,7 @@ class MonitorSequences(RuleBasedStateMachine):
                 if SAFE[paired]:
                     s = self.streams["joint"]
                     s.newest_ok = True
-                    if s.clean_since is None:
-                        s.clean_since = self.t
+                    self._clean(s)
                 else:
                     self._condition("joint")
         if garbage is not None or paired != member or not SAFE[member]:
@@ -323,6 +392,8 @@ class MonitorSequences(RuleBasedStateMachine):
                 return False
             if s.clean_since is None or self.t - s.clean_since < WINDOW_MS:
                 return False
+            if s.clean_count < 3:                   # two input periods at least
+                return False
         return True
 
     @rule(action=st.sampled_from(["reset"] * 5 + ["accept_assembly_mode"] * 2 + ["restart"] * 2
@@ -341,6 +412,8 @@ class MonitorSequences(RuleBasedStateMachine):
     def accept_assembly_mode(self) -> None:
         before = self.monitor.stop
         if self.monitor.accept_assembly_mode().success:
+            if self.SOURCE == "encoders":           # only a seed at initial_pose relearns
+                assert self.joint_history and self.joint_history[-1][1] == SEEDS_AT
             self.branch_known = True
         assert self.monitor.stop == before, "accept_assembly_mode changed the stop flag"
 
@@ -352,10 +425,29 @@ class MonitorSequences(RuleBasedStateMachine):
         for name in self.streams:
             self.streams[name] = OracleStream()
         self.joint_history.clear()
+        self.last_joint = None
         self.armed = self.pending
         # a latched state file holds the branch (written with every change); a clean one not
-        self.branch_known = self.SOURCE == "encoders" or (self.pending and self.branch_known)
+        if self.SOURCE == "encoders":
+            # a seed candidate only: the member whose pose the file holds, if latched
+            self.branch_known, self.restored_member = False, self._saved_member()
+        else:
+            self.branch_known = self.pending and self.branch_known
         assert self.monitor.stop
+
+    def _saved_member(self) -> str | None:
+        """The member at the branch pose of the state file, when it holds a latched stop."""
+        try:
+            with open(os.path.join(self.dir.name, "state.json"), encoding="utf-8") as f:
+                saved = json.load(f)
+        except FileNotFoundError:
+            return None
+        if not (saved["stopped"] and saved["armed"]) or saved["branch_pose"] is None:
+            return None
+        for name, x in MEMBERS.items():
+            if np.allclose(saved["branch_pose"], x, atol=1e-6):
+                return name
+        raise AssertionError(f"state file branch {saved['branch_pose']} is no member's pose")
 
     def clean_then_reset(self) -> None:
         """240 ms of valid safe samples on every stream (each with its current steady delay),

@@ -143,8 +143,7 @@ class MonitorCore:
         self._refused_seed: tuple[tuple, str] | None = None   # (q, why) of the last refusal
         self._last_joint: tuple[float, tuple] | None = None   # (stamp, q) last accepted
         g = robot.geometry
-        span = max(hi - lo for lo, hi in zip(g.q_min, g.q_max))
-        self._q_range = (min(g.q_min) - span, max(g.q_max) + span)
+        self._q_range = (0.5 * min(g.q_min), 1.5 * max(g.q_max))   # beyond: no actuator's
         self.persist_error = ""                 # set by the node while the state file fails
         self.last_pose_reason: Reason | None = None
         self.last_pose: Pose | None = None
@@ -294,8 +293,8 @@ class MonitorCore:
                                  s.last_age, level, reason, detail)
 
     def _joint_step_problem(self, q: tuple, stamp: float) -> tuple[Reason, str]:
-        """BAD_INPUT for lengths no actuator can have (beyond its stroke by more than a whole
-        stroke: overflow, a unit error) and for a step from the last accepted joint state
+        """BAD_INPUT for lengths no actuator can have (below half its shortest or above 1.5
+        times its longest length: overflow, a unit error) and for a step from the last accepted joint state
         faster than max_actuator_speed_m_s: a glitch, which must not move the tracked branch."""
         lo, hi = self._q_range
         if not all(lo <= v <= hi for v in q):
