@@ -209,7 +209,9 @@ def test_diagnostics_levels(node, robot: Robot) -> None:
 
 finite = st.floats(-2.0, 2.0, allow_nan=False)
 anything = st.one_of(finite, st.just(math.nan), st.just(math.inf), st.just(-math.inf),
-                     st.floats(-1e6, 1e6, allow_nan=False))
+                     st.sampled_from([1e308, -1e308, 5e-324, -5e-324, -0.0, 2.2e-308]),
+                     st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True))
+"""Values over the whole float64 range (+-1e308, subnormals, -0.0), not only small ones."""
 
 
 def independent_validity(robot: Robot, pos, quat) -> bool:

@@ -13,6 +13,7 @@ import math
 import typing
 
 from ..kinematics import Robot
+from ..kinematics.closed_form import leg_rows
 from ..kinematics.gradients import escape
 from .approach import Approach, relative_indices
 from .config import CoreConfig
@@ -144,6 +145,12 @@ class MonitorCore:
         self._last_joint: tuple[float, tuple] | None = None   # (stamp, q) last accepted
         g = robot.geometry
         self._q_range = (0.5 * min(g.q_min), 1.5 * max(g.q_max))   # beyond: no actuator's
+        # a pose within one branch tolerance of a seed has lengths within this of the seed's
+        # (translation, plus each platform point turned by at most the angle tolerance twice):
+        # farther lengths need no Newton to be told they do not match
+        r_max = max(math.hypot(*p) for p in g.platform_points.tolist())
+        self._seed_q_bound = 1.1 * (config.branch_tolerance_m
+                                    + 2.0 * r_max * math.radians(config.branch_tolerance_deg))
         self.persist_error = ""                 # set by the node while the state file fails
         self.last_pose_reason: Reason | None = None
         self.last_pose: Pose | None = None
@@ -293,9 +300,10 @@ class MonitorCore:
                                  s.last_age, level, reason, detail)
 
     def _joint_step_problem(self, q: tuple, stamp: float) -> tuple[Reason, str]:
-        """BAD_INPUT for lengths no actuator can have (below half its shortest or above 1.5
-        times its longest length: overflow, a unit error) and for a step from the last accepted joint state
-        faster than max_actuator_speed_m_s: a glitch, which must not move the tracked branch."""
+        """BAD_INPUT for lengths no actuator can have (below half the shortest or above 1.5
+        times the longest stroke end: overflow, a unit error) and for a step from the last
+        accepted joint state faster than max_actuator_speed_m_s: a glitch, which must not move
+        the tracked branch."""
         lo, hi = self._q_range
         if not all(lo <= v <= hi for v in q):
             shown = ", ".join(f"{v:.6g}" for v in q)
@@ -309,9 +317,8 @@ class MonitorCore:
         allowed = self.config.max_actuator_speed_m_s * dt + JOINT_STEP_NOISE_M
         if step > allowed:
             return Reason.BAD_INPUT, (f"joint step of {step * 1000:.1f} mm in {dt * 1000:.1f} ms "
-                                      f"is faster than max_actuator_speed_m_s "
-                                      f"{self.config.max_actuator_speed_m_s} (+{JOINT_STEP_NOISE_M * 1000:.0f} mm): "
-                                      "a glitch")
+                                      "is faster than max_actuator_speed_m_s "
+                                      f"{self.config.max_actuator_speed_m_s} (+1 mm): a glitch")
         return Reason.NONE, ""
 
     def _apart(self, a: Pose, b: Pose) -> float:
@@ -328,6 +335,11 @@ class MonitorCore:
         within SEED_MARGIN tolerances of it. (None, why) otherwise."""
         why = "no seed"
         for name, seed in candidates:
+            seed_q = leg_rows(math, self.single.base, self.single.plat, *seed)[1]
+            if not max(abs(a - b) for a, b in zip(q, seed_q)) <= self._seed_q_bound:
+                why = (f"the encoders do not match {name} (lengths "
+                       f"{max(abs(a - b) for a, b in zip(q, seed_q)) * 1000:.0f} mm off)")
+                continue
             tracked = track(self.single.base, self.single.plat, seed, q, FIRST_TRACK_ITERATIONS)
             if not tracked.residual_m <= TRACK_TOL_M:
                 why = f"no forward-kinematics solution of the encoders near {name}"
