@@ -47,15 +47,15 @@ class FakeClock:
         return self.t
 
 
-def fields(stop: bool = False, level: str = "OK") -> dict:
+def fields(stop: bool = False, level: str = "OK", stamp: float = 100.0) -> dict:
     return {"stop": stop, "level": level, "det_jd": 0.02, "omega_deg": [10.0] * 6,
-            "omega_min_deg": 10.0, "dominant_pair": "3-4", "reason_text": "NONE", "stamp": 1.0,
+            "omega_min_deg": 10.0, "dominant_pair": "3-4", "reason_text": "NONE", "stamp": stamp,
             "escape_q": [0.5, -0.5, 0.5, -0.5]}
 
 
 def test_silence_reads_no_data_never_a_stale_ok() -> None:
     clock = FakeClock()
-    s = DashboardState(stale_after_s=0.5, clock=clock)
+    s = DashboardState(stale_after_s=0.5, clock=clock, node_clock=clock)
     assert s.snapshot()["state"] == "NO DATA" and s.snapshot()["stop"] is True
     s.on_status(fields())
     s.on_stop(False)
@@ -63,7 +63,7 @@ def test_silence_reads_no_data_never_a_stale_ok() -> None:
     clock.t += 0.6
     snap = s.snapshot()
     assert snap["state"] == "NO DATA" and snap["stop"] is True and snap["level"] == "STOP"
-    s.on_status(fields())
+    s.on_status(fields(stamp=clock.t))
     assert s.state() == "OK"
     s.on_stop(True)                      # the latched flag wins over an OK status
     assert s.state() == "STOP" and s.snapshot()["level"] == "STOP"

@@ -6,6 +6,8 @@ incident_recorder:
     incident_pre_s: 5.0             # kept before each stop (s)
     incident_post_s: 2.0            # kept after each stop (s)
     incident_max_mb: 500.0          # all incidents together; the oldest go first (the newest stays)
+    stop_publish_rate_hz: 20.0      # the monitor's: the stop subscription's deadline is 2 periods
+    diagnostics_period_s: 1.0       # the recorder's /diagnostics (incidents written, lost)
     record:                         # TOPIC=package/msg/Type; /singularity/stop is required
       - /mocap/platform/pose=geometry_msgs/msg/PoseStamped
       - /joint_states=sensor_msgs/msg/JointState

@@ -1,6 +1,7 @@
 """What the dashboard shows, pure (no ROS, no HTTP): the newest status as JSON, the last 30 s
 of |det_jd| and Omega_min, the input rates and ages from /diagnostics, and NO DATA whenever
-the statuses stop (never a stale OK). Thread-safe: the ROS thread writes, HTTP threads read."""
+the statuses stop, are stamped long ago, or the stop topic falls silent (never a stale OK).
+Thread-safe: the ROS thread writes, HTTP threads read."""
 
 from __future__ import annotations
 
@@ -15,6 +16,19 @@ from ..monitoring.pose_input import stamp_seconds
 HISTORY_S = 30.0
 LEVELS = {0: "OK", 1: "WARN", 2: "STOP"}
 ACTUATORS = ("1 (q13)", "2 (q23)", "3 (q33)", "4 (q42)")
+INPUT_SUFFIXES = ('_rate_hz', '_age_s', '_accepted_s')
+MAX_INPUTS = 32
+MAX_TEXT = 80
+DIAGNOSTICS_STALE_S = 3.0
+"""The monitor's /diagnostics come every diagnostics_period_s (1 s): older input rates are
+blanked."""
+RECORDER_STALE_S = 10.0
+BLANK = {'stop': True, 'level': 'STOP', 'det_jd': None, 'omega_deg': [None] * 6,
+         'omega_min_deg': None, 'dominant_pair': '', 'reason': None, 'reason_text': '',
+         'stamp': None, 'age_s': None, 'received_age_s': None, 'det_jd_limit': None,
+         'omega_limit_deg': None, 'warn_margin': None, 'speed_scale': None,
+         'time_to_limit_s': None, 'escape_q': [None] * 4}
+"""/api/status under NO DATA: every number blanked."""
 
 
 def number(value: float) -> float | None:
@@ -36,20 +50,30 @@ def way_out(escape_q: typing.Sequence[float | None], stop: bool) -> str:
 
 
 class DashboardState:
-    """Newest status, history, diagnostics; `version` rises with every change (push trigger)."""
+    """Newest status, history, diagnostics; `version` rises with every change (push trigger).
 
-    def __init__(self, stale_after_s: float = 0.5, clock: typing.Callable[[], float] = time.monotonic
-                 ) -> None:
+    clock is the receipt clock (monotonic, s); node_clock the clock status stamps are judged
+    against (the node clock: system time, or /clock under use_sim_time).
+    """
+
+    def __init__(self, stale_after_s: float = 0.5,
+                 clock: typing.Callable[[], float] = time.monotonic,
+                 node_clock: typing.Callable[[], float] = time.time) -> None:
         self.stale_after_s = stale_after_s
         self.clock = clock
+        self.node_clock = node_clock
         self.lock = threading.Condition()
         self.status: dict[str, typing.Any] | None = None
         self.stop_flag: bool | None = None
+        self.stop_silent = False
         self.received_at: float | None = None
         self.stop_received_at: float | None = None
         self.history: collections.deque[tuple[float, float | None, float | None]] = \
             collections.deque()
         self.inputs: dict[str, str] = {}
+        self.inputs_at: float | None = None
+        self.recorder: dict[str, str] | None = None
+        self.recorder_at: float | None = None
         self.version = 0
 
     # --- writers (ROS thread) -------------------------------------------------------------
@@ -58,61 +82,107 @@ class DashboardState:
         now = self.clock()
         with self.lock:
             self.status, self.received_at = fields, now
-            self.history.append((now, fields["det_jd"], fields["omega_min_deg"]))
+            self.history.append((now, fields['det_jd'], fields['omega_min_deg']))
             while self.history and now - self.history[0][0] > HISTORY_S:
                 self.history.popleft()
-            self.version += 1
-            self.lock.notify_all()
+            self._changed()
 
     def on_stop(self, stopped: bool) -> None:
         with self.lock:
-            changed = stopped != self.stop_flag
-            self.stop_flag, self.stop_received_at = stopped, self.clock()
+            changed = stopped != self.stop_flag or self.stop_silent
+            self.stop_flag, self.stop_received_at = bool(stopped), self.clock()
+            self.stop_silent = False
             if changed:
-                self.version += 1
-                self.lock.notify_all()
+                self._changed()
+
+    def on_stop_silent(self) -> None:
+        """The stop topic missed its deadline: its last value is no longer the monitor's."""
+        with self.lock:
+            if not self.stop_silent:
+                self.stop_silent = True
+                self._changed()
 
     def on_diagnostics(self, values: dict[str, str]) -> None:
+        """The monitor's input rates and ages (text, at most MAX_INPUTS short entries)."""
+        kept = {}
+        for key, value in values.items():
+            if key.endswith(INPUT_SUFFIXES) and len(kept) < MAX_INPUTS:
+                kept[str(key)[:MAX_TEXT]] = str(value)[:MAX_TEXT]
         with self.lock:
-            self.inputs = {k: v for k, v in values.items()
-                           if k.endswith(("_rate_hz", "_age_s", "_accepted_s"))}
+            self.inputs, self.inputs_at = kept, self.clock()
+
+    def on_recorder(self, level: str, message: str) -> None:
+        """The incident recorder's own /diagnostics (e.g. an incident lost to a full disk)."""
+        with self.lock:
+            self.recorder = {'level': str(level)[:MAX_TEXT], 'message': str(message)[:400]}
+            self.recorder_at = self.clock()
+
+    def _changed(self) -> None:
+        self.version += 1
+        self.lock.notify_all()
 
     # --- readers (HTTP threads) ------------------------------------------------------------
 
     def state(self) -> str:
-        """OK / WARN / STOP, or NO DATA when no status came for stale_after_s."""
+        """OK / WARN / STOP, or NO DATA when the data is stale (see no_data_reason)."""
         with self.lock:
             return self._state()
 
+    def _no_data_reason(self) -> str:
+        """Why the newest status cannot be shown as current; '' when it can."""
+        if self.status is None or self.received_at is None:
+            return 'no status from the monitor yet'
+        age = self.clock() - self.received_at
+        if age > self.stale_after_s:
+            return f'no status from the monitor for {age:.1f} s (inputs or monitor silent)'
+        stamp = self.status.get('stamp')
+        if stamp is None or not math.isfinite(stamp):
+            return 'the status has no valid stamp'
+        stamp_age = self.node_clock() - stamp
+        if stamp_age > self.stale_after_s:
+            return f'the newest status is stamped {stamp_age:.1f} s ago (old data)'
+        if stamp_age < -self.stale_after_s:
+            return f'the newest status is stamped {-stamp_age:.1f} s in the future'
+        if self.stop_silent:
+            return 'the stop topic fell silent (deadline missed): the monitor may be gone'
+        if self.stop_flag is None:
+            return 'no stop flag from the monitor yet'
+        return ''
+
     def _state(self) -> str:
-        now = self.clock()
-        if self.status is None or self.received_at is None or \
-                now - self.received_at > self.stale_after_s:
-            return "NO DATA"
-        if self.status["stop"] or self.stop_flag:
-            return "STOP"
-        return self.status["level"]
+        if self._no_data_reason():
+            return 'NO DATA'
+        if self.status['stop'] or self.stop_flag:
+            return 'STOP'
+        return self.status['level']
 
     def snapshot(self, history: bool = False) -> dict[str, typing.Any]:
-        """GET /api/status (and the pushed events): the newest status, with `state`."""
+        """GET /api/status (and the pushed events): the newest status, with `state`.
+
+        Under NO DATA every number is null and the inputs are empty: no value outlives its
+        data. `reason_text` then says why there is no data.
+        """
         with self.lock:
-            state = self._state()
+            why = self._no_data_reason()
+            state = 'NO DATA' if why else self._state()
             now = self.clock()
-            if self.status is None:
-                out: dict[str, typing.Any] = {"stop": True, "level": "STOP", "det_jd": None,
-                                              "omega_deg": [None] * 6, "omega_min_deg": None,
-                                              "dominant_pair": "", "reason_text": "no status yet",
-                                              "stamp": None, "age_s": None}
+            if why:
+                out: dict[str, typing.Any] = dict(BLANK, reason_text=why)
             else:
                 out = dict(self.status)
-                out["age_s"] = number(now - self.received_at) if self.received_at else None
-            if state in ("NO DATA", "STOP"):           # silence never reads safe
-                out["stop"], out["level"] = True, "STOP"
-            out["state"] = state
-            out["way_out"] = way_out(out.get("escape_q") or [None] * 4, out["stop"])
-            out["inputs"] = dict(self.inputs)
+                out['age_s'] = number(self.node_clock() - out['stamp'])
+                out['received_age_s'] = number(now - self.received_at)
+            if state in ('NO DATA', 'STOP'):           # silence never reads safe
+                out['stop'], out['level'] = True, 'STOP'
+            out['state'] = state
+            out['way_out'] = '' if why else way_out(out.get('escape_q') or [None] * 4,
+                                                    out['stop'])
+            fresh = self.inputs_at is not None and now - self.inputs_at <= DIAGNOSTICS_STALE_S
+            out['inputs'] = dict(self.inputs) if fresh and not why else {}
+            heard = self.recorder_at is not None and now - self.recorder_at <= RECORDER_STALE_S
+            out['recorder'] = dict(self.recorder) if heard and self.recorder else None
             if history:
-                out["history"] = [[number(t - now), d, o] for t, d, o in self.history]
+                out['history'] = [[number(t - now), d, o] for t, d, o in self.history]
             return out
 
     def wait(self, version: int, timeout: float) -> int:

@@ -6,9 +6,12 @@ from __future__ import annotations
 
 import collections
 import datetime
+import errno
+import os
 import pathlib
 import re
 import shutil
+import stat
 import typing
 
 from rosbags.rosbag2 import StoragePlugin, Writer
@@ -67,11 +70,18 @@ class Recorder:
         return [s for s in self.buffer if lo <= s.t_ns <= hi]
 
 
+SAFE_NAME = re.compile(r'^incident_[0-9]{8}T[0-9]{6}\.[0-9]{3}Z_[A-Za-z0-9_-]{1,80}$')
+"""Every name the recorder writes: digits, letters, '_', '-', one '.' (safe in a URL, a shell
+and a page)."""
+
+
 def incident_name(stop_ns: int, reason: str) -> str:
-    """incident_20261212T221530.123Z_DET_BELOW_LIMIT-OMEGA_BELOW_LIMIT (UTC, filesystem-safe)."""
+    """incident_20261212T221530.123Z_DET_BELOW_LIMIT-OMEGA_BELOW_LIMIT (UTC, filesystem-safe).
+
+    The reason is cut to the safe alphabet [A-Za-z0-9_-] (SAFE_NAME)."""
     when = datetime.datetime.fromtimestamp(stop_ns / 1e9, tz=datetime.timezone.utc)
     stamp = when.strftime("%Y%m%dT%H%M%S.") + f"{when.microsecond // 1000:03d}Z"
-    safe = re.sub(r"[^A-Za-z0-9_]+", "-", reason).strip("-")[:80] or "UNKNOWN"
+    safe = re.sub(r"[^A-Za-z0-9_]+", "-", reason).strip("-")[:80].strip("-") or "UNKNOWN"
     return f"incident_{stamp}_{safe}"
 
 
@@ -97,40 +107,95 @@ def write_incident(folder: pathlib.Path, samples: typing.Sequence[Sample],
 
 
 def folder_size(folder: pathlib.Path) -> int:
-    return sum(p.stat().st_size for p in folder.rglob("*") if p.is_file())
+    """Bytes of the regular files directly in folder (lstat: a symlink counts as nothing)."""
+    total = 0
+    try:
+        with os.scandir(folder) as it:
+            for entry in it:
+                info = entry.stat(follow_symlinks=False)
+                if stat.S_ISREG(info.st_mode):
+                    total += info.st_size
+    except OSError:
+        pass
+    return total
+
+
+def incident_folders(root: pathlib.Path) -> list[pathlib.Path]:
+    """The incident folders in root, oldest first: real directories (no symlinks) named
+    incident_* with a metadata file."""
+    out = []
+    try:
+        entries = list(os.scandir(root))
+    except OSError:
+        return out
+    for entry in entries:
+        if entry.name.startswith('incident_') and entry.is_dir(follow_symlinks=False):
+            meta = os.path.join(entry.path, 'metadata.yaml')
+            if os.path.isfile(meta) and not os.path.islink(meta):
+                out.append(pathlib.Path(entry.path))
+    return sorted(out, key=lambda f: f.name)
 
 
 def listing(root: pathlib.Path) -> list[dict[str, typing.Any]]:
-    """The incidents in root, newest first: name, time (UTC), reason, size."""
+    """The incidents in root, newest first: name, time (UTC), reason, size (all as found on
+    disk: the page shows them as text)."""
     out = []
-    if not root.is_dir():
-        return out
-    for folder in sorted(root.glob("incident_*"), reverse=True):
-        if not (folder / "metadata.yaml").is_file():
-            continue
-        parts = folder.name.split("_", 2)
-        when = parts[1] if len(parts) > 1 else ""
-        out.append({"name": folder.name,
-                    "time": f"{when[0:4]}-{when[4:6]}-{when[6:8]} {when[9:11]}:{when[11:13]}:"
-                            f"{when[13:19]} UTC" if len(when) >= 19 else when,
-                    "reason": parts[2].replace("-", "|") if len(parts) > 2 else "",
-                    "size_bytes": folder_size(folder)})
+    for folder in reversed(incident_folders(root)):
+        parts = folder.name.split('_', 2)
+        when = parts[1] if len(parts) > 1 else ''
+        out.append({'name': folder.name,
+                    'time': f'{when[0:4]}-{when[4:6]}-{when[6:8]} {when[9:11]}:{when[11:13]}:'
+                            f'{when[13:19]} UTC' if len(when) >= 19 else when,
+                    'reason': parts[2].replace('-', '|') if len(parts) > 2 else '',
+                    'size_bytes': folder_size(folder)})
     return out
+
+
+def _remove(folder: pathlib.Path, size: int, why: str, log: typing.Callable[[str], None]) -> None:
+    shutil.rmtree(folder, ignore_errors=True)
+    log(f'{why}: removed the oldest incident {folder.name} ({size / 1e6:.1f} MB)')
 
 
 def enforce_limit(root: pathlib.Path, max_bytes: int,
                   log: typing.Callable[[str], None]) -> list[str]:
     """Remove the oldest incidents until all of them fit in max_bytes; the names removed."""
-    folders = sorted((f for f in root.glob("incident_*") if f.is_dir()), key=lambda f: f.name)
+    folders = incident_folders(root)
     sizes = {f: folder_size(f) for f in folders}
     total = sum(sizes.values())
     removed = []
     while folders and total > max_bytes and len(folders) > 1:
         oldest = folders.pop(0)
-        shutil.rmtree(oldest, ignore_errors=True)
+        _remove(oldest, sizes[oldest], 'incident_max_mb', log)
         total -= sizes[oldest]
         removed.append(oldest.name)
-        log(f"incident_max_mb: removed the oldest incident {oldest.name} "
-            f"({sizes[oldest] / 1e6:.1f} MB)")
     return removed
 
+
+def make_room(root: pathlib.Path, need_bytes: int, log: typing.Callable[[str], None],
+              free: typing.Callable[[pathlib.Path], int] = lambda p: shutil.disk_usage(p).free
+              ) -> list[str]:
+    """A full disk: remove the oldest incidents until need_bytes are free (or none is left);
+    the names removed. A new incident is worth more than the oldest one."""
+    removed = []
+    for oldest in incident_folders(root):
+        if free(root) >= need_bytes:
+            break
+        _remove(oldest, folder_size(oldest), 'disk full', log)
+        removed.append(oldest.name)
+    return removed
+
+
+def is_disk_full(err: BaseException) -> bool:
+    """Whether err, or an error it came from, is ENOSPC (or EDQUOT: a quota is a full disk)."""
+    seen = set()
+    while err is not None and id(err) not in seen:
+        seen.add(id(err))
+        if isinstance(err, OSError) and err.errno in (errno.ENOSPC, errno.EDQUOT):
+            return True
+        err = err.__cause__ or err.__context__
+    return False
+
+
+def estimated_size(samples: typing.Sequence[Sample]) -> int:
+    """Bytes an incident of these samples needs on disk: data, MCAP framing, metadata."""
+    return int(sum(len(s.cdr) + 64 for s in samples) * 1.2) + 256 * 1024

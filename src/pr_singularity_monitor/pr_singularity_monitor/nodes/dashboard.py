@@ -3,11 +3,15 @@ operator's page on 127.0.0.1:8080 (dashboard/), and relays a reset only with the
 
 from __future__ import annotations
 
+import ipaddress
+import os
 import pathlib
+import stat
 import threading
 import typing
 
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from std_msgs.msg import Bool
@@ -22,15 +26,21 @@ from ..incidents import recorder
 from ..monitoring import persist
 from .monitor import RESET_SERVICE, STATUS_TOPIC, STOP_TOPIC
 from .parameters import ParameterSpec, declare_all
-from .qos import DIAGNOSTICS_QOS, STATUS_QOS, STOP_QOS
+from .qos import DEFAULT_STOP_RATE_HZ, DIAGNOSTICS_QOS, STATUS_QOS, stop_deadline_s, stop_qos
 from .runner import run_node
 
 NODE_NAME = "singularity_dashboard"
 RESET_TIMEOUT_S = 5.0
+RECORDER_DIAGNOSTICS = 'incident_recorder'
+DIAGNOSTIC_LEVELS = {0: 'OK', 1: 'WARN', 2: 'ERROR', 3: 'STALE'}
 
 PARAMETERS = (
     ParameterSpec("host", "127.0.0.1",
-                  "address to serve on; 127.0.0.1 = this computer only (see the security model)"),
+                  "IP address to serve on; 127.0.0.1 = this computer only; any other address "
+                  "exposes the page (a WARN at start; put TLS and a reverse proxy in front)"),
+    ParameterSpec("allowed_hosts", "",
+                  "comma-separated extra names accepted in the Host header (e.g. the reverse "
+                  "proxy's); loopback names and the bound address always are"),
     ParameterSpec("port", 8080, "TCP port (0 = any free port, logged)", 0, 65535),
     ParameterSpec("allow_reset", False,
                   "let the page's reset button call /singularity/reset (with the token)"),
@@ -38,7 +48,11 @@ PARAMETERS = (
                   "reset token file, created at first start (random, mode 0600); empty = "
                   "$ROS_HOME/pr_singularity_monitor/dashboard_token"),
     ParameterSpec("stale_after_s", 0.5,
-                  "show NO DATA when no status came for this long (s)", 0.01, 60.0),
+                  "show NO DATA when no status came for this long, or the newest is stamped "
+                  "longer ago on the node clock (s)", 0.01, 60.0),
+    ParameterSpec("stop_publish_rate_hz", DEFAULT_STOP_RATE_HZ,
+                  "the monitor's stop_publish_rate_hz: the stop subscription requests its "
+                  "deadline (twice the period) and shows NO DATA when it is missed", 0.1, 1000.0),
     ParameterSpec("incident_dir", "",
                   "incident bags to list; empty = $ROS_HOME/pr_singularity_monitor/incidents"),
 )
@@ -48,45 +62,92 @@ class DashboardNode(Node):
     def __init__(self, **kwargs: typing.Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
         p = declare_all(self, PARAMETERS)
-        self.state = DashboardState(stale_after_s=p["stale_after_s"])
-        token_path = (pathlib.Path(p["token_file"]) if p["token_file"]
-                      else persist.state_dir() / "dashboard_token")
         try:
-            token_path.parent.mkdir(parents=True, exist_ok=True)
+            host = server.parse_host(p['host'])
+        except ValueError as err:
+            raise ConfigError(f'host: {err}') from err
+        self.state = DashboardState(stale_after_s=p['stale_after_s'],
+                                    node_clock=lambda: self.get_clock().now().nanoseconds * 1e-9)
+        token_path = (pathlib.Path(p['token_file']) if p['token_file']
+                      else persist.state_dir() / 'dashboard_token')
+        try:
             token = auth.load_or_create(token_path)
         except (OSError, ValueError) as err:
-            raise ConfigError(f"token_file: {err}") from err
-        self.incident_root = (pathlib.Path(p["incident_dir"]) if p["incident_dir"]
-                              else persist.state_dir() / "incidents")
+            raise ConfigError(f'token_file: {err}') from err
+        self.incident_root = (pathlib.Path(p['incident_dir']) if p['incident_dir']
+                              else persist.state_dir() / 'incidents')
+        self.stop_silent = False
         self.create_subscription(SingularityStatus, STATUS_TOPIC,
                                  lambda m: self.state.on_status(status_fields(m)), STATUS_QOS)
-        self.create_subscription(Bool, STOP_TOPIC, lambda m: self.state.on_stop(m.data),
-                                 STOP_QOS)
-        self.create_subscription(DiagnosticArray, "/diagnostics", self.on_diagnostics,
+        self.create_subscription(
+            Bool, STOP_TOPIC, self.on_stop, stop_qos(stop_deadline_s(p['stop_publish_rate_hz'])),
+            event_callbacks=SubscriptionEventCallbacks(
+                deadline=self.on_stop_deadline, incompatible_qos=self.on_stop_incompatible))
+        self.create_subscription(DiagnosticArray, '/diagnostics', self.on_diagnostics,
                                  DIAGNOSTICS_QOS)
         self.reset_client = self.create_client(Trigger, RESET_SERVICE)
-        backend = server.Backend(self.state, self.call_reset, p["allow_reset"], token,
+        backend = server.Backend(self.state, self.call_reset, p['allow_reset'], token,
                                  lambda: recorder.listing(self.incident_root), self.incident_path,
                                  self.get_logger().info)
+        allowed = [h for h in p['allowed_hosts'].split(',') if h.strip()]
         try:
-            self.http = server.make_server(p["host"], p["port"], backend)
+            self.http = server.make_server(host, p['port'], backend, allowed)
         except OSError as err:
             raise ConfigError(f"cannot serve on {p['host']}:{p['port']}: {err}") from err
         self.port = self.http.server_address[1]
         server.serve_in_thread(self.http)
+        url = f'http://{server.host_name(host)}:{self.port}/'
         self.get_logger().info(
-            f"dashboard on http://{p['host']}:{self.port}/ (reset "
+            f"dashboard on {url} (reset "
             f"{'allowed with the token in ' + str(token_path) if p['allow_reset'] else 'disabled'})")
+        if not server.is_loopback(host):
+            who = ('every network this computer is on' if ipaddress.ip_address(host).is_unspecified
+                   else f'every computer that can reach {host}')
+            self.get_logger().warning(
+                f'the dashboard is bound to {host}, not to loopback: {who} can now open the page '
+                f'on port {self.port}, unencrypted (and clear a stop with the token when '
+                'allow_reset is on); put TLS and a reverse proxy in front (docs/dashboard.md)')
+
+    def on_stop(self, msg: Bool) -> None:
+        if self.stop_silent:
+            self.stop_silent = False
+            self.get_logger().info('the stop topic is back')
+        self.state.on_stop(msg.data)
+
+    def on_stop_deadline(self, _event: typing.Any) -> None:
+        """The monitor missed the stop topic's deadline: NO DATA until it publishes again."""
+        self.state.on_stop_silent()
+        if not self.stop_silent:
+            self.stop_silent = True
+            self.get_logger().warning('the stop topic missed its deadline (the monitor is silent '
+                                      'or gone): NO DATA')
+
+    def on_stop_incompatible(self, event: typing.Any) -> None:
+        self.state.on_stop_silent()
+        self.get_logger().error(
+            f'a stop publisher has incompatible QoS (policy {event.last_policy_kind}): check '
+            'that stop_publish_rate_hz matches the monitor\'s; NO DATA until it does')
 
     def on_diagnostics(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
-            if status.name.startswith("singularity_monitor"):
+            if status.name.startswith('singularity_monitor'):
                 self.state.on_diagnostics({kv.key: kv.value for kv in status.values})
+            elif status.name.startswith(RECORDER_DIAGNOSTICS):
+                level = status.level
+                level = level[0] if isinstance(level, (bytes, bytearray)) else int(level)
+                self.state.on_recorder(DIAGNOSTIC_LEVELS.get(level, 'ERROR'), status.message)
 
     def incident_path(self, name: str) -> pathlib.Path | None:
+        """The folder of incident name: a real directory (no symlink) with a metadata file."""
         folder = self.incident_root / name
-        return folder if name.startswith("incident_") and (folder / "metadata.yaml").is_file() \
-            else None
+        try:
+            if not name.startswith('incident_') or '/' in name or \
+                    not stat.S_ISDIR(os.lstat(folder).st_mode) or \
+                    not stat.S_ISREG(os.lstat(folder / 'metadata.yaml').st_mode):
+                return None
+        except OSError:
+            return None
+        return folder
 
     def call_reset(self) -> tuple[bool, str]:
         """From an HTTP thread: call the monitor's reset and wait for its answer."""
@@ -102,8 +163,7 @@ class DashboardNode(Node):
         return bool(result.success), str(result.message)
 
     def destroy_node(self) -> None:
-        self.http.shutdown()
-        self.http.server_close()
+        self.http.stop()
         super().destroy_node()
 
 

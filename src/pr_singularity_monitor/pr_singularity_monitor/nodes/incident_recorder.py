@@ -7,6 +7,8 @@ from __future__ import annotations
 import pathlib
 import typing
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Bool
@@ -19,13 +21,15 @@ from ..incidents import recorder
 from ..monitoring import persist
 from ..monitoring.decision import Reason, reason_text
 from .parameters import ParameterSpec, declare_all
-from .qos import sensor_qos
+from .qos import DEFAULT_STOP_RATE_HZ, DIAGNOSTICS_QOS, sensor_qos, stop_deadline_s, stop_qos
 from .replay import message_class
 from .runner import run_node
 
 NODE_NAME = "incident_recorder"
 STOP_TOPIC = "/singularity/stop"
 STATUS_TOPIC = "/singularity/status"
+DIAGNOSTICS_TOPIC = "/diagnostics"
+MONITOR_DIAGNOSTICS = "singularity_monitor"
 DEFAULT_RECORD = [
     "/mocap/platform/pose=geometry_msgs/msg/PoseStamped",
     "/joint_states=sensor_msgs/msg/JointState",
@@ -45,6 +49,12 @@ PARAMETERS = (
                   "is always kept)", 0.1, 1e6),
     ParameterSpec("record", DEFAULT_RECORD,
                   "topics recorded, as TOPIC=package/msg/Type; /singularity/stop must be one"),
+    ParameterSpec("stop_publish_rate_hz", DEFAULT_STOP_RATE_HZ,
+                  "the monitor's stop_publish_rate_hz: the stop subscription requests its "
+                  "deadline (twice the period) and notes when it is missed", 0.1, 1000.0),
+    ParameterSpec("diagnostics_period_s", 1.0,
+                  "period of the recorder's /diagnostics (incidents written, lost) (s)",
+                  0.01, 60.0),
 )
 
 RELIABLE = sensor_qos(200, reliable=True)
@@ -65,25 +75,69 @@ def parse_record(items: typing.Sequence[str]) -> list[tuple[str, str]]:
     return out
 
 
+def incident_reason(samples: typing.Iterable[recorder.Sample], stop_ns: int) -> str:
+    """Why the monitor stopped: the latched reasons of its first stopped status at or after the
+    stop, else (a stale-input stop: the monitor publishes no status while its inputs are
+    silent) those of its first /diagnostics after the stop that report it stopped."""
+    from_diagnostics = ''
+    for s in samples:
+        if s.t_ns < stop_ns - 50_000_000:
+            continue
+        if s.topic == STATUS_TOPIC and s.msgtype == 'pr_msgs/msg/SingularityStatus':
+            status = deserialize_message(s.cdr, SingularityStatus)
+            if status.stop and status.latched_reason:
+                return reason_text(Reason(status.latched_reason))
+        elif s.topic == DIAGNOSTICS_TOPIC and not from_diagnostics and \
+                s.msgtype == 'diagnostic_msgs/msg/DiagnosticArray':
+            from_diagnostics = _diagnostics_reason(deserialize_message(s.cdr, DiagnosticArray))
+    return from_diagnostics or 'UNKNOWN'
+
+
+def _diagnostics_reason(array: DiagnosticArray) -> str:
+    for status in array.status:
+        if status.name.startswith(MONITOR_DIAGNOSTICS):
+            values = {kv.key: kv.value for kv in status.values}
+            reason = values.get('latched_reason', '')
+            if values.get('stop') == 'True' and reason not in ('', 'NONE'):
+                return reason
+    return ''
+
+
 class IncidentRecorderNode(Node):
     def __init__(self, **kwargs: typing.Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
         p = declare_all(self, PARAMETERS)
-        self.root = (pathlib.Path(p["incident_dir"]) if p["incident_dir"]
-                     else persist.state_dir() / "incidents")
-        self.max_bytes = int(p["incident_max_mb"] * 1e6)
-        self.recorder = recorder.Recorder(p["incident_pre_s"], p["incident_post_s"])
+        self.root = (pathlib.Path(p['incident_dir']) if p['incident_dir']
+                     else persist.state_dir() / 'incidents')
+        self.max_bytes = int(p['incident_max_mb'] * 1e6)
+        self.recorder = recorder.Recorder(p['incident_pre_s'], p['incident_post_s'])
         self.written: list[pathlib.Path] = []
-        topics = parse_record(p["record"])
+        self.lost: list[str] = []               # incidents that could not be written
+        self.pruned_for_space = 0
+        self.stop_silent = False
+        self.stop_deadline_missed = 0
+        topics = parse_record(p['record'])
         for topic, msgtype in topics:
             try:
                 cls = message_class(msgtype)
             except BagError as err:
                 raise ConfigError(str(err)) from err
-            qos = RELIABLE if topic.startswith("/singularity/") or topic == "/diagnostics" \
-                else BEST_EFFORT
-            self.create_subscription(cls, topic, self._on_raw(topic, msgtype), qos, raw=True)
+            kwargs = {}
+            if topic == STOP_TOPIC:
+                qos = stop_qos(stop_deadline_s(p['stop_publish_rate_hz']))
+                qos.depth = RELIABLE.depth
+                kwargs['event_callbacks'] = SubscriptionEventCallbacks(
+                    deadline=self.on_stop_deadline, incompatible_qos=self.on_stop_incompatible)
+            elif topic.startswith('/singularity/') or topic == DIAGNOSTICS_TOPIC:
+                qos = RELIABLE
+            else:
+                qos = BEST_EFFORT
+            self.create_subscription(cls, topic, self._on_raw(topic, msgtype), qos, raw=True,
+                                     **kwargs)
+        self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
+                                              DIAGNOSTICS_QOS)
         self.create_timer(0.05, self.on_timer)
+        self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics)
         self.get_logger().info(f"recording {len(topics)} topics; incidents ({p['incident_pre_s']} s "
                                f"before to {p['incident_post_s']} s after each stop) go to "
                                f"{self.root}, at most {p['incident_max_mb']} MB")
@@ -96,40 +150,84 @@ class IncidentRecorderNode(Node):
             now = self._now_ns()
             self.recorder.add(recorder.Sample(now, topic, msgtype, bytes(raw)))
             if topic == STOP_TOPIC:
+                if self.stop_silent:
+                    self.stop_silent = False
+                    self.get_logger().info('the stop topic is back')
                 stopped = deserialize_message(raw, Bool).data
                 if self.recorder.on_stop(stopped, now) is not None:
-                    self.get_logger().warning("stop: recording an incident")
+                    self.get_logger().warning('stop: recording an incident')
         return callback
+
+    def on_stop_deadline(self, event: typing.Any) -> None:
+        """The monitor missed the stop topic's deadline: noted (log, /diagnostics)."""
+        self.stop_deadline_missed += int(getattr(event, 'total_count_change', 1) or 1)
+        if not self.stop_silent:
+            self.stop_silent = True
+            self.get_logger().warning('the stop topic missed its deadline: the monitor is silent '
+                                      'or gone; a stop it raised now may never reach this '
+                                      'recorder')
+
+    def on_stop_incompatible(self, event: typing.Any) -> None:
+        self.stop_silent = True
+        self.get_logger().error(
+            f'a stop publisher has incompatible QoS (policy {event.last_policy_kind}): check '
+            "that stop_publish_rate_hz matches the monitor's; no stop can be recorded")
 
     def on_timer(self, flush: bool = False) -> None:
         for incident in self.recorder.due(self._now_ns(), flush=flush):
             self._write(incident)
 
-    def _reason(self, samples: typing.Sequence[recorder.Sample], stop_ns: int) -> str:
-        """The latched reasons of the first stopped status at or after the stop."""
-        for s in samples:
-            if s.topic == STATUS_TOPIC and s.t_ns >= stop_ns - 50_000_000:
-                status = deserialize_message(s.cdr, SingularityStatus)
-                if status.stop and status.latched_reason:
-                    return reason_text(Reason(status.latched_reason))
-        return "UNKNOWN"
-
     def _write(self, incident: recorder.Incident) -> None:
         samples = self.recorder.window(incident)
-        reason = self._reason(samples, incident.stop_ns)
+        reason = incident_reason(self.recorder.buffer, incident.stop_ns)
         folder = self.root / recorder.incident_name(incident.stop_ns, reason)
-        try:
-            self.root.mkdir(parents=True, exist_ok=True)
-            recorder.write_incident(folder, samples, {
-                "stop_time_ns": str(incident.stop_ns), "reason": reason,
-                "window": f"{self.recorder.pre_ns / 1e9} s before to "
-                          f"{self.recorder.post_ns / 1e9} s after the stop"})
-        except (BagError, OSError) as err:
-            self.get_logger().error(f"incident not written: {err}")
-            return
+        custom = {'stop_time_ns': str(incident.stop_ns), 'reason': reason,
+                  'window': f'{self.recorder.pre_ns / 1e9} s before to '
+                            f'{self.recorder.post_ns / 1e9} s after the stop'}
+        for attempt in (1, 2):
+            try:
+                self.root.mkdir(parents=True, exist_ok=True)
+                recorder.write_incident(folder, samples, custom)
+                break
+            except (BagError, OSError) as err:
+                if attempt == 1 and recorder.is_disk_full(err):
+                    removed = recorder.make_room(self.root, recorder.estimated_size(samples),
+                                                 self.get_logger().warning)
+                    self.pruned_for_space += len(removed)
+                    if removed:
+                        continue                 # retry once, with room made
+                self.lost.append(folder.name)
+                self.get_logger().error(f'incident LOST, not written: {err}')
+                self.publish_diagnostics()
+                return
         self.written.append(folder)
-        self.get_logger().info(f"incident written: {folder} ({len(samples)} messages)")
+        self.lost.clear()                        # the newest incident is on disk again
+        self.get_logger().info(f'incident written: {folder} ({len(samples)} messages)')
         recorder.enforce_limit(self.root, self.max_bytes, self.get_logger().warning)
+        self.publish_diagnostics()
+
+    def publish_diagnostics(self) -> None:
+        """incident_recorder: OK, WARN (the stop topic is silent), ERROR (an incident lost)."""
+        status = DiagnosticStatus(name=f'{NODE_NAME}: incidents', hardware_id='3UPS+RPU')
+        if self.lost:
+            status.level = DiagnosticStatus.ERROR
+            status.message = (f'{len(self.lost)} incident(s) LOST (not written; disk full or '
+                              f'not writable): newest {self.lost[-1]}')
+        elif self.stop_silent:
+            status.level = DiagnosticStatus.WARN
+            status.message = 'the stop topic is silent (deadline missed): stops may go unrecorded'
+        else:
+            status.level, status.message = DiagnosticStatus.OK, 'recording'
+        values = {'incidents_written_total': str(len(self.written)),
+                  'incidents_lost': str(len(self.lost)),
+                  'pruned_for_space_total': str(self.pruned_for_space),
+                  'stop_topic_silent': str(self.stop_silent),
+                  'stop_deadline_missed_total': str(self.stop_deadline_missed),
+                  'incident_dir': str(self.root)}
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self.diag_pub.publish(array)
 
 
 def main(args: list[str] | None = None) -> int:

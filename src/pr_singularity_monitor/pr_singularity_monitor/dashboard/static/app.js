@@ -1,9 +1,12 @@
 // The dashboard page: server-sent events from /api/events, drawn into the page. No library,
 // no network beyond this host. A lost connection or no event for 1 s shows NO DATA.
+// Every value from the ROS graph or the file system reaches the page as text (textContent,
+// created elements), never as markup: the Content-Security-Policy forbids inline script too.
 "use strict";
 
 const SILENCE_MS = 1000;
 const HISTORY_S = 30;
+const RETRY_MS = 1000;
 const PAIRS = ["12", "13", "14", "23", "24", "34"];
 let history = [];          // [t_ms (client clock), det_ratio, omega_ratio]
 let lastEvent = 0;
@@ -12,7 +15,21 @@ let lastSnapshot = null;
 function $(id) { return document.getElementById(id); }
 
 function fixed(value, digits) {
-  return value === null || value === undefined ? "-" : Number(value).toFixed(digits);
+  return value === null || value === undefined || !Number.isFinite(Number(value)) ? "-" :
+    Number(value).toFixed(digits);
+}
+
+function el(tag, text, className) {
+  const e = document.createElement(tag);
+  if (text !== undefined) e.textContent = String(text);
+  if (className) e.className = className;
+  return e;
+}
+
+function row(...cells) {
+  const tr = document.createElement("tr");
+  for (const [tag, text] of cells) tr.appendChild(el(tag, text));
+  return tr;
 }
 
 function showState(state) {
@@ -26,7 +43,10 @@ function blank() {
   for (const id of ["det-jd", "omega-min", "dominant-pair", "speed-scale", "time-to-limit", "age"]) {
     $(id).textContent = "-";
   }
-  $("bars").innerHTML = "";
+  $("det-limit").textContent = "";
+  $("omega-limit").textContent = "";
+  $("bars").replaceChildren();
+  $("inputs").replaceChildren(row(["td", "no current data"]));
 }
 
 function noData(why) {
@@ -37,19 +57,23 @@ function noData(why) {
 }
 
 function bar(label, value, limit, scale, digits) {
-  const width = value === null ? 0 : Math.min(value / scale, 1) * 100;
-  const cls = value === null || value < limit ? "low" : (value < limit * 1.2 ? "near" : "");
-  return `<div class="bar"><span>${label}</span><div class="track">` +
-    `<div class="fill ${cls}" style="width:${width}%"></div>` +
-    `<div class="limit" style="left:${Math.min(limit / scale, 1) * 100}%"></div></div>` +
-    `<span>${fixed(value, digits)}</span></div>`;
+  const v = value === null || value === undefined ? null : Number(value);
+  const width = v === null || !Number.isFinite(v) ? 0 : Math.max(0, Math.min(v / scale, 1)) * 100;
+  const cls = v === null || v < limit ? "low" : (v < limit * 1.2 ? "near" : "");
+  const box = el("div", undefined, "bar"), track = el("div", undefined, "track");
+  const fill = el("div", undefined, "fill " + cls), mark = el("div", undefined, "limit");
+  fill.style.width = `${width}%`;                 // CSSOM: allowed under style-src 'self'
+  mark.style.left = `${Math.max(0, Math.min(limit / scale, 1)) * 100}%`;
+  track.append(fill, mark);
+  box.append(el("span", label), track, el("span", fixed(v, digits)));
+  return box;
 }
 
 function render(s) {
   lastSnapshot = s;
   showState(s.state);
   if (s.state === "NO DATA") {
-    $("reason").textContent = "no status from the monitor (inputs or monitor silent)";
+    $("reason").textContent = s.reason_text || "no status from the monitor";
   } else if (s.state === "WARN" && (s.reason_text || "NONE") === "NONE") {
     $("reason").textContent = "near the limits (within the warning margin): slow down";
   } else if (s.state === "OK") {
@@ -57,32 +81,50 @@ function render(s) {
   } else {
     $("reason").textContent = s.reason_text || "";
   }
-  $("way-out").textContent = s.stop && s.state !== "NO DATA" ? s.way_out : "";
-  $("det-jd").textContent = s.det_jd === null ? "-" : Math.abs(s.det_jd).toFixed(4);
+  showRecorder(s.recorder);
+  if (s.state === "NO DATA") {
+    $("way-out").textContent = "";
+    blank();
+    return;                                        // nothing of a stale status is drawn
+  }
+  $("way-out").textContent = s.stop ? (s.way_out || "") : "";
+  $("det-jd").textContent = s.det_jd === null ? "-" : fixed(Math.abs(s.det_jd), 4);
   $("omega-min").textContent = fixed(s.omega_min_deg, 2);
-  $("det-limit").textContent = s.det_jd_limit ? `limit ${s.det_jd_limit}` : "";
-  $("omega-limit").textContent = s.omega_limit_deg ? `limit ${s.omega_limit_deg} deg` : "";
+  $("det-limit").textContent = s.det_jd_limit ? `limit ${fixed(s.det_jd_limit, 4)}` : "";
+  $("omega-limit").textContent = s.omega_limit_deg ? `limit ${fixed(s.omega_limit_deg, 2)} deg` : "";
   $("dominant-pair").textContent = s.dominant_pair || "-";
   $("speed-scale").textContent = fixed(s.speed_scale, 2);
   const ttl = s.time_to_limit_s;
   $("time-to-limit").textContent = ttl === "inf" || ttl > 60 ? "not approaching" :
     (ttl === null || ttl === undefined ? "-" : `${fixed(ttl, 2)} s`);
-  $("age").textContent = s.age_s === null ? "-" : `${fixed(s.age_s, 3)} s`;
-  const omegaLimit = s.omega_limit_deg || 1.8, detLimit = s.det_jd_limit || 0.015;
-  let bars = bar("|det_jd|", s.det_jd === null ? null : Math.abs(s.det_jd), detLimit, detLimit * 4, 4);
-  (s.omega_deg || []).forEach((v, k) => { bars += bar(`Omega ${PAIRS[k]}`, v, omegaLimit, 90, 2); });
-  $("bars").innerHTML = bars;
-  $("inputs").innerHTML = Object.entries(s.inputs || {}).map(
-    ([k, v]) => `<tr><th>${k}</th><td>${v}</td></tr>`).join("") || "<tr><td>no diagnostics yet</td></tr>";
-  if (s.state === "NO DATA") blank();
+  $("age").textContent = s.age_s === null || s.age_s === undefined ? "-" : `${fixed(s.age_s, 3)} s`;
+  const omegaLimit = Number(s.omega_limit_deg) || 1.8, detLimit = Number(s.det_jd_limit) || 0.015;
+  const bars = [bar("|det_jd|", s.det_jd === null ? null : Math.abs(s.det_jd), detLimit, detLimit * 4, 4)];
+  (s.omega_deg || []).slice(0, 6).forEach((v, k) => {
+    bars.push(bar(`Omega ${PAIRS[k]}`, v, omegaLimit, 90, 2));
+  });
+  $("bars").replaceChildren(...bars);
+  const inputs = Object.entries(s.inputs || {}).map(([k, v]) => row(["th", k], ["td", v]));
+  $("inputs").replaceChildren(...(inputs.length ? inputs : [row(["td", "no diagnostics yet"])]));
   const now = Date.now();
   if (s.history) {
     history = s.history.map(([dt, d, o]) => [now + dt * 1000, ratio(d, detLimit), ratio(o, omegaLimit)]);
-  } else if (s.state !== "NO DATA") {
+  } else {
     history.push([now, ratio(s.det_jd, detLimit), ratio(s.omega_min_deg, omegaLimit)]);
   }
   history = history.filter(([t]) => now - t <= HISTORY_S * 1000);
   draw();
+}
+
+function showRecorder(r) {
+  const box = $("recorder");
+  if (!r) {
+    box.textContent = "";
+    box.className = "";
+  } else {
+    box.textContent = `incident recorder: ${r.level}: ${r.message}`;
+    box.className = r.level === "OK" ? "" : "recorder-problem";
+  }
 }
 
 function ratio(value, limit) { return value === null ? null : Math.abs(value) / limit; }
@@ -116,6 +158,10 @@ function connect() {
   events.onerror = () => {
     $("connection").textContent = "connection lost";
     noData("connection to the dashboard lost");
+    if (events.readyState === EventSource.CLOSED && window.dashboardEvents === events) {
+      // a refusal (503 beyond the server's client cap) is not retried by EventSource itself
+      setTimeout(connect, RETRY_MS + Math.random() * RETRY_MS);
+    }
   };
 }
 
@@ -127,10 +173,22 @@ async function loadIncidents() {
   try {
     const r = await fetch("/api/incidents");
     const list = (await r.json()).incidents;
-    $("incidents").innerHTML = list.length ? "<tr><th>time</th><th>reason</th><th>size</th><th></th></tr>" +
-      list.map((i) => `<tr><td>${i.time}</td><td>${i.reason}</td><td>${(i.size_bytes / 1024).toFixed(0)} KiB</td>` +
-        `<td><a href="/api/incidents/${encodeURIComponent(i.name)}.zip">download</a></td></tr>`).join("")
-      : "<tr><td>none</td></tr>";
+    if (!list.length) {
+      $("incidents").replaceChildren(row(["td", "none"]));
+      return;
+    }
+    const rows = [row(["th", "time"], ["th", "reason"], ["th", "size"], ["th", ""])];
+    for (const i of list) {
+      const tr = row(["td", i.time], ["td", i.reason],
+        ["td", `${(Number(i.size_bytes) / 1024).toFixed(0)} KiB`]);
+      const cell = el("td"), link = el("a", "download");
+      link.href = "/api/incidents/" + encodeURIComponent(String(i.name)) + ".zip";
+      link.title = String(i.name);
+      cell.appendChild(link);
+      tr.appendChild(cell);
+      rows.push(tr);
+    }
+    $("incidents").replaceChildren(...rows);
   } catch (err) { /* the status view matters more; retried below */ }
 }
 
