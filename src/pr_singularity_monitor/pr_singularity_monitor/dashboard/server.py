@@ -231,6 +231,7 @@ class _Handler(http.server.BaseHTTPRequestHandler):
     backend: Backend
     server: DashboardServer
     protocol_version = 'HTTP/1.1'
+    default_request_version = 'HTTP/1.0'     # no header-less HTTP/0.9 answers (no CSP)
     server_version = SERVER_NAME
     timeout = SOCKET_TIMEOUT_S
 
