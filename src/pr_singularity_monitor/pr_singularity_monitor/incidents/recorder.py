@@ -141,6 +141,10 @@ def listing(root: pathlib.Path) -> list[dict[str, typing.Any]]:
     disk: the page shows them as text)."""
     out = []
     for folder in reversed(incident_folders(root)):
+        if not SAFE_NAME.match(folder.name):          # not written by the recorder
+            out.append({'name': folder.name, 'time': '?', 'reason': f'(not an incident name: '
+                        f'{folder.name})', 'size_bytes': folder_size(folder)})
+            continue
         parts = folder.name.split('_', 2)
         when = parts[1] if len(parts) > 1 else ''
         out.append({'name': folder.name,

@@ -109,18 +109,18 @@ class DashboardNode(Node):
                 'allow_reset is on); put TLS and a reverse proxy in front (docs/dashboard.md)')
 
     def on_stop(self, msg: Bool) -> None:
-        if self.stop_silent:
-            self.stop_silent = False
+        if self.stop_silent and self.state.stop_flag is not None:
             self.get_logger().info('the stop topic is back')
+        self.stop_silent = False
         self.state.on_stop(msg.data)
 
     def on_stop_deadline(self, _event: typing.Any) -> None:
         """The monitor missed the stop topic's deadline: NO DATA until it publishes again."""
         self.state.on_stop_silent()
-        if not self.stop_silent:
-            self.stop_silent = True
+        if not self.stop_silent and self.state.stop_flag is not None:   # not before the first
             self.get_logger().warning('the stop topic missed its deadline (the monitor is silent '
                                       'or gone): NO DATA')
+        self.stop_silent = True
 
     def on_stop_incompatible(self, event: typing.Any) -> None:
         self.state.on_stop_silent()
