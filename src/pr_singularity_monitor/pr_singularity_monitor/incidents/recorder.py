@@ -179,9 +179,15 @@ def make_room(root: pathlib.Path, need_bytes: int, log: typing.Callable[[str], N
               free: typing.Callable[[pathlib.Path], int] = lambda p: shutil.disk_usage(p).free
               ) -> list[str]:
     """A full disk: remove the oldest incidents until need_bytes are free (or none is left);
-    the names removed. A new incident is worth more than the oldest one."""
-    removed = []
-    for oldest in incident_folders(root):
+    the names removed. A new incident is worth more than the oldest one; none is removed when
+    removing all of them would still not make room."""
+    removed: list[str] = []
+    folders = incident_folders(root)
+    if free(root) + sum(folder_size(f) for f in folders) < need_bytes:
+        log(f'disk full: an incident of about {need_bytes / 1e6:.1f} MB cannot fit even '
+            'with every older incident removed; none removed')
+        return removed
+    for oldest in folders:
         if free(root) >= need_bytes:
             break
         _remove(oldest, folder_size(oldest), 'disk full', log)
