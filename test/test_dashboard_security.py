@@ -310,7 +310,7 @@ def test_event_streams_beyond_the_cap_get_503_and_those_under_it_keep_getting_ev
             sock.close()
 
 
-FLOOD_CHILD = r'''
+FLOOD_CHILD = r"""
 import resource, sys, threading, time
 resource.setrlimit(resource.RLIMIT_NOFILE, (256, 256))
 from pr_singularity_monitor.dashboard import server
@@ -330,7 +330,7 @@ http = server.make_server('127.0.0.1', 0, backend)
 server.serve_in_thread(http)
 print(http.server_address[1], flush=True)
 sys.stdin.read()                      # until the parent closes the pipe
-'''
+"""
 
 
 def test_a_connection_flood_under_a_low_fd_limit_leaves_the_operator_served(tmp_path) -> None:

@@ -30,8 +30,8 @@ from pr_singularity_monitor.nodes.qos import STOP_QOS
 from rosutil import Probe, overrides
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])
-RELAXED = {"pose_timeout_s": 0.3, "joint_state_timeout_s": 0.3, "max_sample_age_s": 0.3,
-           "max_stamp_skew_s": 0.2, "reset_window_s": 0.2}
+RELAXED = {'pose_timeout_s': 0.3, 'joint_state_timeout_s': 0.3, 'max_sample_age_s': 0.3,
+           'max_stamp_skew_s': 0.2, 'reset_window_s': 0.2}
 
 
 def metadata_reason(folder: pathlib.Path) -> str:

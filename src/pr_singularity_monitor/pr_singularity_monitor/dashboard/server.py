@@ -98,7 +98,8 @@ class DashboardServer(http.server.ThreadingHTTPServer):
     daemon_threads = True
     request_queue_size = LISTEN_BACKLOG
 
-    def __init__(self, host: str, port: int, handler: type, allowed_hosts: typing.Iterable[str] = (),
+    def __init__(self, host: str, port: int, handler: type,
+                 allowed_hosts: typing.Iterable[str] = (),
                  max_connections: int = MAX_CONNECTIONS,
                  max_event_clients: int = MAX_EVENT_CLIENTS) -> None:
         self.address_family = socket.AF_INET6 if ':' in host else socket.AF_INET

@@ -97,9 +97,9 @@ class DashboardNode(Node):
         self.port = self.http.server_address[1]
         server.serve_in_thread(self.http)
         url = f'http://{server.host_name(host)}:{self.port}/'
-        self.get_logger().info(
-            f"dashboard on {url} (reset "
-            f"{'allowed with the token in ' + str(token_path) if p['allow_reset'] else 'disabled'})")
+        reset = (f'allowed with the token in {token_path}' if p['allow_reset']
+                 else 'disabled')
+        self.get_logger().info(f'dashboard on {url} (reset {reset})')
         if not server.is_loopback(host):
             who = ('every network this computer is on' if ipaddress.ip_address(host).is_unspecified
                    else f'every computer that can reach {host}')
@@ -126,7 +126,7 @@ class DashboardNode(Node):
         self.state.on_stop_silent()
         self.get_logger().error(
             f'a stop publisher has incompatible QoS (policy {event.last_policy_kind}): check '
-            'that stop_publish_rate_hz matches the monitor\'s; NO DATA until it does')
+            "that stop_publish_rate_hz matches the monitor's; NO DATA until it does")
 
     def on_diagnostics(self, msg: DiagnosticArray) -> None:
         for status in msg.status:

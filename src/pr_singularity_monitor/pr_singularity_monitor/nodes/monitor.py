@@ -294,9 +294,29 @@ class MonitorNode(Node):
 
     def on_reset(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         response.success, response.message = self.core.reset(self._steady_now())
-        self.get_logger().info(f"reset requested: {response.message}")
+        self.get_logger().info(f"reset requested: {response.message} ({self._reset_callers()})")
         self.publish_stop()
         return response
+
+    def _reset_callers(self) -> str:
+        """Who may have called the reset, as far as the graph tells.
+
+        rclpy hands a service callback no caller identity (the request header's writer GUID is
+        not passed on), and the ROS graph is unauthenticated: the best honest answer is the
+        nodes that hold a client of the service now (a caller that has already left is not
+        among them)."""
+        try:
+            if self.count_clients(RESET_SERVICE) == 0:
+                return "caller unknown: no client of the service is visible in the graph"
+            holders = []
+            for name, namespace in self.get_node_names_and_namespaces()[:64]:
+                services = self.get_client_names_and_types_by_node(name, namespace)
+                if any(service == RESET_SERVICE for service, _ in services):
+                    holders.append(f"{namespace.rstrip('/')}/{name}")
+            return ("caller not identified by ROS 2; nodes with a client of the service: "
+                    f"{', '.join(holders) or 'none visible'}")
+        except Exception as err:  # noqa: BLE001 - a graph query must never fail a reset
+            return f"caller unknown (graph query failed: {err})"
 
     def on_accept_assembly_mode(self, _request: Trigger.Request,
                                 response: Trigger.Response) -> Trigger.Response:
