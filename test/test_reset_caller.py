@@ -46,3 +46,15 @@ def test_a_reset_from_any_node_is_logged_with_the_clients_of_the_service(ros_con
         executor.shutdown()
         rogue.destroy_node()
         monitor.destroy_node()
+
+
+def test_the_demo_keeps_its_graph_on_this_computer_by_default(monkeypatch) -> None:
+    import os
+
+    from pr_singularity_monitor.nodes import pipeline
+    monkeypatch.delenv('ROS_AUTOMATIC_DISCOVERY_RANGE', raising=False)
+    pipeline.default_local_discovery()
+    assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'SUBNET')     # a choice is kept
+    pipeline.default_local_discovery()
+    assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'SUBNET'

@@ -7,6 +7,7 @@ collector node on one executor. Used by `demo`, the tests and the fault-injectio
 
 from __future__ import annotations
 
+import os
 import pathlib
 import tempfile
 import threading
@@ -26,6 +27,17 @@ from ..bagio import BagMessage
 from .monitor import STATUS_TOPIC, STOP_TOPIC, MonitorNode
 from .qos import STATUS_QOS, STOP_QOS
 from .replay import ReplayNode
+
+
+DISCOVERY_RANGE = 'ROS_AUTOMATIC_DISCOVERY_RANGE'
+
+
+def default_local_discovery() -> None:
+    """Keep this process's graph on this computer unless the user chose otherwise.
+
+    The ROS graph is unauthenticated (docs/fail-safety.md): a demo or replay has no business
+    being reachable from, or reaching, other hosts on the network."""
+    os.environ.setdefault(DISCOVERY_RANGE, 'LOCALHOST')
 
 
 class PipelineRun(typing.NamedTuple):
@@ -53,6 +65,7 @@ def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
     extra_nodes(context) adds nodes to the same executor (e.g. the incident recorder); after
     the bag, the graph spins drain_s more, then on_end() runs before the nodes are destroyed.
     """
+    default_local_discovery()                # before init: the middleware reads it there
     context = Context()
     rclpy.init(context=context)
     nodes: list[Node] = []
