@@ -304,6 +304,7 @@ def test_the_page_in_headless_chromium(graph) -> None:
         g.sending = False                                   # the inputs stop
         wait_for("NO DATA", 3.0)
         assert text("det-jd") == "-" and text("omega-min") == "-"   # no stale numbers
+        assert text("inputs") == "no current data" and g.get("/api/status")["inputs"] == {}
         browser.save_screenshot(str(SHOTS / "dashboard-nodata.png"))
         assert browser.execute_script(
             "return [...document.querySelectorAll('script[src],link[href]')]"
