@@ -482,3 +482,31 @@ def test_addresses_that_parse() -> None:
     assert server.parse_host('localhost') == '127.0.0.1'
     assert server.parse_host('::1') == '::1' and server.host_name('::1') == '[::1]'
     assert server.is_loopback('127.0.0.2') and not server.is_loopback('0.0.0.0')
+
+
+def test_allowed_hosts_and_ipv6_loopback(tmp_path) -> None:
+    s = Served(tmp_path, allowed_hosts=['Robot.Clinic'])
+    try:
+        s.feed()
+        code, _, _ = s.request('GET', '/api/status', {'Host': f'robot.clinic:{s.port}'})
+        assert code == 200
+        code, _, _ = s.request('GET', '/api/status', {'Host': f'other.clinic:{s.port}'})
+        assert code == 421
+    finally:
+        s.close()
+    try:
+        socket.socket(socket.AF_INET6).close()
+        v6 = server.make_server('::1', 0, server.Backend(
+            DashboardState(), lambda: (False, ''), False, TOKEN, lambda: [], lambda n: None,
+            lambda m: None))
+    except OSError:
+        pytest.skip('no IPv6 loopback on this host')
+    try:
+        server.serve_in_thread(v6)
+        port = v6.server_address[1]
+        req = urllib.request.Request(f'http://[::1]:{port}/api/status',
+                                     headers={'Host': f'[::1]:{port}'})
+        with urllib.request.urlopen(req, timeout=5) as r:
+            assert json.loads(r.read())['state'] == 'NO DATA'
+    finally:
+        v6.stop()
