@@ -281,3 +281,28 @@ def test_a_non_loopback_address_logs_who_can_reach_the_page(ros_context, tmp_pat
         assert not [m for level, m in lines if level in ('warning', 'warn')]
     finally:
         node.destroy_node()
+
+
+def test_a_symlinked_incident_folder_is_neither_listed_nor_served(ros_context, tmp_path) -> None:
+    from pr_singularity_monitor.incidents import recorder
+    root = tmp_path / 'incidents'
+    real = tmp_path / 'elsewhere'
+    real.mkdir()
+    (real / 'metadata.yaml').write_text('x: 1\n')
+    root.mkdir()
+    name = recorder.incident_name(1_797_000_000_000_000_000, 'DET_BELOW_LIMIT')
+    (root / name).symlink_to(real)
+    node = DashboardNode(context=ros_context, parameter_overrides=overrides({
+        'port': 0, 'token_file': str(tmp_path / 't'), 'incident_dir': str(root)}))
+    try:
+        assert node.incident_path(name) is None and recorder.listing(root) == []
+        (root / name).unlink()
+        (root / name).mkdir()
+        (root / name / 'metadata.yaml').symlink_to(real / 'metadata.yaml')
+        assert node.incident_path(name) is None                  # nor a linked metadata file
+        (root / name / 'metadata.yaml').unlink()
+        (root / name / 'metadata.yaml').write_text('x: 1\n')
+        assert node.incident_path(name) == root / name
+        assert [i['name'] for i in recorder.listing(root)] == [name]
+    finally:
+        node.destroy_node()

@@ -510,3 +510,31 @@ def test_allowed_hosts_and_ipv6_loopback(tmp_path) -> None:
             assert json.loads(r.read())['state'] == 'NO DATA'
     finally:
         v6.stop()
+
+
+@pytest.mark.parametrize('kind', ['line', 'headers', 'body'])
+def test_requests_trickling_in_cannot_take_every_slot(served, kind) -> None:
+    """Four slots, all held by clients that sent only part of a request (a request line, the
+    headers without their end, or headers promising a body that never comes): a normal client
+    is still answered, the oldest trickler being closed to make room."""
+    s = served(max_connections=4)
+    s.feed()
+    partial = {'line': 'GET / HT',
+               'headers': f'GET / HTTP/1.1\r\nHost: {s.host}\r\n',
+               'body': f'POST /api/reset HTTP/1.1\r\nHost: {s.host}\r\nContent-Length: 100'
+                       f'\r\nAuthorization: Bearer {TOKEN}\r\n\r\nab'}[kind]
+    partial = [partial] * 4
+    holders = []
+    try:
+        for data in partial:
+            sock = socket.create_connection(('127.0.0.1', s.port), timeout=5)
+            sock.sendall(data.encode())
+            holders.append(sock)
+        time.sleep(0.3)                                     # all four are being served
+        for _ in range(3):
+            code, _, body = s.request('GET', '/api/status')
+            assert code == 200 and json.loads(body)['state'] == 'OK'
+        assert not s.resets
+    finally:
+        for sock in holders:
+            sock.close()

@@ -254,10 +254,8 @@ class _Handler(http.server.BaseHTTPRequestHandler):
         super().handle_one_request()
 
     def _begin(self) -> bool:
-        """Every request: busy (not evictable), Host allowed, body read whole; False = done."""
-        if not self.server.set_idle(self.connection, False):
-            self.close_connection = True     # evicted while its request trickled in
-            return False
+        """Every request: Host allowed, body read whole, then busy (no longer evictable: a
+        request still trickling in can be closed to make room); False = answered or gone."""
         if not self.server.host_allowed(self.headers.get('Host')):
             self._json(421, {'error': 'this server does not answer for that Host'}, close=True)
             return False
@@ -281,7 +279,10 @@ class _Handler(http.server.BaseHTTPRequestHandler):
                              'is refused'}, close=True)
             return False
         if length and len(self.rfile.read(length)) < length:
-            self.close_connection = True     # the client left mid-body
+            self.close_connection = True     # the client left mid-body (or was evicted)
+            return False
+        if not self.server.set_idle(self.connection, False):
+            self.close_connection = True     # evicted while its request trickled in
             return False
         return True
 
