@@ -36,8 +36,8 @@ MARKUP_INCIDENT = 'incident_<img src=x onerror=window.__xss=3>_<svg onload=windo
 class Forger(Node):
     """Any process on the domain: statuses, the stop flag and /diagnostics as it likes."""
 
-    def __init__(self, context) -> None:
-        super().__init__('forger', context=context)
+    def __init__(self, context, name: str = 'forger') -> None:
+        super().__init__(name, context=context)
         self.status_pub = self.create_publisher(SingularityStatus, '/singularity/status',
                                                 STATUS_QOS)
         self.stop_pub = self.create_publisher(Bool, '/singularity/stop', STOP_QOS)
@@ -306,3 +306,27 @@ def test_a_symlinked_incident_folder_is_neither_listed_nor_served(ros_context, t
         assert [i['name'] for i in recorder.listing(root)] == [name]
     finally:
         node.destroy_node()
+
+
+def test_a_second_publisher_never_makes_the_page_show_its_state(rig, ros_context) -> None:
+    """The monitor holds STOP; a forger joins and publishes OK statuses and a False stop flag.
+    The dashboard cannot tell which is the monitor: NO DATA (never OK) while both publish, the
+    monitor's STOP again once the forger is gone."""
+    r = rig()
+    r.forger.stop = True                                    # (this one plays the monitor)
+    assert r.wait_state('STOP', 5.0)['state'] == 'STOP'
+    fake = Forger(ros_context, name='singularity_monitor')  # any name: the graph checks none
+    r.executor.add_node(fake)
+    try:
+        seen = set()
+        end = time.monotonic() + 2.0
+        while time.monotonic() < end:
+            seen.add(r.get('/api/status')['state'])
+            time.sleep(0.01)
+        assert 'OK' not in seen and 'NO DATA' in seen, seen
+        snap = r.get('/api/status')
+        assert snap['state'] == 'NO DATA' and 'publish' in snap['reason_text']
+    finally:
+        r.executor.remove_node(fake)
+        fake.destroy_node()
+    assert r.wait_state('STOP', 5.0)['state'] == 'STOP'

@@ -538,3 +538,23 @@ def test_requests_trickling_in_cannot_take_every_slot(served, kind) -> None:
     finally:
         for sock in holders:
             sock.close()
+
+
+def test_two_sources_read_no_data() -> None:
+    clock = [10.0]
+    st = DashboardState(stale_after_s=0.5, clock=lambda: clock[0], node_clock=lambda: 1e9)
+    st.on_status(status(stamp=1e9))
+    st.on_stop(False)
+    assert st.state() == 'OK'
+    st.on_publishers('2 publishers of /singularity/stop')
+    assert st.state() == 'NO DATA' and 'publishers' in st.snapshot()['reason_text']
+    st.on_publishers('')
+    assert st.state() == 'OK'
+    st.on_interleaved('two writers', hold_s=1.0)
+    assert st.state() == 'NO DATA'
+    clock[0] += 0.4
+    st.on_status(status(stamp=1e9))
+    assert st.state() == 'NO DATA'                          # held for 1 s after the last sign
+    clock[0] += 0.7
+    st.on_status(status(stamp=1e9))
+    assert st.state() == 'OK'

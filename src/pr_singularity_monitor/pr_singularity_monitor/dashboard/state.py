@@ -23,6 +23,7 @@ DIAGNOSTICS_STALE_S = 3.0
 """The monitor's /diagnostics come every diagnostics_period_s (1 s): older input rates are
 blanked."""
 RECORDER_STALE_S = 10.0
+CONFLICT_HOLD_S = 1.0
 BLANK = {'stop': True, 'level': 'STOP', 'det_jd': None, 'omega_deg': [None] * 6,
          'omega_min_deg': None, 'dominant_pair': '', 'reason': None, 'reason_text': '',
          'stamp': None, 'age_s': None, 'received_age_s': None, 'det_jd_limit': None,
@@ -66,6 +67,9 @@ class DashboardState:
         self.status: dict[str, typing.Any] | None = None
         self.stop_flag: bool | None = None
         self.stop_silent = False
+        self.conflict = ''                   # more than one publisher in the graph
+        self.interleaved = ''                # ... or seen in the data (sequence numbers)
+        self.interleaved_until = -math.inf
         self.received_at: float | None = None
         self.stop_received_at: float | None = None
         self.history: collections.deque[tuple[float, float | None, float | None]] = \
@@ -102,6 +106,23 @@ class DashboardState:
                 self.stop_silent = True
                 self._changed()
 
+    def on_publishers(self, why: str) -> None:
+        """More than one publisher of the monitor's status or stop flag ('' = one again).
+
+        A second publisher may be forged (the graph is unauthenticated): the page cannot tell
+        which is the monitor, so it shows NO DATA, never either one's state."""
+        with self.lock:
+            if why != self.conflict:
+                self.conflict = why
+                self._changed()
+
+    def on_interleaved(self, why: str, hold_s: float = CONFLICT_HOLD_S) -> None:
+        """Samples of one topic from two writers (a sequence number not rising): NO DATA for
+        hold_s after the last one (a restarted monitor costs that once)."""
+        with self.lock:
+            self.interleaved, self.interleaved_until = why, self.clock() + hold_s
+            self._changed()
+
     def on_diagnostics(self, values: dict[str, str]) -> None:
         """The monitor's input rates and ages (text, at most MAX_INPUTS short entries)."""
         kept = {}
@@ -130,6 +151,10 @@ class DashboardState:
 
     def _no_data_reason(self) -> str:
         """Why the newest status cannot be shown as current; '' when it can."""
+        if self.conflict:
+            return self.conflict
+        if self.clock() < self.interleaved_until:
+            return self.interleaved
         if self.status is None or self.received_at is None:
             return 'no status from the monitor yet'
         age = self.clock() - self.received_at

@@ -33,6 +33,7 @@ NODE_NAME = "singularity_dashboard"
 RESET_TIMEOUT_S = 5.0
 RECORDER_DIAGNOSTICS = 'incident_recorder'
 DIAGNOSTIC_LEVELS = {0: 'OK', 1: 'WARN', 2: 'ERROR', 3: 'STALE'}
+PUBLISHERS_CHECK_S = 0.1
 
 PARAMETERS = (
     ParameterSpec("host", "127.0.0.1",
@@ -77,14 +78,16 @@ class DashboardNode(Node):
         self.incident_root = (pathlib.Path(p['incident_dir']) if p['incident_dir']
                               else persist.state_dir() / 'incidents')
         self.stop_silent = False
-        self.create_subscription(SingularityStatus, STATUS_TOPIC,
-                                 lambda m: self.state.on_status(status_fields(m)), STATUS_QOS)
+        self.last_seq: dict[str, int] = {}
+        self.publishers_problem = ''
+        self.create_subscription(SingularityStatus, STATUS_TOPIC, self.on_status, STATUS_QOS)
         self.create_subscription(
             Bool, STOP_TOPIC, self.on_stop, stop_qos(stop_deadline_s(p['stop_publish_rate_hz'])),
             event_callbacks=SubscriptionEventCallbacks(
                 deadline=self.on_stop_deadline, incompatible_qos=self.on_stop_incompatible))
         self.create_subscription(DiagnosticArray, '/diagnostics', self.on_diagnostics,
                                  DIAGNOSTICS_QOS)
+        self.create_timer(PUBLISHERS_CHECK_S, self.check_publishers)
         self.reset_client = self.create_client(Trigger, RESET_SERVICE)
         backend = server.Backend(self.state, self.call_reset, p['allow_reset'], token,
                                  lambda: recorder.listing(self.incident_root), self.incident_path,
@@ -108,7 +111,37 @@ class DashboardNode(Node):
                 f'on port {self.port}, unencrypted (and clear a stop with the token when '
                 'allow_reset is on); put TLS and a reverse proxy in front (docs/dashboard.md)')
 
-    def on_stop(self, msg: Bool) -> None:
+    def on_status(self, msg: SingularityStatus, info: typing.Any) -> None:
+        self._check_sequence(STATUS_TOPIC, info)
+        self.state.on_status(status_fields(msg))
+
+    def _check_sequence(self, topic: str, info: typing.Any) -> None:
+        """One writer's sequence numbers only rise: one that does not is a second writer."""
+        seq = info.get('publication_sequence_number') if isinstance(info, dict) else None
+        if not seq:
+            return                           # not reported by this middleware
+        last = self.last_seq.get(topic)
+        self.last_seq[topic] = seq
+        if last is not None and seq <= last:
+            self.state.on_interleaved(f'two writers publish {topic} (their samples interleave):'
+                                      ' one may be forged, the monitor cannot be told apart')
+
+    def check_publishers(self) -> None:
+        """NO DATA while the status or the stop flag has more than one publisher."""
+        many = [f'{n} publishers of {topic}' for topic in (STATUS_TOPIC, STOP_TOPIC)
+                if (n := self.count_publishers(topic)) > 1]
+        why = (f"{', '.join(many)}: only the monitor may publish them and the ROS graph is "
+               'unauthenticated (docs/fail-safety.md); the page cannot tell which is the '
+               'monitor' if many else '')
+        if why and not self.publishers_problem:
+            self.get_logger().error(why)
+        elif self.publishers_problem and not why:
+            self.get_logger().info('one publisher of the status and the stop flag again')
+        self.publishers_problem = why
+        self.state.on_publishers(why)
+
+    def on_stop(self, msg: Bool, info: typing.Any) -> None:
+        self._check_sequence(STOP_TOPIC, info)
         if self.stop_silent and self.state.stop_flag is not None:
             self.get_logger().info('the stop topic is back')
         self.stop_silent = False
