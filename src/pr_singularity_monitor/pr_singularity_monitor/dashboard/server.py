@@ -106,6 +106,7 @@ class DashboardServer(http.server.ThreadingHTTPServer):
         self.slots = threading.BoundedSemaphore(max_connections)
         self.event_slots = threading.BoundedSemaphore(max_event_clients)
         self.conns: dict[socket.socket, float | None] = {}   # socket -> idle since (None: busy)
+        self.evicted: set[socket.socket] = set()
         self.conns_lock = threading.Lock()
         self.closing = False
         self.refused = 0
@@ -166,6 +167,7 @@ class DashboardServer(http.server.ThreadingHTTPServer):
     def _forget(self, request: socket.socket) -> None:
         with self.conns_lock:
             known = self.conns.pop(request, False) is not False
+            self.evicted.discard(request)
         if known:
             self.slots.release()
 
@@ -182,7 +184,7 @@ class DashboardServer(http.server.ThreadingHTTPServer):
     def set_idle(self, request: socket.socket, idle: bool) -> bool:
         """Mark a connection idle (waiting for a request) or busy; False if it was evicted."""
         with self.conns_lock:
-            if request not in self.conns:
+            if request not in self.conns or request in self.evicted:
                 return False
             self.conns[request] = time.monotonic() if idle else None
             return True
@@ -195,6 +197,7 @@ class DashboardServer(http.server.ThreadingHTTPServer):
                 return False
             _, victim = min(idle, key=lambda item: item[0])
             self.conns[victim] = None        # no longer a candidate
+            self.evicted.add(victim)
         _shutdown(victim)
         return True
 
