@@ -207,6 +207,9 @@ def test_markup_from_the_graph_and_the_disk_never_runs_in_the_page(rig, tmp_path
                 time.sleep(0.05)
             return text('state')
         assert page_state('STOP', 8.0) == 'STOP'            # it retried and got through
+        browser.execute_script(                             # the page itself obeys the CSP
+            "window.__csp = []; document.addEventListener('securitypolicyviolation',"
+            " (e) => window.__csp.push(e.violatedDirective));")
         end = time.monotonic() + 3.0                        # the inputs and incidents drawn
         while time.monotonic() < end and (MARKUP_KEY not in text('inputs') or
                                           '<img' not in text('incidents')):
@@ -215,6 +218,7 @@ def test_markup_from_the_graph_and_the_disk_never_runs_in_the_page(rig, tmp_path
             assert text('state') == r.get('/api/status')['state'] == 'STOP'
             time.sleep(0.1)
         assert browser.execute_script('return window.__xss') is None
+        assert browser.execute_script('return window.__csp') == []
         assert browser.execute_script(
             "return document.querySelectorAll('img, svg, b, script:not([src])').length") == 0
         assert MARKUP_KEY in text('inputs') and MARKUP_VALUE in text('inputs')   # as text
