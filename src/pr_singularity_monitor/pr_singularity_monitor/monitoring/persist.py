@@ -79,9 +79,25 @@ def load(path: pathlib.Path) -> tuple[LatchState | None, str]:
         return None, f"{path} is corrupt: {err}"
 
 
+def make_dirs(folder: pathlib.Path) -> None:
+    """Create folder and its missing parents as 0755 whatever the umask allows beyond that:
+    never group- or other-writable (the dashboard refuses a token in such a folder, and a
+    latch that others can rewrite is no latch)."""
+    missing = []
+    while not folder.exists():
+        missing.append(folder)
+        folder = folder.parent
+    for part in reversed(missing):
+        try:
+            part.mkdir(mode=0o755)
+        except FileExistsError:
+            continue
+        os.chmod(part, 0o755)
+
+
 def save(path: pathlib.Path, state: LatchState) -> None:
     """Replace the file atomically; raises OSError when it cannot be written."""
-    path.parent.mkdir(parents=True, exist_ok=True)
+    make_dirs(path.parent)
     payload = {"format": FORMAT, "version": VERSION, "stopped": state.stopped,
                "latched_reason": int(state.latched_reason),
                "assembly_mode_sign": int(state.assembly_mode_sign),
