@@ -44,8 +44,9 @@ from test_cli_indices import installed_tool
 from test_nodes_processes import RELAXED, SAFE, UNSAFE, stream
 
 WINDOW_S = 0.6
-"""reset_window_s of these tests: twice RELAXED's 0.3 s input timeouts, the least the promised
-cross-check (at least twice the largest input timeout) allows."""
+"""reset_window_s of these tests: twice RELAXED's 0.3 s input timeouts (a reset then sees two
+timeouts' worth of clean input; the product requires at least twice watchdog_period_s and three
+clean samples per stream)."""
 ARGS = [*RELAXED, '-p', f'reset_window_s:={WINDOW_S}']
 DIAG_ARGS = ['-p', 'diagnostics_period_s:=0.2']
 REMAPPED = ('/singularity/stop', '/singularity/status', '/singularity/speed_scale',
@@ -536,8 +537,8 @@ TIMEOUTS_025 = ('pose_timeout_s:=0.25', 'joint_state_timeout_s:=0.25')
 BAD_PARAMETERS = [
     (('watchdog_period_s:=0.2', *TIMEOUTS_025, 'reset_window_s:=1.0'),
      ('watchdog_period_s', ('pose_timeout_s', 'joint_state_timeout_s'))),
-    (('reset_window_s:=0.1', *TIMEOUTS_025),
-     ('reset_window_s', ('pose_timeout_s', 'joint_state_timeout_s'))),
+    (('reset_window_s:=0.015', 'watchdog_period_s:=0.01'),
+     ('reset_window_s', ('watchdog_period_s',))),
     (('reset_window_s:=0.0',), ('reset_window_s',)),
     (('max_sample_age_s:=3600.0',), ('max_sample_age_s',)),
     (('max_future_s:=3600.0',), ('max_future_s',)),
