@@ -18,6 +18,7 @@ from .commands import (
     check_trajectory,
     demo,
     fk,
+    import_geometry,
     import_motive,
     import_pr4dof,
     indices,
@@ -46,6 +47,7 @@ COMMANDS: dict[str, typing.Any] = {
     "bench": bench,
     "import-motive": import_motive,
     "import-pr4dof": import_pr4dof,
+    "import-geometry": import_geometry,
 }
 
 
@@ -93,3 +95,4 @@ fk_main = _entry("fk")
 bench_main = _entry("bench")
 import_motive_main = _entry("import-motive")
 import_pr4dof_main = _entry("import-pr4dof")
+import_geometry_main = _entry("import-geometry")

@@ -51,9 +51,12 @@ class Geometry:
         for key, value in scalars.items():
             if not math.isfinite(value):
                 raise GeometryError(f"geometry parameter {key} is not finite: {value}")
-        for key in ("R1", "R2", "R3", "ds", "Rm1", "Rm2", "Rm3", "theta_max", "psi_max"):
+        for key in ("R1", "R2", "R3", "Rm1", "Rm2", "Rm3", "theta_max", "psi_max"):
             if scalars[key] <= 0.0:
                 raise GeometryError(f"geometry parameter {key} must be > 0, got {scalars[key]}")
+        if scalars["ds"] < 0.0:
+            # ds = 0 (limb 4's R joint at O_f) is a real build: the builders' configs 0 and 3.
+            raise GeometryError(f"geometry parameter ds must be >= 0, got {scalars['ds']}")
         if len(self.q_min) != 4 or len(self.q_max) != 4:
             raise GeometryError("q_min and q_max need 4 values (q13, q23, q33, q42)")
         for lo, hi in zip(self.q_min, self.q_max):

@@ -1,0 +1,122 @@
+"""The builders' robot configurations (their config_params.yaml) as our geometry.
+
+Their file holds, per robot (e.g. robot_3ups_rpu, robot_5p), `geometry: {N: [11 values]}` in
+the order R1 R2 R3 ds beta_FB beta_FC Rm1 Rm2 Rm3 beta_MB beta_MC (m, rad) and one
+`q_lim: {min: [4], max: [4]}` of actuator strokes (m). Their nodes take the 11-vector as the
+parameter `robot_config_params`. No ROS imports.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import pathlib
+import typing
+
+import yaml
+
+from ..kinematics.geometry import Geometry, GeometryError
+
+VECTOR_ORDER: tuple[str, ...] = ('R1', 'R2', 'R3', 'ds', 'beta_FB', 'beta_FC',
+                                 'Rm1', 'Rm2', 'Rm3', 'beta_MB', 'beta_MC')
+"""Field order of the builders' robot_config_params 11-vector (metres, radians)."""
+
+
+class ConfigFileError(GeometryError):
+    """Their file is unreadable, or lacks the robot or configuration asked for."""
+
+
+def geometry_from_vector(vector: typing.Sequence[float], *, base: Geometry | None = None,
+                         q_min: typing.Sequence[float] | None = None,
+                         q_max: typing.Sequence[float] | None = None,
+                         name: str | None = None) -> Geometry:
+    """Our Geometry from their 11-vector; bounds not given come from base (default Table 1)."""
+    values = list(vector)
+    if len(values) != len(VECTOR_ORDER):
+        raise GeometryError(f'robot_config_params needs {len(VECTOR_ORDER)} values '
+                            f'({" ".join(VECTOR_ORDER)}), got {len(values)}')
+    try:
+        floats = [float(v) for v in values]
+    except (TypeError, ValueError) as err:
+        raise GeometryError(f'robot_config_params has a non-numeric value: {err}') from err
+    base = base or Geometry.default()
+    changes: dict[str, typing.Any] = dict(zip(VECTOR_ORDER, floats))
+    if q_min is not None:
+        changes['q_min'] = tuple(float(v) for v in q_min)
+    if q_max is not None:
+        changes['q_max'] = tuple(float(v) for v in q_max)
+    changes['name'] = name or base.name
+    return dataclasses.replace(base, **changes)
+
+
+def read_config_file(path: str | pathlib.Path) -> dict[str, typing.Any]:
+    """The parsed file as a mapping of robot names; ConfigFileError naming the file."""
+    path = pathlib.Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as err:
+        raise ConfigFileError(f'cannot read {path}: {err.strerror}') from err
+    except yaml.YAMLError as err:
+        raise ConfigFileError(f'{path} is not valid YAML: {err}') from err
+    if not isinstance(data, dict):
+        raise ConfigFileError(f'{path}: not a mapping of robots')
+    return data
+
+
+def robots(data: dict[str, typing.Any]) -> dict[str, list[int]]:
+    """Robot name -> its configuration numbers, for every entry that has a geometry table."""
+    out: dict[str, list[int]] = {}
+    for robot, entry in data.items():
+        if isinstance(entry, dict) and isinstance(entry.get('geometry'), dict):
+            out[str(robot)] = sorted(int(k) for k in entry['geometry'])
+    return out
+
+
+def _what_it_has(data: dict[str, typing.Any]) -> str:
+    listed = robots(data)
+    if not listed:
+        return 'the file has no robot with a geometry table'
+    return 'the file has ' + '; '.join(
+        f'{robot} configs {" ".join(str(n) for n in nums)}' for robot, nums in listed.items())
+
+
+def import_geometry(path: str | pathlib.Path, robot: str, config: int) -> Geometry:
+    """Geometry of one robot configuration of their file, strokes from the robot's q_lim."""
+    data = read_config_file(path)
+    entry = data.get(robot)
+    if not isinstance(entry, dict) or not isinstance(entry.get('geometry'), dict):
+        raise ConfigFileError(f'{path}: no robot {robot!r}; {_what_it_has(data)}')
+    table = {int(k): v for k, v in entry['geometry'].items()}
+    if config not in table:
+        raise ConfigFileError(f'{path}: {robot} has no config {config}; {_what_it_has(data)}')
+    limits = entry.get('q_lim') or {}
+    q_min, q_max = limits.get('min'), limits.get('max')
+    if q_min is None or q_max is None:
+        raise ConfigFileError(f'{path}: {robot} has no q_lim min/max (the actuator strokes)')
+    try:
+        return geometry_from_vector(table[config], q_min=q_min, q_max=q_max,
+                                    name=f'pr4dof-{robot}-config{config}')
+    except GeometryError as err:
+        raise ConfigFileError(f'{path}: {robot} config {config}: {err}') from err
+
+
+def geometry_yaml(geometry: Geometry, source: str) -> str:
+    """Our geometry-file text (layout of the shipped geometry.yaml) for a geometry."""
+    g = geometry
+
+    def deg(value: float) -> float:
+        return round(math.degrees(value), 10)
+
+    data = {
+        'name': g.name,
+        'base': {'R1': g.R1, 'R2': g.R2, 'R3': g.R3, 'beta_FB_deg': deg(g.beta_FB),
+                 'beta_FC_deg': deg(g.beta_FC), 'ds': g.ds},
+        'platform': {'Rm1': g.Rm1, 'Rm2': g.Rm2, 'Rm3': g.Rm3, 'beta_MB_deg': deg(g.beta_MB),
+                     'beta_MC_deg': deg(g.beta_MC)},
+        'limits': {'q_min': list(g.q_min), 'q_max': list(g.q_max), 'z_min': g.z_min,
+                   'theta_max_deg': deg(g.theta_max), 'psi_max_deg': deg(g.psi_max)},
+    }
+    head = (f'# Imported from {source}. Angles converted from rad to deg; strokes from its '
+            'q_lim.\n# z_min, theta_max_deg and psi_max_deg are this project\'s defaults (their '
+            'file has none).\n# det_jd (m^2) limits belong to this build: calibrate them for it.\n')
+    return head + yaml.safe_dump(data, sort_keys=False)
