@@ -219,6 +219,7 @@ def test_the_shipped_parameter_file_lists_every_parameter(ros_context_factory) -
 
     import yaml
     from ament_index_python.packages import get_package_share_directory
+    from rclpy.parameter import Parameter
 
     from pr_singularity_monitor.nodes.monitor import PARAMETERS
 
@@ -227,7 +228,9 @@ def test_the_shipped_parameter_file_lists_every_parameter(ros_context_factory) -
     values = yaml.safe_load(path.read_text())["singularity_monitor"]["ros__parameters"]
     assert set(values) == {spec.name for spec in PARAMETERS}
     for spec in PARAMETERS:
-        assert values[spec.name] == spec.default, spec.name
+        # a parameter declared by type only (no default) is written as an empty list
+        default = [] if isinstance(spec.default, Parameter.Type) else spec.default
+        assert values[spec.name] == default, spec.name
     node = MonitorNode(context=ros_context_factory(["--ros-args", "--params-file", str(path)]))
     try:
         assert node.core.config.pose_source == "both"

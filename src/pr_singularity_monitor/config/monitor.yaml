@@ -17,6 +17,7 @@ singularity_monitor:
     geometry_file: ""               # "" = shipped Table 1 geometry
     det_jd_limit: 0.015             # stop below |det_jd| (dimensionless)
     omega_limit_deg: 1.80           # stop below min Omega_ij (deg)
+    omega_limits_deg: []            # per pair 12 13 14 23 24 34 (deg, doubles); 0.0 = not judged
     warn_margin: 0.2                # WARN below 1.2 x each limit; the speed_scale band
     speed_scale_leaving_multiplier: 1.0  # > 1: speed_scale rises slower when leaving (MoveIt: 2)
     velocity_window_s: 0.1          # time_to_limit_s: slope of r over this window (s)
@@ -42,6 +43,7 @@ singularity_monitor:
     sensor_qos_depth: 1             # 1: judge the newest sample (live); deep + reliable: every one
     sensor_qos_reliable: false      # true: reliable inputs (lossless replays in CI)
     # input_profile pr4dof (docs/rehab-stack.md): the builders' relative topic names
+    robot_config_params: []         # pr4dof: their 11-vector (m, rad); set = wins over geometry_file
     pr4dof_pose_input: sync         # sync = PRArrayH x_mocap_sync | mocap = PRMocap x_coord_mocap
     x_mocap_sync_topic: x_mocap_sync
     x_coord_mocap_topic: x_coord_mocap

@@ -16,7 +16,7 @@ from ..kinematics import Robot
 from ..kinematics.gradients import escape
 from .approach import Approach, relative_indices
 from .config import CoreConfig
-from .decision import Level, Reason, StopLatch, judge, reason_text
+from .decision import Level, Reason, StopLatch, judge, judged_omega, judged_view, reason_text
 from .floats import Pose, PoseConverter, robot_pose, track
 from .persist import LatchState
 from .pose_input import InputError, joint_lengths
@@ -272,8 +272,10 @@ class MonitorCore:
         self._branch_far = False
         if not judged:
             return Level.OK, Reason.NONE, "", _Joint(q, tracked.pose, math.nan, math.nan), None
-        ind = self.single.indices(*tracked.pose, legs=tracked.legs)
-        level, reason = judge(ind.det_jd, ind.omega_min_deg, self.mode_sign, self.config.limits)
+        ind = judged_view(self.single.indices(*tracked.pose, legs=tracked.legs),
+                          self.config.limits)
+        level, reason = judge(ind.det_jd, ind.omega_min_deg, self.mode_sign, self.config.limits,
+                              ind.omega_deg)
         broken = self.robot.pose_violations(tracked.pose, ind.q)
         if broken:
             reason |= Reason.OUT_OF_WORKSPACE
@@ -367,7 +369,7 @@ class MonitorCore:
                     now_steady: float) -> Status:
         tol = self.config.tolerances
         x = measured.pose
-        ind = self.single.indices(*x)
+        ind = judged_view(self.single.indices(*x), self.config.limits)
         reason = Reason.NONE
         details = []
         if abs(measured.y_offset) > tol.y_offset_max_m:
@@ -395,7 +397,7 @@ class MonitorCore:
                 details.append(f"mocap and encoders disagree by {ik_residual * 1000:.1f} mm "
                                f"(limit {tol.ik_residual_max_m * 1000:.1f} mm)")
         level, index_reason = judge(ind.det_jd, ind.omega_min_deg, self.mode_sign,
-                                    self.config.limits)
+                                    self.config.limits, ind.omega_deg)
         reason |= index_reason
         if joint is not None and not reason & (Reason.BAD_INPUT | Reason.IK_MISMATCH):
             reason |= self._branch_check(x, joint, details)
@@ -482,6 +484,8 @@ class MonitorCore:
         lim = self.config.limits
         r_det, r_om = relative_indices(ind.det_jd, ind.omega_min_deg, lim.det_jd_limit,
                                        lim.omega_limit_deg)
+        if lim.omega_limits_deg:                # per-pair limits: the judged pairs' worst ratio
+            r_om = judged_omega(ind.omega_deg, lim)[2]
         if enc.branch is not None and source == SOURCE_MOCAP:
             e_det, e_om = relative_indices(enc.det_jd, enc.omega_min_deg, lim.det_jd_limit,
                                            lim.omega_limit_deg)
@@ -577,7 +581,7 @@ class MonitorCore:
                 return False, f"refused: the current pose is not otherwise valid and safe ({why})"
             pose = self.last_pose
         ind = self.single.indices(*pose)
-        level, reason = judge(ind.det_jd, ind.omega_min_deg, 0, self.config.limits)
+        level, reason = judge(ind.det_jd, ind.omega_min_deg, 0, self.config.limits, ind.omega_deg)
         if reason or self.robot.pose_violations(pose, ind.q) or ind.det_jd == 0.0:
             return False, f"refused: the current pose is not safe ({reason_text(reason)})"
         self.mode_sign = 1 if ind.det_jd > 0 else -1

@@ -8,8 +8,11 @@ import dataclasses
 import enum
 import functools
 import math
+import typing
 
-from ..kinematics import AC_OMEGA_TOL_DEG, PAPER_DET_JD_LIMIT, PAPER_OMEGA_LIMIT_DEG
+from ..kinematics import AC_OMEGA_TOL_DEG, PAIR_LABELS, PAPER_DET_JD_LIMIT, PAPER_OMEGA_LIMIT_DEG
+
+_PAIR_LIMBS = tuple((int(lab[0]), int(lab[1])) for lab in PAIR_LABELS)
 
 
 class Level(enum.IntEnum):
@@ -58,6 +61,9 @@ class Limits:
     det_jd_limit: float = PAPER_DET_JD_LIMIT
     omega_limit_deg: float = PAPER_OMEGA_LIMIT_DEG
     warn_margin: float = 0.2  # WARN when an index is below (1 + warn_margin) * its limit
+    omega_limits_deg: tuple[float, ...] = ()
+    """Per-pair Omega limits (deg), pairs 12 13 14 23 24 34; 0 = that pair is not judged.
+    Empty (the default): omega_limit_deg applies to all six."""
 
     def __post_init__(self) -> None:
         for name in ("det_jd_limit", "omega_limit_deg", "warn_margin"):
@@ -70,21 +76,79 @@ class Limits:
             raise LimitsError(f"omega_limit_deg must be in (0, 90) deg, got {self.omega_limit_deg}")
         if not 0.0 <= self.warn_margin <= 10.0:
             raise LimitsError(f"warn_margin must be in [0, 10], got {self.warn_margin}")
+        per_pair = tuple(self.omega_limits_deg)
+        object.__setattr__(self, "omega_limits_deg", per_pair)
+        if per_pair:
+            if len(per_pair) != 6:
+                raise LimitsError(f"omega_limits_deg needs 6 values (pairs "
+                                  f"{' '.join(PAIR_LABELS)}) or none, got {len(per_pair)}")
+            for lab, value in zip(PAIR_LABELS, per_pair):
+                if not (isinstance(value, (int, float)) and math.isfinite(value)
+                        and 0.0 <= value < 90.0):
+                    raise LimitsError(f"omega_limits_deg pair {lab} must be in [0, 90) deg "
+                                      f"(0 = not judged), got {value!r}")
+            if not any(per_pair):
+                raise LimitsError("omega_limits_deg judges no pair (all 0): the Omega index "
+                                  "would protect nothing; leave it empty to use omega_limit_deg")
+
+    @property
+    def pair_limits(self) -> tuple[float, ...]:
+        """The six Omega limits in force (deg), 0 where a pair is not judged."""
+        return self.omega_limits_deg or (self.omega_limit_deg,) * 6
+
+    @property
+    def unjudged_pairs(self) -> tuple[str, ...]:
+        """Labels of the pairs that are not judged ('14', ...); empty with the scalar limit."""
+        return tuple(lab for lab, v in zip(PAIR_LABELS, self.pair_limits) if v == 0.0)
 
 
-def judge(det_jd: float, omega_min_deg: float, mode_sign: int, limits: Limits) -> tuple[Level, Reason]:
+def judged_omega(omega_deg: typing.Sequence[float], limits: Limits) -> tuple[float, tuple[int, int],
+                                                                              float]:
+    """(Omega_min, its pair (1-based limbs), min ratio Omega_ij / limit_ij) over judged pairs.
+
+    A NaN Omega of a judged pair makes all three NaN (never safe); pairs whose limit is 0 are
+    left out. With the scalar limit this is the plain minimum over the six.
+    """
+    best, pair, ratio = math.inf, (0, 0), math.inf
+    for value, lim, limbs in zip(omega_deg, limits.pair_limits, _PAIR_LIMBS):
+        if lim == 0.0:
+            continue
+        if not math.isfinite(value):
+            return math.nan, limbs, math.nan
+        if value < best:
+            best, pair = value, limbs
+        ratio = min(ratio, value / lim)
+    return best, pair, ratio
+
+
+def judge(det_jd: float, omega_min_deg: float, mode_sign: int, limits: Limits,
+          omega_deg: typing.Sequence[float] | None = None) -> tuple[Level, Reason]:
     """Level and reasons of one sample's indices.
 
     STOP when |det_jd| < det_jd_limit, Omega_min < omega_limit_deg, or det_jd's sign differs
     from the assembly mode mode_sign (+1/-1; 0 = not known yet). AC_POINT is added when Omega_min
     is ~0 while det_jd is above its limit (paper sec. 3.6). Non-finite indices are BAD_INPUT.
+    With per-pair limits (limits.omega_limits_deg) the six omega_deg are required: a pair
+    stops below its own limit, a pair with limit 0 is not judged.
     """
+    below = warn = False
+    if limits.omega_limits_deg:
+        if omega_deg is None:
+            raise ValueError("judge: per-pair Omega limits need the six omega_deg")
+        omega_min_deg = judged_omega(omega_deg, limits)[0]
+        margin = 1.0 + limits.warn_margin
+        for value, lim in zip(omega_deg, limits.pair_limits):
+            below |= lim > 0.0 and value < lim
+            warn |= lim > 0.0 and value < margin * lim
+    else:
+        below = omega_min_deg < limits.omega_limit_deg
+        warn = omega_min_deg < (1.0 + limits.warn_margin) * limits.omega_limit_deg
     if not (math.isfinite(det_jd) and math.isfinite(omega_min_deg)):
         return Level.STOP, Reason.BAD_INPUT
     reason = Reason.NONE
     if abs(det_jd) < limits.det_jd_limit:
         reason |= Reason.DET_BELOW_LIMIT
-    if omega_min_deg < limits.omega_limit_deg:
+    if below:
         reason |= Reason.OMEGA_BELOW_LIMIT
         if omega_min_deg <= AC_OMEGA_TOL_DEG and abs(det_jd) >= limits.det_jd_limit:
             reason |= Reason.AC_POINT
@@ -92,8 +156,7 @@ def judge(det_jd: float, omega_min_deg: float, mode_sign: int, limits: Limits) -
         reason |= Reason.ASSEMBLY_MODE
     if reason:
         return Level.STOP, reason
-    margin = 1.0 + limits.warn_margin
-    if abs(det_jd) < margin * limits.det_jd_limit or omega_min_deg < margin * limits.omega_limit_deg:
+    if abs(det_jd) < (1.0 + limits.warn_margin) * limits.det_jd_limit or warn:
         return Level.WARN, Reason.NONE
     return Level.OK, Reason.NONE
 
@@ -152,3 +215,12 @@ class StopLatch:
         self.stopped = False
         self.latched = Reason.NONE
         self._armed = True
+
+
+def judged_view(ind: typing.Any, limits: Limits) -> typing.Any:
+    """The index record (a NamedTuple with omega_deg) with omega_min_deg and dominant_pair taken
+    over the judged pairs only; unchanged with the scalar limit. All six Omega stay."""
+    if not limits.omega_limits_deg:
+        return ind
+    omega_min, pair, _ = judged_omega(ind.omega_deg, limits)
+    return ind._replace(omega_min_deg=omega_min, dominant_pair=pair)

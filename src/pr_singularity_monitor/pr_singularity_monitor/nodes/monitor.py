@@ -16,6 +16,7 @@ from geometry_msgs.msg import PoseStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64
 from std_srvs.srv import Trigger
@@ -68,6 +69,9 @@ PARAMETERS = (
     ParameterSpec("det_jd_limit", 0.015, "stop when |det_jd| is below this (dimensionless)",
                   1e-6, 0.999),
     ParameterSpec("omega_limit_deg", 1.80, "stop when min Omega_ij is below this (deg)", 1e-3, 89.0),
+    ParameterSpec("omega_limits_deg", Parameter.Type.DOUBLE_ARRAY,
+                  "per-pair Omega limits (deg), six doubles for pairs 12 13 14 23 24 34; 0.0 = "
+                  "that pair is not judged; unset/empty = omega_limit_deg for all six"),
     ParameterSpec("warn_margin", 0.2, "WARN below (1 + margin) * limit (fraction); also the "
                   "speed_scale band", 0.0, 10.0),
     ParameterSpec("speed_scale_leaving_multiplier", 1.0,
@@ -146,7 +150,8 @@ def core_config(p: dict[str, typing.Any]) -> CoreConfig:
     pr4dof_io.check(p)
     try:
         return CoreConfig(
-            limits=Limits(p["det_jd_limit"], p["omega_limit_deg"], p["warn_margin"]),
+            limits=Limits(p["det_jd_limit"], p["omega_limit_deg"], p["warn_margin"],
+                          tuple(p["omega_limits_deg"] or ())),
             tolerances=InputTolerances(p["y_offset_max_m"], p["off_model_max_deg"],
                                        p["ik_residual_max_m"]),
             stamps=StampPolicy(p["max_future_s"], p["max_stamp_skew_s"], p["max_sample_age_s"]),
@@ -174,6 +179,7 @@ class MonitorNode(Node):
         p = declare_all(self, PARAMETERS)
         try:
             robot = Robot.from_yaml(p["geometry_file"]) if p["geometry_file"] else Robot.default()
+            robot = pr4dof_io.robot_from_params(robot, p, self.get_logger())
         except GeometryError as err:
             raise ConfigError(str(err)) from err
         self.core = MonitorCore(robot, core_config(p))
@@ -236,6 +242,11 @@ class MonitorNode(Node):
             f"{', '.join(p['joint_names'])}); limits |det_jd| {self.limits.det_jd_limit}, "
             f"Omega {self.limits.omega_limit_deg} deg "
             f"({p['calibration_source'] or 'paper defaults'}); state file {self.state_path}")
+        if self.limits.unjudged_pairs:
+            self.get_logger().warning(
+                f"per-pair Omega limits {list(self.limits.pair_limits)} deg (pairs 12 13 14 23 "
+                f"24 34): pair(s) {', '.join(self.limits.unjudged_pairs)} NOT judged; only "
+                "det_jd and the other pairs can stop there")
 
     # --- clocks (one place, so that tests can drive them) -------------------------------
 
@@ -386,6 +397,10 @@ class MonitorNode(Node):
                 status.message += f" ({core.latch_note})"
         elif core.last_level == Level.WARN:
             status.level, status.message = DiagnosticStatus.WARN, "near the singularity limits"
+        elif self.limits.unjudged_pairs:
+            status.level = DiagnosticStatus.WARN
+            status.message = (f"ok; Omega pair(s) {', '.join(self.limits.unjudged_pairs)} not "
+                              "judged (omega_limits_deg)")
         else:
             status.level, status.message = DiagnosticStatus.OK, "ok"
         steady = self._steady_now()
@@ -408,6 +423,8 @@ class MonitorNode(Node):
             "rejected_for_age_joint_state": str(core.joints.rejected_age),
             "det_jd_limit": str(self.limits.det_jd_limit),
             "omega_limit_deg": str(self.limits.omega_limit_deg),
+            "omega_limits_deg": " ".join(f"{v:g}" for v in self.limits.pair_limits),
+            "unjudged_pairs": " ".join(self.limits.unjudged_pairs) or "none",
             "assembly_mode_sign": str(core.mode_sign),
             "state_file": str(self.state_path),
         }

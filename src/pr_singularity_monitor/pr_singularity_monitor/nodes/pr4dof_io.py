@@ -12,10 +12,13 @@ import typing
 
 from builtin_interfaces.msg import Time
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from pr_msgs.msg import PRArrayH, PRBoolH, PRFloatH, PRMocap, PROTS
 
 from ..errors import ConfigError
+from ..importers.pr4dof_config import geometry_from_vector
+from ..kinematics import Robot
 from ..monitoring.core import MonitorCore, Status
 from ..monitoring.pose_input import stamp_seconds
 from ..monitoring.pr4dof import OTS_COLS, OTS_ROWS, mocap_stamp, ots_row_major
@@ -25,6 +28,10 @@ from .qos import RCLCPP_DEFAULT_QOS
 POSE_INPUTS = ("sync", "mocap")
 
 PARAMETERS = (
+    ParameterSpec("robot_config_params", Parameter.Type.DOUBLE_ARRAY,
+                  "pr4dof: the builders' own geometry parameter, their 11-vector R1 R2 R3 ds "
+                  "beta_FB beta_FC Rm1 Rm2 Rm3 beta_MB beta_MC (m, rad); when set it replaces "
+                  "geometry_file's base and platform (strokes and bounds stay geometry_file's)"),
     ParameterSpec("pr4dof_pose_input", "sync",
                   "input_profile pr4dof: sync = PRArrayH on x_mocap_sync_topic (the pose "
                   "re-stamped at each controller sample), mocap = PRMocap on x_coord_mocap_topic"),
@@ -46,6 +53,21 @@ def check(p: dict[str, typing.Any]) -> None:
     if p["pr4dof_pose_input"] not in POSE_INPUTS:
         raise ConfigError(f"pr4dof_pose_input must be one of {', '.join(POSE_INPUTS)}, got "
                           f"{p['pr4dof_pose_input']!r}")
+
+
+def robot_from_params(robot: Robot, p: dict[str, typing.Any], logger: typing.Any) -> Robot:
+    """The robot to monitor: robot_config_params, when set, wins over geometry_file (logged)."""
+    vector = p.get("robot_config_params")
+    if not vector:
+        return robot
+    if p["input_profile"] != "pr4dof":
+        raise ConfigError("robot_config_params is read in input_profile pr4dof only; use "
+                          "geometry_file (e.g. from import-geometry) in the ros profile")
+    geometry = geometry_from_vector(vector, base=robot.geometry, name="robot_config_params")
+    logger.info(f"geometry from robot_config_params {list(vector)} (wins over geometry_file "
+                f"{p['geometry_file'] or '(Table 1)'}; strokes {list(geometry.q_min)}.."
+                f"{list(geometry.q_max)} m from it)")
+    return Robot(geometry)
 
 
 def _time(seconds: float) -> Time:
