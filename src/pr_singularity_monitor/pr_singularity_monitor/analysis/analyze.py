@@ -32,13 +32,36 @@ class Analysis(typing.NamedTuple):
     summary: dict[str, typing.Any]
 
 
+def judged_indices(ind: Indices, limits: Limits) -> Indices:
+    """ind with omega_min_deg and dominant_pair over the judged pairs only (per-pair limits,
+    0 = not judged), as the monitor's status gives them; unchanged with the scalar limit.
+
+    A NaN Omega of a judged pair makes that sample's omega_min_deg NaN (never safe)."""
+    if not limits.omega_limits_deg or len(ind.det_jd) == 0:
+        return ind
+    judged = np.array(limits.pair_limits) > 0.0
+    omega = np.where(judged, ind.omega_deg, np.inf)
+    k = np.argmin(np.where(np.isnan(omega), -np.inf, omega), axis=1)
+    rows = np.arange(len(k))
+    om_min = omega[rows, k]
+    limbs = np.array([[int(lab[0]), int(lab[1])] for lab in PAIR_LABELS])
+    return ind._replace(omega_min_deg=om_min, dominant_pair=limbs[k])
+
+
 def levels_along(ind: Indices, limits: Limits) -> list[Level]:
     """The monitor's rule (decision.judge) on every sample; assembly mode = sign of sample 0."""
     if len(ind.det_jd) == 0:
         return []
     mode = int(np.sign(ind.det_jd[0]))
-    return [judge(float(d), float(o), mode, limits)[0]
-            for d, o in zip(ind.det_jd, ind.omega_min_deg)]
+    return [judge(float(d), float(o), mode, limits, tuple(om))[0]
+            for d, o, om in zip(ind.det_jd, ind.omega_min_deg, ind.omega_deg)]
+
+
+def limits_summary(limits: Limits) -> dict[str, typing.Any]:
+    """The limits as the JSON summaries give them (per-pair limits and the unjudged pairs)."""
+    return {"det_jd_limit": limits.det_jd_limit, "omega_limit_deg": limits.omega_limit_deg,
+            "omega_limits_deg": dict(zip(PAIR_LABELS, limits.pair_limits)),
+            "unjudged_pairs": list(limits.unjudged_pairs)}
 
 
 def stop_sample(levels: typing.Sequence[Level], count: int | None = None) -> int | None:
@@ -70,15 +93,15 @@ def analyze(rec: Recording, robot: Robot, limits: Limits,
             span_s: float = DEFAULT_SPAN_S,
             approach: ApproachConfig = ApproachConfig()) -> Analysis:
     """Analysis of one recording (see the module docstring)."""
-    raw = robot.indices(rec.x_pose)
+    raw = judged_indices(robot.indices(rec.x_pose), limits)
     start = float(rec.t_ref[0]) if len(rec.t_ref) else float(rec.t_pose[0])
     t = resample_grid(start, float(rec.t_pose[-1]), SAMPLE_PERIOD_S)
     t = t[t >= rec.t_pose[0] - 1e-9]
     x = loess(rec.t_pose, rec.x_pose, t, span_s=span_s)
     keep = np.all(np.isfinite(x), axis=1)
     t, x = t[keep], x[keep]
-    measured = robot.indices(x)
-    reference = robot.indices(rec.x_ref) if len(rec.x_ref) else None
+    measured = judged_indices(robot.indices(x), limits)
+    reference = judged_indices(robot.indices(rec.x_ref), limits) if len(rec.x_ref) else None
     valid = len(t)
     execution = rec.execution or {}
     if execution.get("result") == "stopped" and execution.get("stopped_at_sample") is not None:
@@ -98,7 +121,7 @@ def analyze(rec: Recording, robot: Robot, limits: Limits,
         "execution": rec.execution,
         **minima(measured, valid),
         "stop_sample": stop_sample(levels, valid),
-        "limits": {"det_jd_limit": limits.det_jd_limit, "omega_limit_deg": limits.omega_limit_deg},
+        "limits": limits_summary(limits),
         "reference": ({**minima(reference), "samples": len(rec.x_ref),
                        "stop_sample": stop_sample(levels_along(reference, limits))}
                       if reference is not None else None),

@@ -113,17 +113,29 @@ def verify(minima: typing.Sequence[TrajectoryMinima], det_jd_limit: float, omega
 PARAMS_NODE = "singularity_monitor"
 
 
-def write_limits_yaml(path: str | pathlib.Path, cal: Calibration) -> None:
-    """Write the monitor's params file with the calibrated limits and their provenance."""
-    source = json.dumps({"method": "paper sec. 4.2: mean of test-trajectory minima",
-                         "n_test_trajectories": cal.n_test, "trajectories": cal.trajectories,
-                         "det_jd_mean": round(cal.det_jd_mean, 6),
-                         "omega_mean_deg": round(cal.omega_mean_deg, 6)}, sort_keys=True)
-    data = {PARAMS_NODE: {"ros__parameters": {
+PAIRS_ORDER = ("12", "13", "14", "23", "24", "34")
+
+
+def write_limits_yaml(path: str | pathlib.Path, cal: Calibration,
+                      unjudged_pairs: typing.Sequence[str] = ()) -> None:
+    """Write the monitor's params file with the calibrated limits and their provenance.
+
+    With unjudged_pairs, the calibrated Omega limit applies to the other pairs only and the
+    file carries omega_limits_deg (0.0 for each pair not judged)."""
+    provenance = {"method": "paper sec. 4.2: mean of test-trajectory minima",
+                  "n_test_trajectories": cal.n_test, "trajectories": cal.trajectories,
+                  "det_jd_mean": round(cal.det_jd_mean, 6),
+                  "omega_mean_deg": round(cal.omega_mean_deg, 6)}
+    params: dict[str, typing.Any] = {
         "det_jd_limit": float(cal.det_jd_limit),
         "omega_limit_deg": float(cal.omega_limit_deg),
-        "calibration_source": source,
-    }}}
+    }
+    if unjudged_pairs:
+        provenance["omega_over_pairs"] = [lab for lab in PAIRS_ORDER if lab not in unjudged_pairs]
+        params["omega_limits_deg"] = [0.0 if lab in unjudged_pairs else float(cal.omega_limit_deg)
+                                      for lab in PAIRS_ORDER]
+    params["calibration_source"] = json.dumps(provenance, sort_keys=True)
+    data = {PARAMS_NODE: {"ros__parameters": params}}
     header = ("# Written by `python -m pr_singularity_monitor calibrate`: stop limits from the\n"
               f"# minima of {cal.n_test} test trajectories ({', '.join(cal.trajectories)}).\n"
               "# Load with: monitor --ros-args --params-file THIS_FILE\n")
@@ -134,6 +146,7 @@ class LimitsFile(typing.NamedTuple):
     det_jd_limit: float
     omega_limit_deg: float
     n_test: int | None
+    omega_limits_deg: tuple[float, ...] = ()   # per pair, 0 = not judged; () = scalar for all
 
 
 def read_limits_yaml(path: str | pathlib.Path) -> LimitsFile:
@@ -156,4 +169,11 @@ def read_limits_yaml(path: str | pathlib.Path) -> LimitsFile:
             n_test = None
     if not (math.isfinite(det) and math.isfinite(om) and det > 0 and om > 0):
         raise ValueError(f"{path}: limits must be finite and > 0")
-    return LimitsFile(det, om, n_test)
+    per_pair = params.get("omega_limits_deg") or ()
+    try:
+        per_pair = tuple(float(v) for v in per_pair)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"{path}: omega_limits_deg must be six numbers") from err
+    if per_pair and len(per_pair) != 6:
+        raise ValueError(f"{path}: omega_limits_deg must be six numbers, got {len(per_pair)}")
+    return LimitsFile(det, om, n_test, per_pair)

@@ -25,6 +25,11 @@ def approach_along(t: np.ndarray, ind: Indices, levels: typing.Sequence[Level], 
     """levels: analyze.levels_along(ind, limits), the stop decision per sample."""
     r_det = np.abs(ind.det_jd) / limits.det_jd_limit
     r_om = ind.omega_min_deg / limits.omega_limit_deg
+    if limits.omega_limits_deg:            # per-pair limits: the judged pairs' worst ratio
+        lim = np.array(limits.pair_limits)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratios = np.where(lim > 0.0, ind.omega_deg / np.where(lim > 0.0, lim, 1.0), np.inf)
+        r_om = np.min(ratios, axis=1)
     approach = Approach(config, limits.warn_margin)
     scale, ttl = np.zeros(len(t)), np.full(len(t), np.nan)
     stop = None

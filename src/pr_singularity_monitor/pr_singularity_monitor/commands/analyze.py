@@ -34,7 +34,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def limits_from(args: argparse.Namespace) -> Limits:
     try:
-        return Limits(args.det_jd_limit, args.omega_limit_deg)
+        return Limits(args.det_jd_limit, args.omega_limit_deg,
+                      omega_limits_deg=tuple(getattr(args, "omega_limits_deg", None) or ()))
     except LimitsError as err:
         raise CliError(str(err)) from err
 
@@ -56,6 +57,13 @@ def write_csv(path: str, a: Analysis) -> None:
                         "{}{}".format(*a.measured.dominant_pair[k]), a.classes[k].value,
                         a.levels[k].name, f"{ref.det_jd[k]:.6f}" if has_ref else "",
                         f"{ref.omega_min_deg[k]:.4f}" if has_ref else "", int(k < a.valid)])
+
+
+def _omega_text(limits: Limits) -> str:
+    if not limits.omega_limits_deg:
+        return f"{limits.omega_limit_deg} deg"
+    text = " ".join(f"{lab}:{v:g}" for lab, v in zip(PAIR_LABELS, limits.pair_limits))
+    return f"per pair {text} deg (pair(s) {', '.join(limits.unjudged_pairs) or 'none'} not judged)"
 
 
 def execution_text(ex: dict) -> str:
@@ -96,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
     print(format_table(["bag", "samples", "det_min", "at", "Omin_deg", "pair", "ref_det_min",
                         "ref_Omin", "stop_at", "AC", "sign_chg", "execution", "lead_s",
                         "false_warn"], rows))
-    print(f"limits: |det_jd| {limits.det_jd_limit}, Omega {limits.omega_limit_deg} deg; measured = "
+    print(f"limits: |det_jd| {limits.det_jd_limit}, Omega {_omega_text(limits)}; measured = "
           "Loess-smoothed mocap at 0.1 s, minima before any loss of control; lead_s = PREDICTED "
           "warning before the stop and false_warn = warnings with no stop within the horizon, "
           "both on the recorded poses as the live monitor sees them")

@@ -13,6 +13,7 @@ from ..analysis.analyze import analyze
 from ..analysis.calibration import calibrate, write_limits_yaml
 from ..analysis.minima import trajectory_minima
 from ..analysis.recording import load_recording
+from ..kinematics import PAIR_LABELS
 from ..monitoring.decision import Limits
 from .analyze import execution_text
 from .common import CliError, add_geometry_argument, fmt, format_table, load_robot
@@ -21,6 +22,11 @@ from .common import CliError, add_geometry_argument, fmt, format_table, load_rob
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("bags", nargs="+", help="test-trajectory bag folders (TT)")
     parser.add_argument("--out", required=True, help="limits YAML to write (monitor params file)")
+    parser.add_argument("--not-judged", nargs="+", default=[], metavar="PAIR",
+                        choices=list(PAIR_LABELS),
+                        help="Omega pairs left out (e.g. 14, a pair a symmetric design keeps "
+                        "aligned): minima over the other pairs; the file gets omega_limits_deg "
+                        "with 0.0 for these")
     add_geometry_argument(parser)
 
 
@@ -31,7 +37,12 @@ def table5(rows: list[list[str]]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     robot = load_robot(args)
-    analyses = [analyze(load_recording(b), robot, Limits()) for b in args.bags]
+    unjudged = sorted(set(args.not_judged))
+    if len(unjudged) == len(PAIR_LABELS):
+        raise CliError("--not-judged leaves no Omega pair to calibrate")
+    limits = (Limits(omega_limits_deg=[0.0 if lab in unjudged else Limits().omega_limit_deg
+                                       for lab in PAIR_LABELS]) if unjudged else Limits())
+    analyses = [analyze(load_recording(b), robot, limits) for b in args.bags]
     minima = [trajectory_minima(a) for a in analyses]
     try:
         cal = calibrate(minima)
@@ -46,7 +57,8 @@ def run(args: argparse.Namespace) -> int:
                      execution_text(a.recording.execution or {})])
     rows.append(["Average", "", fmt(cal.det_jd_mean, 4), "", fmt(cal.omega_mean_deg, 4), "", ""])
     print(table5(rows))
-    write_limits_yaml(args.out, cal)
-    print(f"limits: |det_jd| {cal.det_jd_limit:.3f}, Omega {cal.omega_limit_deg:.2f} deg "
+    write_limits_yaml(args.out, cal, unjudged)
+    over = f" over pairs other than {', '.join(unjudged)}" if unjudged else ""
+    print(f"limits: |det_jd| {cal.det_jd_limit:.3f}, Omega {cal.omega_limit_deg:.2f} deg{over} "
           f"(from {cal.n_test} test trajectories) -> {args.out}")
     return 0

@@ -1,22 +1,29 @@
 """Pre-flight check of a planned trajectory (CSV t,x,z,theta_deg,psi_deg) against the limits:
 the samples below them, the first one, the dominant pair and the time left before it; the
 lowest speed_scale and the first PREDICTED warning the live monitor would give along it.
+
+The builders' reference files are read directly: --pr4dof-ref ref_cart_* (x z theta psi, m and
+rad, one row per --period) or --pr4dof-qinde ref_qinde_* (q13 q23 q33 q42, m) through the
+forward kinematics along one assembly branch.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import typing
 
 import numpy as np
 
-from ..analysis.analyze import levels_along
+from ..analysis.analyze import judged_indices, levels_along, limits_summary
 from ..analysis.calibration import read_limits_yaml
 from ..analysis.warnings import approach_along
+from ..importers import pr4dof_refs
 from ..monitoring.decision import Level, Limits, LimitsError
 from .common import (
     CliError,
     add_geometry_argument,
+    add_pair_limits_argument,
     fmt,
     format_table,
     load_robot,
@@ -28,8 +35,21 @@ COLUMNS = ("t", "x", "z", "theta_deg", "psi_deg")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("plan", help="CSV with columns t,x,z,theta_deg,psi_deg (s, m, deg)")
+    src = parser.add_mutually_exclusive_group(required=True)
+    src.add_argument("plan", nargs="?", help="CSV with columns t,x,z,theta_deg,psi_deg (s, m, deg)")
+    src.add_argument("--pr4dof-ref", metavar="FILE",
+                     help="their ref_cart_* file: x z theta psi (m, rad) per row, no header")
+    src.add_argument("--pr4dof-qinde", metavar="FILE",
+                     help="their ref_qinde_* file: q13 q23 q33 q42 (m) per row, no header; poses "
+                     "by forward kinematics")
+    parser.add_argument("--period", type=float, default=0.01,
+                        help="row period of a pr4dof file (s, default 0.01: their controller)")
+    parser.add_argument("--initial-pose", type=float, nargs=4, metavar=("X", "Z", "THETA_DEG",
+                                                                        "PSI_DEG"),
+                        help="--pr4dof-qinde: start on the assembly mode nearest this pose "
+                        "(default: the feasible one with the smallest |theta| + |psi|)")
     parser.add_argument("--limits", help="limits YAML (default: the paper's 0.015 / 1.80 deg)")
+    add_pair_limits_argument(parser)
     parser.add_argument("--json", action="store_true")
     add_geometry_argument(parser)
 
@@ -46,23 +66,54 @@ def read_plan(path: str) -> tuple[np.ndarray, np.ndarray]:
     return arr[:, 0], x
 
 
-def run(args: argparse.Namespace) -> int:
-    robot = load_robot(args)
+def read_pr4dof(args: argparse.Namespace, robot: typing.Any) -> tuple[np.ndarray, np.ndarray]:
+    """Times and poses of a pr4dof reference file (ref_cart or ref_qinde)."""
+    if not (np.isfinite(args.period) and args.period > 0):
+        raise CliError("--period must be > 0")
     try:
-        limits = (Limits() if not args.limits else
-                  Limits(*read_limits_yaml(args.limits)[:2]))
+        if args.pr4dof_ref:
+            x = pr4dof_refs.read_rows(args.pr4dof_ref)
+        else:
+            near = None
+            if args.initial_pose:
+                near = list(args.initial_pose[:2]) + [np.radians(v) for v in args.initial_pose[2:]]
+            x = pr4dof_refs.poses_from_lengths(
+                robot, pr4dof_refs.read_rows(args.pr4dof_qinde), near).poses
+    except pr4dof_refs.ReferenceError as err:
+        raise CliError(str(err)) from err
+    return np.arange(len(x)) * args.period, x
+
+
+def load_limits(args: argparse.Namespace) -> Limits:
+    """--limits file (with its omega_limits_deg), --omega-limits-deg over it; default paper."""
+    try:
+        if args.limits:
+            lim = read_limits_yaml(args.limits)
+            limits = Limits(lim.det_jd_limit, lim.omega_limit_deg,
+                            omega_limits_deg=lim.omega_limits_deg)
+        else:
+            limits = Limits()
+        if args.omega_limits_deg:
+            limits = Limits(limits.det_jd_limit, limits.omega_limit_deg, limits.warn_margin,
+                            tuple(args.omega_limits_deg))
     except (ValueError, LimitsError) as err:
         raise CliError(str(err)) from err
-    t, x = read_plan(args.plan)
+    return limits
+
+
+def run(args: argparse.Namespace) -> int:
+    robot = load_robot(args)
+    limits = load_limits(args)
+    t, x = read_pr4dof(args, robot) if args.plan is None else read_plan(args.plan)
     checked_poses(robot, x)
-    ind = robot.indices(x)
+    ind = judged_indices(robot.indices(x), limits)
     levels = levels_along(ind, limits)
     below = [k for k, level in enumerate(levels) if level == Level.STOP]
     along = approach_along(t, ind, levels, limits)
     predicted = np.nonzero(along.predicted)[0]
     first_predicted = int(predicted[0]) if len(predicted) else None
     first = below[0] if below else None
-    k_om = int(np.argmin(ind.omega_min_deg))
+    k_om = int(np.nanargmin(ind.omega_min_deg)) if np.any(np.isfinite(ind.omega_min_deg)) else 0
     k_det = int(np.argmin(np.abs(ind.det_jd)))
     result = {
         "samples": len(t),
@@ -75,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
         "det_jd_min_sample": k_det,
         "omega_min_deg": float(ind.omega_min_deg[k_om]),
         "omega_min_sample": k_om,
-        "limits": {"det_jd_limit": limits.det_jd_limit, "omega_limit_deg": limits.omega_limit_deg},
+        "limits": limits_summary(limits),
         "speed_scale_min": float(np.min(along.speed_scale)),
         "first_predicted_sample": first_predicted,
         "first_predicted_time_s": None if first_predicted is None else float(t[first_predicted]),
@@ -90,9 +141,11 @@ def run(args: argparse.Namespace) -> int:
                          "{}{}".format(*result["dominant_pair"]), fmt(result["det_jd_min"], 4),
                          fmt(result["omega_min_deg"], 3), fmt(result["speed_scale_min"], 3),
                          "-" if first_predicted is None else str(first_predicted)]]))
+    unjudged = (f"; pair(s) {', '.join(limits.unjudged_pairs)} not judged"
+                if limits.unjudged_pairs else "")
     if first is None:
         print(f"the plan stays above the limits (|det_jd| {limits.det_jd_limit}, "
-              f"Omega {limits.omega_limit_deg} deg)")
+              f"Omega {' '.join(f'{v:g}' for v in limits.pair_limits)} deg{unjudged})")
     else:
         print(f"the plan crosses the limits at sample {first}, {t[first] - t[0]:.2f} s after its "
               f"start (pair {result['dominant_pair'][0]},{result['dominant_pair'][1]})")

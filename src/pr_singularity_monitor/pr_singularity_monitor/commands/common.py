@@ -34,6 +34,14 @@ def add_limits_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"|det_jd| stop limit (default {PAPER_DET_JD_LIMIT}, the paper's)")
     parser.add_argument("--omega-limit-deg", type=float, default=PAPER_OMEGA_LIMIT_DEG,
                         help=f"Omega stop limit, deg (default {PAPER_OMEGA_LIMIT_DEG})")
+    add_pair_limits_argument(parser)
+
+
+def add_pair_limits_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--omega-limits-deg", type=float, nargs=6, default=None,
+                        metavar=("L12", "L13", "L14", "L23", "L24", "L34"),
+                        help="per-pair Omega limits (deg), 0 = that pair is not judged; "
+                        "default: --omega-limit-deg for all six")
 
 
 def load_robot(args: argparse.Namespace) -> Robot:

@@ -34,7 +34,11 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f"{args.limits} does not say how many test trajectories it came from; "
                        "pass --n-test")
     robot = load_robot(args)
-    limits = Limits(lim.det_jd_limit, lim.omega_limit_deg)
+    try:
+        limits = Limits(lim.det_jd_limit, lim.omega_limit_deg,
+                        omega_limits_deg=lim.omega_limits_deg)
+    except ValueError as err:
+        raise CliError(f"{args.limits}: {err}") from err
     analyses = [analyze(load_recording(b), robot, limits) for b in args.bags]
     minima = [trajectory_minima(a) for a in analyses]
     result = verify(minima, lim.det_jd_limit, lim.omega_limit_deg, n_test)
@@ -48,7 +52,9 @@ def run(args: argparse.Namespace) -> int:
                      "pass" if v.det_rule_ok and v.omega_rule_ok else "FAIL"])
     print(format_table(["trajectory", "|J_D|min theory", "measured", "Omega_min theory",
                         "measured", "execution", "end near limit", "verdict"], rows))
-    print(f"limits |det_jd| {lim.det_jd_limit}, Omega {lim.omega_limit_deg} deg; "
+    unjudged = f" (pair(s) {', '.join(limits.unjudged_pairs)} not judged)" \
+        if limits.unjudged_pairs else ""
+    print(f"limits |det_jd| {lim.det_jd_limit}, Omega {lim.omega_limit_deg} deg{unjudged}; "
           f"{len(minima)} verification trajectories for n_TT = {n_test} (need {result.required})")
     print(f"|det_jd| limit: {'holds' if result.det_limit_ok else 'FAILS'}; "
           f"Omega limit: {'holds' if result.omega_limit_ok else 'FAILS'}")
