@@ -154,7 +154,9 @@ def ots(x: np.ndarray, p: np.ndarray, iterations: int = 60,
             jac[:, 3, 0] = 1.0
             jac[:, 3, 2] = -tan
             jac[:, 4, :3] = 2.0 * u[:, :3]
-            u = u - np.linalg.solve(jac, f[..., None])[..., 0]
+            # pinv = the inverse where Eigen's LU solve works; it also steps off a singular
+            # start (their initial OTS at psi = 0 on a symmetric build)
+            u = u - np.einsum('nij,nj->ni', np.linalg.pinv(jac), f)
         f = np.concatenate([np.einsum('nij,nj->ni', a, u), (u[:, 0] - tan * u[:, 2])[:, None],
                             (np.sum(u[:, :3] ** 2, axis=1) - 1.0)[:, None]], axis=1)
         converged[:, op] = np.max(np.abs(f), axis=1) < 1e-10

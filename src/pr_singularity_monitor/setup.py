@@ -39,6 +39,7 @@ setup(
             f"import-motive = {PACKAGE}.cli:import_motive_main",
             f"import-pr4dof = {PACKAGE}.cli:import_pr4dof_main",
             f"import-geometry = {PACKAGE}.cli:import_geometry_main",
+            f"design-check = {PACKAGE}.cli:design_check_main",
             f"monitor = {PACKAGE}.nodes.monitor:main",
             f"replay = {PACKAGE}.nodes.replay:main",
             f"dashboard = {PACKAGE}.nodes.dashboard:main",

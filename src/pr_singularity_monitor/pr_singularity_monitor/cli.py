@@ -17,6 +17,7 @@ from .commands import (
     calibrate,
     check_trajectory,
     demo,
+    design_check,
     fk,
     import_geometry,
     import_motive,
@@ -48,6 +49,7 @@ COMMANDS: dict[str, typing.Any] = {
     "import-motive": import_motive,
     "import-pr4dof": import_pr4dof,
     "import-geometry": import_geometry,
+    "design-check": design_check,
 }
 
 
@@ -96,3 +98,4 @@ bench_main = _entry("bench")
 import_motive_main = _entry("import-motive")
 import_pr4dof_main = _entry("import-pr4dof")
 import_geometry_main = _entry("import-geometry")
+design_check_main = _entry("design-check")
