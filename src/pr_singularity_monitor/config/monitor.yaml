@@ -44,11 +44,18 @@ singularity_monitor:
     sensor_qos_reliable: false      # true: reliable inputs (lossless replays in CI)
     # input_profile pr4dof (docs/rehab-stack.md): the builders' relative topic names
     robot_config_params: []         # pr4dof: their 11-vector (m, rad); set = wins over geometry_file
-    pr4dof_pose_input: sync         # sync = PRArrayH x_mocap_sync | mocap = PRMocap x_coord_mocap
+    pr4dof_pose_input: sync         # sync = PRArrayH x_mocap_sync | mocap = PRMocap x_coord_mocap | coord = PRArrayH x_coord
     x_mocap_sync_topic: x_mocap_sync
     x_coord_mocap_topic: x_coord_mocap
+    x_coord_topic: x_coord          # coord input: their forward kinematics of the encoders
     joint_position_topic: joint_position  # PRArrayH, data = q13 q23 q33 q42 (m)
     ang_ots_topic: ang_ots_med      # PROTS out (six Omega, four OTS)
     for_jac_det_topic: for_jac_det_med  # PRFloatH out (det_jd)
     pr4dof_stop_topic: singularity_stop  # PRBoolH out (the stop flag)
+    for_jac_topic: for_jac_med     # PRMatH dq/dX 4 x 4 row-major (their for_jac)
+    for_jac_invT_topic: for_jac_invT_med  # PRMatH (dq/dX)^-T
+    external_stop_topic: singularity_external_stop  # Bool for their external_stop; false until armed
+    ok_topic: singularity_ok       # PRBoolH true = OK (their sing_pin sense)
+    armed_topic: /singularity/armed  # latched Bool: start a trajectory only once true
+    arm_window_s: 0.2              # clean input needed before the external stop can go true (s)
     max_repeated_poses: 10          # sync: stop after this many exactly repeated poses; 0 = off

@@ -1,8 +1,13 @@
 """The monitor's pr4dof input/output profile: the builders' own topics and types (pr_4dof).
 
-Inputs: the pose as pr_msgs/PRArrayH on x_mocap_sync (data = x, z, theta, psi) or PRMocap on
-x_coord_mocap, actuator lengths as PRArrayH on joint_position (q13 q23 q33 q42). Outputs beside
-our status and stop: PROTS on ang_ots_med, PRFloatH on for_jac_det_med, the stop as PRBoolH.
+Inputs: the pose as pr_msgs/PRArrayH on x_mocap_sync (data = x, z, theta, psi), PRMocap on
+x_coord_mocap, or PRArrayH on x_coord (forward kinematics of the encoders), actuator lengths as
+PRArrayH on joint_position (q13 q23 q33 q42). Outputs beside our status and stop: PROTS on
+ang_ots_med, PRFloatH on for_jac_det_med, PRMatH on for_jac_med and for_jac_invT_med (as their
+for_jac node fills them), the stop as PRBoolH, and the two signals their nodes obey:
+singularity_external_stop (std_msgs/Bool for their reference generators' external_stop, never
+true before the monitor is armed, see monitoring.arming) and singularity_ok (PRBoolH, true = OK,
+their sing_pin sense, for their admittance nodes' activation_pin).
 The judging is the ros profile's (monitoring.core); this module only converts messages.
 """
 
@@ -10,22 +15,32 @@ from __future__ import annotations
 
 import typing
 
+import numpy as np
 from builtin_interfaces.msg import Time
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Bool
 
-from pr_msgs.msg import PRArrayH, PRBoolH, PRFloatH, PRMocap, PROTS
+from pr_msgs.msg import PRArrayH, PRBoolH, PRFloatH, PRMatH, PRMocap, PROTS
 
 from ..errors import ConfigError
 from ..importers.pr4dof_config import geometry_from_vector
 from ..kinematics import Robot
+from ..monitoring.arming import Arming
 from ..monitoring.core import MonitorCore, Status
+from ..monitoring.decision import Level, Reason
 from ..monitoring.pose_input import stamp_seconds
 from ..monitoring.pr4dof import OTS_COLS, OTS_ROWS, mocap_stamp, ots_row_major
 from .parameters import ParameterSpec
 from .qos import RCLCPP_DEFAULT_QOS
 
-POSE_INPUTS = ("sync", "mocap")
+POSE_INPUTS = ("sync", "mocap", "coord")
+
+ARMED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+"""Latched: a late subscriber (a launch file waiting for the monitor) sees the armed state."""
 
 PARAMETERS = (
     ParameterSpec("robot_config_params", Parameter.Type.DOUBLE_ARRAY,
@@ -34,9 +49,28 @@ PARAMETERS = (
                   "geometry_file's base and platform (strokes and bounds stay geometry_file's)"),
     ParameterSpec("pr4dof_pose_input", "sync",
                   "input_profile pr4dof: sync = PRArrayH on x_mocap_sync_topic (the pose "
-                  "re-stamped at each controller sample), mocap = PRMocap on x_coord_mocap_topic"),
+                  "re-stamped at each controller sample), mocap = PRMocap on x_coord_mocap_topic, "
+                  "coord = PRArrayH on x_coord_topic (forward kinematics of the encoders: its "
+                  "values repeat at standstill, so no repeated-pose check)"),
     ParameterSpec("x_mocap_sync_topic", "x_mocap_sync", "pr4dof: synchronised mocap pose topic"),
     ParameterSpec("x_coord_mocap_topic", "x_coord_mocap", "pr4dof: raw mocap pose topic"),
+    ParameterSpec("x_coord_topic", "x_coord",
+                  "pr4dof coord input: their forward-kinematics pose (PRArrayH x z theta psi)"),
+    ParameterSpec("for_jac_topic", "for_jac_med",
+                  "pr4dof: PRMatH output, dq/dX 4 x 4 row-major as their for_jac fills it"),
+    ParameterSpec("for_jac_invT_topic", "for_jac_invT_med",
+                  "pr4dof: PRMatH output, (dq/dX)^-T 4 x 4 row-major (their for_jac_invT)"),
+    ParameterSpec("external_stop_topic", "singularity_external_stop",
+                  "pr4dof: std_msgs/Bool for their reference generators' external_stop (latched "
+                  "by them on the first true): false until armed, then the latched stop"),
+    ParameterSpec("ok_topic", "singularity_ok",
+                  "pr4dof: PRBoolH, true = OK (armed and not stopped), their sing_pin sense, "
+                  "for their admittance nodes' activation_pin"),
+    ParameterSpec("armed_topic", "/singularity/armed",
+                  "pr4dof: latched std_msgs/Bool, true once armed (start a trajectory only then)"),
+    ParameterSpec("arm_window_s", 0.2,
+                  "pr4dof: clean, fresh, safe input needed since start or reset before the "
+                  "external stop can go true (s)", 0.0, 60.0),
     ParameterSpec("joint_position_topic", "joint_position",
                   "pr4dof: actuator lengths (PRArrayH, data = q13 q23 q33 q42, m)"),
     ParameterSpec("ang_ots_topic", "ang_ots_med", "pr4dof: PROTS output (six Omega, four OTS)"),
@@ -90,13 +124,15 @@ class Pr4dofIo:
         self.node_now, self.steady_now = node_now, steady_now
         qos = RCLCPP_DEFAULT_QOS
         self.names = core.config.joint_names
-        sync = p["pr4dof_pose_input"] == "sync"
-        pose_topic = p["x_mocap_sync_topic"] if sync else p["x_coord_mocap_topic"]
+        kind = p["pr4dof_pose_input"]
+        mocap = kind == "mocap"
+        pose_topic = {"sync": p["x_mocap_sync_topic"], "mocap": p["x_coord_mocap_topic"],
+                      "coord": p["x_coord_topic"]}[kind]
         self.pose_sub = None
         if core.config.pose_source != "encoders":
             self.pose_sub = node.create_subscription(
-                PRArrayH if sync else PRMocap, pose_topic,
-                self.on_sync_pose if sync else self.on_mocap_pose, qos,
+                PRMocap if mocap else PRArrayH, pose_topic,
+                self.on_mocap_pose if mocap else self.on_sync_pose, qos,
                 event_callbacks=pose_events)
         self.joint_sub = node.create_subscription(PRArrayH, p["joint_position_topic"],
                                                   self.on_joint_position, qos,
@@ -104,6 +140,20 @@ class Pr4dofIo:
         self.ots_pub = node.create_publisher(PROTS, p["ang_ots_topic"], qos)
         self.det_pub = node.create_publisher(PRFloatH, p["for_jac_det_topic"], qos)
         self.stop_pub = node.create_publisher(PRBoolH, p["pr4dof_stop_topic"], qos)
+        self.jac_pub = node.create_publisher(PRMatH, p["for_jac_topic"], qos)
+        self.jac_inv_t_pub = node.create_publisher(PRMatH, p["for_jac_invT_topic"], qos)
+        self.external_pub = node.create_publisher(Bool, p["external_stop_topic"], qos)
+        self.ok_pub = node.create_publisher(PRBoolH, p["ok_topic"], qos)
+        self.armed_pub = node.create_publisher(Bool, p["armed_topic"], ARMED_QOS)
+        self.logger = node.get_logger()
+        self.robot = core.robot
+        self.arming = Arming(p["arm_window_s"])
+        if core.latch.stopped and core.latch.latched & Reason.LATCHED:
+            self.arming.restore_latched()
+            self.logger.warning("armed at start: a stop latched by a previous run goes out on "
+                                f"{p['external_stop_topic']} at once")
+        self._armed_sent: bool | None = None
+        self._publish_armed()
         self.inputs = (p["joint_position_topic"] if self.pose_sub is None
                        else f"{pose_topic} + {p['joint_position_topic']}")
         self._ots = PROTS()
@@ -144,6 +194,12 @@ class Pr4dofIo:
         """Our status first; then, as the builders' ang_ots and for_jac nodes fill them (header
         stamp and frame_id of the input, init_time = receipt, current_time = publish)."""
         self.publish_status(status, stamp)
+        clean = bool(status.w) and status.level != Level.STOP and not status.stop
+        if self.arming.sample(clean, self.steady_now()):
+            self.logger.info(f"armed after {self.arming.window_s:g} s of clean input: from now "
+                             "on a stop reaches the external stop topic (before this, none could)")
+            self._publish_armed()
+            self.publish_stop(self.core.latch.stopped)
         if not status.w:
             return
         init_time = _time(received)
@@ -157,8 +213,42 @@ class Pr4dofIo:
         m.current_time = d.current_time = _time(self.node_now())
         self.ots_pub.publish(m)
         self.det_pub.publish(d)
+        self._publish_jacobian(status, stamp, frame_id, init_time)
+
+    def _publish_jacobian(self, status: Status, stamp: Time, frame_id: str,
+                          init_time: Time) -> None:
+        """dq/dX at the judged pose and its inverse transpose, 4 x 4 row-major (for_jac.cpp)."""
+        jac = self.robot.dq_dx(np.asarray(status.pose, dtype=float))[0]
+        with np.errstate(all="ignore"):
+            try:
+                inv_t = np.linalg.inv(jac).T
+            except np.linalg.LinAlgError:
+                inv_t = np.full((4, 4), np.nan)      # singular: no number that could read safe
+        now = _time(self.node_now())
+        for pub, mat in ((self.jac_pub, jac), (self.jac_inv_t_pub, inv_t)):
+            msg = PRMatH(rows=4, cols=4, data=[float(v) for v in mat.reshape(-1)])
+            msg.header.stamp, msg.header.frame_id = stamp, frame_id
+            msg.init_time, msg.current_time = init_time, now
+            pub.publish(msg)
+
+    def _publish_armed(self) -> None:
+        if self._armed_sent is not self.arming.armed:
+            self.armed_pub.publish(Bool(data=self.arming.armed))
+            self._armed_sent = self.arming.armed
 
     def publish_stop(self, stopped: bool) -> None:
+        """Our PRBoolH stop, the external stop (false until armed) and the OK pin."""
+        was_armed = self.arming.armed
+        self.arming.stop_state(stopped)
+        if was_armed and not self.arming.armed:
+            self.logger.info("stop cleared by a reset: disarmed until "
+                             f"{self.arming.window_s:g} s of clean input again")
+            self._publish_armed()
+        now = _time(self.node_now())
         msg = PRBoolH(data=stopped)
-        msg.header.stamp = msg.init_time = msg.current_time = _time(self.node_now())
+        msg.header.stamp = msg.init_time = msg.current_time = now
         self.stop_pub.publish(msg)
+        self.external_pub.publish(Bool(data=self.arming.external_stop(stopped)))
+        ok = PRBoolH(data=self.arming.ok(stopped))
+        ok.header.stamp = ok.init_time = ok.current_time = now
+        self.ok_pub.publish(ok)
