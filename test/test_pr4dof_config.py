@@ -177,3 +177,17 @@ def test_home_pose_of_a_symmetric_build_has_o14_zero() -> None:
     ind = robot.indices([[0.0, 0.95, math.radians(5.0), 0.0], [0.05, 0.9, -0.2, 0.0]])
     assert np.all(ind.omega_deg[:, 2] < 1e-6)
     assert np.all(np.abs(ind.det_jd) > 1e-3)
+
+
+def test_det_jd_is_in_square_metres() -> None:
+    """Doubling every length of a build (and the pose's x, z) multiplies det_jd by 4: it has a
+    unit (m^2), so a det_jd limit belongs to one build; Omega does not change."""
+    g = Geometry.default()
+    big = pr4dof_config.geometry_from_vector(
+        [2 * g.R1, 2 * g.R2, 2 * g.R3, 2 * g.ds, g.beta_FB, g.beta_FC, 2 * g.Rm1, 2 * g.Rm2,
+         2 * g.Rm3, g.beta_MB, g.beta_MC], q_min=[0.9] * 4, q_max=[2.2] * 4)
+    pose = np.array([0.1, 0.7, 0.2, -0.1])
+    small_ind = Robot(g).indices(pose)
+    big_ind = Robot(big).indices(pose * np.array([2.0, 2.0, 1.0, 1.0]))
+    assert big_ind.det_jd[0] / small_ind.det_jd[0] == pytest.approx(4.0, rel=1e-12)
+    np.testing.assert_allclose(big_ind.omega_deg, small_ind.omega_deg, atol=1e-9)

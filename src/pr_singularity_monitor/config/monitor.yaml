@@ -15,7 +15,7 @@ singularity_monitor:
     mocap_to_base: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]     # x y z (m) qx qy qz qw
     body_to_platform: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]  # x y z (m) qx qy qz qw
     geometry_file: ""               # "" = shipped Table 1 geometry
-    det_jd_limit: 0.015             # stop below |det_jd| (dimensionless)
+    det_jd_limit: 0.015             # stop below |det_jd| (m^2: belongs to one build, calibrate per build)
     omega_limit_deg: 1.80           # stop below min Omega_ij (deg)
     omega_limits_deg: []            # per pair 12 13 14 23 24 34 (deg, doubles); 0.0 = not judged
     warn_margin: 0.2                # WARN below 1.2 x each limit; the speed_scale band

@@ -8,7 +8,7 @@ import typing
 import numpy as np
 
 TYPE2_DET_TOL = 1e-4
-"""|det_jd| at or below which a pose is called a Type II singularity (dimensionless)."""
+"""|det_jd| (m^2) at or below which a pose is called a Type II singularity."""
 
 AC_OMEGA_TOL_DEG = 0.1
 """Omega_min (deg) at or below which two OTS axes are called parallel (AC point if det is not ~0)."""
@@ -17,7 +17,7 @@ AC_LINEAR_GAP_TOL = 1e-3
 """Linear gap (m/rad) above which the parallel pair's OTS differ, as an AC point requires."""
 
 PAPER_DET_JD_LIMIT = 0.015
-"""The paper's calibrated |J_D| limit (sec. 4.2, Table 5)."""
+"""The paper's calibrated |J_D| limit (sec. 4.2, Table 5), m^2, for the Table 1 build only."""
 
 PAPER_OMEGA_LIMIT_DEG = 1.80
 """The paper's calibrated Omega_3,4 limit in degrees (sec. 4.2, Table 5)."""
@@ -37,7 +37,7 @@ class Indices(typing.NamedTuple):
 
     pose: np.ndarray           # (N, 4) x_m (m), z_m (m), theta (rad), psi (rad)
     q: np.ndarray              # (N, 4) actuator lengths q13, q23, q33, q42 (m)
-    det_jd: np.ndarray         # (N,) det(dq/dX), signed, dimensionless in SI units
+    det_jd: np.ndarray         # (N,) det(dq/dX), signed, m^2 (angle columns are m/rad)
     det_jd_raw: np.ndarray     # (N,) det(J_D) of eq. (16), signed, SI units
     omega_deg: np.ndarray      # (N, 6) Omega_ij in pair order 12, 13, 14, 23, 24, 34 (deg)
     dominant_pair: np.ndarray  # (N, 2) 1-based limbs of the smallest Omega

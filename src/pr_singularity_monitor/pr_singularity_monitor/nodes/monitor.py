@@ -66,7 +66,8 @@ PARAMETERS = (
     ParameterSpec("body_to_platform", IDENTITY,
                   "transform from the tracked rigid body to O_m [x y z (m) qx qy qz qw]"),
     ParameterSpec("geometry_file", "", "robot geometry YAML; empty = shipped Table 1 geometry"),
-    ParameterSpec("det_jd_limit", 0.015, "stop when |det_jd| is below this (dimensionless)",
+    ParameterSpec("det_jd_limit", 0.015, "stop when |det_jd| is below this (m^2; a limit "
+                  "belongs to one build: det_jd scales with the square of its size)",
                   1e-6, 0.999),
     ParameterSpec("omega_limit_deg", 1.80, "stop when min Omega_ij is below this (deg)", 1e-3, 89.0),
     ParameterSpec("omega_limits_deg", Parameter.Type.DOUBLE_ARRAY,
