@@ -1,5 +1,7 @@
-"""Design check of one build: how much of its reachable workspace each index judges unsafe,
-and the Omega pairs the design keeps aligned (Omega_ij identically 0 over a coordinate slice).
+"""Design check of one build: index fractions and the Omega pairs a design keeps aligned.
+
+How much of its reachable workspace each index judges unsafe, and the pairs whose Omega_ij is
+identically 0 over a coordinate slice.
 
 A pair aligned over a whole slice while |det_jd| stays clearly above 0 is an AC locus of the
 design (paper sec. 3.6), not a Type II singularity: such a pair cannot be judged with the
@@ -13,7 +15,7 @@ import typing
 
 import numpy as np
 
-from ..kinematics import PAIR_LABELS, TYPE2_DET_TOL, Robot
+from ..kinematics import PAIR_LABELS, Robot, TYPE2_DET_TOL
 
 ALIGNED_DEG = 1e-6
 """Omega_ij below this over a whole slice: the pair is aligned there by design."""
@@ -34,6 +36,7 @@ class Grid(typing.NamedTuple):
     psi: np.ndarray
 
     def describe(self) -> dict[str, typing.Any]:
+        """Min, max and count of each axis, in m and deg."""
         out = {}
         for (name, scale), axis in zip(COORDS, self):
             out[name] = {'min': float(axis[0] * scale), 'max': float(axis[-1] * scale),
@@ -42,8 +45,11 @@ class Grid(typing.NamedTuple):
 
 
 def default_grid(robot: Robot, points: tuple[int, int, int, int] = (25, 25, 13, 13)) -> Grid:
-    """x within ds +- the longest q42 (clipped to +-0.6 m), z from z_min to the longest q42,
-    theta and psi over their bounds (odd counts, so 0 is on the grid)."""
+    """Make the scan grid of a build.
+
+    x within ds +- the longest q42 (clipped to +-0.6 m), z from z_min to the longest q42,
+    theta and psi over their bounds (odd counts, so 0 is on the grid).
+    """
     g = robot.geometry
     reach = g.q_max[3]
     x = np.linspace(max(g.ds - reach, -0.6), min(g.ds + reach, 0.6), points[0])
@@ -55,7 +61,7 @@ def default_grid(robot: Robot, points: tuple[int, int, int, int] = (25, 25, 13, 
 
 def design_check(robot: Robot, omega_limit_deg: float, det_jd_limit: float,
                  grid: Grid | None = None) -> dict[str, typing.Any]:
-    """The report (JSON-ready): per-pair fractions below the limit, aligned pairs and loci."""
+    """Report (JSON-ready) per-pair fractions below the limit and the aligned pairs' loci."""
     grid = grid or default_grid(robot)
     mesh = np.stack(np.meshgrid(*grid, indexing='ij'), axis=-1).reshape(-1, 4)
     g = robot.geometry

@@ -36,7 +36,8 @@ COLUMNS = ("t", "x", "z", "theta_deg", "psi_deg")
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     src = parser.add_mutually_exclusive_group(required=True)
-    src.add_argument("plan", nargs="?", help="CSV with columns t,x,z,theta_deg,psi_deg (s, m, deg)")
+    src.add_argument("plan", nargs="?",
+                     help="CSV with columns t,x,z,theta_deg,psi_deg (s, m, deg)")
     src.add_argument("--pr4dof-ref", metavar="FILE",
                      help="their ref_cart_* file: x z theta psi (m, rad) per row, no header")
     src.add_argument("--pr4dof-qinde", metavar="FILE",
@@ -79,7 +80,7 @@ def read_pr4dof(args: argparse.Namespace, robot: typing.Any) -> tuple[np.ndarray
                 near = list(args.initial_pose[:2]) + [np.radians(v) for v in args.initial_pose[2:]]
             x = pr4dof_refs.poses_from_lengths(
                 robot, pr4dof_refs.read_rows(args.pr4dof_qinde), near).poses
-    except pr4dof_refs.ReferenceError as err:
+    except pr4dof_refs.RefFileError as err:
         raise CliError(str(err)) from err
     return np.arange(len(x)) * args.period, x
 

@@ -16,6 +16,7 @@ from .common import CliError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Declare the command's options."""
     parser.add_argument('file', type=pathlib.Path, metavar='FILE',
                         help='their config_params.yaml (pr_bringup/config)')
     parser.add_argument('--robot', required=True, metavar='NAME',
@@ -27,6 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Write the geometry file; exit code 2 for an unknown robot or config."""
     geometry = pr4dof_config.import_geometry(args.file, args.robot, args.config)
     text = pr4dof_config.geometry_yaml(
         geometry, f'{args.file.name}, {args.robot} config {args.config}')

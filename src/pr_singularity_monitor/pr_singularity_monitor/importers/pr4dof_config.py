@@ -50,7 +50,7 @@ def geometry_from_vector(vector: typing.Sequence[float], *, base: Geometry | Non
 
 
 def read_config_file(path: str | pathlib.Path) -> dict[str, typing.Any]:
-    """The parsed file as a mapping of robot names; ConfigFileError naming the file."""
+    """Parse the file into a mapping of robot names; ConfigFileError naming the file."""
     path = pathlib.Path(path)
     try:
         data = yaml.safe_load(path.read_text())
@@ -117,6 +117,7 @@ def geometry_yaml(geometry: Geometry, source: str) -> str:
                    'theta_max_deg': deg(g.theta_max), 'psi_max_deg': deg(g.psi_max)},
     }
     head = (f'# Imported from {source}. Angles converted from rad to deg; strokes from its '
-            'q_lim.\n# z_min, theta_max_deg and psi_max_deg are this project\'s defaults (their '
-            'file has none).\n# det_jd (m^2) limits belong to this build: calibrate them for it.\n')
+            'q_lim.\n# z_min, theta_max_deg and psi_max_deg are this project defaults (their '
+            'file has none).\n'
+            '# det_jd (m^2) limits belong to this build: calibrate them for it.\n')
     return head + yaml.safe_dump(data, sort_keys=False)

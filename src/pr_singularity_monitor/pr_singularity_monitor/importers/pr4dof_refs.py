@@ -1,6 +1,8 @@
-"""The builders' planned references: ref_cart_* (x z theta psi, m and rad) and ref_qinde_*
-(actuator lengths q13 q23 q33 q42, m). Headerless, whitespace-separated, one row per control
-period, CRLF line ends as their generators write them. No ROS imports.
+"""The builders' planned references: ref_cart_* and ref_qinde_* files.
+
+ref_cart_*: x z theta psi (m and rad); ref_qinde_*: actuator lengths q13 q23 q33 q42 (m).
+Headerless, whitespace-separated, one row per control period, CRLF line ends as their
+generators write them. No ROS imports.
 """
 
 from __future__ import annotations
@@ -14,35 +16,35 @@ import numpy as np
 from ..kinematics import Robot
 
 
-class ReferenceError(ValueError):
+class RefFileError(ValueError):
     """A reference file that cannot be read as four numbers per row."""
 
 
 def read_rows(path: str | pathlib.Path, columns: int = 4) -> np.ndarray:
-    """The rows (N, columns) of a headerless whitespace-separated file; blank lines skipped."""
+    """Read the rows (N, columns) of a headerless whitespace-separated file, blanks skipped."""
     path = pathlib.Path(path)
     try:
         text = path.read_text(errors='strict')
     except OSError as err:
-        raise ReferenceError(f'cannot read {path}: {err.strerror}') from err
+        raise RefFileError(f'cannot read {path}: {err.strerror}') from err
     except UnicodeDecodeError as err:
-        raise ReferenceError(f'{path}: not a text file ({err.reason})') from err
+        raise RefFileError(f'{path}: not a text file ({err.reason})') from err
     rows = []
     for number, line in enumerate(text.splitlines(), start=1):
         fields = line.split()
         if not fields:
             continue
         if len(fields) != columns:
-            raise ReferenceError(f'{path}:{number}: {len(fields)} values, need {columns}')
+            raise RefFileError(f'{path}:{number}: {len(fields)} values, need {columns}')
         try:
             values = [float(v) for v in fields]
         except ValueError as err:
-            raise ReferenceError(f'{path}:{number}: not a number ({err})') from err
+            raise RefFileError(f'{path}:{number}: not a number ({err})') from err
         if not all(math.isfinite(v) for v in values):
-            raise ReferenceError(f'{path}:{number}: non-finite value')
+            raise RefFileError(f'{path}:{number}: non-finite value')
         rows.append(values)
     if not rows:
-        raise ReferenceError(f'{path}: no rows')
+        raise RefFileError(f'{path}: no rows')
     return np.array(rows)
 
 
@@ -56,10 +58,13 @@ class JointPath(typing.NamedTuple):
 
 def poses_from_lengths(robot: Robot, q: np.ndarray,
                        near: typing.Sequence[float] | None = None) -> JointPath:
-    """Forward kinematics of each row: row 0's feasible solution nearest to `near` (default:
-    the one with the smallest |theta| + |psi|), then Newton from the previous pose so that the
-    path stays on that branch. ReferenceError when row 0 has no feasible solution or the
-    branch is lost (a singularity on the way)."""
+    """Get the poses of each row by forward kinematics along one assembly branch.
+
+    Row 0: the feasible solution nearest to `near` (default: the one with the smallest
+    |theta| + |psi|); then Newton from the previous pose so that the path stays on that branch.
+    RefFileError when row 0 has no feasible solution or the branch is lost (a singularity on
+    the way).
+    """
     pose, solutions = _start_pose(robot, q[0], near)
     out = np.empty((len(q), 4))
     worst = 0.0
@@ -67,8 +72,8 @@ def poses_from_lengths(robot: Robot, q: np.ndarray,
         pose = robot.track(pose, qk, iterations=12)
         residual = float(np.max(np.abs(robot.inverse(pose)[0] - qk)))
         if not residual <= 1e-9:
-            raise ReferenceError(f'row {k + 1}: forward kinematics lost the branch (leg lengths '
-                                 f'missed by {residual * 1000:.3g} mm)')
+            raise RefFileError(f'row {k + 1}: forward kinematics lost the branch (leg lengths '
+                               f'missed by {residual * 1000:.3g} mm)')
         worst = max(worst, residual)
         out[k] = pose
     return JointPath(out, solutions, worst)
@@ -80,7 +85,8 @@ def _start_pose(robot: Robot, q0: np.ndarray,
 
     The resultant solver returns nothing for some symmetric builds at psi = 0 (R2 = R3,
     beta_FB = beta_FC, beta_MB = beta_MC: limbs 2 and 3 mirror each other there); then Newton
-    from `near`, or from upright seeds over the stroke range, finds the pose."""
+    from `near`, or from upright seeds over the stroke range, finds the pose.
+    """
     first = robot.forward(q0)
     ok = first.feasible & (first.poses[:, 1] > 0) if len(first.poses) else np.zeros(0, bool)
     if np.any(ok):
@@ -98,5 +104,5 @@ def _start_pose(robot: Robot, q0: np.ndarray,
         good = float(np.max(np.abs(robot.inverse(pose)[0] - q0))) <= 1e-9
         if good and not robot.pose_violations(pose, q0):
             return pose, 0
-    raise ReferenceError(f'row 1: no feasible forward-kinematics solution for q {list(q0)} '
-                         f'({first.reason or "outside the workspace bounds"})')
+    raise RefFileError(f'row 1: no feasible forward-kinematics solution for q {list(q0)} '
+                       f'({first.reason or "outside the workspace bounds"})')

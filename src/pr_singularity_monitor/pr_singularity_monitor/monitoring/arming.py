@@ -17,6 +17,7 @@ class Arming:
     """Armed flag and the two outputs derived from it (external stop, OK pin)."""
 
     def __init__(self, window_s: float) -> None:
+        """Start disarmed; window_s (s) of clean samples arm."""
         if not (math.isfinite(window_s) and window_s >= 0.0):
             raise ValueError(f'arm_window_s must be >= 0, got {window_s}')
         self.window_s = window_s
@@ -25,13 +26,15 @@ class Arming:
         self._was_stopped = True
 
     def restore_latched(self) -> None:
-        """A stop latched by a previous run: armed at once, so that the stop goes out."""
+        """Arm at once for a stop latched by a previous run, so that the stop goes out."""
         self.armed = True
         self._was_stopped = True
 
     def sample(self, clean: bool, now: float) -> bool:
-        """Feed one judged sample (clean = fresh, valid, not STOP, no stop held); True when this
-        sample arms the monitor."""
+        """Feed one judged sample; return True when this sample arms the monitor.
+
+        clean = fresh, valid, level not STOP and no stop held.
+        """
         if self.armed:
             return False
         if not clean:
@@ -52,9 +55,9 @@ class Arming:
         self._was_stopped = stopped
 
     def external_stop(self, stopped: bool) -> bool:
-        """singularity_external_stop: never true before arming, then the latched stop."""
+        """Return singularity_external_stop: never true before arming, then the latched stop."""
         return self.armed and stopped
 
     def ok(self, stopped: bool) -> bool:
-        """singularity_ok (their sing_pin sense, true = OK): armed and not stopped."""
+        """Return singularity_ok (their sing_pin sense, true = OK): armed and not stopped."""
         return self.armed and not stopped

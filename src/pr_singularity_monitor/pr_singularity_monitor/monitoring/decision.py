@@ -102,8 +102,8 @@ class Limits:
         return tuple(lab for lab, v in zip(PAIR_LABELS, self.pair_limits) if v == 0.0)
 
 
-def judged_omega(omega_deg: typing.Sequence[float], limits: Limits) -> tuple[float, tuple[int, int],
-                                                                              float]:
+def judged_omega(omega_deg: typing.Sequence[float],
+                 limits: Limits) -> tuple[float, tuple[int, int], float]:
     """(Omega_min, its pair (1-based limbs), min ratio Omega_ij / limit_ij) over judged pairs.
 
     A NaN Omega of a judged pair makes all three NaN (never safe); pairs whose limit is 0 are
