@@ -236,3 +236,23 @@ def test_coord_frozen_while_the_joints_move_stops(pr4dof, robot: Robot) -> None:
     for k in range(100):                       # encoders move 0.5 mm per period, pose frozen
         m.pr_pair(robot, SAFE + np.array([5e-4 * k, 0.0, 0.0, 0.0]), pose=SAFE)
     assert m.stop and m.status[-1].latched_reason & int(Reason.IK_MISMATCH)
+
+
+@pytest.mark.parametrize('bad', ['nan', 'old', 'future'])
+def test_coord_input_bad_samples_stop_and_send_no_numbers(pr4dof, robot: Robot,
+                                                         bad: str) -> None:
+    m = pr4dof(pr4dof_pose_input='coord')
+    got = []
+    m.node.pr4dof.jac_pub.publish = got.append
+    clean(m, robot)
+    assert not m.stop
+    n_jac = len(got)
+    for _ in range(30):
+        if bad == 'nan':
+            m.pr_pair(robot, SAFE, pose=[0.1, math.nan, 0.0, 0.0])
+        elif bad == 'old':
+            m.pr_pair(robot, SAFE, pose_stamp=m.node_now - 0.5)
+        else:
+            m.pr_pair(robot, SAFE, pose_stamp=m.node_now + 5.0)
+        assert m.stop
+    assert len(got) == n_jac                   # no matrix for a rejected sample

@@ -14,6 +14,7 @@ flip from one sample to the next.
 
 from __future__ import annotations
 
+import math
 import typing
 
 OTS_ROWS, OTS_COLS = 6, 4
@@ -40,3 +41,26 @@ def mocap_stamp(header_s: float, current_time_s: float) -> float:
         return header_s
     return current_time_s if current_time_s > 0.0 else 0.0
 
+
+
+def forward_jacobian(base: typing.Sequence[typing.Sequence[float]],
+                     plat: typing.Sequence[typing.Sequence[float]],
+                     pose: typing.Sequence[float]) -> list[list[float]]:
+    """Return dq/dX (4 x 4, row i = d q_i / d(x, z, theta, psi)) at one pose, plain floats.
+
+    What the builders' for_jac node publishes as `for_jac`; base and plat are the attachment
+    points (Geometry.base_points / platform_points, platform z = 0).
+    """
+    x, z, th, ps = pose
+    ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ps), math.sin(ps)
+    rows = []
+    for (bx, by, bz), (px, py, _pz) in zip(base, plat):
+        lx = x + ct * cp * px - ct * sp * py - bx
+        ly = sp * px + cp * py - by
+        lz = z - st * cp * px + st * sp * py - bz
+        q = math.sqrt(lx * lx + ly * ly + lz * lz)
+        d_th = lx * (-st * cp * px + st * sp * py) + lz * (-ct * cp * px + ct * sp * py)
+        d_ps = (lx * (-ct * sp * px - ct * cp * py) + ly * (cp * px - sp * py)
+                + lz * (st * sp * px + st * cp * py))
+        rows.append([lx / q, lz / q, d_th / q, d_ps / q])
+    return rows

@@ -31,7 +31,8 @@ from ..monitoring.arming import Arming
 from ..monitoring.core import MonitorCore, Status
 from ..monitoring.decision import Level, Reason
 from ..monitoring.pose_input import stamp_seconds
-from ..monitoring.pr4dof import OTS_COLS, OTS_ROWS, mocap_stamp, ots_row_major
+from ..monitoring.pr4dof import (OTS_COLS, OTS_ROWS, forward_jacobian, mocap_stamp,
+                                 ots_row_major)
 from .parameters import ParameterSpec
 from .qos import RCLCPP_DEFAULT_QOS
 
@@ -146,7 +147,8 @@ class Pr4dofIo:
         self.ok_pub = node.create_publisher(PRBoolH, p["ok_topic"], qos)
         self.armed_pub = node.create_publisher(Bool, p["armed_topic"], ARMED_QOS)
         self.logger = node.get_logger()
-        self.robot = core.robot
+        self._base = core.robot.geometry.base_points.tolist()
+        self._plat = core.robot.geometry.platform_points.tolist()
         self.arming = Arming(p["arm_window_s"])
         if core.latch.stopped and core.latch.latched & Reason.LATCHED:
             self.arming.restore_latched()
@@ -218,7 +220,7 @@ class Pr4dofIo:
     def _publish_jacobian(self, status: Status, stamp: Time, frame_id: str,
                           init_time: Time) -> None:
         """dq/dX at the judged pose and its inverse transpose, 4 x 4 row-major (for_jac.cpp)."""
-        jac = self.robot.dq_dx(np.asarray(status.pose, dtype=float))[0]
+        jac = np.array(forward_jacobian(self._base, self._plat, status.pose))
         with np.errstate(all="ignore"):
             try:
                 inv_t = np.linalg.inv(jac).T
