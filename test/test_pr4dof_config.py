@@ -191,3 +191,26 @@ def test_det_jd_is_in_square_metres() -> None:
     big_ind = Robot(big).indices(pose * np.array([2.0, 2.0, 1.0, 1.0]))
     assert big_ind.det_jd[0] / small_ind.det_jd[0] == pytest.approx(4.0, rel=1e-12)
     np.testing.assert_allclose(big_ind.omega_deg, small_ind.omega_deg, atol=1e-9)
+
+
+@pytest.mark.parametrize(('text', 'match'), [
+    ('robot_5p:\n  geometry:\n    1: [0.5, 0.45]\n  q_lim: {min: [0.8, 0.8, 0.8, 0.7], '
+     'max: [1.1, 1.1, 1.1, 1.0]}\n', 'needs 11 values'),
+    ('robot_5p:\n  geometry:\n    1: [0.5, 0.45, 0.45, 0.15, 1.2, 1.2, 0.3, 0.3, 0.3, 0.17, '
+     '0.17]\n', 'no q_lim'),
+    ('robot_5p:\n  geometry:\n    one: [0.5]\n', 'is not a number'),
+    ('robot_5p:\n  geometry:\n    1: [0.5, 0.45, 0.45, 0.15, 1.2, 1.2, 0.3, 0.3, 0.3, 0.17, '
+     '0.17]\n  q_lim: {min: [0.8, 0.8, 0.8], max: [1.1, 1.1, 1.1]}\n', 'q_min and q_max need 4'),
+    ('robot_5p: [1, 2\n', 'not valid YAML'),
+    ('- 1\n- 2\n', 'not a mapping'),
+])
+def test_malformed_config_files_are_one_line_exit_2(tmp_path, capsys, text: str,
+                                                   match: str) -> None:
+    path = tmp_path / 'config_params.yaml'
+    path.write_text(text)
+    out = tmp_path / 'g.yaml'
+    code = main(['import-geometry', str(path), '--robot', 'robot_5p', '--config', '1', '--out',
+                 str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and not out.exists()
+    assert match in err and len(err.strip().splitlines()) == 1, err

@@ -57,7 +57,10 @@ def read_config_file(path: str | pathlib.Path) -> dict[str, typing.Any]:
     except OSError as err:
         raise ConfigFileError(f'cannot read {path}: {err.strerror}') from err
     except yaml.YAMLError as err:
-        raise ConfigFileError(f'{path} is not valid YAML: {err}') from err
+        mark = getattr(err, 'problem_mark', None)
+        where = f' (line {mark.line + 1})' if mark is not None else ''
+        problem = getattr(err, 'problem', None) or 'parse error'
+        raise ConfigFileError(f'{path} is not valid YAML{where}: {problem}') from err
     if not isinstance(data, dict):
         raise ConfigFileError(f'{path}: not a mapping of robots')
     return data
@@ -68,8 +71,15 @@ def robots(data: dict[str, typing.Any]) -> dict[str, list[int]]:
     out: dict[str, list[int]] = {}
     for robot, entry in data.items():
         if isinstance(entry, dict) and isinstance(entry.get('geometry'), dict):
-            out[str(robot)] = sorted(int(k) for k in entry['geometry'])
+            out[str(robot)] = sorted(_config_number(k) for k in entry['geometry'])
     return out
+
+
+def _config_number(key: typing.Any) -> int:
+    try:
+        return int(key)
+    except (TypeError, ValueError):
+        raise ConfigFileError(f'configuration key {key!r} is not a number') from None
 
 
 def _what_it_has(data: dict[str, typing.Any]) -> str:
@@ -86,17 +96,18 @@ def import_geometry(path: str | pathlib.Path, robot: str, config: int) -> Geomet
     entry = data.get(robot)
     if not isinstance(entry, dict) or not isinstance(entry.get('geometry'), dict):
         raise ConfigFileError(f'{path}: no robot {robot!r}; {_what_it_has(data)}')
-    table = {int(k): v for k, v in entry['geometry'].items()}
+    table = {_config_number(k): v for k, v in entry['geometry'].items()}
     if config not in table:
         raise ConfigFileError(f'{path}: {robot} has no config {config}; {_what_it_has(data)}')
     limits = entry.get('q_lim') or {}
-    q_min, q_max = limits.get('min'), limits.get('max')
+    q_min = limits.get('min') if isinstance(limits, dict) else None
+    q_max = limits.get('max') if isinstance(limits, dict) else None
     if q_min is None or q_max is None:
         raise ConfigFileError(f'{path}: {robot} has no q_lim min/max (the actuator strokes)')
     try:
         return geometry_from_vector(table[config], q_min=q_min, q_max=q_max,
                                     name=f'pr4dof-{robot}-config{config}')
-    except GeometryError as err:
+    except (GeometryError, TypeError, ValueError) as err:
         raise ConfigFileError(f'{path}: {robot} config {config}: {err}') from err
 
 
