@@ -98,6 +98,7 @@ def test_node_pair_14_off_does_not_stop_the_home_pose(pr4dof, five_bar) -> None:
     assert tuple(last.dominant_pair) != (1, 4)              # over the judged pairs only
     judged = [v for k, v in enumerate(last.omega_deg) if k != 2]
     assert last.omega_min_deg == pytest.approx(min(judged))
+    assert list(last.limits.omega_limits_deg) == PAIR_14_OFF     # for the dashboard
     diags = []
     m.node.diag_pub.publish = diags.append
     m.node.publish_diagnostics()
@@ -135,3 +136,15 @@ def test_robot_config_params_is_pr4dof_only(ros_context, tmp_path: pathlib.Path)
     with pytest.raises(ConfigError, match='needs 11 values'):
         DrivenMonitor(ros_context, {'input_profile': 'pr4dof', 'robot_config_params': [0.5] * 10,
                                     'state_file': str(tmp_path / 's')})
+
+
+def test_dashboard_fields_carry_the_per_pair_limits(pr4dof, five_bar) -> None:
+    from pr_singularity_monitor.dashboard.state import status_fields
+    robot, geometry_file = five_bar
+    m = pr4dof(geometry_file=geometry_file, omega_limits_deg=PAIR_14_OFF)
+    _run(m, robot, 0.1)
+    fields = status_fields(m.status[-1])
+    assert fields['omega_limits_deg'] == PAIR_14_OFF
+    scalar = pr4dof(geometry_file=geometry_file)
+    _run(scalar, robot, 0.1)
+    assert status_fields(scalar.status[-1])['omega_limits_deg'] == [1.8] * 6

@@ -137,6 +137,7 @@ def status_fields(msg: typing.Any) -> dict[str, typing.Any]:
         "stamp": stamp_seconds(msg.header.stamp),
         "det_jd_limit": number(msg.limits.det_jd_limit),
         "omega_limit_deg": number(msg.limits.omega_limit_deg),
+        "omega_limits_deg": [number(v) for v in msg.limits.omega_limits_deg],
         "warn_margin": number(msg.limits.warn_margin),
         "speed_scale": number(msg.speed_scale),
         "time_to_limit_s": (None if math.isnan(msg.time_to_limit_s) else

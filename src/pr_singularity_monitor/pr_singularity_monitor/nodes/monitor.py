@@ -371,6 +371,7 @@ class MonitorNode(Node):
     def _limits_msg(self) -> SingularityLimits:
         return SingularityLimits(det_jd_limit=self.limits.det_jd_limit,
                                  omega_limit_deg=self.limits.omega_limit_deg,
+                                 omega_limits_deg=list(self.limits.pair_limits),
                                  warn_margin=self.limits.warn_margin,
                                  assembly_mode_sign=self.core.mode_sign)
 

@@ -70,7 +70,11 @@ function render(s) {
   $("age").textContent = s.age_s === null ? "-" : `${fixed(s.age_s, 3)} s`;
   const omegaLimit = s.omega_limit_deg || 1.8, detLimit = s.det_jd_limit || 0.015;
   let bars = bar("|det_jd|", s.det_jd === null ? null : Math.abs(s.det_jd), detLimit, detLimit * 4, 4);
-  (s.omega_deg || []).forEach((v, k) => { bars += bar(`Omega ${PAIRS[k]}`, v, omegaLimit, 90, 2); });
+  (s.omega_deg || []).forEach((v, k) => {
+    const own = (s.omega_limits_deg || [])[k];   // per-pair limit; 0 = pair not judged
+    const lim = own === null || own === undefined ? omegaLimit : own;
+    bars += bar(lim === 0 ? `Omega ${PAIRS[k]} (not judged)` : `Omega ${PAIRS[k]}`, v, lim, 90, 2);
+  });
   $("bars").innerHTML = bars;
   $("inputs").innerHTML = Object.entries(s.inputs || {}).map(
     ([k, v]) => `<tr><th>${k}</th><td>${v}</td></tr>`).join("") || "<tr><td>no diagnostics yet</td></tr>";
