@@ -256,3 +256,23 @@ def test_coord_input_bad_samples_stop_and_send_no_numbers(pr4dof, robot: Robot,
             m.pr_pair(robot, SAFE, pose_stamp=m.node_now + 5.0)
         assert m.stop
     assert len(got) == n_jac                   # no matrix for a rejected sample
+
+
+def test_armed_is_latched_for_a_late_subscriber(pr4dof, ros_context, robot: Robot) -> None:
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    m = pr4dof()
+    clean(m, robot, seconds=0.5)
+    assert m.node.pr4dof.arming.armed
+    late = Node('late_launch_script', context=ros_context)
+    got: list[bool] = []
+    qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    late.create_subscription(Bool, '/singularity/armed', lambda msg: got.append(msg.data), qos)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(late)
+    try:
+        assert spin_until(executor, lambda: bool(got), 10.0)
+        assert got[-1] is True
+    finally:
+        executor.shutdown()
+        late.destroy_node()
