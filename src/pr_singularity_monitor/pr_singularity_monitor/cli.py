@@ -17,7 +17,9 @@ from .commands import (
     calibrate,
     check_trajectory,
     demo,
+    design_check,
     fk,
+    import_geometry,
     import_motive,
     import_pr4dof,
     indices,
@@ -46,6 +48,8 @@ COMMANDS: dict[str, typing.Any] = {
     "bench": bench,
     "import-motive": import_motive,
     "import-pr4dof": import_pr4dof,
+    "import-geometry": import_geometry,
+    "design-check": design_check,
 }
 
 
@@ -93,3 +97,5 @@ fk_main = _entry("fk")
 bench_main = _entry("bench")
 import_motive_main = _entry("import-motive")
 import_pr4dof_main = _entry("import-pr4dof")
+import_geometry_main = _entry("import-geometry")
+design_check_main = _entry("design-check")

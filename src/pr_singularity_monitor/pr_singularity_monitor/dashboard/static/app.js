@@ -101,7 +101,9 @@ function render(s) {
   const omegaLimit = Number(s.omega_limit_deg) || 1.8, detLimit = Number(s.det_jd_limit) || 0.015;
   const bars = [bar("|det_jd|", s.det_jd === null ? null : Math.abs(s.det_jd), detLimit, detLimit * 4, 4)];
   (s.omega_deg || []).slice(0, 6).forEach((v, k) => {
-    bars.push(bar(`Omega ${PAIRS[k]}`, v, omegaLimit, 90, 2));
+    const own = (s.omega_limits_deg || [])[k];   // per-pair limit; 0 = pair not judged
+    const lim = own === null || own === undefined ? omegaLimit : Number(own);
+    bars.push(bar(lim === 0 ? `Omega ${PAIRS[k]} (not judged)` : `Omega ${PAIRS[k]}`, v, lim, 90, 2));
   });
   $("bars").replaceChildren(...bars);
   const inputs = Object.entries(s.inputs || {}).map(([k, v]) => row(["th", k], ["td", v]));
