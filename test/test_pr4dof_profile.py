@@ -291,7 +291,8 @@ def test_pr4dof_profile_end_to_end_over_dds(ros_context, robot: Robot, tmp_path)
                 spin_for(executor, DT)
 
         def cleared() -> bool:
-            return bool(lab.stops) and lab.stops[-1] is False and bool(lab.ots)
+            # every output seen (they are separate topics: one can arrive before another)
+            return bool(lab.stops) and lab.stops[-1] is False and bool(lab.ots) and bool(lab.dets)
 
         run(SAFE, 5.0, until=cleared)
         for _ in range(5):     # a stall of this machine during start-up latches a stale stop,
