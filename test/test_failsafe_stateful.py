@@ -56,9 +56,11 @@ PARAMS = {"pose_timeout_s": TIMEOUT_MS / 1000, "joint_state_timeout_s": TIMEOUT_
           "max_stamp_skew_s": SKEW_MS / 1000, "max_future_s": FUTURE_MS / 1000,
           "initial_pose": [float(v) for v in MEMBERS["safe_a"]],
           "max_actuator_speed_m_s": 0.5}
-SPEED_M_PER_MS, STEP_NOISE_M = 0.5 / 1000, 0.001
-"""The glitch rule: a joint step from the last accepted joint state larger than speed * dt
-+ 1 mm is BAD_INPUT (docs/fail-safety.md)."""
+SPEED_M_PER_MS, STEP_NOISE_M, STEP_CAP_M, MOVED_AFTER = 0.5 / 1000, 0.001, 0.02, 3
+"""The glitch rule: a joint step from the last accepted joint state larger than min(speed * dt,
+20 mm) + 1 mm is BAD_INPUT (dt from the stamps, or from receipt times after a re-base); three
+such steps in a row that agree with each other are a move while unobserved: the branch is
+dropped and they are the new reference (docs/fail-safety.md)."""
 BAND_M = (0.5 * 0.45, 1.5 * 1.10)
 """Lengths outside half the shortest and 1.5 times the longest stroke end are BAD_INPUT."""
 SEEDS_AT = "safe_a"
@@ -108,7 +110,10 @@ class MonitorSequences(RuleBasedStateMachine):
         # encoder pose (the branch's identity is unverified near a singularity).
         self.branch_known = False
         self.restored_member: str | None = None
-        self.last_joint: tuple[int, str] | None = None   # (stamp, member) last accepted
+        self.identity_lost = False    # encoders: only accept_assembly_mode seeds again
+        self.last_joint: tuple[int, int, np.ndarray] | None = None   # (stamp, rx, q) accepted
+        self.rebased = False          # joint stamps re-based since: dt from receipt times
+        self.unseen: tuple[int, np.ndarray, int] | None = None       # too-large steps in a row
         self.clock_zero = False       # sim time before /clock: the node clock reads 0
 
     # --- plumbing ---------------------------------------------------------------------------
@@ -179,7 +184,7 @@ class MonitorSequences(RuleBasedStateMachine):
             s.last_stamp = stamp
             if stream == "joint":
                 self.joint_history.clear()
-                self.last_joint = None            # no glitch reference across a re-base
+                self.rebased = True               # lengths still comparable, stamps not
             return False
         if stamp > self.t + FUTURE_MS:
             return False
@@ -244,16 +249,15 @@ class MonitorSequences(RuleBasedStateMachine):
         self._send_joints(q, stamp / 1000, names)
         self._joint_outcome(member, stamp, garbage not in (None, "extra"))
 
-    def _too_fast(self, q_step: float, stamp: int) -> bool:
-        """The glitch rule against the last accepted joint state."""
-        if self.last_joint is None:
-            return False
-        return q_step > SPEED_M_PER_MS * max(stamp - self.last_joint[0], 0) + STEP_NOISE_M
 
-    def _joint_outcome(self, member: str, stamp: int, bad_content: bool,
-                       q_step: float | None = None) -> None:
-        """What the rules make of a joint state of member's lengths (q_step: the glitch's own
-        step instead of the member's)."""
+    @staticmethod
+    def _allowed(dt_ms: int) -> float:
+        return min(SPEED_M_PER_MS * max(dt_ms, 0), STEP_CAP_M) + STEP_NOISE_M
+
+    def _joint_outcome(self, member: str | None, stamp: int, bad_content: bool,
+                       q: np.ndarray | None = None) -> None:
+        """What the rules make of a joint state of member's lengths (or of q, a glitch)."""
+        q = Q[member] if q is None else q
         self._received("joint")
         if self.clock_zero:
             self._no_data("joint")                   # not judged, stamp not remembered
@@ -261,21 +265,36 @@ class MonitorSequences(RuleBasedStateMachine):
         if not self._stamp_ok("joint", stamp) or bad_content:
             self._condition("joint")
             return
-        if q_step is None and self.last_joint is not None:
-            q_step = float(np.max(np.abs(Q[member] - Q[self.last_joint[1]])))
-        if q_step is not None and self._too_fast(q_step, stamp):
-            self._condition("joint")                 # a glitch: rejected, the branch stays
-            return
-        self.last_joint = (stamp, member)
+        if self.last_joint is not None:
+            last_stamp, last_rx, last_q = self.last_joint
+            dt = self.t - last_rx if self.rebased else stamp - last_stamp
+            if float(np.max(np.abs(q - last_q))) > self._allowed(dt):
+                run = self.unseen
+                if run is not None and float(np.max(np.abs(q - run[1]))) <= self._allowed(
+                        self.t - run[0]):
+                    self.unseen = (self.t, q, run[2] + 1)
+                else:
+                    self.unseen = (self.t, q, 1)
+                if self.unseen[2] >= MOVED_AFTER:       # moved unobserved: a new reference
+                    self.last_joint, self.rebased, self.unseen = (stamp, self.t, q), False, None
+                    self.branch_known = False
+                    self.identity_lost = self.identity_lost or self.SOURCE == "encoders"
+                self._condition("joint")             # a glitch: rejected, the branch stays
+                return
+        self.last_joint, self.rebased, self.unseen = (stamp, self.t, q), False, None
+        assert member is not None, "a glitch can never be accepted"
         self.joint_history.append((stamp, member))
         if self.SOURCE == "mocap":
             self._ok("joint")                       # accepted; only the mocap pose is judged
         elif self.SOURCE == "encoders":
-            if not self.branch_known and member in (SEEDS_AT, self.restored_member):
+            if (not self.branch_known and not self.identity_lost
+                    and member in (SEEDS_AT, self.restored_member)):
                 self.branch_known = True             # seeded unambiguously
                 self.restored_member = None
-            if not self.branch_known or not SAFE[member]:
-                self.branch_known = False            # unknown, or unverified near a singularity
+            if not self.branch_known:
+                self._condition("joint")             # branch unknown
+            elif not SAFE[member]:
+                self.branch_known, self.identity_lost = False, True   # near a singularity
                 self._condition("joint")
             else:
                 self._ok("joint")
@@ -290,18 +309,18 @@ class MonitorSequences(RuleBasedStateMachine):
     @rule(k=st.integers(0, 10_000))
     def joint_glitch(self, k: int) -> None:
         """One plausible joint state 0.3 m off the last accepted one on one actuator (a second
-        publisher, a bit error): rejected whenever that is faster than the actuators."""
+        publisher, a bit error; more than the largest step allowed, whatever the time since):
+        rejected; three in a row are a move while unobserved."""
         self._tick(4)
         if self.last_joint is None or self.clock_zero:
             return
         stamp = self._stamp("joint", "fresh", k)
-        if not self._too_fast(0.3, stamp):
-            return          # slow enough to be real: its pose is not one the oracle knows
-        q = list(Q[self.last_joint[1]])
+        q = np.array(self.last_joint[2], dtype=float)
         q[k % 4] += 0.3
         self._set_clock()
-        self._send_joints(q, stamp / 1000, ["q13", "q23", "q33", "q42"])
-        self._joint_outcome(self.last_joint[1], stamp, False, q_step=0.3)
+        self._send_joints(list(q), stamp / 1000, ["q13", "q23", "q33", "q42"])
+        inside = bool(np.all((BAND_M[0] <= q) & (q <= BAND_M[1])))
+        self._joint_outcome(None, stamp, not inside, q=q)
 
     # --- rules: poses -----------------------------------------------------------------------
 
@@ -414,7 +433,7 @@ class MonitorSequences(RuleBasedStateMachine):
         if self.monitor.accept_assembly_mode().success:
             if self.SOURCE == "encoders":           # only a seed at initial_pose relearns
                 assert self.joint_history and self.joint_history[-1][1] == SEEDS_AT
-            self.branch_known = True
+            self.branch_known, self.identity_lost = True, False
         assert self.monitor.stop == before, "accept_assembly_mode changed the stop flag"
 
     def restart(self) -> None:
@@ -425,7 +444,7 @@ class MonitorSequences(RuleBasedStateMachine):
         for name in self.streams:
             self.streams[name] = OracleStream()
         self.joint_history.clear()
-        self.last_joint = None
+        self.last_joint, self.rebased, self.unseen = None, False, None
         self.armed = self.pending
         # a latched state file holds the branch (written with every change); a clean one not
         if self.SOURCE == "encoders":

@@ -31,6 +31,15 @@ FIRST_TRACK_ITERATIONS = 50
 JOINT_STEP_NOISE_M = 1e-3
 """Allowed on top of max_actuator_speed_m_s * dt between two accepted joint states: encoder
 noise and stamp jitter, so that a sample stamped a little early is not called a glitch."""
+MAX_UNSEEN_STEP_M = 0.02
+"""The speed allowance never exceeds this, however long since the last accepted joint state
+(a silence, stamps set ahead): a larger step is no glitch a tracker may follow. 20 mm: no single
+step of up to 20 mm from the review's pose P left the tracker on another solution in 4,000
+random trials of an outside attack; at 50 mm some did."""
+MOVED_UNSEEN_SAMPLES = 3
+"""This many consecutive too-large steps that agree with each other are the robot having moved
+while unobserved, not a glitch: the branch is dropped (re-learned from mocap, or with encoders
+seeded again at initial_pose) and they become the new reference."""
 CONTINUITY_FACTOR, CONTINUITY_ABS = 0.5, 1e-6
 """A tracked step may leave its first-order prediction A(X)^-1 dq by at most this fraction of
 it plus this much (m, rad): Newton's correction of a small step is of second order, a jump to
@@ -140,9 +149,16 @@ class MonitorCore:
         # or a restored branch) and is lost near a singularity or at a jump
         self._verified = not self._encoders
         self._unverified_why = ""
+        # encoders: once the branch's identity was lost after start (near a singularity, a
+        # jump, a move unobserved) only accept_assembly_mode seeds it again: an operator's
+        # word that the robot is at initial_pose in its assembly mode, which the encoders
+        # alone cannot tell (another assembly mode can have the same lengths)
+        self.identity_lost = False
         self._restored_seed: Pose | None = None
         self._refused_seed: tuple[tuple, str] | None = None   # (q, why) of the last refusal
-        self._last_joint: tuple[float, tuple] | None = None   # (stamp, q) last accepted
+        self._last_joint: tuple[float, tuple, float] | None = None  # (stamp, q, rx) accepted
+        self._joint_rebased = False             # stamps re-based since: dt from receipt times
+        self._unseen: tuple[float, tuple, int] | None = None   # too-large steps in a row
         g = robot.geometry
         self._q_range = (0.5 * min(g.q_min), 1.5 * max(g.q_max))   # beyond: no actuator's
         # a pose within one branch tolerance of a seed has lengths within this of the seed's
@@ -171,7 +187,7 @@ class MonitorCore:
     def state(self) -> LatchState:
         branch = None if self.branch is None or not self._verified else tuple(self.branch)
         return LatchState(self.latch.stopped, int(self.latch.latched), self.mode_sign, branch,
-                          self.latch.armed)
+                          self.latch.armed, self.identity_lost)
 
     def restore(self, saved: LatchState | None, error: str = "") -> None:
         """Start from the previous run's state file. A latched state keeps the stop until a
@@ -188,6 +204,7 @@ class MonitorCore:
             # any latched stop, NO_DATA included (the start-up stop is the one not armed)
             self.latch.restore(Reason(saved.latched_reason))
             self.latch_note = "stop latched before this start"
+            self.identity_lost = self._encoders and saved.identity_lost
             if saved.branch_pose is not None and self._encoders:
                 self._restored_seed = tuple(saved.branch_pose)   # a seed candidate only
             elif saved.branch_pose is not None:
@@ -263,14 +280,14 @@ class MonitorCore:
         reason, text = self._check_stamp(s, stamp, now_node)
         if previous is not None and s.stamps.last is not None and s.stamps.last < previous:
             self.history.clear()                    # the stream was re-based (publisher restart)
-            self._last_joint = None
+            self._joint_rebased = True              # the lengths stay comparable, stamps not
         if not reason:
             try:
                 q = joint_lengths(names, positions, self.config.joint_names)
             except InputError as err:
                 reason, text = Reason.BAD_INPUT, str(err)
         if not reason:
-            reason, text = self._joint_step_problem(q, stamp)
+            reason, text = self._joint_step_problem(q, stamp, now_steady)
         if reason:
             self.last_joint_reason = reason
             self._reject(s, reason, text, now_steady)
@@ -279,7 +296,7 @@ class MonitorCore:
                 if self.config.pose_source == "encoders" else None
         self._problem(f"{s.name}_input", False)
         s.last_rx = now_steady
-        self._last_joint = (stamp, q)
+        self._last_joint, self._joint_rebased, self._unseen = (stamp, q, now_steady), False, None
         judged = self.config.pose_source != "mocap"
         level, reason, detail, entry, ind = self._track_and_judge(q, judged)
         self.history.add(stamp, entry)
@@ -299,7 +316,8 @@ class MonitorCore:
         return self._make_status(stamp, SOURCE_ENCODERS, entry.branch, ind, 0.0, entry,
                                  s.last_age, level, reason, detail)
 
-    def _joint_step_problem(self, q: tuple, stamp: float) -> tuple[Reason, str]:
+    def _joint_step_problem(self, q: tuple, stamp: float,
+                            now_steady: float) -> tuple[Reason, str]:
         """BAD_INPUT for lengths no actuator can have (below half the shortest or above 1.5
         times the longest stroke end: overflow, a unit error) and for a step from the last
         accepted joint state faster than max_actuator_speed_m_s: a glitch, which must not move
@@ -311,15 +329,39 @@ class MonitorCore:
                                       f"possible [{lo:.3f}, {hi:.3f}] m")
         if self._last_joint is None:
             return Reason.NONE, ""
-        last_stamp, last_q = self._last_joint
-        dt = max(stamp - last_stamp, 0.0)
+        last_stamp, last_q, last_rx = self._last_joint
+        # after a re-base the stamps are not comparable: our own receipt times instead
+        dt = max(now_steady - last_rx if self._joint_rebased else stamp - last_stamp, 0.0)
         step = max(abs(a - b) for a, b in zip(q, last_q))
-        allowed = self.config.max_actuator_speed_m_s * dt + JOINT_STEP_NOISE_M
-        if step > allowed:
-            return Reason.BAD_INPUT, (f"joint step of {step * 1000:.1f} mm in {dt * 1000:.1f} ms "
-                                      "is faster than max_actuator_speed_m_s "
-                                      f"{self.config.max_actuator_speed_m_s} (+1 mm): a glitch")
-        return Reason.NONE, ""
+        if step <= self._allowed_step(dt):
+            return Reason.NONE, ""
+        text = (f"joint step of {step * 1000:.1f} mm in {dt * 1000:.1f} ms is faster than "
+                f"max_actuator_speed_m_s {self.config.max_actuator_speed_m_s} (+1 mm, at most "
+                f"{MAX_UNSEEN_STEP_M * 1000:.0f} mm): a glitch")
+        run = self._unseen
+        if run is not None and (max(abs(a - b) for a, b in zip(q, run[1]))
+                                <= self._allowed_step(max(now_steady - run[0], 0.0))):
+            self._unseen = (now_steady, q, run[2] + 1)
+        else:
+            self._unseen = (now_steady, q, 1)
+        if self._unseen[2] < MOVED_UNSEEN_SAMPLES:
+            return Reason.BAD_INPUT, text
+        # the robot moved while unobserved: whatever branch was tracked is unknown now
+        self._last_joint, self._joint_rebased, self._unseen = (stamp, q, now_steady), False, None
+        self._lose_branch("the encoders moved with no sample in between")
+        return Reason.BAD_INPUT | Reason.ASSEMBLY_MODE, (
+            f"the encoders moved {step * 1000:.1f} mm with no sample in between: branch unknown")
+
+    def _lose_branch(self, why: str) -> None:
+        """The tracked branch is gone: re-learned from the next valid mocap pose, or with
+        encoders seeded again only by accept_assembly_mode."""
+        self.branch, self._verified = None, not self._encoders
+        if self._encoders:
+            self.identity_lost, self._unverified_why = True, why
+
+    def _allowed_step(self, dt: float) -> float:
+        return (min(self.config.max_actuator_speed_m_s * dt, MAX_UNSEEN_STEP_M)
+                + JOINT_STEP_NOISE_M)
 
     def _apart(self, a: Pose, b: Pose) -> float:
         """Distance of two poses in branch tolerances (the larger of position and angles)."""
@@ -331,8 +373,10 @@ class MonitorCore:
     def _seed(self, q: tuple, candidates: typing.Sequence[tuple[str, Pose]]
               ) -> tuple[Pose | None, str]:
         """The forward-kinematics solution of q at a candidate pose, if it is unambiguous: within
-        one branch tolerance of the candidate, and no other real solution of q (complete FK)
-        within SEED_MARGIN tolerances of it. (None, why) otherwise."""
+        one branch tolerance of the candidate, no other real solution of q (complete FK) within
+        SEED_MARGIN tolerances of it, and, while an unverified branch is still tracked, the
+        same solution as that branch (else the robot may have changed assembly mode through the
+        singularity it came near). (None, why) otherwise."""
         why = "no seed"
         for name, seed in candidates:
             seed_q = leg_rows(math, self.single.base, self.single.plat, *seed)[1]
@@ -359,11 +403,28 @@ class MonitorCore:
                 why = (f"ambiguous at {name}: another forward-kinematics solution lies "
                        f"{apart[1]:.2f} branch tolerances away (< {SEED_MARGIN})")
             else:
-                self._refused_seed = None
-                return tracked.pose, ""
+                disagree = self._disagrees(q, tracked.pose)
+                if not disagree:
+                    self._refused_seed = None
+                    return tracked.pose, ""
+                return None, f"at {name}: {disagree}"
             self._refused_seed = (q, why)
             return None, why
         return None, why
+
+    def _disagrees(self, q: tuple, seeded: Pose) -> str:
+        """Why a seed contradicts the branch still tracked (unverified), '' if it does not."""
+        if self.branch is None or self._verified:
+            return ""
+        here = track(self.single.base, self.single.plat, self.branch, q, 8)
+        if not here.residual_m <= TRACK_TOL_M:
+            return ""
+        off = self._apart(here.pose, seeded)
+        if off <= 1.0:
+            return ""
+        return (f"the tracked branch is on another solution of these lengths ({off:.1f} branch "
+                "tolerances away): the assembly mode may have changed; with encoders alone this "
+                "cannot be told apart (see docs/fail-safety.md)")
 
     def _seed_candidates(self) -> list[tuple[str, Pose]]:
         out = [("the restored branch", self._restored_seed)] if self._restored_seed else []
@@ -381,7 +442,9 @@ class MonitorCore:
                                                                    typing.Any]:
         """Follow the branch to q; with judged, the encoder pose's own indices and decision."""
         if self._encoders and (self.branch is None or not self._verified):
-            seeded, why = self._seed(q, self._seed_candidates())
+            seeded, why = ((None, f"{self._unverified_why}: only accept_assembly_mode at "
+                                  "initial_pose seeds it again") if self.identity_lost
+                           else self._seed(q, self._seed_candidates()))
             if seeded is not None:
                 self.branch, self._verified, self._restored_seed = seeded, True, None
                 self._changed(stop_changed=False)
@@ -402,8 +465,7 @@ class MonitorCore:
         elif not self._branch_far and self._jumped(start, tracked):
             lost = ("the encoder-tracked pose jumped off its first-order path (another forward-"
                     "kinematics branch)")
-            self.branch = None      # re-learned: from the next valid mocap pose, or a seed
-            self._verified = not self._encoders
+            self._lose_branch("the tracked pose jumped")
         if lost:
             return (Level.STOP, Reason.ASSEMBLY_MODE if judged else Reason.NONE, lost,
                     _Joint(q, None, math.nan, math.nan, lost=True), None)
@@ -423,7 +485,7 @@ class MonitorCore:
             broken = [f"branch not verified ({self._unverified_why}): bring the robot to "
                       "initial_pose", *broken]
         elif self._encoders and reason & INDEX_STOPS:
-            self._verified = False
+            self._verified, self.identity_lost = False, True
             self._unverified_why = "the tracked pose came near a singularity, where branches meet"
         if reason:
             level = Level.STOP
@@ -742,7 +804,7 @@ class MonitorCore:
         self.mode_sign = 1 if ind.det_jd > 0 else -1
         self.branch = tuple(pose)
         self._branch_far = not self._encoders     # encoders: an exact solution of the newest q
-        self._verified, self._restored_seed = True, None
+        self._verified, self._restored_seed, self.identity_lost = True, None, False
         self._changed(stop_changed=False)
         return True, (f"assembly mode relearned: det_jd sign {self.mode_sign:+d}, branch at x "
                       f"{pose[0]:.4f} m, z {pose[1]:.4f} m, theta {math.degrees(pose[2]):.2f} deg, "

@@ -26,6 +26,7 @@ class LatchState(typing.NamedTuple):
     assembly_mode_sign: int                 # +1, -1 or 0 (not known)
     branch_pose: tuple[float, ...] | None   # x, z (m), theta, psi (rad) of the tracked branch
     armed: bool = True                      # False: the start-up stop, which nothing latched
+    identity_lost: bool = False             # encoders: only accept_assembly_mode seeds again
 
 
 def state_dir(ros_home: str | None = None) -> pathlib.Path:
@@ -61,6 +62,8 @@ def load(path: pathlib.Path) -> tuple[LatchState | None, str]:
         branch = data["branch_pose"]
         if not isinstance(stopped, bool) or not isinstance(reason, int) or reason < 0:
             raise ValueError("stopped / latched_reason have wrong types")
+        if reason >= 1 << 16:
+            raise ValueError(f"latched_reason {reason} has bits no reason has")
         if sign not in (-1, 0, 1):
             raise ValueError(f"assembly_mode_sign {sign!r} is not -1, 0 or 1")
         if branch is not None:
@@ -74,7 +77,10 @@ def load(path: pathlib.Path) -> tuple[LatchState | None, str]:
             armed = data["armed"]
             if not isinstance(armed, bool):
                 raise ValueError("armed is not true or false")
-        return LatchState(stopped, reason, sign, branch, armed), ""
+        lost = data.get("identity_lost", False)
+        if not isinstance(lost, bool):
+            raise ValueError("identity_lost is not true or false")
+        return LatchState(stopped, reason, sign, branch, armed, lost), ""
     except (ValueError, KeyError, TypeError, AttributeError) as err:
         return None, f"{path} is corrupt: {err}"
 
@@ -103,6 +109,7 @@ def save(path: pathlib.Path, state: LatchState) -> None:
                "assembly_mode_sign": int(state.assembly_mode_sign),
                "branch_pose": None if state.branch_pose is None else list(state.branch_pose),
                "armed": bool(state.armed),
+               "identity_lost": bool(state.identity_lost),
                "written_unix_s": time.time()}
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:

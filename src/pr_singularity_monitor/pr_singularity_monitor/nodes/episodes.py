@@ -17,7 +17,11 @@ class EpisodeLog:
         error, else WARN)."""
         was = self._active.get(key, False)
         if active and not was:
-            (self._logger.error if error else self._logger.warning)(message)
+            # one call site per severity: rclpy refuses a call site whose severity changes
+            if error:
+                self._logger.error(message)
+            else:
+                self._logger.warning(message)
         elif was and not active:
             self._logger.info(f"{key}: cleared")
         self._active[key] = active

@@ -130,7 +130,7 @@ PARAMETERS = (
     ParameterSpec("stop_publish_rate_hz", 20.0,
                   "rate at which /singularity/stop is republished (Hz); the topic offers a DDS "
                   "deadline of twice its period (0.1 s at the default)",
-                  0.1, 1000.0),
+                  1.0, 1000.0),
     ParameterSpec("diagnostics_period_s", 1.0, "period of /diagnostics messages (s)", 0.01, 60.0),
     ParameterSpec("calibration_source", "",
                   "provenance of the limits (written by the calibrate tool), logged at start"),
@@ -320,13 +320,16 @@ class MonitorNode(Node):
     def on_callback_error(self, err: BaseException, where: str = "a callback") -> None:
         """Any exception while handling input, a timer or a service: the sample or event is
         unjudged, so a latched BAD_INPUT stop; logged once per kind, and the node runs on."""
-        self.episodes.set(f"callback_error:{where}", True,
-                          f"STOP: {type(err).__name__} in {where}: {err}; stop latched "
-                          "(BAD_INPUT)", error=True)
         try:
-            self.core.fault()
+            self.core.fault()                      # first: nothing below may keep it from us
         finally:
             self.publish_stop(force=True)
+        try:
+            self.episodes.set(f"callback_error:{where}", True,
+                              f"STOP: {type(err).__name__} in {where}: {err}; stop latched "
+                              "(BAD_INPUT)", error=True)
+        except Exception:  # noqa: BLE001 -- the stop is latched and published already
+            pass
 
     def last_word(self) -> None:
         """On the way out (a signal, an exception out of the executor, a normal end): stop True

@@ -34,7 +34,7 @@ from ..monitoring.pose_input import stamp_seconds
 from ..monitoring.pr4dof import (OTS_COLS, OTS_ROWS, forward_jacobian, mocap_stamp,
                                  ots_row_major)
 from .parameters import ParameterSpec
-from .qos import RCLCPP_DEFAULT_QOS
+from .qos import RCLCPP_DEFAULT_QOS, stop_deadline_s, with_deadline
 
 POSE_INPUTS = ("sync", "mocap", "coord")
 
@@ -140,11 +140,14 @@ class Pr4dofIo:
                                                   event_callbacks=joint_events)
         self.ots_pub = node.create_publisher(PROTS, p["ang_ots_topic"], qos)
         self.det_pub = node.create_publisher(PRFloatH, p["for_jac_det_topic"], qos)
-        self.stop_pub = node.create_publisher(PRBoolH, p["pr4dof_stop_topic"], qos)
+        # the stop-like outputs offer the stop topic's deadline (docs/nodes.md): a subscriber
+        # asking for it is told when the monitor dies; their rclcpp defaults still match
+        stop_like = with_deadline(qos, stop_deadline_s(p["stop_publish_rate_hz"]))
+        self.stop_pub = node.create_publisher(PRBoolH, p["pr4dof_stop_topic"], stop_like)
         self.jac_pub = node.create_publisher(PRMatH, p["for_jac_topic"], qos)
         self.jac_inv_t_pub = node.create_publisher(PRMatH, p["for_jac_invT_topic"], qos)
-        self.external_pub = node.create_publisher(Bool, p["external_stop_topic"], qos)
-        self.ok_pub = node.create_publisher(PRBoolH, p["ok_topic"], qos)
+        self.external_pub = node.create_publisher(Bool, p["external_stop_topic"], stop_like)
+        self.ok_pub = node.create_publisher(PRBoolH, p["ok_topic"], stop_like)
         self.armed_pub = node.create_publisher(Bool, p["armed_topic"], ARMED_QOS)
         self.logger = node.get_logger()
         self._base = core.robot.geometry.base_points.tolist()

@@ -69,3 +69,11 @@ RCLCPP_DEFAULT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                                 durability=DurabilityPolicy.VOLATILE)
 """The builders' topics (pr4dof profile): rclcpp's default QoS at depth 1, as their nodes create
 every publisher and subscription; matches them both ways and keeps only the newest sample."""
+
+
+def with_deadline(profile: QoSProfile, deadline_s: float) -> QoSProfile:
+    """The same profile offering a DDS deadline (s): subscribers that request none still match;
+    those that request one at least this long are told when the publisher falls silent."""
+    return QoSProfile(history=profile.history, depth=profile.depth,
+                      reliability=profile.reliability, durability=profile.durability,
+                      deadline=Duration(seconds=deadline_s))
