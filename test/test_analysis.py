@@ -55,7 +55,7 @@ def test_analyze_an_ideal_bag_equals_the_core(tmp_path: pathlib.Path, robot: Rob
     bag = trajectory_bag(tmp_path / "ideal", robot, fine)
     a = analyze(load_recording(bag), robot, Limits())
     core = robot.indices(a.measured.pose)
-    np.testing.assert_array_equal(a.measured.det_jd, core.det_jd)
+    np.testing.assert_allclose(a.measured.det_jd, core.det_jd, rtol=1e-12, atol=1e-15)
     truth = np.column_stack([np.interp(a.t, t_fine - t_fine[0] + a.recording.t_pose[0],
                                        fine[:, i]) for i in range(4)])
     np.testing.assert_allclose(a.measured.pose, truth, atol=2e-5)

@@ -68,11 +68,21 @@ def test_batch_equals_single_pose_and_chunks(robot: Robot, monkeypatch: pytest.M
     monkeypatch.setattr(robot_module, "CHUNK", 8)
     chunked = robot.indices(poses)
     for field in batch._fields:
-        np.testing.assert_array_equal(getattr(chunked, field), getattr(batch, field))
+        assert_same_array(getattr(chunked, field), getattr(batch, field), field)
     lean = robot.indices(poses, screws=False)
     assert lean.ots_w is None and lean.ots_v is None
     for field in ("q", "det_jd", "det_jd_raw", "omega_deg", "dominant_pair", "linear_gap"):
-        np.testing.assert_array_equal(getattr(lean, field), getattr(batch, field))
+        assert_same_array(getattr(lean, field), getattr(batch, field), field)
+
+
+def assert_same_array(got: np.ndarray, want: np.ndarray, field: str) -> None:
+    """Same shape; integers exact, floats within 1e-12 (SIMD paths may differ by ~1e-16)."""
+    got, want = np.asarray(got), np.asarray(want)
+    assert got.shape == want.shape and got.dtype == want.dtype, field
+    if want.dtype.kind == "f":
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-15, err_msg=field)
+    else:
+        np.testing.assert_array_equal(got, want, err_msg=field)
 
 
 def test_bad_pose_shapes_are_refused(robot: Robot) -> None:

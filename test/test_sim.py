@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import json
 import math
 import pathlib
+import typing
 
 import numpy as np
 import pytest
 
+from pr_singularity_monitor.bagio import deserialize, read_bag
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.paper import PUBLISHED_END_POSES, SAMPLE_PERIOD_S
 from pr_singularity_monitor.sim.bags import NOTICE, make_bags, sha256
@@ -94,12 +98,77 @@ def test_shipped_bags_match_their_manifest() -> None:
             assert (folder / name).stat().st_size < 20 * 1024 * 1024
 
 
-def test_make_bags_regenerates_bit_for_bit(tmp_path: pathlib.Path) -> None:
-    manifest = json.loads((BAGS / "manifest.json").read_text())
-    shipped = {b["name"]: b for b in manifest["bags"]}
-    fresh = make_bags(tmp_path, names=["TT1", "VT2"])
-    for entry in fresh["bags"]:
-        assert entry == shipped[entry["name"]]
+REGENERATE_TOL = 1e-12      # numpy's SIMD paths differ between CPU makes by ~1e-15
+
+
+def assert_same_values(fresh: typing.Any, shipped: typing.Any, where: str) -> None:
+    """Walk two decoded messages field by field: floats within REGENERATE_TOL, the rest exact."""
+    if dataclasses.is_dataclass(fresh):
+        assert type(fresh).__name__ == type(shipped).__name__, where
+        for field in dataclasses.fields(fresh):
+            assert_same_values(getattr(fresh, field.name), getattr(shipped, field.name),
+                               f'{where}.{field.name}')
+    elif isinstance(fresh, np.ndarray):
+        assert fresh.dtype == shipped.dtype and fresh.shape == shipped.shape, where
+        if fresh.dtype.kind == 'f':
+            np.testing.assert_allclose(fresh, shipped, rtol=0, atol=REGENERATE_TOL, err_msg=where)
+        else:
+            np.testing.assert_array_equal(fresh, shipped, err_msg=where)
+    elif isinstance(fresh, float):
+        assert abs(fresh - shipped) <= REGENERATE_TOL, f'{where}: {fresh!r} vs {shipped!r}'
+    elif isinstance(fresh, (list, tuple)):
+        assert len(fresh) == len(shipped), where
+        for k, (a, b) in enumerate(zip(fresh, shipped)):
+            assert_same_values(a, b, f'{where}[{k}]')
+    else:
+        assert fresh == shipped, f'{where}: {fresh!r} vs {shipped!r}'
+
+
+def test_make_bags_regenerates_the_shipped_values(tmp_path: pathlib.Path) -> None:
+    """Regenerated bags decode to the shipped values (floats within 1e-12, CPU-independent).
+
+    Topics, message counts, stamps, strings and the manifest's other fields are exact; the
+    files' hashes are not compared here (the bytes of a float differ between CPU makes):
+    test_shipped_bags_match_their_manifest checks the shipped files against their hashes.
+    """
+    manifest = json.loads((BAGS / 'manifest.json').read_text())
+    shipped = {b['name']: b for b in manifest['bags']}
+    fresh = make_bags(tmp_path, names=['TT1', 'VT2'])
+    assert [e['name'] for e in fresh['bags']] == ['TT1', 'VT2']
+    for entry in fresh['bags']:
+        name = entry['name']
+        old = dict(shipped[name])
+        assert set(entry.pop('files')) == set(old.pop('files'))
+        truth, old_truth = entry['ground_truth'], old['ground_truth']
+        for key in ('loss_time_s', 'recording_s'):       # rounded to 6 decimals in the manifest
+            if old_truth[key] is None:
+                assert truth[key] is None, (name, key)
+            else:
+                assert abs(truth.pop(key) - old_truth.pop(key)) <= 1.01e-6, (name, key)
+        assert entry == old
+        new_bag, old_bag = read_bag(tmp_path / name), read_bag(BAGS / name)
+        assert new_bag.topics == old_bag.topics
+        assert len(new_bag.messages) == len(old_bag.messages) == sum(old['messages'].values())
+        for k, (a, b) in enumerate(zip(new_bag.messages, old_bag.messages)):
+            assert (a.timestamp_ns, a.topic, a.msgtype) == (b.timestamp_ns, b.topic, b.msgtype), k
+            assert_same_values(deserialize(a), deserialize(b), f'{name}#{k} {a.topic}')
+
+
+def test_value_comparison_catches_a_changed_float() -> None:
+    """The walker above fails on a difference beyond its tolerance (and passes within it)."""
+    bag = read_bag(BAGS / 'TT1', topics=['/mocap/platform/pose'])
+    msg = deserialize(bag.messages[0])
+    near = copy.deepcopy(msg)
+    near.pose.position.x += 1e-15
+    assert_same_values(near, msg, 'near')
+    far = copy.deepcopy(msg)
+    far.pose.position.x += 1e-9
+    with pytest.raises(AssertionError, match='position.x'):
+        assert_same_values(far, msg, 'far')
+    stamp = copy.deepcopy(msg)
+    stamp.header.stamp.nanosec += 1
+    with pytest.raises(AssertionError, match='nanosec'):
+        assert_same_values(stamp, msg, 'stamp')
 
 
 def test_bags_are_readable_by_foxglove_mcap() -> None:

@@ -2,7 +2,8 @@
 
 Each bag holds the mocap pose, the encoder joint states, the reference trajectory and one
 execution message; the manifest records how each was made and its ground truth (where control
-was lost). Everything is SYNTHETIC, produced by sim.physical, and bit-for-bit reproducible.
+was lost). Everything is SYNTHETIC, produced by sim.physical, and reproducible: bit for bit
+on one machine, to ~1e-15 across CPU makes (numpy's SIMD paths), so the hashes are per machine.
 """
 
 from __future__ import annotations
