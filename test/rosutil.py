@@ -52,16 +52,16 @@ def overrides(params: dict[str, typing.Any]) -> list[Parameter]:
 class Probe(Node):
     """Publishes mocap poses and joint states; records every status and stop message."""
 
-    def __init__(self, context: typing.Any) -> None:
-        super().__init__("probe", context=context)
+    def __init__(self, context: typing.Any, namespace: str = '') -> None:
+        super().__init__('probe', context=context, namespace=namespace)
         self.status: list[SingularityStatus] = []
         self.stops: list[bool] = []
         self.sent_stamps: list[int] = []
-        self.pose_pub = self.create_publisher(PoseStamped, "/mocap/platform/pose", sensor_qos(50))
-        self.joint_pub = self.create_publisher(JointState, "/joint_states", sensor_qos(50))
-        self.create_subscription(SingularityStatus, "/singularity/status", self.status.append,
+        self.pose_pub = self.create_publisher(PoseStamped, "mocap/platform/pose", sensor_qos(50))
+        self.joint_pub = self.create_publisher(JointState, "joint_states", sensor_qos(50))
+        self.create_subscription(SingularityStatus, "singularity/status", self.status.append,
                                  STATUS_QOS)
-        self.create_subscription(Bool, "/singularity/stop", lambda m: self.stops.append(m.data),
+        self.create_subscription(Bool, "singularity/stop", lambda m: self.stops.append(m.data),
                                  STOP_QOS)
 
     def last_stop(self) -> bool | None:

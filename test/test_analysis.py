@@ -124,7 +124,7 @@ def test_limits_file_round_trip_and_errors(tmp_path: pathlib.Path) -> None:
     assert (lim.det_jd_limit, lim.omega_limit_deg, lim.n_test) == (cal.det_jd_limit,
                                                                    cal.omega_limit_deg, 2)
     data = yaml.safe_load(path.read_text())
-    assert set(data["singularity_monitor"]["ros__parameters"]) == {
+    assert set(data["/**"]["ros__parameters"]) == {
         "det_jd_limit", "omega_limit_deg", "calibration_source"}
     (tmp_path / "bad.yaml").write_text("other: 1\n")
     with pytest.raises(ValueError, match="not a monitor params file"):

@@ -103,10 +103,10 @@ def installed_tool(name: str) -> pathlib.Path:
 
 @pytest.mark.parametrize("name", ["indices", "demo"])
 def test_entry_points_run_as_processes(name: str) -> None:
-    tool = installed_tool(name)
+    tool = installed_tool("singularity_tools")
     assert os.access(tool, os.X_OK)
-    args = [str(tool)] + (["--pose", "0.1", "0.7", "0", "0", "--json"] if name == "indices"
-                          else ["--help"])
+    args = [str(tool), name] + (["--pose", "0.1", "0.7", "0", "0", "--json"] if name == "indices"
+                                else ["--help"])
     done = subprocess.run(args, capture_output=True, text=True, timeout=60, check=False)
     assert done.returncode == 0, done.stderr
     if name == "indices":

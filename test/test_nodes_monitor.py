@@ -224,7 +224,7 @@ def test_the_shipped_parameter_file_lists_every_parameter(ros_context_factory) -
 
     path = pathlib.Path(get_package_share_directory("pr_singularity_monitor")) / "config" / \
         "monitor.yaml"
-    values = yaml.safe_load(path.read_text())["singularity_monitor"]["ros__parameters"]
+    values = yaml.safe_load(path.read_text())["/**"]["ros__parameters"]
     assert set(values) == {spec.name for spec in PARAMETERS}
     for spec in PARAMETERS:
         assert values[spec.name] == spec.default, spec.name

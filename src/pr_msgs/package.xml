@@ -7,6 +7,8 @@
   <maintainer email="maintainers@pr-singularity-monitor.org">pr-singularity-monitor maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <url type="website">https://pr-singularity-monitor.org/</url>
+
   <buildtool_depend>ament_cmake</buildtool_depend>
   <buildtool_depend>rosidl_default_generators</buildtool_depend>
 

@@ -7,18 +7,39 @@
   <maintainer email="maintainers@pr-singularity-monitor.org">pr-singularity-monitor maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <url type="website">https://pr-singularity-monitor.org/</url>
+
+  <!-- Every import of the installed code (test_packaging.py checks this list against an AST
+       scan of the package). python3-rosbags-pip is a pip-only rosdep key. -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>pr_msgs</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
 
+  <!-- The suite (the repository's test/) and its linters. mcap-ros2-support is a pip-only key
+       and brings the Python mcap package (which has no key of its own). -->
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-selenium</test_depend>
+  <test_depend>mcap-ros2-support</test_depend>
+  <test_depend>ament_index_python</test_depend>
+  <test_depend>ament_flake8</test_depend>
+  <test_depend>ament_pep257</test_depend>
+  <test_depend>ament_copyright</test_depend>
+  <test_depend>python3-catkin-pkg</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

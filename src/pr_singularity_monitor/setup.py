@@ -16,32 +16,29 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", [f"{PACKAGE}/kinematics/geometry.yaml", *glob("config/*.yaml")]),
+        (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
+        (f"share/{PACKAGE}", ["LICENSE"]),
     ],
     install_requires=["setuptools"],
+    # colcon's pytest step runs when pytest is a test dependency; pytest.ini in this folder
+    # points it at the repository's suite (../../test).
+    tests_require=["pytest"],
+    extras_require={"test": ["pytest"]},
     zip_safe=False,
     maintainer="pr-singularity-monitor maintainers",
     maintainer_email="maintainers@pr-singularity-monitor.org",
     description="Type II singularity monitor for the 3UPS+RPU knee-rehabilitation robot.",
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [
-            f"indices = {PACKAGE}.cli:indices_main",
-            f"demo = {PACKAGE}.cli:demo_main",
-            f"make-bags = {PACKAGE}.cli:make_bags_main",
-            f"analyze = {PACKAGE}.cli:analyze_main",
-            f"calibrate = {PACKAGE}.cli:calibrate_main",
-            f"verify = {PACKAGE}.cli:verify_main",
-            f"check-trajectory = {PACKAGE}.cli:check_trajectory_main",
-            f"plot = {PACKAGE}.cli:plot_main",
-            f"report = {PACKAGE}.cli:report_main",
-            f"fk = {PACKAGE}.cli:fk_main",
-            f"bench = {PACKAGE}.cli:bench_main",
-            f"import-motive = {PACKAGE}.cli:import_motive_main",
-            f"import-pr4dof = {PACKAGE}.cli:import_pr4dof_main",
-            f"monitor = {PACKAGE}.nodes.monitor:main",
-            f"replay = {PACKAGE}.nodes.replay:main",
-            f"dashboard = {PACKAGE}.nodes.dashboard:main",
-            f"incident_recorder = {PACKAGE}.nodes.incident_recorder:main",
+        'console_scripts': [
+            # ROS nodes (`ros2 run pr_singularity_monitor <node>`).
+            f'monitor = {PACKAGE}.nodes.monitor:main',
+            f'replay = {PACKAGE}.nodes.replay:main',
+            f'dashboard = {PACKAGE}.nodes.dashboard:main',
+            f'incident_recorder = {PACKAGE}.nodes.incident_recorder:main',
+            # The offline tools, one entry: `ros2 run pr_singularity_monitor singularity_tools
+            # <command>`, the same as `python -m pr_singularity_monitor <command>`.
+            f'singularity_tools = {PACKAGE}.cli:main_entry',
         ],
     },
 )

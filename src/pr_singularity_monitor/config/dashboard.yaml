@@ -1,6 +1,8 @@
 # Parameters of the dashboard node (`ros2 run pr_singularity_monitor dashboard --ros-args
 # --params-file share/pr_singularity_monitor/config/dashboard.yaml`). docs/dashboard.md.
-singularity_dashboard:
+# Keyed "/**": applies to this node under any namespace or node name (-r __ns:=/robot1);
+# topic names are relative, so the namespace moves them too.
+/**:
   ros__parameters:
     host: 127.0.0.1                 # this computer only; another address exposes the page
     port: 8080

@@ -2,11 +2,13 @@
 # --ros-args --params-file share/pr_singularity_monitor/config/monitor.yaml`).
 # The limits are the paper's calibrated ones (sec. 4.2); the `calibrate` tool writes a file of
 # this layout with limits measured on your robot. Every parameter is read-only at run time.
-singularity_monitor:
+# Keyed "/**": applies to this node under any namespace or node name (-r __ns:=/robot1);
+# topic names are relative, so the namespace moves them too.
+/**:
   ros__parameters:
     input_profile: ros              # ros (PoseStamped + JointState) | pr4dof (the builders' topics)
-    pose_topic: /mocap/platform/pose
-    joint_states_topic: /joint_states
+    pose_topic: mocap/platform/pose
+    joint_states_topic: joint_states
     joint_names: [q13, q23, q33, q42]   # other joints in the same JointState are ignored
     pose_source: both               # both | mocap | encoders (see docs/fail-safety.md)
     initial_pose: [0.0, 0.70, 0.0, 0.0]  # encoders: start of the tracked branch (m, m, rad, rad)

@@ -1,7 +1,7 @@
 """One command-line entry with sub-commands; each sub-command lives in commands/<name>.py.
 
-`python -m pr_singularity_monitor <command> ...` and the console scripts that `ros2 run
-pr_singularity_monitor <command>` finds both end here.
+`python -m pr_singularity_monitor <command> ...` and the console script that `ros2 run
+pr_singularity_monitor singularity_tools <command> ...` finds both end here.
 """
 
 from __future__ import annotations
@@ -73,23 +73,6 @@ def main(argv: typing.Sequence[str] | None = None) -> int:
         return 0
 
 
-def _entry(command: str) -> typing.Callable[[], int]:
-    def run() -> int:
-        return main([command, *sys.argv[1:]])
-    run.__name__ = f"{command}_main"
-    return run
-
-
-indices_main = _entry("indices")
-demo_main = _entry("demo")
-make_bags_main = _entry("make-bags")
-analyze_main = _entry("analyze")
-calibrate_main = _entry("calibrate")
-verify_main = _entry("verify")
-check_trajectory_main = _entry("check-trajectory")
-plot_main = _entry("plot")
-report_main = _entry("report")
-fk_main = _entry("fk")
-bench_main = _entry("bench")
-import_motive_main = _entry("import-motive")
-import_pr4dof_main = _entry("import-pr4dof")
+def main_entry() -> int:
+    """The `singularity_tools <command>` console script (sys.argv holds the command)."""
+    return main(sys.argv[1:])

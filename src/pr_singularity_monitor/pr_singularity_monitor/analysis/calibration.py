@@ -110,7 +110,8 @@ def verify(minima: typing.Sequence[TrajectoryMinima], det_jd_limit: float, omega
     return Verification(verdicts, enough, required, det_ok, om_ok, passed, problems)
 
 
-PARAMS_NODE = "singularity_monitor"
+PARAMS_NODE = '/**'                      # any node name and namespace (-r __ns:=/robot1)
+LEGACY_PARAMS_NODES = ('singularity_monitor',)  # files written before: bare node name keys
 
 
 def write_limits_yaml(path: str | pathlib.Path, cal: Calibration) -> None:
@@ -140,13 +141,14 @@ def read_limits_yaml(path: str | pathlib.Path) -> LimitsFile:
     """Read limits (and n_test from calibration_source) from a monitor params file."""
     try:
         data = yaml.safe_load(pathlib.Path(path).read_text())
-        params = data[PARAMS_NODE]["ros__parameters"]
+        key = next((k for k in (PARAMS_NODE, *LEGACY_PARAMS_NODES) if k in data), PARAMS_NODE)
+        params = data[key]['ros__parameters']
         det, om = float(params["det_jd_limit"]), float(params["omega_limit_deg"])
     except OSError as err:
         raise ValueError(f"cannot read limits file {path}: {err.strerror}") from err
     except (yaml.YAMLError, KeyError, TypeError, ValueError) as err:
         raise ValueError(f"{path} is not a monitor params file with det_jd_limit and "
-                         f"omega_limit_deg under {PARAMS_NODE}.ros__parameters") from err
+                         f"omega_limit_deg under '{PARAMS_NODE}': ros__parameters") from err
     n_test = None
     source = params.get("calibration_source")
     if source:

@@ -23,6 +23,9 @@ from .baseline import FloatNewton, indices_from_ots, root_ots
 from ..kinematics import Robot
 from ..sim.trajectories import BY_NAME
 
+POSE_TOPIC = 'mocap/platform/pose'      # relative, as the monitor's defaults (namespace-movable)
+JOINT_STATES_TOPIC = 'joint_states'
+
 
 def machine() -> dict[str, typing.Any]:
     model = "unknown"
@@ -283,6 +286,7 @@ def bench_live(rates: typing.Sequence[float], duration_s: float,
 
     from pr_msgs.msg import SingularityStatus
 
+    from ..nodes.monitor import DIAGNOSTICS_TOPIC, STATUS_TOPIC
     from ..nodes.qos import DIAGNOSTICS_QOS, STATUS_QOS
 
     lib = _tool_dir()
@@ -311,9 +315,9 @@ def bench_live(rates: typing.Sequence[float], duration_s: float,
                         if kv.key == "poses_received_total":
                             received["poses"] = int(kv.value)
 
-            probe.create_subscription(SingularityStatus, "/singularity/status", on_status,
+            probe.create_subscription(SingularityStatus, STATUS_TOPIC, on_status,
                                       STATUS_QOS)
-            probe.create_subscription(DiagnosticArray, "/diagnostics", on_diag, DIAGNOSTICS_QOS)
+            probe.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diag, DIAGNOSTICS_QOS)
             executor = SingleThreadedExecutor(context=context)
             executor.add_node(probe)
             deadline = time.monotonic() + 20
@@ -402,8 +406,8 @@ def publish(rate: float, duration_s: float) -> int:
 
     rclpy.init()
     node = rclpy.create_node("bench_publisher")
-    pose_pub = node.create_publisher(PoseStamped, "/mocap/platform/pose", REPLAY_QOS)
-    joint_pub = node.create_publisher(JointState, "/joint_states", REPLAY_QOS)
+    pose_pub = node.create_publisher(PoseStamped, POSE_TOPIC, REPLAY_QOS)
+    joint_pub = node.create_publisher(JointState, JOINT_STATES_TOPIC, REPLAY_QOS)
     robot = Robot.default()
     path = moving_path(2000)
     quats = quaternion_from_angles(path[:, 2], path[:, 3]).tolist()

@@ -19,9 +19,11 @@ from sensor_msgs.msg import JointState
 
 from pr_msgs.msg import SingularityStatus
 
-from ..nodes.monitor import PARAMETERS
+from ..nodes.monitor import DIAGNOSTICS_TOPIC, PARAMETERS, STATUS_TOPIC
 from ..nodes.qos import DIAGNOSTICS_QOS, STATUS_QOS, sensor_qos
 
+POSE_TOPIC = next(p.default for p in PARAMETERS if p.name == 'pose_topic')
+JOINT_STATES_TOPIC = next(p.default for p in PARAMETERS if p.name == 'joint_states_topic')
 DEFAULT_DEPTH = next(p.default for p in PARAMETERS if p.name == "sensor_qos_depth")
 
 
@@ -33,10 +35,10 @@ class EchoNode(Node):
         self.poses = self.joint_states = 0
         self.status = SingularityStatus()
         self.status.stop = True
-        self.pub = self.create_publisher(SingularityStatus, "/singularity/status", STATUS_QOS)
-        self.diag = self.create_publisher(DiagnosticArray, "/diagnostics", DIAGNOSTICS_QOS)
-        self.create_subscription(PoseStamped, "/mocap/platform/pose", self.on_pose, qos)
-        self.create_subscription(JointState, "/joint_states", self.on_joint_state, qos)
+        self.pub = self.create_publisher(SingularityStatus, STATUS_TOPIC, STATUS_QOS)
+        self.diag = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
+        self.create_subscription(PoseStamped, POSE_TOPIC, self.on_pose, qos)
+        self.create_subscription(JointState, JOINT_STATES_TOPIC, self.on_joint_state, qos)
         self.create_timer(0.2, self.publish_counts)
 
     def on_pose(self, msg: PoseStamped) -> None:

@@ -48,6 +48,7 @@ def false_stop_rate(duration_s: float, monitor_args: typing.Sequence[str] = (),
 
     from pr_msgs.msg import SingularityStatus
 
+    from ..nodes.monitor import RESET_SERVICE, STATUS_TOPIC, STOP_TOPIC
     from ..nodes.qos import STATUS_QOS, STOP_QOS
     from .benchmarks import _tool_dir, stop_process
 
@@ -73,9 +74,9 @@ def false_stop_rate(duration_s: float, monitor_args: typing.Sequence[str] = (),
             stops[-1]["reason"] = reason_text(Reason(msg.latched_reason))
             stops[-1]["text"] = msg.reason_text
 
-    probe.create_subscription(Bool, "/singularity/stop", on_stop, STOP_QOS)
-    probe.create_subscription(SingularityStatus, "/singularity/status", on_status, STATUS_QOS)
-    client = probe.create_client(Trigger, "/singularity/reset")
+    probe.create_subscription(Bool, STOP_TOPIC, on_stop, STOP_QOS)
+    probe.create_subscription(SingularityStatus, STATUS_TOPIC, on_status, STATUS_QOS)
+    client = probe.create_client(Trigger, RESET_SERVICE)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(probe)
     start = time.monotonic()

@@ -20,7 +20,8 @@ from ..dashboard.state import DashboardState, status_fields
 from ..errors import ConfigError
 from ..incidents import recorder
 from ..monitoring import persist
-from .monitor import RESET_SERVICE, STATUS_TOPIC, STOP_TOPIC
+from .monitor import (DIAGNOSTIC_SUFFIX, DIAGNOSTICS_TOPIC, RESET_SERVICE, STATUS_TOPIC,
+                      STOP_TOPIC)
 from .parameters import ParameterSpec, declare_all
 from .qos import DIAGNOSTICS_QOS, STATUS_QOS, STOP_QOS
 from .runner import run_node
@@ -62,7 +63,7 @@ class DashboardNode(Node):
                                  lambda m: self.state.on_status(status_fields(m)), STATUS_QOS)
         self.create_subscription(Bool, STOP_TOPIC, lambda m: self.state.on_stop(m.data),
                                  STOP_QOS)
-        self.create_subscription(DiagnosticArray, "/diagnostics", self.on_diagnostics,
+        self.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self.on_diagnostics,
                                  DIAGNOSTICS_QOS)
         self.reset_client = self.create_client(Trigger, RESET_SERVICE)
         backend = server.Backend(self.state, self.call_reset, p["allow_reset"], token,
@@ -80,7 +81,7 @@ class DashboardNode(Node):
 
     def on_diagnostics(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
-            if status.name.startswith("singularity_monitor"):
+            if status.name.endswith(DIAGNOSTIC_SUFFIX):
                 self.state.on_diagnostics({kv.key: kv.value for kv in status.values})
 
     def incident_path(self, name: str) -> pathlib.Path | None:

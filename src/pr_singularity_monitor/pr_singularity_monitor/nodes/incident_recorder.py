@@ -24,15 +24,15 @@ from .replay import message_class
 from .runner import run_node
 
 NODE_NAME = "incident_recorder"
-STOP_TOPIC = "/singularity/stop"
-STATUS_TOPIC = "/singularity/status"
+STOP_TOPIC = 'singularity/stop'         # relative: a namespace moves the recorder with its monitor
+STATUS_TOPIC = 'singularity/status'
 DEFAULT_RECORD = [
-    "/mocap/platform/pose=geometry_msgs/msg/PoseStamped",
-    "/joint_states=sensor_msgs/msg/JointState",
-    "/singularity/status=pr_msgs/msg/SingularityStatus",
-    "/singularity/stop=std_msgs/msg/Bool",
-    "/singularity/speed_scale=std_msgs/msg/Float64",
-    "/diagnostics=diagnostic_msgs/msg/DiagnosticArray",
+    'mocap/platform/pose=geometry_msgs/msg/PoseStamped',
+    'joint_states=sensor_msgs/msg/JointState',
+    'singularity/status=pr_msgs/msg/SingularityStatus',
+    'singularity/stop=std_msgs/msg/Bool',
+    'singularity/speed_scale=std_msgs/msg/Float64',
+    'diagnostics=diagnostic_msgs/msg/DiagnosticArray',
 ]
 
 PARAMETERS = (
@@ -44,7 +44,7 @@ PARAMETERS = (
                   "disk bound of all incidents (MB); the oldest are removed first (the newest "
                   "is always kept)", 0.1, 1e6),
     ParameterSpec("record", DEFAULT_RECORD,
-                  "topics recorded, as TOPIC=package/msg/Type; /singularity/stop must be one"),
+                  "topics recorded, as TOPIC=package/msg/Type; singularity/stop must be one"),
 )
 
 RELIABLE = sensor_qos(200, reliable=True)
@@ -57,10 +57,10 @@ def parse_record(items: typing.Sequence[str]) -> list[tuple[str, str]]:
     out = []
     for item in items:
         topic, sep, msgtype = item.partition("=")
-        if not sep or not topic.startswith("/") or msgtype.count("/") != 2:
+        if not sep or not topic.strip('/') or msgtype.count("/") != 2:
             raise ConfigError(f"record entry {item!r} is not TOPIC=package/msg/Type")
         out.append((topic, msgtype))
-    if STOP_TOPIC not in {t for t, _ in out}:
+    if STOP_TOPIC not in {t.lstrip('/') for t, _ in out}:
         raise ConfigError(f"record must include {STOP_TOPIC}")
     return out
 
@@ -80,9 +80,14 @@ class IncidentRecorderNode(Node):
                 cls = message_class(msgtype)
             except BagError as err:
                 raise ConfigError(str(err)) from err
-            qos = RELIABLE if topic.startswith("/singularity/") or topic == "/diagnostics" \
+            own = topic.lstrip('/')
+            qos = RELIABLE if own.startswith('singularity/') or own == 'diagnostics' \
                 else BEST_EFFORT
-            self.create_subscription(cls, topic, self._on_raw(topic, msgtype), qos, raw=True)
+            # The bag holds the resolved name (/robot1/singularity/stop under a namespace).
+            self.create_subscription(cls, topic, self._on_raw(self.resolve_topic_name(topic),
+                                                              msgtype), qos, raw=True)
+        self.stop_topic = self.resolve_topic_name(STOP_TOPIC)
+        self.status_topic = self.resolve_topic_name(STATUS_TOPIC)
         self.create_timer(0.05, self.on_timer)
         self.get_logger().info(f"recording {len(topics)} topics; incidents ({p['incident_pre_s']} s "
                                f"before to {p['incident_post_s']} s after each stop) go to "
@@ -95,7 +100,7 @@ class IncidentRecorderNode(Node):
         def callback(raw: bytes) -> None:
             now = self._now_ns()
             self.recorder.add(recorder.Sample(now, topic, msgtype, bytes(raw)))
-            if topic == STOP_TOPIC:
+            if topic == self.stop_topic:
                 stopped = deserialize_message(raw, Bool).data
                 if self.recorder.on_stop(stopped, now) is not None:
                     self.get_logger().warning("stop: recording an incident")
@@ -108,7 +113,7 @@ class IncidentRecorderNode(Node):
     def _reason(self, samples: typing.Sequence[recorder.Sample], stop_ns: int) -> str:
         """The latched reasons of the first stopped status at or after the stop."""
         for s in samples:
-            if s.topic == STATUS_TOPIC and s.t_ns >= stop_ns - 50_000_000:
+            if s.topic == self.status_topic and s.t_ns >= stop_ns - 50_000_000:
                 status = deserialize_message(s.cdr, SingularityStatus)
                 if status.stop and status.latched_reason:
                     return reason_text(Reason(status.latched_reason))

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import pathlib
+import sys
 import time
 import typing
 
@@ -32,7 +33,7 @@ from ..monitoring.decision import Level, Limits, LimitsError, Reason, reason_tex
 from ..monitoring.pose_input import InputError, Transform, stamp_seconds
 from ..monitoring.stamps import StampPolicy
 from .episodes import EpisodeLog
-from . import pr4dof_io
+from . import pr4dof_io, provenance
 from .parameters import ParameterSpec, declare_all
 from .qos import (DIAGNOSTICS_QOS, SPEED_SCALE_QOS, STATUS_QOS, sensor_qos, stop_deadline_s,
                   stop_qos)
@@ -45,9 +46,9 @@ PARAMETERS = (
     ParameterSpec("input_profile", "ros",
                   "ros: PoseStamped + JointState; pr4dof: the builders' pr_msgs topics in and "
                   "out (PRArrayH / PRMocap in, PROTS + PRFloatH + PRBoolH out; docs/rehab-stack.md)"),
-    ParameterSpec("pose_topic", "/mocap/platform/pose",
+    ParameterSpec("pose_topic", "mocap/platform/pose",
                   "geometry_msgs/PoseStamped of the tracked platform rigid body (sensor-data QoS)"),
-    ParameterSpec("joint_states_topic", "/joint_states",
+    ParameterSpec("joint_states_topic", "joint_states",
                   "sensor_msgs/JointState with the actuator lengths (m), sensor-data QoS; other "
                   "joints in the same message are ignored"),
     ParameterSpec("joint_names", ["q13", "q23", "q33", "q42"],
@@ -129,12 +130,17 @@ PARAMETERS = (
 ) + pr4dof_io.PARAMETERS
 INPUT_PROFILES = ("ros", "pr4dof")
 
-STATUS_TOPIC = "/singularity/status"
-STOP_TOPIC = "/singularity/stop"
-SPEED_SCALE_TOPIC = "/singularity/speed_scale"
-RESET_SERVICE = "/singularity/reset"
-ACCEPT_ASSEMBLY_MODE_SERVICE = "/singularity/accept_assembly_mode"
-DIAGNOSTICS_TOPIC = "/diagnostics"
+# Relative names: in the root namespace /singularity/status etc.; `-r __ns:=/robot1` moves them
+# (and the dashboard's and recorder's) to /robot1/singularity/status.
+STATUS_TOPIC = 'singularity/status'
+STOP_TOPIC = 'singularity/stop'
+SPEED_SCALE_TOPIC = 'singularity/speed_scale'
+RESET_SERVICE = 'singularity/reset'
+ACCEPT_ASSEMBLY_MODE_SERVICE = 'singularity/accept_assembly_mode'
+DIAGNOSTICS_TOPIC = 'diagnostics'
+DIAGNOSTIC_SUFFIX = ': Type II singularity'
+"""The status name is the node's fully qualified name + this: two monitors never collide."""
+LIMIT_PARAMETERS = ('det_jd_limit', 'omega_limit_deg', 'warn_margin', 'calibration_source')
 
 
 def core_config(p: dict[str, typing.Any]) -> CoreConfig:
@@ -170,8 +176,19 @@ class MonitorNode(Node):
     """Publishes one SingularityStatus per judged sample and the latched stop flag."""
 
     def __init__(self, **kwargs: typing.Any) -> None:
+        ros_argv = kwargs.pop('ros_argv', None)
+        in_process = {o.name for o in kwargs.get('parameter_overrides') or ()}
         super().__init__(NODE_NAME, **kwargs)
         p = declare_all(self, PARAMETERS)
+        self.limit_sources = provenance.parameter_sources(
+            LIMIT_PARAMETERS, self.get_fully_qualified_name(), self.get_name(),
+            set(getattr(self, '_parameter_overrides', {})), ros_argv, in_process)
+        self.params_files = provenance.params_files(ros_argv)
+        for path, keys in provenance.unmatched_files(ros_argv, self.get_fully_qualified_name()):
+            self.get_logger().warning(
+                f"params file {path} has no section for {self.get_fully_qualified_name()} "
+                f"(its keys: {', '.join(keys)}): none of its values apply; key it '/**:'")
+        self.calibration_source = p['calibration_source']
         try:
             robot = Robot.from_yaml(p["geometry_file"]) if p["geometry_file"] else Robot.default()
         except GeometryError as err:
@@ -236,6 +253,7 @@ class MonitorNode(Node):
             f"{', '.join(p['joint_names'])}); limits |det_jd| {self.limits.det_jd_limit}, "
             f"Omega {self.limits.omega_limit_deg} deg "
             f"({p['calibration_source'] or 'paper defaults'}); state file {self.state_path}")
+        self.get_logger().info(self._limits_provenance())
 
     # --- clocks (one place, so that tests can drive them) -------------------------------
 
@@ -362,6 +380,16 @@ class MonitorNode(Node):
                                  warn_margin=self.limits.warn_margin,
                                  assembly_mode_sign=self.core.mode_sign)
 
+    def _limits_provenance(self) -> str:
+        """One line: each limit, its value and where it came from (logged at start)."""
+        lim, src = self.limits, self.limit_sources
+        return (f"limits of {self.get_fully_qualified_name()}: det_jd_limit {lim.det_jd_limit} "
+                f"[{src['det_jd_limit']}], omega_limit_deg {lim.omega_limit_deg} "
+                f"[{src['omega_limit_deg']}], warn_margin {lim.warn_margin} "
+                f"[{src['warn_margin']}]; calibration_source "
+                f"{self.calibration_source or 'none'} [{src['calibration_source']}]; params "
+                f"files: {', '.join(self.params_files) or 'none'}")
+
     def _counts(self) -> dict[str, int]:
         c = self.core
         return {"poses": c.pose.received, "joint_states": c.joints.received,
@@ -374,7 +402,8 @@ class MonitorNode(Node):
         rates = {k: (counts[k] - self._diag_counts[k]) / dt for k in counts}
         self._diag_counts, self._diag_time = counts, now
         core, latch = self.core, self.core.latch
-        status = DiagnosticStatus(name=f"{NODE_NAME}: Type II singularity", hardware_id="3UPS+RPU")
+        status = DiagnosticStatus(name=self.get_fully_qualified_name() + DIAGNOSTIC_SUFFIX,
+                                  hardware_id="3UPS+RPU")
         if latch.stopped and latch.latched == Reason.NO_DATA:
             status.level, status.message = DiagnosticStatus.ERROR, "no data"
         elif core.stale:
@@ -408,6 +437,10 @@ class MonitorNode(Node):
             "rejected_for_age_joint_state": str(core.joints.rejected_age),
             "det_jd_limit": str(self.limits.det_jd_limit),
             "omega_limit_deg": str(self.limits.omega_limit_deg),
+            "warn_margin": str(self.limits.warn_margin),
+            **{f'{name}_from': source for name, source in self.limit_sources.items()},
+            'params_files': ', '.join(self.params_files) or 'none',
+            'calibration_source': self.calibration_source or 'none',
             "assembly_mode_sign": str(core.mode_sign),
             "state_file": str(self.state_path),
         }
@@ -431,4 +464,5 @@ def _fmt(value: float) -> str:
 
 def main(args: list[str] | None = None) -> int:
     """`ros2 run pr_singularity_monitor monitor [--ros-args ...]`; exit 1 on bad configuration."""
-    return run_node(NODE_NAME, MonitorNode, args)
+    argv = sys.argv if args is None else args        # what rclpy.init parses
+    return run_node(NODE_NAME, lambda: MonitorNode(ros_argv=argv), args)

@@ -103,13 +103,16 @@ class ReplayNode(Node):
         self.restamped: dict[str, typing.Any] = {}      # topic -> message class with a header
         self.restamp_base_ns: int | None = None
         for info in self.bag.topics:
-            out = remap.get(info.name, info.name)
+            # A bag's names are absolute; played relative, so that -r __ns:=/robot1 moves them.
+            out = remap.get(info.name, info.name.lstrip('/'))
             cls = message_class(info.msgtype)
             self.publishers_by_topic[info.name] = self.create_publisher(cls, out, REPLAY_QOS)
+            out = self.publishers_by_topic[info.name].topic_name
             if p["restamp"] and cls.get_fields_and_field_types().get("header") == "std_msgs/Header":
                 self.restamped[info.name] = cls
             self.get_logger().info(f"playing {info.name} -> {out} [{info.msgtype}], "
                                    f"{info.count} messages")
+        # /clock stays absolute: rclpy's time source of every node listens on /clock.
         self.clock_pub = (self.create_publisher(ClockMsg, "/clock", REPLAY_QOS)
                           if p["publish_clock"] else None)
         self.wait_s = p["wait_for_subscribers_s"]
