@@ -38,7 +38,6 @@
   <test_depend>ament_index_python</test_depend>
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
-  <test_depend>ament_copyright</test_depend>
   <test_depend>python3-catkin-pkg</test_depend>
 
   <export>

@@ -1,0 +1,246 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""Namespaces and parameter provenance.
+
+Two monitor processes under /robot1 and /robot2 over DDS, each with its own params file
+(different limits), state file and stop flag; the '/**' params keys; the start-up account of
+where the limits came from; configuration errors through the ROS logger.
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import subprocess
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+import numpy as np
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from std_srvs.srv import Trigger
+import yaml
+
+from pr_singularity_monitor.bench.benchmarks import stop_process
+from pr_singularity_monitor.kinematics import Robot
+from pr_singularity_monitor.nodes import provenance
+from pr_singularity_monitor.nodes.monitor import MonitorNode
+from pr_singularity_monitor.nodes.qos import DIAGNOSTICS_QOS
+
+from rosutil import Probe, spin_for, spin_until
+from test_cli_indices import installed_tool
+from test_nodes_processes import RELAXED
+
+SAFE = np.array([0.1, 0.7, 0.0, 0.0])                 # |det_jd| 0.0209, Omega_min 2.67 deg
+BETWEEN = np.array([0.0935, 0.7025, -0.0343, 0.0295])  # |det_jd| 0.0175, Omega_min 2.06 deg
+LIMITS = {'robot1': (0.018, 1.5), 'robot2': (0.015, 1.4)}  # BETWEEN: a stop for robot1 only
+
+
+def params_file(path: pathlib.Path, det: float, omega: float, **more) -> pathlib.Path:
+    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': {
+        'det_jd_limit': det, 'omega_limit_deg': omega, **more}}}))
+    return path
+
+
+# --- provenance, pure ------------------------------------------------------------------
+
+@pytest.mark.parametrize('key, fqn, matches', [
+    ('/**', '/singularity_monitor', True),
+    ('/**', '/robot1/singularity_monitor', True),
+    ('singularity_monitor', '/singularity_monitor', True),
+    ('singularity_monitor', '/robot1/singularity_monitor', False),   # the hazard of issue 20
+    ('/robot1/singularity_monitor', '/robot1/singularity_monitor', True),
+    ('/robot1/*', '/robot1/singularity_monitor', True),
+    ('/robot1/*', '/robot2/singularity_monitor', False),
+    ('/**/singularity_monitor', '/a/b/singularity_monitor', True),
+    ('/**/singularity_monitor', '/a/b/mon2', False),
+])
+def test_params_file_keys_match_as_rcl_does(key: str, fqn: str, matches: bool) -> None:
+    assert provenance.node_key_matches(key, fqn) is matches
+
+
+def test_sources_follow_the_argument_order(tmp_path: pathlib.Path) -> None:
+    first = params_file(tmp_path / 'a.yaml', 0.02, 2.0)
+    second = params_file(tmp_path / 'b.yaml', 0.03, 3.0)
+    names = ('det_jd_limit', 'omega_limit_deg', 'warn_margin')
+    argv = ['monitor', '--ros-args', '--params-file', str(first), '-p', 'det_jd_limit:=0.04',
+            '--params-file', str(second), '-p', 'omega_limit_deg:=4.0']
+    got = provenance.parameter_sources(names, '/r/singularity_monitor', 'singularity_monitor',
+                                       {'det_jd_limit', 'omega_limit_deg'}, argv)
+    assert got == {'det_jd_limit': f'file {second}', 'omega_limit_deg': provenance.COMMAND_LINE,
+                   'warn_margin': provenance.DEFAULT}
+    other_node = ['x', '--ros-args', '-p', 'other:det_jd_limit:=0.05']
+    assert provenance.parameter_sources(['det_jd_limit'], '/m', 'm', {'det_jd_limit'},
+                                        other_node) == {'det_jd_limit': provenance.OVERRIDE}
+    unknown = provenance.parameter_sources(names, '/m', 'm', {'det_jd_limit'}, None)
+    assert unknown['det_jd_limit'] == provenance.OVERRIDE
+    assert unknown['warn_margin'] == provenance.DEFAULT
+
+
+def test_a_file_for_another_node_is_reported(tmp_path: pathlib.Path) -> None:
+    legacy = tmp_path / 'legacy.yaml'
+    legacy.write_text(yaml.safe_dump({'singularity_monitor': {'ros__parameters': {
+        'det_jd_limit': 0.0234}}}))
+    argv = ['--ros-args', '--params-file', str(legacy)]
+    assert provenance.unmatched_files(argv, '/singularity_monitor') == []
+    assert provenance.unmatched_files(argv, '/robot1/singularity_monitor') == [
+        (str(legacy), ['singularity_monitor'])]
+
+
+# --- in-process nodes ------------------------------------------------------------------
+
+def test_a_namespaced_node_runs_on_its_files_limits(ros_context_factory,
+                                                    tmp_path: pathlib.Path) -> None:
+    path = params_file(tmp_path / 'limits.yaml', 0.0234, 2.2, calibration_source='bench 7')
+    argv = ['--ros-args', '-r', '__ns:=/robot1', '-r', '__node:=mon2', '--params-file',
+            str(path), '-p', 'warn_margin:=0.3', '-p', f'state_file:={tmp_path / "s.json"}']
+    node = MonitorNode(context=ros_context_factory(argv), ros_argv=argv)
+    try:
+        assert node.get_fully_qualified_name() == '/robot1/mon2'
+        assert (node.limits.det_jd_limit, node.limits.omega_limit_deg) == (0.0234, 2.2)
+        assert node.limits.warn_margin == 0.3
+        assert node.limit_sources == {
+            'det_jd_limit': f'file {path}', 'omega_limit_deg': f'file {path}',
+            'warn_margin': provenance.COMMAND_LINE, 'calibration_source': f'file {path}'}
+        line = node._limits_provenance()
+        assert f'det_jd_limit 0.0234 [file {path}]' in line and 'bench 7' in line
+        assert node.status_pub.topic_name == '/robot1/singularity/status'
+        assert node.stop_pub.topic_name == '/robot1/singularity/stop'
+        assert node.diag_pub.topic_name == '/robot1/diagnostics'
+        assert node.pose_sub.topic_name == '/robot1/mocap/platform/pose'
+    finally:
+        node.destroy_node()
+
+
+def test_a_bare_name_file_under_a_namespace_reads_default(ros_context_factory,
+                                                          tmp_path: pathlib.Path) -> None:
+    """The issue's hazard, now visible: the limits say 'default', and the file is warned of."""
+    legacy = tmp_path / 'legacy.yaml'
+    legacy.write_text(yaml.safe_dump({'singularity_monitor': {'ros__parameters': {
+        'det_jd_limit': 0.0234}}}))
+    argv = ['--ros-args', '-r', '__ns:=/robot1', '--params-file', str(legacy),
+            '-p', f'state_file:={tmp_path / "s.json"}']
+    node = MonitorNode(context=ros_context_factory(argv), ros_argv=argv)
+    try:
+        assert node.limits.det_jd_limit == 0.015
+        assert node.limit_sources['det_jd_limit'] == provenance.DEFAULT
+    finally:
+        node.destroy_node()
+
+
+def test_in_process_overrides_are_named_so(ros_context, tmp_path: pathlib.Path) -> None:
+    node = MonitorNode(context=ros_context, parameter_overrides=[
+        Parameter('det_jd_limit', value=0.02), Parameter('state_file', value=str(tmp_path / 's'))])
+    try:
+        assert node.limit_sources['det_jd_limit'] == provenance.CONSTRUCTOR
+        assert node.limit_sources['omega_limit_deg'] == provenance.DEFAULT
+    finally:
+        node.destroy_node()
+
+
+def test_a_configuration_error_goes_through_the_nodes_ros_logger(tmp_path: pathlib.Path) -> None:
+    """stderr has the one line; the ROS log file has it under the node's namespaced logger."""
+    log_dir = tmp_path / 'log'
+    env = dict(__import__('os').environ, ROS_LOG_DIR=str(log_dir))
+    done = subprocess.run([str(installed_tool('monitor')), '--ros-args', '-r', '__ns:=/robot9',
+                           '-p', 'input_profile:=bogus'], capture_output=True, text=True,
+                          timeout=60, env=env, check=False)
+    assert done.returncode == 1
+    assert 'configuration error: input_profile must be one of' in done.stderr
+    logged = ''.join(p.read_text() for p in log_dir.glob('*.log'))
+    assert '[robot9.singularity_monitor]: configuration error: input_profile' in logged
+
+
+# --- two monitors over DDS -------------------------------------------------------------
+
+def start(ns: str, params: pathlib.Path) -> subprocess.Popen:
+    return subprocess.Popen([str(installed_tool('monitor')), '--ros-args', '-r', f'__ns:=/{ns}',
+                             *RELAXED, '--params-file', str(params)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def stream(executor, probes: dict, robot: Robot, poses: dict, seconds: float, until=None):
+    """Live pose + joint-state pairs to each namespace's probe every 10 ms."""
+    end = time.monotonic() + seconds
+    q = {ns: robot.inverse(x)[0] for ns, x in poses.items()}
+    while time.monotonic() < end and not (until is not None and until()):
+        stamp = time.time_ns()
+        for ns, probe in probes.items():
+            probe.send_joints(q[ns], stamp)
+            probe.send_pose(poses[ns], stamp)
+        spin_for(executor, 0.01)
+
+
+def reset(executor, probe: Probe, ns: str) -> None:
+    client = probe.create_client(Trigger, f'/{ns}/singularity/reset')
+    assert client.wait_for_service(timeout_sec=10.0)
+    future = client.call_async(Trigger.Request())
+    executor.spin_until_future_complete(future, timeout_sec=5.0)
+
+
+def test_two_namespaced_monitors_keep_their_own_limits_state_and_stop(
+        ros_context, robot: Robot, tmp_path: pathlib.Path) -> None:
+    files, states = {}, {}
+    for ns, (det, omega) in LIMITS.items():
+        states[ns] = tmp_path / f'{ns}_state.json'
+        files[ns] = params_file(tmp_path / f'{ns}.yaml', det, omega,
+                                state_file=str(states[ns]), calibration_source=f'{ns} bench')
+    executor = SingleThreadedExecutor(context=ros_context)
+    probes = {ns: Probe(ros_context, namespace=f'/{ns}') for ns in LIMITS}
+    diagnostics = {ns: [] for ns in LIMITS}
+    for ns, probe in probes.items():
+        executor.add_node(probe)
+        probe.create_subscription(DiagnosticArray, 'diagnostics', diagnostics[ns].append,
+                                  DIAGNOSTICS_QOS)
+    procs = {ns: start(ns, files[ns]) for ns in LIMITS}
+    try:
+        assert spin_until(executor, lambda: all(
+            p.pose_pub.get_subscription_count() > 0 for p in probes.values()), 30.0)
+        safe = {ns: SAFE for ns in LIMITS}
+
+        def clear() -> bool:
+            return all(p.last_stop() is False for p in probes.values())
+        stream(executor, probes, robot, safe, 3.0, until=clear)
+        for _ in range(5):                 # a stall of this machine may latch a stale stop
+            if clear():
+                break
+            stream(executor, probes, robot, safe, 0.3)
+            for ns, probe in probes.items():
+                if probe.last_stop() is not False:
+                    reset(executor, probe, ns)
+            stream(executor, probes, robot, safe, 1.0, until=clear)
+        assert clear(), {ns: p.status[-1].reason_text for ns, p in probes.items() if p.status}
+
+        for probe in probes.values():
+            probe.status.clear()
+        stream(executor, probes, robot, {ns: BETWEEN for ns in LIMITS}, 1.0,
+               until=lambda: probes['robot1'].last_stop() is True)
+        stream(executor, probes, robot, {ns: BETWEEN for ns in LIMITS}, 0.3)
+        assert probes['robot1'].last_stop() is True
+        assert probes['robot2'].last_stop() is False
+        for ns, (det, omega) in LIMITS.items():
+            limits = probes[ns].status[-1].limits
+            assert (limits.det_jd_limit, limits.omega_limit_deg) == (det, omega), ns
+        assert json.loads(states['robot1'].read_text())['stopped'] is True
+        assert json.loads(states['robot2'].read_text())['stopped'] is False
+
+        assert spin_until(executor, lambda: all(diagnostics.values()), 5.0)
+        for ns in LIMITS:
+            status = diagnostics[ns][-1].status[0]
+            assert status.name == f'/{ns}/singularity_monitor: Type II singularity'
+            values = {kv.key: kv.value for kv in status.values}
+            assert values['det_jd_limit'] == str(LIMITS[ns][0])
+            assert values['det_jd_limit_from'] == f'file {files[ns]}'
+            assert values['calibration_source'] == f'{ns} bench'
+        root = probes['robot1'].get_publishers_info_by_topic('/singularity/status')
+        assert root == []                  # nothing left on the root namespace's names
+    finally:
+        for proc in procs.values():
+            stop_process(proc)
+        executor.shutdown()
+        for probe in probes.values():
+            probe.destroy_node()
+    for ns, proc in procs.items():
+        out = proc.stdout.read()
+        assert f'det_jd_limit {LIMITS[ns][0]} [file {files[ns]}]' in out, out[-2000:]

@@ -1,0 +1,247 @@
+"""The packages as ROS tooling sees them: package.xml against the code's imports, colcon's test
+configuration, the entry points and the launch file.
+
+package.xml is read with catkin_pkg (what rosdep and bloom read); the imports come from an AST
+scan of the sources, independent of both.
+"""
+
+from __future__ import annotations
+
+import ast
+import configparser
+import pathlib
+import re
+import sys
+
+import pytest
+from catkin_pkg.package import parse_package
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+PKG = ROOT / 'src' / 'pr_singularity_monitor'
+MSGS = ROOT / 'src' / 'pr_msgs'
+LAUNCH = PKG / 'launch' / 'singularity_monitor.launch.py'
+
+# Import name -> rosdep key. '(pip)' marks the keys that resolve to pip only (README lists
+# them). mcap has no key of its own: mcap-ros2-support depends on it.
+ROSDEP_KEYS = {
+    'numpy': 'python3-numpy',
+    'scipy': 'python3-scipy',
+    'yaml': 'python3-yaml',
+    'matplotlib': 'python3-matplotlib',
+    'rosbags': 'python3-rosbags-pip',             # (pip)
+    'pytest': 'python3-pytest',
+    'hypothesis': 'python3-hypothesis',
+    'selenium': 'python3-selenium',
+    'mcap': 'mcap-ros2-support',                  # (pip), via mcap-ros2-support
+    'mcap_ros2': 'mcap-ros2-support',             # (pip)
+    'catkin_pkg': 'python3-catkin-pkg',
+}
+PIP_ONLY = {'python3-rosbags-pip', 'mcap-ros2-support'}
+ROS_PACKAGES = {
+    'rclpy', 'rcl_interfaces', 'builtin_interfaces', 'std_msgs', 'std_srvs', 'geometry_msgs',
+    'sensor_msgs', 'diagnostic_msgs', 'rosgraph_msgs', 'pr_msgs', 'launch', 'launch_ros',
+    'ament_index_python', 'ament_flake8', 'ament_pep257',
+}
+OWN = {'pr_singularity_monitor'}
+
+
+def top_level_imports(files: list[pathlib.Path]) -> set[str]:
+    """The top-level module names imported anywhere in the files (also inside functions)."""
+    found = set()
+    for path in files:
+        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+            if isinstance(node, ast.Import):
+                found.update(alias.name.split('.')[0] for alias in node.names)
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                found.add(node.module.split('.')[0])
+    return found
+
+
+def third_party(names: set[str], local: set[str]) -> set[str]:
+    return {n for n in names if n not in sys.stdlib_module_names and n not in OWN | local}
+
+
+def rosdep_keys(imports: set[str]) -> tuple[set[str], set[str]]:
+    """(keys, imports with no known key)."""
+    keys, unknown = set(), set()
+    for name in imports:
+        if name in ROS_PACKAGES:
+            keys.add(name)
+        elif name in ROSDEP_KEYS:
+            keys.add(ROSDEP_KEYS[name])
+        else:
+            unknown.add(name)
+    return keys, unknown
+
+
+def installed_sources() -> list[pathlib.Path]:
+    return sorted((PKG / 'pr_singularity_monitor').rglob('*.py')) + sorted(
+        (PKG / 'launch').glob('*.py'))
+
+
+def test_package_xml_declares_exactly_the_installed_codes_imports() -> None:
+    package = parse_package(str(PKG / 'package.xml'))
+    package.validate()
+    declared = {d.name for d in package.exec_depends + package.build_export_depends}
+    keys, unknown = rosdep_keys(third_party(top_level_imports(installed_sources()), set()))
+    assert not unknown, f'imports with no rosdep key in ROSDEP_KEYS: {sorted(unknown)}'
+    assert keys - declared == set(), 'undeclared in package.xml'
+    assert declared - keys == set(), 'declared but never imported'
+
+
+def test_package_xml_declares_the_suites_imports_as_test_depends() -> None:
+    package = parse_package(str(PKG / 'package.xml'))
+    tests = sorted((ROOT / 'test').glob('*.py'))
+    local = {p.stem for p in tests}
+    keys, unknown = rosdep_keys(third_party(top_level_imports(tests), local))
+    assert not unknown, f'imports with no rosdep key in ROSDEP_KEYS: {sorted(unknown)}'
+    runtime = {d.name for d in package.exec_depends}
+    declared = {d.name for d in package.test_depends}
+    assert keys - runtime - declared == set(), 'undeclared test dependencies'
+    assert declared - keys == set(), 'test_depend never imported by the suite'
+    assert declared & runtime == set(), 'a key is both exec_depend and test_depend'
+
+
+def test_the_scan_catches_an_undeclared_import(tmp_path: pathlib.Path) -> None:
+    """The oracle above is not vacuous: a new third-party import is seen, stdlib is not."""
+    module = tmp_path / 'new.py'
+    module.write_text('import json\n\n\ndef f():\n    import pandas\n    from rosbags.x import y\n')
+    names = third_party(top_level_imports([module]), set())
+    assert names == {'pandas', 'rosbags'}
+    keys, unknown = rosdep_keys(names)
+    assert keys == {'python3-rosbags-pip'} and unknown == {'pandas'}
+
+
+def test_pip_only_keys_are_listed_in_the_readme() -> None:
+    readme = (ROOT / 'README.md').read_text()
+    for key in PIP_ONLY:
+        assert key in readme, key
+
+
+def test_pr_msgs_declares_the_packages_its_interfaces_use() -> None:
+    package = parse_package(str(MSGS / 'package.xml'))
+    package.validate()
+    declared = {d.name for d in package.build_depends + package.exec_depends}
+    used = set()
+    for path in sorted(MSGS.glob('msg/*.msg')) + sorted(MSGS.glob('srv/*.srv')):
+        for line in path.read_text().splitlines():
+            field = line.split('#', 1)[0].split()
+            if field and '/' in field[0]:
+                used.add(field[0].split('/')[0])
+    cmake = (MSGS / 'CMakeLists.txt').read_text()
+    found = set(re.findall(r'find_package\((\w+) REQUIRED\)', cmake))
+    buildtools = {d.name for d in package.buildtool_depends}
+    assert used and used - {'pr_msgs'} <= declared
+    assert found - {'ament_cmake'} <= declared | buildtools
+    assert 'rosidl_default_runtime' in {d.name for d in package.exec_depends}
+
+
+@pytest.mark.parametrize('folder', [ROOT, PKG, MSGS])
+def test_licence_files_are_the_declared_apache_2(folder: pathlib.Path) -> None:
+    text = (folder / 'LICENSE').read_text()
+    assert 'Apache License' in text and 'Version 2.0, January 2004' in text
+    assert 'END OF TERMS AND CONDITIONS' in text
+    for xml in (PKG / 'package.xml', MSGS / 'package.xml'):
+        assert parse_package(str(xml)).licenses == ['Apache-2.0']
+
+
+def test_colcon_runs_this_suite_with_the_same_options() -> None:
+    """colcon test runs pytest in the package folder: its pytest.ini must point at this suite
+    with the options of the top-level pytest.ini, and pytest must be a test dependency."""
+    def options(path: pathlib.Path) -> dict[str, str]:
+        parser = configparser.ConfigParser()
+        parser.read(path)
+        return dict(parser['pytest'])
+
+    top, package = options(ROOT / 'pytest.ini'), options(PKG / 'pytest.ini')
+    assert (PKG / package.pop('testpaths')).resolve() == ROOT / top.pop('testpaths')
+    assert package == top
+    setup = (PKG / 'setup.py').read_text()
+    assert "tests_require=['pytest']" in setup.replace('"', "'")
+    assert 'python3-pytest' in {d.name for d in parse_package(str(PKG / 'package.xml'))
+                                .test_depends}
+
+
+def console_scripts() -> dict[str, str]:
+    """name -> module:function of setup.py's console_scripts (read from its AST)."""
+    tree = ast.parse((PKG / 'setup.py').read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Dict):
+            for key, value in zip(node.keys, node.values):
+                if isinstance(key, ast.Constant) and key.value == 'console_scripts':
+                    out = {}
+                    for item in value.elts:                  # f'NAME = {PACKAGE}.module:f'
+                        text = ast.unparse(item).lstrip('f').strip('\'"')
+                        name, target = (s.strip() for s in text.split('='))
+                        out[name] = target.replace('{PACKAGE}', 'pr_singularity_monitor')
+                    return out
+    raise AssertionError('no console_scripts in setup.py')
+
+
+def test_executables_are_snake_case_nodes_and_one_tools_entry() -> None:
+    scripts = console_scripts()
+    assert set(scripts) == {'monitor', 'replay', 'dashboard', 'incident_recorder',
+                            'singularity_tools'}
+    for name, target in scripts.items():
+        assert re.fullmatch(r'[a-z][a-z0-9_]*', name), name
+        module, _, function = target.partition(':')
+        assert module.startswith('pr_singularity_monitor.') and function, target
+
+
+def launch_calls(name: str) -> list[ast.Call]:
+    tree = ast.parse(LAUNCH.read_text())
+    return [n for n in ast.walk(tree) if isinstance(n, ast.Call)
+            and getattr(n.func, 'id', getattr(n.func, 'attr', None)) == name]
+
+
+def keywords(call: ast.Call) -> dict[str, ast.expr]:
+    return {k.arg: k.value for k in call.keywords}
+
+
+def documented_launch_arguments() -> dict[str, str]:
+    """`name` -> default from the launch section of docs/nodes.md ('- `name` (default X): ...')."""
+    text = (ROOT / 'docs' / 'nodes.md').read_text()
+    section = text.split('## Launch file', 1)[1].split('\n## ', 1)[0]
+    return dict(re.findall(r'^- `(\w+)` \(default ([^)]*)\)', section, re.MULTILINE))
+
+
+def test_launch_file_names_existing_packages_executables_and_files() -> None:
+    scripts = console_scripts()
+    nodes = launch_calls('Node')
+    assert len(nodes) == 3
+    started = set()
+    for call in nodes:
+        kw = keywords(call)
+        assert ast.unparse(kw['package']) == 'PACKAGE'
+        executable = kw['executable'].value
+        assert executable in scripts
+        module = __import__(scripts[executable].split(':')[0], fromlist=['NODE_NAME'])
+        assert kw['name'].value == module.NODE_NAME          # the params files' and docs' name
+        assert ast.unparse(kw['namespace']) == 'namespace'
+        started.add(executable)
+    assert started == {'monitor', 'dashboard', 'incident_recorder'}
+    assert re.search(r"^PACKAGE = 'pr_singularity_monitor'$", LAUNCH.read_text(), re.MULTILINE)
+    shipped = [c.args[0].value for c in launch_calls('shipped')]
+    assert shipped == ['monitor.yaml', 'dashboard.yaml', 'incident_recorder.yaml']
+    setup = (PKG / 'setup.py').read_text()
+    for file in shipped:
+        assert (PKG / 'config' / file).is_file()
+    assert 'glob("config/*.yaml")' in setup
+    assert 'glob("launch/*.launch.py")' in setup
+
+
+def test_launch_arguments_are_the_documented_ones() -> None:
+    declared = {}
+    for call in launch_calls('DeclareLaunchArgument'):
+        default = keywords(call)['default_value']
+        declared[call.args[0].value] = (
+            repr(default.value) if isinstance(default, ast.Constant)
+            else f'shipped {default.args[0].value}')
+    documented = documented_launch_arguments()
+    assert set(declared) == set(documented)
+    for name, default in declared.items():
+        assert documented[name].strip('`') == default.strip("'") or \
+            documented[name].strip('`') == default, name
+    text = LAUNCH.read_text()
+    assert "if DISCOVERY_RANGE not in os.environ:" in text
+    assert launch_calls('SetEnvironmentVariable')[0].args[1].value == 'LOCALHOST'
