@@ -1,8 +1,11 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The ROS linters as ament packages run them, in-process: ament_flake8 with ament's own
-configuration (max line 99, single quotes, import order, docstrings), ament_pep257 with the
-'ament' convention, and an SPDX licence line in every Python file.
+"""
+Run the ROS linters as ament packages run them, in-process.
+
+ament_flake8 with ament's own configuration (max line 99, single quotes, import order,
+docstrings), ament_pep257 with the 'ament' convention, and an SPDX licence line in every
+Python file.
 
 ament_copyright has no wheel on PyPI for Jazzy, so the copyright check is the SPDX form: a
 '# Copyright YEAR HOLDER' line and '# SPDX-License-Identifier: Apache-2.0' (the licence that

@@ -1,6 +1,7 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Namespaces and parameter provenance.
+"""
+Namespaces and parameter provenance.
 
 Two monitor processes under /robot1 and /robot2 over DDS, each with its own params file
 (different limits), state file and stop flag; the '/**' params keys; the start-up account of
@@ -16,21 +17,19 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
-import pytest
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.parameter import Parameter
-from std_srvs.srv import Trigger
-import yaml
-
 from pr_singularity_monitor.bench.benchmarks import stop_process
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.nodes import provenance
 from pr_singularity_monitor.nodes.monitor import MonitorNode
 from pr_singularity_monitor.nodes.qos import DIAGNOSTICS_QOS
-
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
 from rosutil import Probe, spin_for, spin_until
+from std_srvs.srv import Trigger
 from test_cli_indices import installed_tool
 from test_nodes_processes import RELAXED
+import yaml
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])                 # |det_jd| 0.0209, Omega_min 2.67 deg
 BETWEEN = np.array([0.0935, 0.7025, -0.0343, 0.0295])  # |det_jd| 0.0175, Omega_min 2.06 deg
@@ -140,7 +139,7 @@ def test_in_process_overrides_are_named_so(ros_context, tmp_path: pathlib.Path) 
 
 
 def test_a_configuration_error_goes_through_the_nodes_ros_logger(tmp_path: pathlib.Path) -> None:
-    """stderr has the one line; the ROS log file has it under the node's namespaced logger."""
+    """Write it to stderr, and to the ROS log file under the node's namespaced logger."""
     log_dir = tmp_path / 'log'
     env = dict(__import__('os').environ, ROS_LOG_DIR=str(log_dir))
     done = subprocess.run([str(installed_tool('monitor')), '--ros-args', '-r', '__ns:=/robot9',

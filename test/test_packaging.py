@@ -1,8 +1,11 @@
-"""The packages as ROS tooling sees them: package.xml against the code's imports, colcon's test
-configuration, the entry points and the launch file.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Check the packages as ROS tooling sees them.
 
-package.xml is read with catkin_pkg (what rosdep and bloom read); the imports come from an AST
-scan of the sources, independent of both.
+package.xml against the code's imports, colcon's test configuration, the entry points and the
+launch file. package.xml is read with catkin_pkg (what rosdep and bloom read); the imports
+come from an AST scan of the sources, independent of both.
 """
 
 from __future__ import annotations
@@ -13,8 +16,8 @@ import pathlib
 import re
 import sys
 
-import pytest
 from catkin_pkg.package import parse_package
+import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 PKG = ROOT / 'src' / 'pr_singularity_monitor'
@@ -46,7 +49,7 @@ OWN = {'pr_singularity_monitor'}
 
 
 def top_level_imports(files: list[pathlib.Path]) -> set[str]:
-    """The top-level module names imported anywhere in the files (also inside functions)."""
+    """Return the top-level module names imported anywhere in the files (in functions too)."""
     found = set()
     for path in files:
         for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
@@ -105,7 +108,8 @@ def test_package_xml_declares_the_suites_imports_as_test_depends() -> None:
 def test_the_scan_catches_an_undeclared_import(tmp_path: pathlib.Path) -> None:
     """The oracle above is not vacuous: a new third-party import is seen, stdlib is not."""
     module = tmp_path / 'new.py'
-    module.write_text('import json\n\n\ndef f():\n    import pandas\n    from rosbags.x import y\n')
+    module.write_text('import json\n\n\ndef f():\n    import pandas\n'
+                      '    from rosbags.x import y\n')
     names = third_party(top_level_imports([module]), set())
     assert names == {'pandas', 'rosbags'}
     keys, unknown = rosdep_keys(names)
@@ -146,8 +150,12 @@ def test_licence_files_are_the_declared_apache_2(folder: pathlib.Path) -> None:
 
 
 def test_colcon_runs_this_suite_with_the_same_options() -> None:
-    """colcon test runs pytest in the package folder: its pytest.ini must point at this suite
-    with the options of the top-level pytest.ini, and pytest must be a test dependency."""
+    """
+    Check that colcon's pytest step, run in the package folder, runs this suite.
+
+    Its pytest.ini must point at this suite with the options of the top-level pytest.ini, and
+    pytest must be a test dependency.
+    """
     def options(path: pathlib.Path) -> dict[str, str]:
         parser = configparser.ConfigParser()
         parser.read(path)
@@ -163,7 +171,7 @@ def test_colcon_runs_this_suite_with_the_same_options() -> None:
 
 
 def console_scripts() -> dict[str, str]:
-    """name -> module:function of setup.py's console_scripts (read from its AST)."""
+    """Return setup.py's console_scripts, name -> module:function (read from its AST)."""
     tree = ast.parse((PKG / 'setup.py').read_text())
     for node in ast.walk(tree):
         if isinstance(node, ast.Dict):
@@ -243,5 +251,5 @@ def test_launch_arguments_are_the_documented_ones() -> None:
         assert documented[name].strip('`') == default.strip("'") or \
             documented[name].strip('`') == default, name
     text = LAUNCH.read_text()
-    assert "if DISCOVERY_RANGE not in os.environ:" in text
+    assert 'if DISCOVERY_RANGE not in os.environ:' in text
     assert launch_calls('SetEnvironmentVariable')[0].args[1].value == 'LOCALHOST'

@@ -1,6 +1,7 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Launch the monitor, its dashboard and its incident recorder as one group.
+"""
+Launch the monitor, its dashboard and its incident recorder as one group.
 
     ros2 launch pr_singularity_monitor singularity_monitor.launch.py namespace:=robot1 \
         monitor_params_file:=limits.yaml

@@ -1,4 +1,7 @@
-"""Where a node's parameter values came from: a params file, the command line, or defaults.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Where a node's parameter values came from: a params file, the command line, or defaults.
 
 rclpy merges every --params-file and -p of the node's arguments into one set of overrides
 and does not say which set a value; this module re-reads the same arguments (the process's
@@ -21,7 +24,7 @@ CONSTRUCTOR = 'override given in-process (parameter_overrides)'
 
 
 def ros_args_items(argv: typing.Sequence[str]) -> list[tuple[str, str]]:
-    """The ('file', PATH) and ('param', 'NAME:=VALUE') items of the --ros-args sections."""
+    """Return the ('file', PATH) and ('param', 'NAME:=VALUE') items of --ros-args."""
     items: list[tuple[str, str]] = []
     in_ros = False
     args = list(argv)
@@ -43,7 +46,7 @@ def ros_args_items(argv: typing.Sequence[str]) -> list[tuple[str, str]]:
 
 
 def node_key_matches(key: str, fqn: str) -> bool:
-    """True when a params-file node key (rcl rules: '/**', '/**/name', 'ns/*', ...) names fqn."""
+    """Tell whether a params-file node key (rcl rules: '/**', '/**/name', ...) names fqn."""
     key = key if key.startswith('/') else '/' + key
     parts = []
     for token in key.strip('/').split('/'):
@@ -56,7 +59,7 @@ def node_key_matches(key: str, fqn: str) -> bool:
 
 
 def file_values(path: str, fqn: str) -> dict[str, typing.Any]:
-    """The ros__parameters a params file gives the node fqn (later matching keys win)."""
+    """Return the ros__parameters a params file gives the node fqn (later keys win)."""
     try:
         with open(path, encoding='utf-8') as fh:
             data = yaml.safe_load(fh) or {}
@@ -85,7 +88,8 @@ def parameter_sources(names: typing.Iterable[str], fqn: str, node_name: str,
                       overridden: typing.Collection[str],
                       argv: typing.Sequence[str] | None,
                       in_process: typing.Collection[str] = ()) -> dict[str, str]:
-    """name -> where its value came from: 'file PATH', COMMAND_LINE, DEFAULT, or OVERRIDE.
+    """
+    Map each name to where its value came from: 'file PATH', COMMAND_LINE, DEFAULT, OVERRIDE.
 
     overridden: the names rclpy found an override for; argv: the arguments the process gave
     rclpy (None when not known); in_process: names given as Node(parameter_overrides=...).
@@ -116,12 +120,13 @@ def parameter_sources(names: typing.Iterable[str], fqn: str, node_name: str,
 
 
 def params_files(argv: typing.Sequence[str] | None) -> list[str]:
-    """The --params-file paths of the arguments, in order."""
+    """Return the --params-file paths of the arguments, in order."""
     return [value for kind, value in ros_args_items(argv or ()) if kind == 'file']
 
 
 def unmatched_files(argv: typing.Sequence[str] | None, fqn: str) -> list[tuple[str, list[str]]]:
-    """(path, node keys) of each params file with sections, none of them for the node fqn.
+    """
+    (path, node keys) of each params file with sections, none of them for the node fqn.
 
     Such a file changes nothing for this node (e.g. keyed by a bare node name while the node
     runs in a namespace): worth a warning, since its limits silently do not apply.
