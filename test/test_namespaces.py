@@ -128,6 +128,47 @@ def test_a_bare_name_file_under_a_namespace_reads_default(ros_context_factory,
         node.destroy_node()
 
 
+def test_the_dashboard_and_the_recorder_move_with_the_namespace(
+        ros_context_factory, tmp_path: pathlib.Path) -> None:
+    """-r __ns:=/robot1 puts every name of the group under /robot1 (in the root: today's)."""
+    from pr_singularity_monitor.nodes.dashboard import DashboardNode
+    from pr_singularity_monitor.nodes.incident_recorder import IncidentRecorderNode
+
+    def names(node) -> set[str]:
+        return ({s.topic_name for s in node.subscriptions}
+                | {node.resolve_service_name(c.srv_name) for c in node.clients})
+
+    for ns, prefix in (('/robot1', '/robot1/'), ('/', '/')):
+        context = ros_context_factory(['--ros-args', '-r', f'__ns:={ns}'])
+        recorder = IncidentRecorderNode(context=context, parameter_overrides=[
+            Parameter('incident_dir', value=str(tmp_path / 'incidents'))])
+        dashboard = DashboardNode(context=context, parameter_overrides=[
+            Parameter('port', value=0), Parameter('token_file', value=str(tmp_path / 't'))])
+        try:
+            assert recorder.stop_topic == f'{prefix}singularity/stop'
+            assert recorder.status_topic == f'{prefix}singularity/status'
+            assert f'{prefix}singularity/stop' in names(recorder)
+            assert {f'{prefix}singularity/status', f'{prefix}singularity/stop',
+                    f'{prefix}diagnostics', f'{prefix}singularity/reset'} <= names(dashboard)
+        finally:
+            dashboard.destroy_node()
+            recorder.destroy_node()
+
+
+def test_a_legacy_absolute_record_entry_still_detects_its_stop(
+        ros_context_factory, tmp_path: pathlib.Path) -> None:
+    from pr_singularity_monitor.nodes.incident_recorder import IncidentRecorderNode
+
+    context = ros_context_factory(['--ros-args', '-r', '__ns:=/robot1'])
+    node = IncidentRecorderNode(context=context, parameter_overrides=[
+        Parameter('incident_dir', value=str(tmp_path / 'incidents')),
+        Parameter('record', value=['/singularity/stop=std_msgs/msg/Bool'])])
+    try:
+        assert node.stop_topic == '/singularity/stop'      # as written: absolute, not moved
+    finally:
+        node.destroy_node()
+
+
 def test_in_process_overrides_are_named_so(ros_context, tmp_path: pathlib.Path) -> None:
     node = MonitorNode(context=ros_context, parameter_overrides=[
         Parameter('det_jd_limit', value=0.02), Parameter('state_file', value=str(tmp_path / 's'))])

@@ -86,8 +86,10 @@ class IncidentRecorderNode(Node):
             # The bag holds the resolved name (/robot1/singularity/stop under a namespace).
             self.create_subscription(cls, topic, self._on_raw(self.resolve_topic_name(topic),
                                                               msgtype), qos, raw=True)
-        self.stop_topic = self.resolve_topic_name(STOP_TOPIC)
-        self.status_topic = self.resolve_topic_name(STATUS_TOPIC)
+        # The stop and status entries as written (relative, or an absolute legacy name).
+        resolved = {t.lstrip('/'): self.resolve_topic_name(t) for t, _ in topics}
+        self.stop_topic = resolved[STOP_TOPIC]
+        self.status_topic = resolved.get(STATUS_TOPIC, self.resolve_topic_name(STATUS_TOPIC))
         self.create_timer(0.05, self.on_timer)
         self.get_logger().info(f"recording {len(topics)} topics; incidents ({p['incident_pre_s']} s "
                                f"before to {p['incident_post_s']} s after each stop) go to "
