@@ -112,6 +112,26 @@ def test_a_namespaced_node_runs_on_its_files_limits(ros_context_factory,
         node.destroy_node()
 
 
+@pytest.mark.parametrize('file_last', [False, True])
+def test_the_named_source_is_the_one_rcl_applied(ros_context_factory, tmp_path: pathlib.Path,
+                                                 file_last: bool) -> None:
+    """A params file and -p for one parameter: the last one wins in rcl, and is named."""
+    path = params_file(tmp_path / 'limits.yaml', 0.03, 2.0)
+    items = [['--params-file', str(path)], ['-p', 'det_jd_limit:=0.04']]
+    argv = ['--ros-args', *(items[1] + items[0] if file_last else items[0] + items[1]),
+            '-p', f'state_file:={tmp_path / "s.json"}']
+    node = MonitorNode(context=ros_context_factory(argv), ros_argv=argv)
+    try:
+        if file_last:
+            assert node.limits.det_jd_limit == 0.03
+            assert node.limit_sources['det_jd_limit'] == f'file {path}'
+        else:
+            assert node.limits.det_jd_limit == 0.04
+            assert node.limit_sources['det_jd_limit'] == provenance.COMMAND_LINE
+    finally:
+        node.destroy_node()
+
+
 def test_a_bare_name_file_under_a_namespace_reads_default(ros_context_factory,
                                                           tmp_path: pathlib.Path) -> None:
     """The issue's hazard, now visible: the limits say 'default', and the file is warned of."""

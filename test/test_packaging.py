@@ -236,6 +236,13 @@ def test_launch_file_names_existing_packages_executables_and_files() -> None:
         assert (PKG / 'config' / file).is_file()
     assert 'glob("config/*.yaml")' in setup
     assert 'glob("launch/*.launch.py")' in setup
+    from ament_index_python.packages import get_package_share_directory
+
+    share = pathlib.Path(get_package_share_directory('pr_singularity_monitor'))
+    assert (share / 'launch' / LAUNCH.name).is_file()             # what FindPackageShare finds
+    for file in shipped:
+        assert (share / 'config' / file).is_file()
+    assert (share / 'LICENSE').is_file()
 
 
 def test_launch_arguments_are_the_documented_ones() -> None:
