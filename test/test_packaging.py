@@ -164,7 +164,7 @@ def test_colcon_runs_this_suite_with_the_same_options() -> None:
     top, package = options(ROOT / 'pytest.ini'), options(PKG / 'pytest.ini')
     assert (PKG / package.pop('testpaths')).resolve() == ROOT / top.pop('testpaths')
     assert package == top
-    setup = (PKG / 'setup.py').read_text()
+    setup = (PKG / 'setup.py').read_text().replace('"', "'")          # any quote style
     assert "tests_require=['pytest']" in setup.replace('"', "'")
     assert 'python3-pytest' in {d.name for d in parse_package(str(PKG / 'package.xml'))
                                 .test_depends}
@@ -231,11 +231,11 @@ def test_launch_file_names_existing_packages_executables_and_files() -> None:
     assert re.search(r"^PACKAGE = 'pr_singularity_monitor'$", LAUNCH.read_text(), re.MULTILINE)
     shipped = [c.args[0].value for c in launch_calls('shipped')]
     assert shipped == ['monitor.yaml', 'dashboard.yaml', 'incident_recorder.yaml']
-    setup = (PKG / 'setup.py').read_text()
+    setup = (PKG / 'setup.py').read_text().replace('"', "'")          # any quote style
     for file in shipped:
         assert (PKG / 'config' / file).is_file()
-    assert 'glob("config/*.yaml")' in setup
-    assert 'glob("launch/*.launch.py")' in setup
+    assert "glob('config/*.yaml')" in setup
+    assert "glob('launch/*.launch.py')" in setup
     from ament_index_python.packages import get_package_share_directory
 
     share = pathlib.Path(get_package_share_directory('pr_singularity_monitor'))
