@@ -2,11 +2,13 @@
 # --ros-args --params-file share/pr_singularity_monitor/config/monitor.yaml`).
 # The limits are the paper's calibrated ones (sec. 4.2); the `calibrate` tool writes a file of
 # this layout with limits measured on your robot. Every parameter is read-only at run time.
-singularity_monitor:
+# Keyed "/**": applies to this node under any namespace or node name (-r __ns:=/robot1);
+# topic names are relative, so the namespace moves them too.
+/**:
   ros__parameters:
     input_profile: ros              # ros (PoseStamped + JointState) | pr4dof (the builders' topics)
-    pose_topic: /mocap/platform/pose
-    joint_states_topic: /joint_states
+    pose_topic: mocap/platform/pose
+    joint_states_topic: joint_states
     joint_names: [q13, q23, q33, q42]   # other joints in the same JointState are ignored
     pose_source: both               # both | mocap | encoders (see docs/fail-safety.md)
     initial_pose: [0.0, 0.70, 0.0, 0.0]  # encoders: where the robot rests at start (m, m, rad, rad)
@@ -57,6 +59,6 @@ singularity_monitor:
     for_jac_invT_topic: for_jac_invT_med  # PRMatH (dq/dX)^-T
     external_stop_topic: singularity_external_stop  # Bool for their external_stop; false until armed
     ok_topic: singularity_ok       # PRBoolH true = OK (their sing_pin sense)
-    armed_topic: /singularity/armed  # latched Bool: start a trajectory only once true
+    armed_topic: singularity/armed  # latched Bool (relative): start a trajectory only once true
     arm_window_s: 0.2              # clean input needed before the external stop can go true (s)
     max_repeated_poses: 10          # sync: stop after this many exactly repeated poses; 0 = off

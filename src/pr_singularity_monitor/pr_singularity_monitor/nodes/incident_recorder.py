@@ -20,23 +20,23 @@ from ..errors import ConfigError
 from ..incidents import recorder
 from ..monitoring import persist
 from ..monitoring.decision import Reason, reason_text
+from .monitor import DIAGNOSTIC_SUFFIX
 from .parameters import ParameterSpec, declare_all
 from .qos import DEFAULT_STOP_RATE_HZ, DIAGNOSTICS_QOS, sensor_qos, stop_deadline_s, stop_qos
 from .replay import message_class
 from .runner import run_node
 
 NODE_NAME = "incident_recorder"
-STOP_TOPIC = "/singularity/stop"
-STATUS_TOPIC = "/singularity/status"
-DIAGNOSTICS_TOPIC = "/diagnostics"
-MONITOR_DIAGNOSTICS = "singularity_monitor"
+STOP_TOPIC = 'singularity/stop'         # relative: a namespace moves the recorder with its monitor
+STATUS_TOPIC = 'singularity/status'
+DIAGNOSTICS_TOPIC = 'diagnostics'
 DEFAULT_RECORD = [
-    "/mocap/platform/pose=geometry_msgs/msg/PoseStamped",
-    "/joint_states=sensor_msgs/msg/JointState",
-    "/singularity/status=pr_msgs/msg/SingularityStatus",
-    "/singularity/stop=std_msgs/msg/Bool",
-    "/singularity/speed_scale=std_msgs/msg/Float64",
-    "/diagnostics=diagnostic_msgs/msg/DiagnosticArray",
+    'mocap/platform/pose=geometry_msgs/msg/PoseStamped',
+    'joint_states=sensor_msgs/msg/JointState',
+    'singularity/status=pr_msgs/msg/SingularityStatus',
+    'singularity/stop=std_msgs/msg/Bool',
+    'singularity/speed_scale=std_msgs/msg/Float64',
+    'diagnostics=diagnostic_msgs/msg/DiagnosticArray',
 ]
 
 PARAMETERS = (
@@ -48,7 +48,7 @@ PARAMETERS = (
                   "disk bound of all incidents (MB); the oldest are removed first (the newest "
                   "is always kept)", 0.1, 1e6),
     ParameterSpec("record", DEFAULT_RECORD,
-                  "topics recorded, as TOPIC=package/msg/Type; /singularity/stop must be one"),
+                  "topics recorded, as TOPIC=package/msg/Type; singularity/stop must be one"),
     ParameterSpec("stop_publish_rate_hz", DEFAULT_STOP_RATE_HZ,
                   "the monitor's stop_publish_rate_hz: the stop subscription requests its "
                   "deadline (twice the period) and notes when it is missed", 0.1, 1000.0),
@@ -67,27 +67,30 @@ def parse_record(items: typing.Sequence[str]) -> list[tuple[str, str]]:
     out = []
     for item in items:
         topic, sep, msgtype = item.partition("=")
-        if not sep or not topic.startswith("/") or msgtype.count("/") != 2:
+        if not sep or not topic.strip('/') or msgtype.count("/") != 2:
             raise ConfigError(f"record entry {item!r} is not TOPIC=package/msg/Type")
         out.append((topic, msgtype))
-    if STOP_TOPIC not in {t for t, _ in out}:
+    if STOP_TOPIC not in {t.lstrip('/') for t, _ in out}:
         raise ConfigError(f"record must include {STOP_TOPIC}")
     return out
 
 
-def incident_reason(samples: typing.Iterable[recorder.Sample], stop_ns: int) -> str:
+def incident_reason(samples: typing.Iterable[recorder.Sample], stop_ns: int,
+                    status_topic: str = '/' + STATUS_TOPIC,
+                    diagnostics_topic: str = '/' + DIAGNOSTICS_TOPIC) -> str:
     """Why the monitor stopped: the latched reasons of its first stopped status at or after the
     stop, else (a stale-input stop: the monitor publishes no status while its inputs are
-    silent) those of its first /diagnostics after the stop that report it stopped."""
+    silent) those of its first /diagnostics after the stop that report it stopped. Topics as
+    the samples hold them (resolved names)."""
     from_diagnostics = ''
     for s in samples:
         if s.t_ns < stop_ns - 50_000_000:
             continue
-        if s.topic == STATUS_TOPIC and s.msgtype == 'pr_msgs/msg/SingularityStatus':
+        if s.topic == status_topic and s.msgtype == 'pr_msgs/msg/SingularityStatus':
             status = deserialize_message(s.cdr, SingularityStatus)
             if status.stop and status.latched_reason:
                 return reason_text(Reason(status.latched_reason))
-        elif s.topic == DIAGNOSTICS_TOPIC and not from_diagnostics and \
+        elif s.topic == diagnostics_topic and not from_diagnostics and \
                 s.msgtype == 'diagnostic_msgs/msg/DiagnosticArray':
             from_diagnostics = _diagnostics_reason(deserialize_message(s.cdr, DiagnosticArray))
     return from_diagnostics or 'UNKNOWN'
@@ -95,7 +98,7 @@ def incident_reason(samples: typing.Iterable[recorder.Sample], stop_ns: int) -> 
 
 def _diagnostics_reason(array: DiagnosticArray) -> str:
     for status in array.status:
-        if status.name.startswith(MONITOR_DIAGNOSTICS):
+        if status.name.endswith(DIAGNOSTIC_SUFFIX):
             values = {kv.key: kv.value for kv in status.values}
             reason = values.get('latched_reason', '')
             if values.get('stop') == 'True' and reason not in ('', 'NONE'):
@@ -123,17 +126,25 @@ class IncidentRecorderNode(Node):
             except BagError as err:
                 raise ConfigError(str(err)) from err
             kwargs = {}
-            if topic == STOP_TOPIC:
+            own = topic.lstrip('/')
+            if own == STOP_TOPIC:
                 qos = stop_qos(stop_deadline_s(p['stop_publish_rate_hz']))
                 qos.depth = RELIABLE.depth
                 kwargs['event_callbacks'] = SubscriptionEventCallbacks(
                     deadline=self.on_stop_deadline, incompatible_qos=self.on_stop_incompatible)
-            elif topic.startswith('/singularity/') or topic == DIAGNOSTICS_TOPIC:
+            elif own.startswith('singularity/') or own == DIAGNOSTICS_TOPIC:
                 qos = RELIABLE
             else:
                 qos = BEST_EFFORT
-            self.create_subscription(cls, topic, self._on_raw(topic, msgtype), qos, raw=True,
-                                     **kwargs)
+            # The bag holds the resolved name (/robot1/singularity/stop under a namespace).
+            self.create_subscription(cls, topic, self._on_raw(self.resolve_topic_name(topic),
+                                                              msgtype), qos, raw=True, **kwargs)
+        # The stop and status entries as written (relative, or an absolute legacy name).
+        resolved = {t.lstrip('/'): self.resolve_topic_name(t) for t, _ in topics}
+        self.stop_topic = resolved[STOP_TOPIC]
+        self.status_topic = resolved.get(STATUS_TOPIC, self.resolve_topic_name(STATUS_TOPIC))
+        self.diagnostics_topic = resolved.get(DIAGNOSTICS_TOPIC,
+                                              self.resolve_topic_name(DIAGNOSTICS_TOPIC))
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
                                               DIAGNOSTICS_QOS)
         self.create_timer(0.05, self.on_timer)
@@ -149,7 +160,7 @@ class IncidentRecorderNode(Node):
         def callback(raw: bytes) -> None:
             now = self._now_ns()
             self.recorder.add(recorder.Sample(now, topic, msgtype, bytes(raw)))
-            if topic == STOP_TOPIC:
+            if topic == self.stop_topic:
                 if self.stop_silent:
                     self.stop_silent = False
                     self.get_logger().info('the stop topic is back')
@@ -179,7 +190,8 @@ class IncidentRecorderNode(Node):
 
     def _write(self, incident: recorder.Incident) -> None:
         samples = self.recorder.window(incident)
-        reason = incident_reason(self.recorder.buffer, incident.stop_ns)
+        reason = incident_reason(self.recorder.buffer, incident.stop_ns, self.status_topic,
+                                 self.diagnostics_topic)
         folder = self.root / recorder.incident_name(incident.stop_ns, reason)
         custom = {'stop_time_ns': str(incident.stop_ns), 'reason': reason,
                   'window': f'{self.recorder.pre_ns / 1e9} s before to '

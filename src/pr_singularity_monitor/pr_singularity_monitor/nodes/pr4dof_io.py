@@ -67,7 +67,7 @@ PARAMETERS = (
     ParameterSpec("ok_topic", "singularity_ok",
                   "pr4dof: PRBoolH, true = OK (armed and not stopped), their sing_pin sense, "
                   "for their admittance nodes' activation_pin"),
-    ParameterSpec("armed_topic", "/singularity/armed",
+    ParameterSpec("armed_topic", "singularity/armed",
                   "pr4dof: latched std_msgs/Bool, true once armed (start a trajectory only then)"),
     ParameterSpec("arm_window_s", 0.2,
                   "pr4dof: clean, fresh, safe input needed since start or reset before the "
