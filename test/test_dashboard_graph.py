@@ -69,7 +69,7 @@ class Forger(Node):
             self.stop_pub.publish(Bool(data=self.stop))
 
     def tick_diagnostics(self) -> None:
-        monitor = DiagnosticStatus(name='singularity_monitor: x', values=[
+        monitor = DiagnosticStatus(name='/singularity_monitor: Type II singularity', values=[
             KeyValue(key=MARKUP_KEY, value=MARKUP_VALUE),
             KeyValue(key='pose_rate_hz', value='100.0')])
         rec = DiagnosticStatus(name='incident_recorder: x', level=DiagnosticStatus.ERROR,

@@ -25,7 +25,7 @@ def test_a_reset_from_any_node_is_logged_with_the_clients_of_the_service(ros_con
     monitor = Logged(context=ros_context, parameter_overrides=overrides(
         {'state_file': str(tmp_path / 'state.json')}))
     rogue = Node('rogue_node', namespace='/lab', context=ros_context)
-    client = rogue.create_client(Trigger, RESET_SERVICE)
+    client = rogue.create_client(Trigger, '/' + RESET_SERVICE)   # the root monitor's, from /lab
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(monitor)
     executor.add_node(rogue)

@@ -401,9 +401,10 @@ class MonitorNode(Node):
             if self.count_clients(RESET_SERVICE) == 0:
                 return "caller unknown: no client of the service is visible in the graph"
             holders = []
+            resolved = self.resolve_service_name(RESET_SERVICE)     # the graph's names are full
             for name, namespace in self.get_node_names_and_namespaces()[:64]:
                 services = self.get_client_names_and_types_by_node(name, namespace)
-                if any(service == RESET_SERVICE for service, _ in services):
+                if any(service == resolved for service, _ in services):
                     holders.append(f"{namespace.rstrip('/')}/{name}")
             return ("caller not identified by ROS 2; nodes with a client of the service: "
                     f"{', '.join(holders) or 'none visible'}")
