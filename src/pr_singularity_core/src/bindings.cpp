@@ -1,0 +1,296 @@
+// Python bindings of pr_singularity_core (pybind11): the per-sample calls of the monitor's
+// compiled core, a batch entry point for the equivalence test and the bench, and C++-side
+// timing loops for the bench (the library as a C++ node calls it, no interpreter in between).
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <chrono>
+#include <stdexcept>
+#include <string>
+
+#include "pr_singularity_core/pr_singularity_core.hpp"
+
+namespace py = pybind11;
+namespace psc = pr_singularity_core;
+
+namespace
+{
+
+using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+std::array<psc::Vec3, 4> points(const Array & a, const char * what)
+{
+  if (a.ndim() != 2 || a.shape(0) != 4 || a.shape(1) != 3) {
+    throw std::invalid_argument(std::string(what) + " must have shape (4, 3)");
+  }
+  auto r = a.unchecked<2>();
+  std::array<psc::Vec3, 4> out;
+  for (int i = 0; i < 4; ++i) {
+    for (int k = 0; k < 3; ++k) {out[i][k] = r(i, k);}
+  }
+  return out;
+}
+
+psc::Geometry geometry(const Array & base, const Array & platform)
+{
+  psc::Geometry g;
+  g.base = points(base, "base_points");
+  g.platform = points(platform, "platform_points");
+  return g;
+}
+
+template<std::size_t N>
+py::tuple tup(const std::array<double, N> & v)
+{
+  py::tuple t(N);
+  for (std::size_t i = 0; i < N; ++i) {t[i] = py::float_(v[i]);}
+  return t;
+}
+
+py::tuple pose4(double x, double z, double th, double ps)
+{
+  return py::make_tuple(x, z, th, ps);
+}
+
+/// SingleIndices field order: q, det_jd, det_jd_raw, omega_deg, dominant_pair, omega_min_deg,
+/// linear_gap, w, v, x_dots.
+py::tuple indices_tuple(const psc::Indices & ind)
+{
+  py::tuple w(4), v(4), xd(4);
+  for (int i = 0; i < 4; ++i) {
+    w[i] = tup(ind.w[i]);
+    v[i] = tup(ind.v[i]);
+    xd[i] = tup(ind.x_dots[i]);
+  }
+  return py::make_tuple(tup(ind.q), ind.det_jd, ind.det_jd_raw, tup(ind.omega_deg),
+           py::make_tuple(ind.dominant_pair[0], ind.dominant_pair[1]), ind.omega_min_deg,
+           ind.linear_gap, w, v, xd);
+}
+
+const double * poses_of(const Array & poses, py::ssize_t * n)
+{
+  if (poses.ndim() != 2 || poses.shape(1) != 4) {
+    throw std::invalid_argument("poses must have shape (N, 4)");
+  }
+  *n = poses.shape(0);
+  return poses.data();
+}
+
+class Core
+{
+public:
+  Core(const Array & base, const Array & platform)
+  : g_(geometry(base, platform)) {}
+
+  py::tuple indices(double x, double z, double th, double ps) const
+  {
+    return indices_tuple(psc::indices(g_, {x, z, th, ps}));
+  }
+
+  py::tuple inverse(double x, double z, double th, double ps) const
+  {
+    return tup(psc::inverse(g_, {x, z, th, ps}));
+  }
+
+  /// Tracked field order: pose, residual_m, iterations, legs (None: not shared with Python),
+  /// linear_step (None when no step was taken).
+  py::tuple track(
+    const std::array<double, 4> & start, const std::array<double, 4> & q, int iterations,
+    double tol_m) const
+  {
+    const psc::Tracked t = psc::track(g_, start, q, iterations, tol_m);
+    py::object lin = t.has_linear_step ? py::object(tup(t.linear_step)) : py::none();
+    return py::make_tuple(tup(t.pose), t.residual_m, t.iterations, py::none(), lin);
+  }
+
+  /// Escape field order: binding ("det_jd" or "omega"), ratio, dr_dx, escape_q.
+  py::tuple escape(
+    double x, double z, double th, double ps, double det_jd_limit,
+    double omega_limit_deg) const
+  {
+    const psc::Escape e = psc::escape(g_, {x, z, th, ps}, det_jd_limit, omega_limit_deg);
+    return py::make_tuple(e.binding_det ? "det_jd" : "omega", e.ratio, tup(e.dr_dx),
+             tup(e.escape_q));
+  }
+
+  py::dict indices_batch(const Array & poses) const
+  {
+    py::ssize_t n = 0;
+    const double * p = poses_of(poses, &n);
+    Array q({n, py::ssize_t(4)}), det({n}), raw({n}), omega({n, py::ssize_t(6)});
+    Array om_min({n}), gap({n});
+    py::array_t<std::int64_t> pair({n, py::ssize_t(2)});
+    double * qd = q.mutable_data(), * dd = det.mutable_data(), * rd = raw.mutable_data();
+    double * od = omega.mutable_data(), * md = om_min.mutable_data(), * gd = gap.mutable_data();
+    std::int64_t * pd = pair.mutable_data();
+    {
+      py::gil_scoped_release release;
+      for (py::ssize_t k = 0; k < n; ++k) {
+        const psc::Indices ind = psc::indices(g_, {p[4 * k], p[4 * k + 1], p[4 * k + 2],
+              p[4 * k + 3]});
+        for (int i = 0; i < 4; ++i) {qd[4 * k + i] = ind.q[i];}
+        for (int i = 0; i < 6; ++i) {od[6 * k + i] = ind.omega_deg[i];}
+        dd[k] = ind.det_jd;
+        rd[k] = ind.det_jd_raw;
+        md[k] = ind.omega_min_deg;
+        gd[k] = ind.linear_gap;
+        pd[2 * k] = ind.dominant_pair[0];
+        pd[2 * k + 1] = ind.dominant_pair[1];
+      }
+    }
+    py::dict out;
+    out["q"] = q;
+    out["det_jd"] = det;
+    out["det_jd_raw"] = raw;
+    out["omega_deg"] = omega;
+    out["dominant_pair"] = pair;
+    out["omega_min_deg"] = om_min;
+    out["linear_gap"] = gap;
+    return out;
+  }
+
+  /// Seconds per indices() call, each timed in C++ (steady_clock), in path order.
+  Array time_indices(const Array & poses) const
+  {
+    py::ssize_t n = 0;
+    const double * p = poses_of(poses, &n);
+    Array out({n});
+    double * o = out.mutable_data();
+    volatile double sink = 0.0;
+    py::gil_scoped_release release;
+    for (py::ssize_t k = 0; k < n; ++k) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const psc::Indices ind = psc::indices(g_, {p[4 * k], p[4 * k + 1], p[4 * k + 2],
+            p[4 * k + 3]});
+      const auto t1 = std::chrono::steady_clock::now();
+      sink = sink + ind.omega_min_deg;
+      o[k] = std::chrono::duration<double>(t1 - t0).count();
+    }
+    return out;
+  }
+
+  const psc::Geometry & geometry_points() const {return g_;}
+
+private:
+  psc::Geometry g_;
+};
+
+class NewtonBaseline
+{
+public:
+  NewtonBaseline(const Array & base, const Array & platform, double tol, int max_iter)
+  : newton_(geometry(base, platform), tol, max_iter) {}
+
+  py::tuple indices(double x, double z, double th, double ps)
+  {
+    const psc::NewtonResult r = newton_.indices({x, z, th, ps});
+    return py::make_tuple(r.det_jd, tup(r.omega_deg), r.iterations);
+  }
+
+  /// (seconds per call timed in C++, det_jd (N,), omega_deg (N, 6), Newton steps (N,)) along
+  /// the path, warm-started from the previous pose.
+  py::tuple run(const Array & poses)
+  {
+    py::ssize_t n = 0;
+    const double * p = poses_of(poses, &n);
+    Array secs({n}), det({n}), omega({n, py::ssize_t(6)}), steps({n});
+    double * s = secs.mutable_data(), * d = det.mutable_data(), * o = omega.mutable_data();
+    double * it = steps.mutable_data();
+    {
+      py::gil_scoped_release release;
+      for (py::ssize_t k = 0; k < n; ++k) {
+        const auto t0 = std::chrono::steady_clock::now();
+        const psc::NewtonResult r = newton_.indices({p[4 * k], p[4 * k + 1], p[4 * k + 2],
+              p[4 * k + 3]});
+        const auto t1 = std::chrono::steady_clock::now();
+        s[k] = std::chrono::duration<double>(t1 - t0).count();
+        d[k] = r.det_jd;
+        for (int i = 0; i < 6; ++i) {o[6 * k + i] = r.omega_deg[i];}
+        it[k] = r.iterations;
+      }
+    }
+    return py::make_tuple(secs, det, omega, steps);
+  }
+
+  void reset() {newton_.reset();}
+
+private:
+  psc::NewtonBaseline newton_;
+};
+
+psc::Transform transform(const Array & rotation, const Array & translation)
+{
+  if (rotation.size() != 9 || translation.size() != 3) {
+    throw std::invalid_argument("a transform needs a 3x3 rotation and 3 translations");
+  }
+  psc::Transform t;
+  for (int i = 0; i < 9; ++i) {t.rotation[i] = rotation.data()[i];}
+  for (int i = 0; i < 3; ++i) {t.translation[i] = translation.data()[i];}
+  return t;
+}
+
+class PoseConverter
+{
+public:
+  PoseConverter(
+    const Array & base_rotation, const Array & base_translation, const Array & body_rotation,
+    const Array & body_translation, double quat_norm_tol)
+  : conv_(transform(base_rotation, base_translation), transform(body_rotation, body_translation),
+      quat_norm_tol) {}
+
+  /// (error code: 0 none, 1 not finite, 2 quaternion norm; the quaternion's norm; pose (4);
+  /// y offset; off-model angle).
+  py::tuple convert(
+    double px, double py, double pz, double qx, double qy, double qz, double qw) const
+  {
+    const psc::MeasuredPose m = conv_.convert(px, py, pz, qx, qy, qz, qw);
+    if (m.error != psc::PoseError::kNone) {
+      return py::make_tuple(static_cast<int>(m.error), m.quaternion_norm, py::none(), 0.0, 0.0);
+    }
+    return py::make_tuple(0, m.quaternion_norm, tup(m.pose), m.y_offset, m.off_model_rad);
+  }
+
+private:
+  psc::PoseConverter conv_;
+};
+
+}  // namespace
+
+PYBIND11_MODULE(pr_singularity_core, m)
+{
+  m.doc() = "Per-sample math of the 3UPS+RPU singularity monitor (C++17, header-only core).";
+  m.attr("MAX_TRACK_STEP") = psc::kMaxTrackStep;
+  m.attr("SINGULAR_DET") = psc::kSingularDet;
+  py::class_<Core>(m, "Core")
+  .def(py::init<const Array &, const Array &>(), py::arg("base_points"),
+    py::arg("platform_points"))
+  .def("indices", &Core::indices)
+  .def("inverse", &Core::inverse)
+  .def("track", &Core::track, py::arg("start"), py::arg("q"), py::arg("iterations") = 8,
+    py::arg("tol_m") = 1e-11)
+  .def("escape", &Core::escape)
+  .def("indices_batch", &Core::indices_batch)
+  .def("time_indices", &Core::time_indices);
+  py::class_<NewtonBaseline>(m, "NewtonBaseline")
+  .def(py::init<const Array &, const Array &, double, int>(), py::arg("base_points"),
+    py::arg("platform_points"), py::arg("tol") = 1e-7, py::arg("max_iter") = 30)
+  .def("indices", &NewtonBaseline::indices)
+  .def("run", &NewtonBaseline::run)
+  .def("reset", &NewtonBaseline::reset);
+  py::class_<PoseConverter>(m, "PoseConverter")
+  .def(py::init<const Array &, const Array &, const Array &, const Array &, double>())
+  .def("convert", &PoseConverter::convert);
+  py::class_<psc::Approach>(m, "Approach")
+  .def(py::init<double, double, double, double>(), py::arg("warn_margin"),
+    py::arg("leaving_multiplier") = 1.0, py::arg("velocity_window_s") = 0.1,
+    py::arg("prediction_horizon_s") = 0.5)
+  .def("update", [](psc::Approach & a, double stamp, double r_det, double r_om, bool stopped) {
+      const psc::ApproachResult r = a.update(stamp, r_det, r_om, stopped);
+      return py::make_tuple(r.speed_scale, r.time_to_limit_s);
+    })
+  .def("predicted", &psc::Approach::predicted)
+  .def("clear", &psc::Approach::clear)
+  .def_property_readonly("scale", &psc::Approach::scale)
+  .def_property_readonly("samples", &psc::Approach::samples);
+}
