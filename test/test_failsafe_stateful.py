@@ -86,6 +86,7 @@ class MonitorSequences(RuleBasedStateMachine):
     """Sequences for one pose_source; subclasses set SOURCE."""
 
     SOURCE = "both"
+    CORE = "compiled"             # the node's per-sample arithmetic (parameter core)
     PROFILE: dict = {}            # extra parameters of the input profile under test
     REJECTED_GARBAGE = ("nan", "zero_quat")   # garbage refused before the pose is judged
     context: Context | None = None
@@ -114,7 +115,7 @@ class MonitorSequences(RuleBasedStateMachine):
     # --- plumbing ---------------------------------------------------------------------------
 
     def _start(self) -> DrivenMonitor:
-        params = {**PARAMS, **self.PROFILE, "pose_source": self.SOURCE,
+        params = {**PARAMS, **self.PROFILE, "pose_source": self.SOURCE, "core": self.CORE,
                   "state_file": os.path.join(self.dir.name, "state.json")}
         return DrivenMonitor(self.context, params, t=self.t / 1000, record=False)
 
@@ -514,15 +515,21 @@ def shared_context():
     context.try_shutdown()
 
 
+CORE_SHARE = {"compiled": 1.0, "python": 0.25}
+"""Both cores run every sequence kind; the compiled one (the default) the full count, the Python
+reference a quarter of it (test_core_equivalence holds the two cores' numbers together)."""
+
+
+@pytest.mark.parametrize("core", list(CORE_SHARE))
 @pytest.mark.parametrize(("source", "examples", "base"), [
     ("both", 1000, MonitorSequences), ("mocap", 500, MonitorSequences),
     ("encoders", 500, MonitorSequences), ("both", 500, Pr4dofSequences)])
 def test_stop_never_reads_false_without_cause(shared_context, source: str, examples: int,
-                                              base: type) -> None:
-    machine = type(f"{base.__name__}_{source}", (base,),
-                   {"SOURCE": source, "context": shared_context})
+                                              base: type, core: str) -> None:
+    machine = type(f"{base.__name__}_{source}_{core}", (base,),
+                   {"SOURCE": source, "CORE": core, "context": shared_context})
     machine.TestCase.settings = settings(
-        max_examples=examples * SCALE, stateful_step_count=STEPS, deadline=None,
+        max_examples=max(1, int(examples * CORE_SHARE[core])) * SCALE, stateful_step_count=STEPS, deadline=None,
         suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
         derandomize=SCALE == 1)
     machine.TestCase().runTest()

@@ -9,6 +9,7 @@ singularity_monitor:
     joint_states_topic: /joint_states
     joint_names: [q13, q23, q33, q42]   # other joints in the same JointState are ignored
     pose_source: both               # both | mocap | encoders (see docs/fail-safety.md)
+    core: compiled                  # compiled (C++ pr_singularity_core) | python (the reference)
     initial_pose: [0.0, 0.70, 0.0, 0.0]  # encoders: where the robot rests at start (m, m, rad, rad)
     max_actuator_speed_m_s: 0.5     # a faster joint step is a glitch (BAD_INPUT) (m/s)
     base_frame_id: base_link

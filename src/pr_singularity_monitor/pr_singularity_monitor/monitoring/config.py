@@ -8,6 +8,7 @@ import dataclasses
 import math
 
 from .approach import ApproachConfig
+from .arithmetic import CORES
 from .decision import Limits, LimitsError
 from .floats import Pose
 from .pose_input import Transform
@@ -52,6 +53,7 @@ class CoreConfig:
     approach: ApproachConfig = ApproachConfig()
     max_repeated_poses: int = 0          # 0: off (stamps show a frozen source)
     max_actuator_speed_m_s: float = 0.5  # a faster joint step is a glitch (docs/fail-safety.md)
+    core: str = CORES[0]                 # per-sample arithmetic: 'compiled' or 'python'
 
     def __post_init__(self) -> None:
         if self.pose_source not in POSE_SOURCES:
@@ -67,5 +69,7 @@ class CoreConfig:
         if not (math.isfinite(self.max_actuator_speed_m_s) and self.max_actuator_speed_m_s > 0):
             raise ValueError(f"max_actuator_speed_m_s must be > 0, got "
                              f"{self.max_actuator_speed_m_s}")
+        if self.core not in CORES:
+            raise ValueError(f"core must be one of {', '.join(CORES)}, got {self.core!r}")
         if self.assembly_mode not in (-1, 0, 1):
             raise ValueError(f"assembly_mode must be -1, 0 or 1, got {self.assembly_mode}")

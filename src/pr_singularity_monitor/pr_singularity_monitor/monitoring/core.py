@@ -13,11 +13,11 @@ import math
 import typing
 
 from ..kinematics import Robot
-from ..kinematics.gradients import escape
-from .approach import Approach, relative_indices
+from .approach import relative_indices
+from .arithmetic import arithmetic
 from .config import CoreConfig
 from .decision import Level, Reason, StopLatch, judge, reason_text
-from .floats import Pose, PoseConverter, robot_pose, track
+from .floats import Pose, robot_pose
 from .persist import LatchState
 from .pose_input import InputError, joint_lengths
 from .stamps import JointHistory, StampTracker, skew_problem
@@ -120,8 +120,9 @@ class MonitorCore:
     def __init__(self, robot: Robot, config: CoreConfig) -> None:
         self.robot = robot
         self.config = config
-        self.single = robot.single
-        self.converter = PoseConverter(config.mocap_to_base, config.body_to_platform)
+        # the per-sample arithmetic, Python or compiled (config.core); the rules stay here
+        self.arith = arithmetic(config.core, robot.single.base, robot.single.plat,
+                                config.mocap_to_base, config.body_to_platform)
         self.pose = _Stream("pose")
         self.joints = _Stream("joint state")
         timeouts = {self.pose: config.pose_timeout_s, self.joints: config.joint_timeout_s}
@@ -155,7 +156,7 @@ class MonitorCore:
         self.on_stop_change: typing.Callable[[bool], None] | None = None
         self.on_problem: typing.Callable[[str, bool, str], None] | None = None
         self._tol_rad = math.radians(config.branch_tolerance_deg)
-        self.approach = Approach(config.approach, config.limits.warn_margin)
+        self.approach = self.arith.approach(config.approach, config.limits.warn_margin)
         self._last_values: tuple | None = None     # the previous pose's raw numbers
         self._repeats = 0
 
@@ -328,7 +329,7 @@ class MonitorCore:
         within SEED_MARGIN tolerances of it. (None, why) otherwise."""
         why = "no seed"
         for name, seed in candidates:
-            tracked = track(self.single.base, self.single.plat, seed, q, FIRST_TRACK_ITERATIONS)
+            tracked = self.arith.track(seed, q, FIRST_TRACK_ITERATIONS)
             if not tracked.residual_m <= TRACK_TOL_M:
                 why = f"no forward-kinematics solution of the encoders near {name}"
                 continue
@@ -382,7 +383,7 @@ class MonitorCore:
                     _Joint(q, None, math.nan, math.nan), None)
         iterations = FIRST_TRACK_ITERATIONS if self._branch_far else 8
         start = self.branch
-        tracked = track(self.single.base, self.single.plat, start, q, iterations)
+        tracked = self.arith.track(start, q, iterations)
         lost = ""
         if not tracked.residual_m <= TRACK_TOL_M:
             lost = (f"the encoder-tracked branch is lost (leg lengths missed by "
@@ -399,7 +400,7 @@ class MonitorCore:
         self._branch_far = False
         if not judged:
             return Level.OK, Reason.NONE, "", _Joint(q, tracked.pose, math.nan, math.nan), None
-        ind = self.single.indices(*tracked.pose, legs=tracked.legs)
+        ind = self.arith.indices(*tracked.pose, legs=tracked.legs)
         level, reason = judge(ind.det_jd, ind.omega_min_deg, self.mode_sign, self.config.limits)
         broken = self.robot.pose_violations(tracked.pose, ind.q)
         if broken:
@@ -456,7 +457,7 @@ class MonitorCore:
             reason, text = self._pairing_problem(stamp, paired, newest)
         if not reason:
             try:
-                measured = (self.converter.convert(*values) if len(values) == 7
+                measured = (self.arith.convert(*values) if len(values) == 7
                             else robot_pose(values))
             except InputError as err:
                 reason, text = Reason.BAD_INPUT, str(err)
@@ -501,7 +502,7 @@ class MonitorCore:
                     now_steady: float) -> Status:
         tol = self.config.tolerances
         x = measured.pose
-        ind = self.single.indices(*x)
+        ind = self.arith.indices(*x)
         reason = Reason.NONE
         details = []
         if abs(measured.y_offset) > tol.y_offset_max_m:
@@ -575,8 +576,7 @@ class MonitorCore:
             # That joint state came before the branch was known: follow it there now (the
             # first valid pose defines the branch).
             seed = self.branch if self.branch is not None else x
-            tracked = track(self.single.base, self.single.plat, seed, joint.q,
-                            FIRST_TRACK_ITERATIONS)
+            tracked = self.arith.track(seed, joint.q, FIRST_TRACK_ITERATIONS)
             if not tracked.residual_m <= TRACK_TOL_M:
                 details.append("no forward-kinematics solution near the measured pose")
                 return Reason.ASSEMBLY_MODE
@@ -626,8 +626,7 @@ class MonitorCore:
         if self.approach.predicted(ttl):
             reason |= Reason.PREDICTED
             level = max(level, Level.WARN)
-        way_out = escape(self.single.base, self.single.plat, x, lim.det_jd_limit,
-                         lim.omega_limit_deg, ind).escape_q
+        way_out = self.arith.escape_q(x, lim.det_jd_limit, lim.omega_limit_deg, ind)
         shown, text = self._text(reason, detail)
         return Status(stamp, source, x, ind.q, ind.det_jd, ind.det_jd_raw, ind.omega_deg,
                       ind.dominant_pair, ind.omega_min_deg, ind.linear_gap, ik_residual,
@@ -719,7 +718,7 @@ class MonitorCore:
                 why = reason_text(self.last_pose_reason or Reason.NO_DATA)
                 return False, f"refused: the current pose is not otherwise valid and safe ({why})"
             pose = self.last_pose
-        ind = self.single.indices(*pose)
+        ind = self.arith.indices(*pose)
         level, reason = judge(ind.det_jd, ind.omega_min_deg, 0, self.config.limits)
         if reason or self.robot.pose_violations(pose, ind.q) or ind.det_jd == 0.0:
             return False, f"refused: the current pose is not safe ({reason_text(reason)})"

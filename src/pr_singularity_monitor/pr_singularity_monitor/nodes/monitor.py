@@ -27,6 +27,7 @@ from ..errors import ConfigError
 from ..kinematics import GeometryError, Robot
 from ..monitoring import persist
 from ..monitoring.approach import ApproachConfig
+from ..monitoring.arithmetic import CoreUnavailable
 from ..monitoring.config import CoreConfig, InputTolerances
 from ..monitoring.core import MonitorCore, Status
 from ..monitoring.decision import Level, Limits, LimitsError, Reason, reason_text
@@ -56,6 +57,10 @@ PARAMETERS = (
     ParameterSpec("pose_source", "both",
                   "which pose is judged: both (mocap pose at every pose and encoder-tracked pose "
                   "at every joint state), mocap, or encoders (no motion capture)"),
+    ParameterSpec("core", "compiled",
+                  "per-sample arithmetic: compiled (the C++ core pr_singularity_core; the node "
+                  "refuses to start when it cannot be imported) or python (the reference); the "
+                  "rules are the same Python code with either"),
     ParameterSpec("initial_pose", [0.0, 0.70, 0.0, 0.0],
                   "pose_source encoders: where the robot rests at start [x m, z m, theta rad, "
                   "psi rad]; the branch is seeded only when the encoders match it within the "
@@ -173,7 +178,7 @@ def core_config(p: dict[str, typing.Any]) -> CoreConfig:
             approach=ApproachConfig(p["speed_scale_leaving_multiplier"], p["velocity_window_s"],
                                     p["prediction_horizon_s"]),
             max_repeated_poses=int(p["max_repeated_poses"]) if pr4dof_sync else 0,
-            max_actuator_speed_m_s=p["max_actuator_speed_m_s"])
+            max_actuator_speed_m_s=p["max_actuator_speed_m_s"], core=p["core"])
     except (LimitsError, InputError, ValueError, TypeError) as err:
         raise ConfigError(str(err)) from err
 
@@ -205,7 +210,10 @@ class MonitorNode(Node):
             robot = Robot.from_yaml(p["geometry_file"]) if p["geometry_file"] else Robot.default()
         except GeometryError as err:
             raise ConfigError(str(err)) from err
-        self.core = MonitorCore(robot, core_config(p))
+        try:
+            self.core = MonitorCore(robot, core_config(p))
+        except CoreUnavailable as err:
+            raise ConfigError(str(err)) from err
         self.limits = self.core.config.limits
         self.base_frame_id = p["base_frame_id"]
         self.episodes = EpisodeLog(self.get_logger())
@@ -264,7 +272,8 @@ class MonitorNode(Node):
             f"monitoring {inputs} ({p['input_profile']} profile, pose_source {p['pose_source']}, joints "
             f"{', '.join(p['joint_names'])}); limits |det_jd| {self.limits.det_jd_limit}, "
             f"Omega {self.limits.omega_limit_deg} deg "
-            f"({p['calibration_source'] or 'paper defaults'}); state file {self.state_path}")
+            f"({p['calibration_source'] or 'paper defaults'}); state file {self.state_path}; "
+            f"core {self.core.arith.name}")
 
     # --- clocks (one place, so that tests can drive them) -------------------------------
 

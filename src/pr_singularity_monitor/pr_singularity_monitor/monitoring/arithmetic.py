@@ -1,0 +1,153 @@
+"""The seam between the monitor's rules and its per-sample arithmetic: one object with the five
+calls MonitorCore makes per sample (pose conversion, indices, branch tracking, escape_q, the
+approach sums), in plain Python floats (the reference) or in the compiled C++ core
+(pr_singularity_core). The decision logic, latch and stamp rules stay in Python and are shared;
+only these numbers come from one side or the other, and test_core_equivalence holds them equal.
+"""
+
+from __future__ import annotations
+
+import importlib
+import typing
+
+from ..kinematics.gradients import escape
+from ..kinematics.single import SingleIndices
+from .approach import Approach, ApproachConfig
+from .floats import MeasuredPose, Pose, PoseConverter, Tracked, track
+from .pose_input import InputError, Transform
+
+CORES = ('compiled', 'python')
+"""Values of the node parameter `core`; the first is the default."""
+COMPILED_MODULE = 'pr_singularity_core'
+
+
+class CoreUnavailable(RuntimeError):
+    """core: compiled was asked for and the compiled module cannot be imported."""
+
+
+def load_compiled() -> typing.Any:
+    """The compiled module; CoreUnavailable (with the import error) when it is missing."""
+    try:
+        return importlib.import_module(COMPILED_MODULE)
+    except ImportError as err:
+        raise CoreUnavailable(
+            f'the compiled core ({COMPILED_MODULE}) cannot be imported: {err}; build it with '
+            '`make setup` or set the parameter core to python') from err
+
+
+class PythonArithmetic:
+    """The reference: plain Python floats (kinematics/single.py, gradients.py, floats.py)."""
+
+    name = 'python'
+
+    def __init__(self, base: typing.Sequence, plat: typing.Sequence,
+                 mocap_to_base: Transform, body_to_platform: Transform) -> None:
+        from ..kinematics.single import SinglePose
+
+        self.single = SinglePose(base, plat)
+        self.converter = PoseConverter(mocap_to_base, body_to_platform)
+
+    def convert(self, *values: float) -> MeasuredPose:
+        """Mocap position + quaternion -> robot pose; InputError for bad numbers."""
+        return self.converter.convert(*values)
+
+    def indices(self, x: float, z: float, theta: float, psi: float,
+                legs: tuple | None = None) -> SingleIndices:
+        """The closed-form indices of one pose (legs: of this pose, from track)."""
+        return self.single.indices(x, z, theta, psi, legs)
+
+    def track(self, start: Pose, q: typing.Sequence[float], iterations: int) -> Tracked:
+        """Newton on q(X) = q from start (the branch tracker's step)."""
+        return track(self.single.base, self.single.plat, start, q, iterations)
+
+    def escape_q(self, pose: Pose, det_jd_limit: float, omega_limit_deg: float,
+                 known: SingleIndices) -> tuple:
+        """The unit actuator direction out of the binding index (known: indices of pose)."""
+        return escape(self.single.base, self.single.plat, pose, det_jd_limit, omega_limit_deg,
+                      known).escape_q
+
+    def approach(self, config: ApproachConfig, warn_margin: float) -> Approach:
+        """A new approach tracker (speed scale, time to limit)."""
+        return Approach(config, warn_margin)
+
+
+class CompiledApproach:
+    """Approach's interface over the compiled running sums."""
+
+    def __init__(self, module: typing.Any, config: ApproachConfig, warn_margin: float) -> None:
+        self.config = config
+        self.warn_margin = warn_margin
+        self._impl = module.Approach(warn_margin, config.leaving_multiplier,
+                                     config.velocity_window_s, config.prediction_horizon_s)
+        self.update = self._impl.update
+        self.predicted = self._impl.predicted
+        self.clear = self._impl.clear
+
+    @property
+    def scale(self) -> float:
+        return self._impl.scale
+
+
+class CompiledArithmetic:
+    """The same five calls in the compiled C++ core, same order of operations."""
+
+    name = 'compiled'
+
+    def __init__(self, base: typing.Sequence, plat: typing.Sequence,
+                 mocap_to_base: Transform, body_to_platform: Transform) -> None:
+        import numpy as np
+
+        self.module = load_compiled()
+        self._core = self.module.Core(np.asarray(base, dtype=float),
+                                      np.asarray(plat, dtype=float))
+        self.quat_norm_tol = PoseConverter(mocap_to_base, body_to_platform).quat_norm_tol
+        self._converter = self.module.PoseConverter(
+            np.asarray(mocap_to_base.rotation, dtype=float),
+            np.asarray(mocap_to_base.translation, dtype=float),
+            np.asarray(body_to_platform.rotation, dtype=float),
+            np.asarray(body_to_platform.translation, dtype=float), self.quat_norm_tol)
+        self._indices = self._core.indices
+        self._track = self._core.track
+        self._escape = self._core.escape
+
+    def convert(self, *values: float) -> MeasuredPose:
+        """Mocap position + quaternion -> robot pose; InputError for bad numbers (the
+        reference's messages)."""
+        code, norm, pose, y_offset, off = self._converter.convert(*values)
+        if code == 1:
+            raise InputError('pose has a NaN or infinite value')
+        if code:
+            raise InputError(f'pose quaternion norm {norm:.4f} is not 1 '
+                             f'(tolerance {self.quat_norm_tol})')
+        return MeasuredPose(pose, y_offset, off)
+
+    def indices(self, x: float, z: float, theta: float, psi: float,
+                legs: tuple | None = None) -> SingleIndices:
+        """The closed-form indices of one pose (legs are recomputed: the same numbers)."""
+        return SingleIndices._make(self._indices(x, z, theta, psi))
+
+    def track(self, start: Pose, q: typing.Sequence[float], iterations: int) -> Tracked:
+        """Newton on q(X) = q from start; legs stay in C++ (None here)."""
+        return Tracked._make(self._track(start, q, iterations, 1e-11))
+
+    def escape_q(self, pose: Pose, det_jd_limit: float, omega_limit_deg: float,
+                 known: SingleIndices) -> tuple:
+        """The unit actuator direction; the C++ side recomputes the indices of pose, which
+        are `known`'s numbers (the same closed form)."""
+        return self._escape(pose[0], pose[1], pose[2], pose[3], det_jd_limit,
+                            omega_limit_deg)[3]
+
+    def approach(self, config: ApproachConfig, warn_margin: float) -> CompiledApproach:
+        """A new approach tracker (speed scale, time to limit) over the compiled sums."""
+        return CompiledApproach(self.module, config, warn_margin)
+
+
+def arithmetic(core: str, base: typing.Sequence, plat: typing.Sequence,
+               mocap_to_base: Transform | None = None,
+               body_to_platform: Transform | None = None) -> PythonArithmetic | CompiledArithmetic:
+    """The arithmetic of `core` ('compiled' or 'python'); CoreUnavailable, ValueError."""
+    if core not in CORES:
+        raise ValueError(f"core must be one of {', '.join(CORES)}, got {core!r}")
+    kind = CompiledArithmetic if core == 'compiled' else PythonArithmetic
+    return kind(base, plat, mocap_to_base or Transform.identity(),
+                body_to_platform or Transform.identity())
