@@ -25,8 +25,19 @@ def test_bench_quick_writes_valid_json(tmp_path: pathlib.Path, capsys) -> None:
     # same indices by both methods on this deterministic path (Newton converges quadratically
     # past its 1e-7 residual tolerance: measured 3.8e-13)
     assert single["max_abs_difference"] < 1e-9
+    # the compiled core and the builders' Newton compiled the same way (issue 22's keys)
+    assert {"compiled_us_p50", "newton_cpp_us_p50", "ratio_compiled",
+            "compiled_python_call_us_p50"} <= set(single)
+    assert single["compiled_us_p50"] > 0 and single["newton_cpp_us_p50"] > 0
+    assert 1.0 <= single["newton_cpp_iterations_mean"] <= 30.0
+    assert single["compiled_max_abs_difference_vs_newton"] < 1e-9
+    assert data["batch"]["compiled_poses_per_s"] > 0
     callback = data["callback"]
-    assert {"us_per_pair_p50", "us_per_pair_p99", "single_pose_us_p50"} <= set(callback)
+    assert {"us_per_pair_p50", "us_per_pair_p99", "single_pose_us_p50", "echo_us_per_pair_p50",
+            "python_core_us_per_pair_p50", "ratio_vs_echo_p50"} <= set(callback)
+    assert callback["core"] == "compiled" and callback["python_core_stopped_at_end"] is False
+    assert {"full_speed_received_ratio", "khz_extra_drops_percent_of_sent",
+            "khz_extra_p99_ms"} <= set(data["vs_echo"])
     assert callback["pairs"] >= 1000 and callback["stopped_at_end"] is False
     live = data["live"]
     assert {(r["node"], r["rate_hz"]) for r in live} == {("echo", 1000.0), ("monitor", 1000.0),

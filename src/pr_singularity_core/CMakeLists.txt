@@ -57,7 +57,8 @@ _ament_cmake_python_get_python_install_dir()
 
 pybind11_add_module(${PROJECT_NAME}_python MODULE src/bindings.cpp)
 set_target_properties(${PROJECT_NAME}_python PROPERTIES OUTPUT_NAME ${PROJECT_NAME})
-target_link_libraries(${PROJECT_NAME}_python PRIVATE ${PROJECT_NAME})
+find_package(Threads REQUIRED)
+target_link_libraries(${PROJECT_NAME}_python PRIVATE ${PROJECT_NAME} Threads::Threads)
 target_compile_options(${PROJECT_NAME}_python PRIVATE ${PSC_STRICT_FP})
 install(TARGETS ${PROJECT_NAME}_python LIBRARY DESTINATION "${PYTHON_INSTALL_DIR}")
 

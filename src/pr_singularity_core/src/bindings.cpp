@@ -5,9 +5,12 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <chrono>
 #include <stdexcept>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "pr_singularity_core/pr_singularity_core.hpp"
 
@@ -124,20 +127,30 @@ public:
     double * qd = q.mutable_data(), * dd = det.mutable_data(), * rd = raw.mutable_data();
     double * od = omega.mutable_data(), * md = om_min.mutable_data(), * gd = gap.mutable_data();
     std::int64_t * pd = pair.mutable_data();
+    auto block = [&](py::ssize_t from, py::ssize_t to) {
+        for (py::ssize_t k = from; k < to; ++k) {
+          const psc::Indices ind = psc::indices(g_, {p[4 * k], p[4 * k + 1], p[4 * k + 2],
+                p[4 * k + 3]});
+          for (int i = 0; i < 4; ++i) {qd[4 * k + i] = ind.q[i];}
+          for (int i = 0; i < 6; ++i) {od[6 * k + i] = ind.omega_deg[i];}
+          dd[k] = ind.det_jd;
+          rd[k] = ind.det_jd_raw;
+          md[k] = ind.omega_min_deg;
+          gd[k] = ind.linear_gap;
+          pd[2 * k] = ind.dominant_pair[0];
+          pd[2 * k + 1] = ind.dominant_pair[1];
+        }
+      };
     {
       py::gil_scoped_release release;
-      for (py::ssize_t k = 0; k < n; ++k) {
-        const psc::Indices ind = psc::indices(g_, {p[4 * k], p[4 * k + 1], p[4 * k + 2],
-              p[4 * k + 3]});
-        for (int i = 0; i < 4; ++i) {qd[4 * k + i] = ind.q[i];}
-        for (int i = 0; i < 6; ++i) {od[6 * k + i] = ind.omega_deg[i];}
-        dd[k] = ind.det_jd;
-        rd[k] = ind.det_jd_raw;
-        md[k] = ind.omega_min_deg;
-        gd[k] = ind.linear_gap;
-        pd[2 * k] = ind.dominant_pair[0];
-        pd[2 * k + 1] = ind.dominant_pair[1];
+      const int threads = batch_threads(n);
+      std::vector<std::thread> pool;
+      const py::ssize_t chunk = (n + threads - 1) / threads;
+      for (int t = 1; t < threads; ++t) {
+        pool.emplace_back(block, std::min(n, t * chunk), std::min(n, (t + 1) * chunk));
       }
+      block(0, std::min(n, chunk));
+      for (auto & worker : pool) {worker.join();}
     }
     py::dict out;
     out["q"] = q;
@@ -148,6 +161,13 @@ public:
     out["omega_min_deg"] = om_min;
     out["linear_gap"] = gap;
     return out;
+  }
+
+  /// Threads of indices_batch for n poses: one per core, each with at least 32768 poses.
+  static int batch_threads(py::ssize_t n)
+  {
+    const int cores = std::max(1u, std::thread::hardware_concurrency());
+    return static_cast<int>(std::max<py::ssize_t>(1, std::min<py::ssize_t>(cores, n / 32768)));
   }
 
   /// Seconds per indices() call, each timed in C++ (steady_clock), in path order.
@@ -169,8 +189,6 @@ public:
     }
     return out;
   }
-
-  const psc::Geometry & geometry_points() const {return g_;}
 
 private:
   psc::Geometry g_;
@@ -271,6 +289,7 @@ PYBIND11_MODULE(pr_singularity_core, m)
     py::arg("tol_m") = 1e-11)
   .def("escape", &Core::escape)
   .def("indices_batch", &Core::indices_batch)
+  .def_static("batch_threads", &Core::batch_threads)
   .def("time_indices", &Core::time_indices);
   py::class_<NewtonBaseline>(m, "NewtonBaseline")
   .def(py::init<const Array &, const Array &, double, int>(), py::arg("base_points"),

@@ -74,13 +74,48 @@ def bench_single_pose(robot: Robot, quick: bool) -> dict[str, typing.Any]:
         diff = max(diff, max(abs(a - b) for a, b in zip(one.omega_deg, omega)),
                    abs(one.det_jd - det))
     o, w, c = _percentiles(ours), _percentiles(fair), _percentiles(cold)
-    return {"poses": len(poses), "ours_us_p50": o["p50"] * 1e6, "ours_us_p99": o["p99"] * 1e6,
+    out = {"poses": len(poses), "ours_us_p50": o["p50"] * 1e6, "ours_us_p99": o["p99"] * 1e6,
             "newton_us_p50": w["p50"] * 1e6, "newton_us_p99": w["p99"] * 1e6,
             "newton_tol": newton.tol, "newton_max_iterations": newton.max_iter,
             "newton_iterations_mean": float(np.mean(newton.iterations)),
             "ratio": w["p50"] / o["p50"], "scipy_root_cold_us_p50": c["p50"] * 1e6,
             "ratio_vs_scipy_cold": c["p50"] / o["p50"], "max_abs_difference": diff,
-            "targets": {"ratio": 10.0, "difference": 1e-9}}
+            "targets": {"ratio": 10.0, "difference": 1e-9, "ratio_compiled": 10.0}}
+    out.update(_single_pose_compiled(robot, np.asarray(poses)))
+    return out
+
+
+def _single_pose_compiled(robot: Robot, poses: np.ndarray) -> dict[str, typing.Any]:
+    """The compiled core on the same poses: each call timed inside C++ (the library as a C++
+    node calls it) and through the Python binding (what the monitor pays), next to the builders'
+    Newton compiled the same way (per OTS, tolerance 1e-7, at most 30 iterations, warm-started
+    along the path; det_jd from the same closed form)."""
+    from ..monitoring.arithmetic import load_compiled
+
+    module = load_compiled()
+    g = robot.geometry
+    core = module.Core(g.base_points, g.platform_points)
+    core.time_indices(poses[:50])                     # warm the caches
+    ours = core.time_indices(poses)
+    via_python = []
+    for x, z, th, ps in poses.tolist():
+        t0 = time.perf_counter()
+        core.indices(x, z, th, ps)
+        via_python.append(time.perf_counter() - t0)
+    newton = module.NewtonBaseline(g.base_points, g.platform_points, 1e-7, 30)
+    newton.run(poses[:50])
+    newton.reset()
+    secs, det, omega, steps = newton.run(poses)
+    ref = core.indices_batch(poses)
+    diff = max(float(np.max(np.abs(omega - ref["omega_deg"]))),
+               float(np.max(np.abs(det - ref["det_jd"]))))
+    o, n, v = _percentiles(ours), _percentiles(secs), _percentiles(via_python)
+    return {"compiled_us_p50": o["p50"] * 1e6, "compiled_us_p99": o["p99"] * 1e6,
+            "compiled_python_call_us_p50": v["p50"] * 1e6,
+            "newton_cpp_us_p50": n["p50"] * 1e6, "newton_cpp_us_p99": n["p99"] * 1e6,
+            "newton_cpp_iterations_mean": float(np.mean(steps)) / 4.0,
+            "ratio_compiled": n["p50"] / o["p50"],
+            "compiled_max_abs_difference_vs_newton": diff}
 
 
 def bench_callback(robot: Robot, quick: bool) -> dict[str, typing.Any]:
@@ -113,35 +148,60 @@ def bench_callback(robot: Robot, quick: bool) -> dict[str, typing.Any]:
         j.position = [float(v) for v in q]
         pose_msgs.append(p)
         joint_msgs.append(j)
+    from .echo import EchoNode
+
     context = Context()
     rclpy.init(context=context)
     state = tempfile.TemporaryDirectory(prefix="pr-monitor-bench-")
-    node = MonitorNode(context=context, parameter_overrides=[
-        Parameter("state_file", value=f"{state.name}/state.json")])
-    pair = []
+    per_core, stopped = {}, {}
     try:
-        for pm, jm in zip(pose_msgs, joint_msgs):
-            sec, nsec = divmod(time.time_ns(), 1_000_000_000)
-            jm.header.stamp.sec, jm.header.stamp.nanosec = sec, nsec
-            pm.header.stamp.sec, pm.header.stamp.nanosec = sec, nsec
-            t0 = time.perf_counter()
-            node.on_joint_state(jm)
-            node.on_pose(pm)
-            pair.append(time.perf_counter() - t0)
-        stopped = node.core.latch.stopped
+        for core in ("compiled", "python"):
+            node = MonitorNode(context=context, parameter_overrides=[
+                Parameter("state_file", value=f"{state.name}/state-{core}.json"),
+                Parameter("core", value=core)])
+            pair = per_core[core] = []
+            try:
+                for pm, jm in zip(pose_msgs, joint_msgs):
+                    sec, nsec = divmod(time.time_ns(), 1_000_000_000)
+                    jm.header.stamp.sec, jm.header.stamp.nanosec = sec, nsec
+                    pm.header.stamp.sec, pm.header.stamp.nanosec = sec, nsec
+                    t0 = time.perf_counter()
+                    node.on_joint_state(jm)
+                    node.on_pose(pm)
+                    pair.append(time.perf_counter() - t0)
+                stopped[core] = node.core.latch.stopped
+            finally:
+                node.destroy_node()
+        echo, echo_pair = EchoNode(context=context), []
+        try:
+            for pm, jm in zip(pose_msgs, joint_msgs):   # the same pairs, the echo's callbacks
+                t0 = time.perf_counter()
+                echo.on_joint_state(jm)
+                echo.on_pose(pm)
+                echo_pair.append(time.perf_counter() - t0)
+        finally:
+            echo.destroy_node()
     finally:
-        node.destroy_node()
         context.try_shutdown()
         state.cleanup()
+    pair = per_core["compiled"]
     single = []
     for x in poses[: min(n, 2000)].tolist():
         t0 = time.perf_counter()
         robot.single.indices(*x)
         single.append(time.perf_counter() - t0)
     p, s1 = _percentiles(pair), _percentiles(single)
-    return {"pairs": n, "us_per_pair_p50": p["p50"] * 1e6, "us_per_pair_p99": p["p99"] * 1e6,
+    py, e = _percentiles(per_core["python"]), _percentiles(echo_pair)
+    return {"pairs": n, "core": "compiled", "us_per_pair_p50": p["p50"] * 1e6,
+            "us_per_pair_p99": p["p99"] * 1e6,
+            "python_core_us_per_pair_p50": py["p50"] * 1e6,
+            "python_core_us_per_pair_p99": py["p99"] * 1e6,
+            "echo_us_per_pair_p50": e["p50"] * 1e6, "echo_us_per_pair_p99": e["p99"] * 1e6,
+            "ratio_vs_echo_p50": p["p50"] / e["p50"],
+            "python_core_ratio_vs_echo_p50": py["p50"] / e["p50"],
             "single_pose_us_p50": s1["p50"] * 1e6, "ratio_p50": p["p50"] / s1["p50"],
-            "stopped_at_end": stopped, "targets": {"ratio_p50": 5.0}}
+            "stopped_at_end": stopped["compiled"], "python_core_stopped_at_end": stopped["python"],
+            "targets": {"ratio_p50": 5.0, "ratio_vs_echo_p50": 2.0}}
 
 
 def bench_batch(robot: Robot, quick: bool) -> dict[str, typing.Any]:
@@ -158,8 +218,17 @@ def bench_batch(robot: Robot, quick: bool) -> dict[str, typing.Any]:
     for pose in poses[:m].tolist():
         robot.single.indices(*pose)
     loop = time.perf_counter() - t0
+    from ..monitoring.arithmetic import load_compiled
+
+    core = load_compiled().Core(robot.geometry.base_points, robot.geometry.platform_points)
+    core.indices_batch(poses[:1000])
+    t0 = time.perf_counter()
+    core.indices_batch(poses)
+    compiled = time.perf_counter() - t0
     return {"poses": n, "vectorised_poses_per_s": n / vec, "loop_poses_per_s": m / loop,
-            "ratio": (n / vec) / (m / loop), "targets": {"poses_per_s": 1_000_000}}
+            "ratio": (n / vec) / (m / loop), "compiled_poses_per_s": n / compiled,
+            "compiled_threads": core.batch_threads(n),
+            "targets": {"poses_per_s": 1_000_000, "compiled_poses_per_s": 5_000_000}}
 
 
 def bench_forward(robot: Robot, quick: bool) -> dict[str, typing.Any]:
@@ -261,6 +330,8 @@ def _start_node(node: str, lib: pathlib.Path, state_file: str) -> subprocess.Pop
                "-p", "diagnostics_period_s:=0.2", "--log-level", "error"]
         if node == "monitor_every":          # the lossless policy: every sample is judged
             cmd[2:2] = ["-p", "sensor_qos_reliable:=true", "-p", "sensor_qos_depth:=10000"]
+        if node == "monitor_python":         # the same defaults on the Python reference core
+            cmd[2:2] = ["-p", "core:=python"]
     else:
         cmd = [sys.executable, "-m", "pr_singularity_monitor.bench.echo", "--ros-args",
                "--log-level", "error"]
@@ -365,6 +436,26 @@ def bench_live(rates: typing.Sequence[float], duration_s: float,
                 "cpu_percent": 100.0 * cpu / max(elapsed, 1e-9), "rss_mb_over_time": rss,
                 "latency_p99_ms_by_window": _windows(got_at, got, duration_s)})
     return results
+
+
+def versus_echo(live: list[dict[str, typing.Any]], node: str = "monitor") -> dict[str, typing.Any]:
+    """The issue's live targets as ratios of one run: full speed, the monitor's received
+    statuses >= 0.9 x the echo's; at 1 kHz, drops <= the echo's + 1 % of sent and p99 latency
+    <= the echo's + 1 ms."""
+    by = {(r["node"], r["rate_hz"]): r for r in live}
+    out: dict[str, typing.Any] = {}
+    full_m, full_e = by.get((node, 0.0)), by.get(("echo", 0.0))
+    if full_m and full_e:
+        out["full_speed_received_ratio"] = full_m["received"] / max(full_e["received"], 1)
+        out["full_speed_met"] = out["full_speed_received_ratio"] >= 0.9
+    k_m, k_e = by.get((node, 1000.0)), by.get(("echo", 1000.0))
+    if k_m and k_e:
+        out["khz_extra_drops_percent_of_sent"] = 100.0 * (
+            k_m["dropped"] / max(k_m["sent"], 1) - k_e["dropped"] / max(k_e["sent"], 1))
+        out["khz_drops_met"] = out["khz_extra_drops_percent_of_sent"] <= 1.0
+        out["khz_extra_p99_ms"] = k_m["latency_ms"]["p99"] - k_e["latency_ms"]["p99"]
+        out["khz_p99_met"] = out["khz_extra_p99_ms"] <= 1.0
+    return out
 
 
 def _windows(at: list[float], latency: list[float], duration_s: float) -> list[float]:

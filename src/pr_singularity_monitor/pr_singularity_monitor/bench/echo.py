@@ -9,6 +9,7 @@ on /diagnostics like the monitor. `python -m pr_singularity_monitor.bench.echo`.
 from __future__ import annotations
 
 import sys
+import typing
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -26,8 +27,8 @@ DEFAULT_DEPTH = next(p.default for p in PARAMETERS if p.name == "sensor_qos_dept
 
 
 class EchoNode(Node):
-    def __init__(self) -> None:
-        super().__init__("echo_monitor")
+    def __init__(self, **kwargs: typing.Any) -> None:
+        super().__init__("echo_monitor", **kwargs)
         depth = self.declare_parameter("sensor_qos_depth", DEFAULT_DEPTH).value
         qos = sensor_qos(depth)
         self.poses = self.joint_states = 0

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import pathlib
 import time
 
@@ -18,6 +19,7 @@ from ..bench.benchmarks import (
     bench_offline,
     bench_single_pose,
     machine,
+    versus_echo,
 )
 from .common import load_robot
 
@@ -45,18 +47,31 @@ def run(args: argparse.Namespace) -> int:
           f"{s['newton_us_p50']:.1f} us (x{s['ratio']:.1f}) | scipy root cold "
           f"{s['scipy_root_cold_us_p50']:.1f} us (x{s['ratio_vs_scipy_cold']:.1f}) | "
           f"max |difference| {s['max_abs_difference']:.1e}")
+    print(f"   compiled (C++, timed in C++): closed form {s['compiled_us_p50']:.2f} us | the "
+          f"builders' Newton in C++ {s['newton_cpp_us_p50']:.2f} us "
+          f"({s['newton_cpp_iterations_mean']:.2f} iterations per screw) = "
+          f"x{s['ratio_compiled']:.1f}; through the Python binding "
+          f"{s['compiled_python_call_us_p50']:.2f} us")
     out["callback"] = c = bench_callback(robot, args.quick)
     print(f"   the monitor's two callbacks on a moving path: p50 {c['us_per_pair_p50']:.1f} us, "
           f"p99 {c['us_per_pair_p99']:.1f} us per pair = x{c['ratio_p50']:.1f} the bare "
-          f"single-pose call ({c['single_pose_us_p50']:.1f} us)")
+          f"single-pose call ({c['single_pose_us_p50']:.1f} us); the echo node's callbacks "
+          f"{c['echo_us_per_pair_p50']:.1f} us (monitor x{c['ratio_vs_echo_p50']:.1f}); "
+          f"python core {c['python_core_us_per_pair_p50']:.1f} us "
+          f"(x{c['python_core_ratio_vs_echo_p50']:.1f})")
     out["batch"] = b = bench_batch(robot, args.quick)
     print(f"2. batch of {b['poses']}: {b['vectorised_poses_per_s']:.3g} poses/s vectorised | "
-          f"{b['loop_poses_per_s']:.3g} poses/s Python loop (x{b['ratio']:.1f})")
+          f"{b['loop_poses_per_s']:.3g} poses/s Python loop (x{b['ratio']:.1f}) | compiled "
+          f"{b['compiled_poses_per_s']:.3g} poses/s ({b['compiled_threads']} threads)")
     rates = [1000.0, 0.0] if args.quick else [120.0, 1000.0, 2000.0, 0.0]
     duration = 3.0 if args.quick else 5.0
     out["live"] = live = bench_live(rates, duration)
     # the other falling-behind policy (judge every sample), beside the default: its own key
     out["live_every_sample"] = every = bench_live(rates, duration, nodes=("monitor_every",))
+    if not args.quick:        # the Python reference core live, beside the compiled default
+        out["live_python_core"] = bench_live([1000.0, 0.0], duration, nodes=("monitor_python",))
+        every = every + out["live_python_core"]
+    out["vs_echo"] = versus_echo(live)
     for r in live + every:
         label = "max" if r["rate_hz"] == 0 else f"{r['rate_hz']:.0f} Hz"
         print(f"3. live {r['node']:13s} over DDS, {label}: sent {r['sent']} "
@@ -65,6 +80,12 @@ def run(args: argparse.Namespace) -> int:
               f"{r['dropped_status_not_delivered']}, latency p50 {r['latency_ms']['p50']:.2f} ms "
               f"p99 {r['latency_ms']['p99']:.2f} ms max {r['latency_ms']['max']:.2f} ms, CPU "
               f"{r['cpu_percent']:.0f}%")
+    v = out["vs_echo"]
+    if v:
+        print(f"   vs echo: full speed x{v.get('full_speed_received_ratio', math.nan):.2f} "
+              f"received (target >= 0.9); 1 kHz extra drops "
+              f"{v.get('khz_extra_drops_percent_of_sent', math.nan):+.1f}% of sent (<= 1%), "
+              f"extra p99 {v.get('khz_extra_p99_ms', math.nan):+.2f} ms (<= 1 ms)")
     out["forward"] = f = bench_forward(robot, args.quick)
     print(f"4. forward(q): median {f['ours_ms']['p50']:.2f} ms p99 {f['ours_ms']['p99']:.2f} ms | "
           f"multistart {f['multistart_ms']['p50']:.1f} ms (x{f['ratio_p50']:.1f}); solutions "
