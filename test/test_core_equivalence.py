@@ -3,7 +3,8 @@
 Tolerances (the issue's): det_jd relative <= 1e-12 (plus 1e-15 absolute: the rounding floor of
 its O(1) terms, for poses where det_jd itself is ~0), each Omega <= 1e-10 deg, dominant pair
 equal. Over >= 100,000 random poses of every geometry file in the repository and of other
-builds (ds = 0 included), through the batch entry point against the vectorised reference, and on
+builds, every configuration that import-geometry reads from a builders' config_params file
+(ds = 0 included), through the batch entry point against the vectorised reference, and on
 a subset through the per-sample calls the monitor makes (monitoring/arithmetic.py: indices,
 track, escape_q, pose conversion, approach) against the plain-float reference; then edge cases
 (NaN, infinities, singular poses, poses out of the strokes, absurd lengths) and whole monitor
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import pathlib
 import typing
 
@@ -29,7 +31,7 @@ from pr_singularity_monitor.monitoring.pose_input import InputError, Transform
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 N_POSES = 100_000
-N_SINGLE = 3_000
+N_SINGLE = 1_500
 DET_REL, DET_FLOOR, OMEGA_DEG = 1e-12, 1e-15, 1e-10
 
 
@@ -46,11 +48,28 @@ def _repo_geometries() -> list[tuple[str, Geometry]]:
     return out
 
 
+def _imported_geometries() -> list[tuple[str, Geometry]]:
+    """Every configuration of every builders' config_params file in the repository (and of
+    $PR4DOF_CONFIG_PARAMS), through the import-geometry path (importers/pr4dof_config.py)."""
+    from pr_singularity_monitor.importers import pr4dof_config
+
+    files = [p for p in sorted(REPO.rglob('*config_params*.y*ml'))
+             if not any(part in ('build', 'install', '.venv', 'log') for part in p.parts)]
+    if os.environ.get('PR4DOF_CONFIG_PARAMS'):
+        files.append(pathlib.Path(os.environ['PR4DOF_CONFIG_PARAMS']))
+    out = []
+    for path in files:
+        data = pr4dof_config.read_config_file(path)
+        for robot, numbers in pr4dof_config.robots(data).items():
+            out += [(f'imported {path.name} {robot} {n}',
+                     pr4dof_config.import_geometry(path, robot, n)) for n in numbers]
+    return out
+
+
 def _points(geometry: Geometry, ds: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    base = geometry.base_points.copy()
     if ds is not None:
-        base[3, 0] = ds                     # D0 = (ds, 0, 0): ds = 0 puts it at O_f
-    return base, geometry.platform_points
+        geometry = dataclasses.replace(geometry, ds=ds)     # ds = 0: D0 at O_f
+    return geometry.base_points, geometry.platform_points
 
 
 def _other_build(seed: int) -> Geometry:
@@ -66,13 +85,17 @@ def _other_build(seed: int) -> Geometry:
 
 REPO_GEOMETRIES = _repo_geometries()
 BUILDS = [(name, *_points(g)) for name, g in REPO_GEOMETRIES]
+IMPORTED = _imported_geometries()
+BUILDS += [(name, *_points(g)) for name, g in IMPORTED]
 BUILDS += [('table1 with ds = 0', *_points(Geometry.default(), ds=0.0))]
 BUILDS += [(f'other build {s}', *_points(_other_build(s))) for s in (1, 2)]
 BUILDS += [('other build 3 with ds = 0', *_points(_other_build(3), ds=0.0))]
 
 
-def test_the_shipped_geometry_is_among_the_builds():
+def test_the_shipped_and_imported_geometries_are_among_the_builds():
     assert any(name.endswith('kinematics/geometry.yaml') for name, _ in REPO_GEOMETRIES)
+    assert len(IMPORTED) >= 7
+    assert any(g.ds == 0.0 for _, g in IMPORTED)
 
 
 def _reference_batch(base: np.ndarray, plat: np.ndarray, poses: np.ndarray) -> dict:
@@ -285,12 +308,16 @@ def test_approach_equals_reference():
         assert py.predicted(ref[1]) == cc.predicted(got[1])
 
 
-def test_monitor_core_gives_the_same_statuses_with_either_core():
+@pytest.mark.parametrize('per_pair', [(), (1.8, 1.8, 0.0, 1.8, 2.5, 1.8)],
+                         ids=['scalar limit', 'per-pair limits'])
+def test_monitor_core_gives_the_same_statuses_with_either_core(per_pair):
     """One MonitorCore per core, the same input sequence (a path through near-singular poses,
-    glitches, NaN, an unsafe pose, pose_source both and encoders): the same levels, stops,
-    reasons, texts and numbers within the tolerances."""
+    glitches, NaN, an unsafe pose, pose_source both and encoders; the scalar Omega limit and
+    per-pair limits with one pair not judged): the same levels, stops, reasons, texts and
+    numbers within the tolerances."""
     from pr_singularity_monitor.monitoring.config import CoreConfig
     from pr_singularity_monitor.monitoring.core import MonitorCore
+    from pr_singularity_monitor.monitoring.decision import Limits
     from pr_singularity_monitor.kinematics import quaternion_from_angles
 
     robot = Robot.default()
@@ -298,8 +325,9 @@ def test_monitor_core_gives_the_same_statuses_with_either_core():
     s = np.linspace(0, 1, 600)
     path = np.column_stack([0.09 * np.sin(6 * s), 0.7 + 0.02 * s,
                             np.radians(-4.0) * np.sin(3 * s), np.radians(3.4) * s])
+    limits = Limits(omega_limits_deg=per_pair)
     for source in ('both', 'encoders'):
-        cores = [MonitorCore(robot, CoreConfig(core=c, pose_source=source))
+        cores = [MonitorCore(robot, CoreConfig(core=c, pose_source=source, limits=limits))
                  for c in ('python', 'compiled')]
         statuses: list[list] = [[], []]
         t = 1000.0

@@ -1,6 +1,6 @@
 """The seam between the monitor's rules and its per-sample arithmetic: one object with the five
 calls MonitorCore makes per sample (pose conversion, indices, branch tracking, escape_q, the
-approach sums), in plain Python floats (the reference) or in the compiled C++ core
+approach sums; inverse kinematics for seeding), in plain Python floats (the reference) or in the compiled C++ core
 (pr_singularity_core). The decision logic, latch and stamp rules stay in Python and are shared;
 only these numbers come from one side or the other, and test_core_equivalence holds them equal.
 """
@@ -8,8 +8,10 @@ only these numbers come from one side or the other, and test_core_equivalence ho
 from __future__ import annotations
 
 import importlib
+import math
 import typing
 
+from ..kinematics.closed_form import leg_rows
 from ..kinematics.gradients import escape
 from ..kinematics.single import SingleIndices
 from .approach import Approach, ApproachConfig
@@ -50,6 +52,10 @@ class PythonArithmetic:
     def convert(self, *values: float) -> MeasuredPose:
         """Mocap position + quaternion -> robot pose; InputError for bad numbers."""
         return self.converter.convert(*values)
+
+    def inverse(self, pose: Pose) -> tuple:
+        """Inverse kinematics: the four actuator lengths of pose (m)."""
+        return tuple(leg_rows(math, self.single.base, self.single.plat, *pose)[1])
 
     def indices(self, x: float, z: float, theta: float, psi: float,
                 legs: tuple | None = None) -> SingleIndices:
@@ -120,6 +126,10 @@ class CompiledArithmetic:
             raise InputError(f'pose quaternion norm {norm:.4f} is not 1 '
                              f'(tolerance {self.quat_norm_tol})')
         return MeasuredPose(pose, y_offset, off)
+
+    def inverse(self, pose: Pose) -> tuple:
+        """Inverse kinematics: the four actuator lengths of pose (m)."""
+        return self._core.inverse(*pose)
 
     def indices(self, x: float, z: float, theta: float, psi: float,
                 legs: tuple | None = None) -> SingleIndices:

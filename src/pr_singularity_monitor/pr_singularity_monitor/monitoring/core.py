@@ -16,7 +16,7 @@ from ..kinematics import Robot
 from .approach import relative_indices
 from .arithmetic import arithmetic
 from .config import CoreConfig
-from .decision import Level, Reason, StopLatch, judge, reason_text
+from .decision import Level, Reason, StopLatch, judge, judged_omega, judged_view, reason_text
 from .floats import Pose, robot_pose
 from .persist import LatchState
 from .pose_input import InputError, joint_lengths
@@ -145,6 +145,12 @@ class MonitorCore:
         self._last_joint: tuple[float, tuple] | None = None   # (stamp, q) last accepted
         g = robot.geometry
         self._q_range = (0.5 * min(g.q_min), 1.5 * max(g.q_max))   # beyond: no actuator's
+        # a pose within one branch tolerance of a seed has lengths within this of the seed's
+        # (translation, plus each platform point turned by at most the angle tolerance twice):
+        # farther lengths need no Newton to be told they do not match
+        r_max = max(math.hypot(*p) for p in g.platform_points.tolist())
+        self._seed_q_bound = 1.1 * (config.branch_tolerance_m
+                                    + 2.0 * r_max * math.radians(config.branch_tolerance_deg))
         self.persist_error = ""                 # set by the node while the state file fails
         self.last_pose_reason: Reason | None = None
         self.last_pose: Pose | None = None
@@ -294,9 +300,10 @@ class MonitorCore:
                                  s.last_age, level, reason, detail)
 
     def _joint_step_problem(self, q: tuple, stamp: float) -> tuple[Reason, str]:
-        """BAD_INPUT for lengths no actuator can have (below half its shortest or above 1.5
-        times its longest length: overflow, a unit error) and for a step from the last accepted joint state
-        faster than max_actuator_speed_m_s: a glitch, which must not move the tracked branch."""
+        """BAD_INPUT for lengths no actuator can have (below half the shortest or above 1.5
+        times the longest stroke end: overflow, a unit error) and for a step from the last
+        accepted joint state faster than max_actuator_speed_m_s: a glitch, which must not move
+        the tracked branch."""
         lo, hi = self._q_range
         if not all(lo <= v <= hi for v in q):
             shown = ", ".join(f"{v:.6g}" for v in q)
@@ -310,9 +317,8 @@ class MonitorCore:
         allowed = self.config.max_actuator_speed_m_s * dt + JOINT_STEP_NOISE_M
         if step > allowed:
             return Reason.BAD_INPUT, (f"joint step of {step * 1000:.1f} mm in {dt * 1000:.1f} ms "
-                                      f"is faster than max_actuator_speed_m_s "
-                                      f"{self.config.max_actuator_speed_m_s} (+{JOINT_STEP_NOISE_M * 1000:.0f} mm): "
-                                      "a glitch")
+                                      "is faster than max_actuator_speed_m_s "
+                                      f"{self.config.max_actuator_speed_m_s} (+1 mm): a glitch")
         return Reason.NONE, ""
 
     def _apart(self, a: Pose, b: Pose) -> float:
@@ -329,6 +335,11 @@ class MonitorCore:
         within SEED_MARGIN tolerances of it. (None, why) otherwise."""
         why = "no seed"
         for name, seed in candidates:
+            seed_q = self.arith.inverse(seed)
+            if not max(abs(a - b) for a, b in zip(q, seed_q)) <= self._seed_q_bound:
+                why = (f"the encoders do not match {name} (lengths "
+                       f"{max(abs(a - b) for a, b in zip(q, seed_q)) * 1000:.0f} mm off)")
+                continue
             tracked = self.arith.track(seed, q, FIRST_TRACK_ITERATIONS)
             if not tracked.residual_m <= TRACK_TOL_M:
                 why = f"no forward-kinematics solution of the encoders near {name}"
@@ -400,8 +411,10 @@ class MonitorCore:
         self._branch_far = False
         if not judged:
             return Level.OK, Reason.NONE, "", _Joint(q, tracked.pose, math.nan, math.nan), None
-        ind = self.arith.indices(*tracked.pose, legs=tracked.legs)
-        level, reason = judge(ind.det_jd, ind.omega_min_deg, self.mode_sign, self.config.limits)
+        ind = judged_view(self.arith.indices(*tracked.pose, legs=tracked.legs),
+                          self.config.limits)
+        level, reason = judge(ind.det_jd, ind.omega_min_deg, self.mode_sign, self.config.limits,
+                              ind.omega_deg)
         broken = self.robot.pose_violations(tracked.pose, ind.q)
         if broken:
             reason |= Reason.OUT_OF_WORKSPACE
@@ -502,7 +515,7 @@ class MonitorCore:
                     now_steady: float) -> Status:
         tol = self.config.tolerances
         x = measured.pose
-        ind = self.arith.indices(*x)
+        ind = judged_view(self.arith.indices(*x), self.config.limits)
         reason = Reason.NONE
         details = []
         if abs(measured.y_offset) > tol.y_offset_max_m:
@@ -530,7 +543,7 @@ class MonitorCore:
                 details.append(f"mocap and encoders disagree by {ik_residual * 1000:.1f} mm "
                                f"(limit {tol.ik_residual_max_m * 1000:.1f} mm)")
         level, index_reason = judge(ind.det_jd, ind.omega_min_deg, self.mode_sign,
-                                    self.config.limits)
+                                    self.config.limits, ind.omega_deg)
         reason |= index_reason
         if joint is not None and not reason & (Reason.BAD_INPUT | Reason.IK_MISMATCH):
             reason |= self._branch_check(x, joint, details)
@@ -616,6 +629,8 @@ class MonitorCore:
         lim = self.config.limits
         r_det, r_om = relative_indices(ind.det_jd, ind.omega_min_deg, lim.det_jd_limit,
                                        lim.omega_limit_deg)
+        if lim.omega_limits_deg:                # per-pair limits: the judged pairs' worst ratio
+            r_om = judged_omega(ind.omega_deg, lim)[2]
         if enc.branch is not None and source == SOURCE_MOCAP:
             e_det, e_om = relative_indices(enc.det_jd, enc.omega_min_deg, lim.det_jd_limit,
                                            lim.omega_limit_deg)
@@ -719,7 +734,7 @@ class MonitorCore:
                 return False, f"refused: the current pose is not otherwise valid and safe ({why})"
             pose = self.last_pose
         ind = self.arith.indices(*pose)
-        level, reason = judge(ind.det_jd, ind.omega_min_deg, 0, self.config.limits)
+        level, reason = judge(ind.det_jd, ind.omega_min_deg, 0, self.config.limits, ind.omega_deg)
         if reason or self.robot.pose_violations(pose, ind.q) or ind.det_jd == 0.0:
             return False, f"refused: the current pose is not safe ({reason_text(reason)})"
         self.mode_sign = 1 if ind.det_jd > 0 else -1
