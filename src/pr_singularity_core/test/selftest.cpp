@@ -118,6 +118,16 @@ int main()
   check_geometry(psc::Geometry::from_parameters(0.45, 0.38, 0.42, 80 * deg, 50 * deg, 0.2,
     0.28, 0.32, 0.3, 55 * deg, 85 * deg), "other build");
 
+  // the builders' 11-vector order (R1 R2 R3 ds beta_FB beta_FC Rm1 Rm2 Rm3 beta_MB beta_MC)
+  const psc::Geometry from_vector = psc::Geometry::from_config_params(
+    {0.4, 0.4, 0.4, 0.15, 90 * deg, 45 * deg, 0.3, 0.3, 0.3, 50 * deg, 90 * deg});
+  for (int i = 0; i < 4; ++i) {
+    for (int k = 0; k < 3; ++k) {
+      check(from_vector.base[i][k] == table1.base[i][k] &&
+        from_vector.platform[i][k] == table1.platform[i][k], "config params order");
+    }
+  }
+
   // the builders' Newton converges to the same screws as the closed form (1e-7 tolerance)
   psc::NewtonBaseline newton(table1);
   double worst = 0.0;

@@ -45,6 +45,13 @@ struct Geometry
     return g;
   }
 
+  /// From the builders' robot_config_params 11-vector, in their order R1 R2 R3 ds beta_FB
+  /// beta_FC Rm1 Rm2 Rm3 beta_MB beta_MC (m, rad), as their nodes take it as a parameter.
+  static Geometry from_config_params(const std::array<double, 11> & v)
+  {
+    return from_parameters(v[0], v[1], v[2], v[4], v[5], v[3], v[6], v[7], v[8], v[9], v[10]);
+  }
+
   /// Table 1 of the paper (the shipped geometry.yaml).
   static Geometry table1()
   {

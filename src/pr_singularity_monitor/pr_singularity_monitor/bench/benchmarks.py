@@ -109,8 +109,21 @@ def _single_pose_compiled(robot: Robot, poses: np.ndarray) -> dict[str, typing.A
     ref = core.indices_batch(poses)
     diff = max(float(np.max(np.abs(omega - ref["omega_deg"]))),
                float(np.max(np.abs(det - ref["det_jd"]))))
+    # a straight path from a safe pose through the unsafe one of the tests and on to
+    # |det_jd| 8.4e-4 and Omega_34 0.02 deg: how both methods fare near a singularity
+    safe = np.array([0.1, 0.7, 0.0, 0.0])
+    unsafe = np.array([0.087, 0.705, math.radians(-3.93), math.radians(3.38)])
+    near = safe + np.linspace(0.0, 3.0, 3000)[:, None] * (unsafe - safe)
+    newton.reset()
+    _, near_det, near_omega, near_steps = newton.run(near)
+    near_ref = core.indices_batch(near)
     o, n, v = _percentiles(ours), _percentiles(secs), _percentiles(via_python)
-    return {"compiled_us_p50": o["p50"] * 1e6, "compiled_us_p99": o["p99"] * 1e6,
+    return {"near_singular_poses": len(near),
+            "near_singular_omega_min_deg": float(np.min(near_ref["omega_min_deg"])),
+            "near_singular_max_abs_difference_deg": float(np.max(np.abs(
+                near_omega - near_ref["omega_deg"]))),
+            "near_singular_newton_steps_max": int(np.max(near_steps)),
+            "compiled_us_p50": o["p50"] * 1e6, "compiled_us_p99": o["p99"] * 1e6,
             "compiled_python_call_us_p50": v["p50"] * 1e6,
             "newton_cpp_us_p50": n["p50"] * 1e6, "newton_cpp_us_p99": n["p99"] * 1e6,
             "newton_cpp_iterations_mean": float(np.mean(steps)) / 4.0,
