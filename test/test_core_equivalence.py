@@ -49,8 +49,10 @@ def _repo_geometries() -> list[tuple[str, Geometry]]:
 
 
 def _imported_geometries() -> list[tuple[str, Geometry]]:
-    """Every configuration of every builders' config_params file in the repository (and of
-    $PR4DOF_CONFIG_PARAMS), through the import-geometry path (importers/pr4dof_config.py)."""
+    """Import every configuration of the builders' config_params files in the repository.
+
+    Also of $PR4DOF_CONFIG_PARAMS; through the import-geometry path (importers/pr4dof_config.py).
+    """
     from pr_singularity_monitor.importers import pr4dof_config
 
     files = [p for p in sorted(REPO.rglob('*config_params*.y*ml'))
@@ -73,7 +75,7 @@ def _points(geometry: Geometry, ds: float | None = None) -> tuple[np.ndarray, np
 
 
 def _other_build(seed: int) -> Geometry:
-    """A build of the same architecture with every Table 1 parameter moved by up to 20 %."""
+    """Make a build of the same architecture with every Table 1 parameter moved by up to 20 %."""
     rng = np.random.default_rng(seed)
     g = Geometry.default()
     changed = {f.name: getattr(g, f.name) * rng.uniform(0.8, 1.2)
@@ -99,15 +101,17 @@ def test_the_shipped_and_imported_geometries_are_among_the_builds():
 
 
 def _reference_batch(base: np.ndarray, plat: np.ndarray, poses: np.ndarray) -> dict:
-    """The vectorised reference (Robot.indices' block) for any attachment points."""
+    """Compute the vectorised reference (Robot.indices' block) for any attachment points."""
     robot = Robot.__new__(Robot)            # Robot.indices needs only the points
     robot.single = SinglePose(base, plat)
     return robot._indices_block(poses, screws=False)
 
 
 def _random_poses(n: int, seed: int) -> np.ndarray:
-    """Poses over a range wider than the workspace: inside, near singularities, out of the
-    strokes, upside down."""
+    """Draw poses over a range wider than the workspace.
+
+    Inside, near singularities, out of the strokes, upside down.
+    """
     rng = np.random.default_rng(seed)
     return np.column_stack([rng.uniform(-0.5, 0.5, n), rng.uniform(0.05, 1.3, n),
                             rng.uniform(-1.6, 1.6, n), rng.uniform(-3.2, 3.2, n)])
@@ -164,7 +168,7 @@ def _close(a: typing.Sequence[float], b: typing.Sequence[float], rel: float,
 
 @pytest.mark.parametrize(('name', 'base', 'plat'), BUILDS, ids=[b[0] for b in BUILDS])
 def test_per_sample_calls_equal_reference(name, base, plat):
-    """indices (with its screws), track and escape_q as MonitorCore calls them."""
+    """Compare indices (with its screws), track and escape_q as MonitorCore calls them."""
     py, cc = PythonArithmetic(base, plat, *[Transform.identity()] * 2), \
         CompiledArithmetic(base, plat, *[Transform.identity()] * 2)
     poses = _random_poses(N_SINGLE, seed=7 + len(name)).tolist()
@@ -261,7 +265,8 @@ def test_pose_conversion_equals_reference():
     for _ in range(300):
         def transform() -> Transform:
             quat = rng.normal(size=4)
-            return Transform.from_xyz_quat([*rng.uniform(-1, 1, 3), *(quat / np.linalg.norm(quat))])
+            quat = quat / np.linalg.norm(quat)
+            return Transform.from_xyz_quat([*rng.uniform(-1, 1, 3), *quat])
         base, body = transform(), transform()
         py = PythonArithmetic(Geometry.default().base_points, Geometry.default().platform_points,
                               base, body)
@@ -288,8 +293,11 @@ def test_pose_conversion_equals_reference():
 
 
 def test_approach_equals_reference():
-    """Speed scale and time to limit over a long stream: NaN samples, stamps going back, the
-    re-basing of the running sums after 10 s, the leaving hysteresis, stops."""
+    """Compare speed scale and time to limit over a long stream.
+
+    NaN samples, stamps going back, the re-basing of the running sums after 10 s, the leaving
+    hysteresis, stops.
+    """
     rng = np.random.default_rng(9)
     config = ApproachConfig(leaving_multiplier=1.5, velocity_window_s=0.1)
     base, plat = Geometry.default().base_points, Geometry.default().platform_points
@@ -311,10 +319,12 @@ def test_approach_equals_reference():
 @pytest.mark.parametrize('per_pair', [(), (1.8, 1.8, 0.0, 1.8, 2.5, 1.8)],
                          ids=['scalar limit', 'per-pair limits'])
 def test_monitor_core_gives_the_same_statuses_with_either_core(per_pair):
-    """One MonitorCore per core, the same input sequence (a path through near-singular poses,
-    glitches, NaN, an unsafe pose, pose_source both and encoders; the scalar Omega limit and
-    per-pair limits with one pair not judged): the same levels, stops, reasons, texts and
-    numbers within the tolerances."""
+    """Feed one MonitorCore per core the same input sequence: the same statuses.
+
+    A path through near-singular poses, glitches, NaN, an unsafe pose, pose_source both and
+    encoders; the scalar Omega limit and per-pair limits with one pair not judged: the same
+    levels, stops, reasons, texts and numbers within the tolerances.
+    """
     from pr_singularity_monitor.monitoring.config import CoreConfig
     from pr_singularity_monitor.monitoring.core import MonitorCore
     from pr_singularity_monitor.monitoring.decision import Limits

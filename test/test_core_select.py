@@ -1,6 +1,9 @@
-"""The node parameter `core`: compiled (the default) or python; the node says which it uses, and
-refuses to start (ConfigError, exit 1) when the compiled module cannot be imported unless it is
-told core: python. Either core runs the same rules (test_failsafe_stateful runs both)."""
+"""The node parameter `core`: compiled (the default) or python.
+
+The node says which it uses, and refuses to start (ConfigError, exit 1) when the compiled module
+cannot be imported unless it is told core: python. Either core runs the same rules
+(test_failsafe_stateful runs both).
+"""
 
 from __future__ import annotations
 
@@ -59,8 +62,10 @@ def test_missing_compiled_module_is_refused_unless_python(ros_context, tmp_path,
 
 
 def _run(tmp_path: pathlib.Path, env: dict, *params: str) -> tuple[int | None, str]:
-    """Start the installed monitor until it exits or logs its start-up line (at most 15 s);
-    (exit code, or None while it runs; its output so far). The process is stopped."""
+    """Start the installed monitor until it exits or logs its start-up line (at most 15 s).
+
+    Returns (exit code, or None while it runs; its output so far); the process is stopped.
+    """
     proc = subprocess.Popen([str(installed_tool('monitor')), '--ros-args',
                              '-p', f"state_file:={tmp_path / 'state.json'}", *params],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
@@ -82,8 +87,11 @@ def _run(tmp_path: pathlib.Path, env: dict, *params: str) -> tuple[int | None, s
 
 
 def test_process_logs_its_core_and_exits_1_without_the_module(tmp_path) -> None:
-    """A module that fails to import shadows the compiled one (as on a machine where it was
-    never built): exit 1 with the reason; with core:=python the node runs and says so."""
+    """Shadow the compiled module with one that fails to import: exit 1, unless core python.
+
+    As on a machine where it was never built: exit 1 with the reason; with core:=python the
+    node runs and says so.
+    """
     shadow = tmp_path / 'shadow'
     shadow.mkdir()
     (shadow / 'pr_singularity_core.py').write_text("raise ImportError('not built here')\n")

@@ -1,8 +1,10 @@
-"""The seam between the monitor's rules and its per-sample arithmetic: one object with the five
-calls MonitorCore makes per sample (pose conversion, indices, branch tracking, escape_q, the
-approach sums; inverse kinematics for seeding), in plain Python floats (the reference) or in the compiled C++ core
-(pr_singularity_core). The decision logic, latch and stamp rules stay in Python and are shared;
-only these numbers come from one side or the other, and test_core_equivalence holds them equal.
+"""The seam between the monitor's rules and its per-sample arithmetic.
+
+One object with the calls MonitorCore makes per sample (pose conversion, indices, branch
+tracking, escape_q, the approach sums; inverse kinematics for seeding), in plain Python floats
+(the reference) or in the compiled C++ core (pr_singularity_core). The decision logic, latch and
+stamp rules stay in Python and are shared; only these numbers come from one side or the other,
+and test_core_equivalence holds them equal.
 """
 
 from __future__ import annotations
@@ -11,12 +13,12 @@ import importlib
 import math
 import typing
 
-from ..kinematics.closed_form import leg_rows
-from ..kinematics.gradients import escape
-from ..kinematics.single import SingleIndices
 from .approach import Approach, ApproachConfig
 from .floats import MeasuredPose, Pose, PoseConverter, Tracked, track
 from .pose_input import InputError, Transform
+from ..kinematics.closed_form import leg_rows
+from ..kinematics.gradients import escape
+from ..kinematics.single import SingleIndices
 
 CORES = ('compiled', 'python')
 """Values of the node parameter `core`; the first is the default."""
@@ -28,7 +30,7 @@ class CoreUnavailable(RuntimeError):
 
 
 def load_compiled() -> typing.Any:
-    """The compiled module; CoreUnavailable (with the import error) when it is missing."""
+    """Import the compiled module; CoreUnavailable (with the import error) when missing."""
     try:
         return importlib.import_module(COMPILED_MODULE)
     except ImportError as err:
@@ -50,30 +52,30 @@ class PythonArithmetic:
         self.converter = PoseConverter(mocap_to_base, body_to_platform)
 
     def convert(self, *values: float) -> MeasuredPose:
-        """Mocap position + quaternion -> robot pose; InputError for bad numbers."""
+        """Convert a mocap position + quaternion to a robot pose; InputError if bad."""
         return self.converter.convert(*values)
 
     def inverse(self, pose: Pose) -> tuple:
-        """Inverse kinematics: the four actuator lengths of pose (m)."""
+        """Return the four actuator lengths of pose (m): the inverse kinematics."""
         return tuple(leg_rows(math, self.single.base, self.single.plat, *pose)[1])
 
     def indices(self, x: float, z: float, theta: float, psi: float,
                 legs: tuple | None = None) -> SingleIndices:
-        """The closed-form indices of one pose (legs: of this pose, from track)."""
+        """Return the closed-form indices of one pose (legs: of this pose, from track)."""
         return self.single.indices(x, z, theta, psi, legs)
 
     def track(self, start: Pose, q: typing.Sequence[float], iterations: int) -> Tracked:
-        """Newton on q(X) = q from start (the branch tracker's step)."""
+        """Run Newton on q(X) = q from start (the branch tracker's step)."""
         return track(self.single.base, self.single.plat, start, q, iterations)
 
     def escape_q(self, pose: Pose, det_jd_limit: float, omega_limit_deg: float,
                  known: SingleIndices) -> tuple:
-        """The unit actuator direction out of the binding index (known: indices of pose)."""
+        """Return the unit actuator direction out of the binding index (known: of pose)."""
         return escape(self.single.base, self.single.plat, pose, det_jd_limit, omega_limit_deg,
                       known).escape_q
 
     def approach(self, config: ApproachConfig, warn_margin: float) -> Approach:
-        """A new approach tracker (speed scale, time to limit)."""
+        """Make a new approach tracker (speed scale, time to limit)."""
         return Approach(config, warn_margin)
 
 
@@ -91,6 +93,7 @@ class CompiledApproach:
 
     @property
     def scale(self) -> float:
+        """The speed scale of the last update."""
         return self._impl.scale
 
 
@@ -117,8 +120,10 @@ class CompiledArithmetic:
         self._escape = self._core.escape
 
     def convert(self, *values: float) -> MeasuredPose:
-        """Mocap position + quaternion -> robot pose; InputError for bad numbers (the
-        reference's messages)."""
+        """Convert a mocap position + quaternion to a robot pose; InputError if bad.
+
+        The messages are the reference's.
+        """
         code, norm, pose, y_offset, off = self._converter.convert(*values)
         if code == 1:
             raise InputError('pose has a NaN or infinite value')
@@ -128,34 +133,37 @@ class CompiledArithmetic:
         return MeasuredPose(pose, y_offset, off)
 
     def inverse(self, pose: Pose) -> tuple:
-        """Inverse kinematics: the four actuator lengths of pose (m)."""
+        """Return the four actuator lengths of pose (m): the inverse kinematics."""
         return self._core.inverse(*pose)
 
     def indices(self, x: float, z: float, theta: float, psi: float,
                 legs: tuple | None = None) -> SingleIndices:
-        """The closed-form indices of one pose (legs are recomputed: the same numbers)."""
+        """Return the closed-form indices of one pose (legs are recomputed: same numbers)."""
         return SingleIndices._make(self._indices(x, z, theta, psi))
 
     def track(self, start: Pose, q: typing.Sequence[float], iterations: int) -> Tracked:
-        """Newton on q(X) = q from start; legs stay in C++ (None here)."""
+        """Run Newton on q(X) = q from start; legs stay in C++ (None here)."""
         return Tracked._make(self._track(start, q, iterations, 1e-11))
 
     def escape_q(self, pose: Pose, det_jd_limit: float, omega_limit_deg: float,
                  known: SingleIndices) -> tuple:
-        """The unit actuator direction; the C++ side recomputes the indices of pose, which
-        are `known`'s numbers (the same closed form)."""
+        """Return the unit actuator direction out of the binding index.
+
+        The C++ side recomputes the indices of pose, which are `known`'s numbers (the same
+        closed form).
+        """
         return self._escape(pose[0], pose[1], pose[2], pose[3], det_jd_limit,
                             omega_limit_deg)[3]
 
     def approach(self, config: ApproachConfig, warn_margin: float) -> CompiledApproach:
-        """A new approach tracker (speed scale, time to limit) over the compiled sums."""
+        """Make a new approach tracker (speed scale, time to limit) on the compiled sums."""
         return CompiledApproach(self.module, config, warn_margin)
 
 
 def arithmetic(core: str, base: typing.Sequence, plat: typing.Sequence,
                mocap_to_base: Transform | None = None,
                body_to_platform: Transform | None = None) -> PythonArithmetic | CompiledArithmetic:
-    """The arithmetic of `core` ('compiled' or 'python'); CoreUnavailable, ValueError."""
+    """Return the arithmetic of `core` ('compiled' or 'python'); CoreUnavailable, ValueError."""
     if core not in CORES:
         raise ValueError(f"core must be one of {', '.join(CORES)}, got {core!r}")
     kind = CompiledArithmetic if core == 'compiled' else PythonArithmetic
