@@ -416,7 +416,7 @@ class MonitorCore:
         """Why a seed contradicts the branch still tracked (unverified), '' if it does not."""
         if self.branch is None or self._verified:
             return ""
-        here = track(self.single.base, self.single.plat, self.branch, q, 8)
+        here = self.arith.track(self.branch, q, 8)
         if not here.residual_m <= TRACK_TOL_M:
             return ""
         off = self._apart(here.pose, seeded)
