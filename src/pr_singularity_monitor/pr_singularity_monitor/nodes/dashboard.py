@@ -24,7 +24,8 @@ from ..dashboard.state import DashboardState, status_fields
 from ..errors import ConfigError
 from ..incidents import recorder
 from ..monitoring import persist
-from .monitor import RESET_SERVICE, STATUS_TOPIC, STOP_TOPIC
+from .monitor import (DIAGNOSTIC_SUFFIX, DIAGNOSTICS_TOPIC, RESET_SERVICE, STATUS_TOPIC,
+                      STOP_TOPIC)
 from .parameters import ParameterSpec, declare_all
 from .qos import DEFAULT_STOP_RATE_HZ, DIAGNOSTICS_QOS, STATUS_QOS, stop_deadline_s, stop_qos
 from .runner import run_node
@@ -85,7 +86,7 @@ class DashboardNode(Node):
             Bool, STOP_TOPIC, self.on_stop, stop_qos(stop_deadline_s(p['stop_publish_rate_hz'])),
             event_callbacks=SubscriptionEventCallbacks(
                 deadline=self.on_stop_deadline, incompatible_qos=self.on_stop_incompatible))
-        self.create_subscription(DiagnosticArray, '/diagnostics', self.on_diagnostics,
+        self.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self.on_diagnostics,
                                  DIAGNOSTICS_QOS)
         self.create_timer(PUBLISHERS_CHECK_S, self.check_publishers)
         self.reset_client = self.create_client(Trigger, RESET_SERVICE)
@@ -163,7 +164,7 @@ class DashboardNode(Node):
 
     def on_diagnostics(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
-            if status.name.startswith('singularity_monitor'):
+            if status.name.endswith(DIAGNOSTIC_SUFFIX):
                 self.state.on_diagnostics({kv.key: kv.value for kv in status.values})
             elif status.name.startswith(RECORDER_DIAGNOSTICS):
                 level = status.level

@@ -5,6 +5,9 @@ A node that carries a safety flag (the monitor) passes `guard`: then no exceptio
 callback ends the process (the node is told, latches a stop and spins on), SIGINT and SIGTERM
 are handled here instead of by rclpy (whose handlers shut the context down before the node
 could speak), and `last_word` runs on every way out while the context can still publish.
+
+A configuration error goes to stderr and through the ROS logger of the node that refused it
+(its fully qualified logger name, so the console, the ROS log file and /rosout carry it).
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ import sys
 import typing
 
 import rclpy
-from rclpy.logging import get_logger
+import rclpy.logging
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
@@ -74,8 +77,7 @@ def run_node(name: str, make: typing.Callable[[], Node], args: list[str] | None,
             spin(node, ex)
     except errors as err:
         print(f"{name}: configuration error: {err}", file=sys.stderr)
-        if node is None:
-            _log_error(name, err)
+        _log_error(err, name, f"configuration error: {err}")
         return 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -93,9 +95,29 @@ def run_node(name: str, make: typing.Callable[[], Node], args: list[str] | None,
     return 0
 
 
-def _log_error(name: str, err: BaseException) -> None:
-    """A configuration error through the ROS logger too (/rosout, log files), best effort."""
+def failed_node(err: BaseException) -> Node | None:
+    """The Node whose constructor raised err (still alive in the traceback's frames), if any.
+
+    A node refusing its parameters raises from its own __init__, so make() returned nothing;
+    its rcl node (and /rosout publisher) exists until the exception is dropped.
+    """
+    tb = err.__traceback__
+    found = None
+    while tb is not None:
+        candidate = tb.tb_frame.f_locals.get('self')
+        if isinstance(candidate, Node):
+            found = candidate
+        tb = tb.tb_next
+    return found
+
+
+def _log_error(err: BaseException, name: str, text: str) -> None:
+    node = failed_node(err)
     try:
-        get_logger(name).error(f"configuration error: {err}")
-    except Exception:  # noqa: BLE001 -- stderr has it already
+        if node is not None:
+            node.get_logger().error(text)
+            node.destroy_node()
+        else:
+            rclpy.logging.get_logger(name).error(text)
+    except Exception:  # noqa: BLE001 - a logging failure must not hide the stderr line above
         pass
