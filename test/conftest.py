@@ -1,3 +1,5 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Shared fixtures: the default robot and reproducible random poses inside the workspace."""
 
 from __future__ import annotations
@@ -6,14 +8,13 @@ import os
 import random
 
 import numpy as np
-import pytest
-
 from pr_singularity_monitor.kinematics import Robot
+import pytest
 
 
 # Keep the tests' DDS traffic on this machine and away from any other ROS graph on it.
-os.environ.setdefault("ROS_DOMAIN_ID", str(random.Random(os.getpid()).randint(10, 100)))
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+os.environ.setdefault('ROS_DOMAIN_ID', str(random.Random(os.getpid()).randint(10, 100)))
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 
 @pytest.fixture()
@@ -49,7 +50,7 @@ def ros_context_factory():
         context.try_shutdown()
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope='session')
 def robot() -> Robot:
     return Robot.default()
 
@@ -72,6 +73,8 @@ def poses() -> np.ndarray:
 
 @pytest.fixture(autouse=True)
 def _private_ros_home(tmp_path, monkeypatch):
-    """Every test gets its own ROS_HOME: the monitor's latch state file never leaks between
-    tests (nor into the user's ~/.ros)."""
-    monkeypatch.setenv("ROS_HOME", str(tmp_path / "ros_home"))
+    """
+    Every test gets its own ROS_HOME: the monitor's latch state file never leaks between
+    tests (nor into the user's ~/.ros).
+    """
+    monkeypatch.setenv('ROS_HOME', str(tmp_path / 'ros_home'))

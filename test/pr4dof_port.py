@@ -1,4 +1,7 @@
-"""An independent numpy port of the builders' online singularity indices (test oracle only).
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+An independent numpy port of the builders' online singularity indices (test oracle only).
 
 Written from their C++ in Lab-Robotica-UPV/pr_4dof (commit ccc09bb), not from this project's
 kinematics: it uses their parameter vector P = robot_config_params (R1 R2 R3 ds beta_FB beta_FC
@@ -79,8 +82,10 @@ def forward_jacobian(x: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 
 def _joint_angles(x: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """(N, 4, 2): q_j1 = atan2(leg_z, leg_x), q_j2 = atan2(hypot(leg_x, leg_z), -leg_y) for
-    limbs 1-3 (pr_model.cpp:14-33) and q41 = atan2(ds - x, z) for limb 4 (pr_model.cpp:39)."""
+    """
+    (N, 4, 2): q_j1 = atan2(leg_z, leg_x), q_j2 = atan2(hypot(leg_x, leg_z), -leg_y) for
+    limbs 1-3 (pr_model.cpp:14-33) and q41 = atan2(ds - x, z) for limb 4 (pr_model.cpp:39).
+    """
     lg = legs(x, p)
     out = np.empty(lg.shape[:2] + (2,))
     out[:, :3, 0] = np.arctan2(lg[:, :3, 2], lg[:, :3, 0])
@@ -91,8 +96,10 @@ def _joint_angles(x: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 
 def _reciprocity_rows(x: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """(N, 4, 5): coefficients of (wx, wy, wz, vx, vz) in limb j's EqOTS equation
-    (pr_singularity.cpp:229-249; the same as the rows of EqOTSJacobian, 119-194)."""
+    """
+    (N, 4, 5): coefficients of (wx, wy, wz, vx, vz) in limb j's EqOTS equation
+    (pr_singularity.cpp:229-249; the same as the rows of EqOTSJacobian, 119-194).
+    """
     qa = _joint_angles(x, p)
     th, ps = x[:, 2], x[:, 3]
     ct, st, cp, sp = np.cos(th), np.sin(th), np.cos(ps), np.sin(ps)
@@ -130,7 +137,8 @@ def _reciprocity_rows(x: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 def ots(x: np.ndarray, p: np.ndarray, iterations: int = 60,
         tol: float = 1e-14) -> tuple[np.ndarray, np.ndarray]:
-    """(N, 4, 5) OTS (wx, wy, wz, vx, vz) of each actuator (op = 1..4), and (N, 4) converged.
+    """
+    (N, 4, 5) OTS (wx, wy, wz, vx, vz) of each actuator (op = 1..4), and (N, 4) converged.
 
     Op i locks the other three actuators: their three EqOTS rows, wx - tan(theta) wz = 0 and
     |w|^2 = 1, solved by Newton from their initial OTS as CalculateAngOts does
@@ -165,8 +173,10 @@ def ots(x: np.ndarray, p: np.ndarray, iterations: int = 60,
 
 
 def ang_ots_deg(x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(N, 6) their angles between OTS axes in pair order 12 13 14 23 24 34 (deg), folded to
-    [0, 90] (pr_singularity.cpp:83-97), and (N,) whether all four OTS converged."""
+    """
+    (N, 6) their angles between OTS axes in pair order 12 13 14 23 24 34 (deg), folded to
+    [0, 90] (pr_singularity.cpp:83-97), and (N,) whether all four OTS converged.
+    """
     sol, converged = ots(x, p)
     w = sol[..., :3]
     out = np.empty((len(x), 6))

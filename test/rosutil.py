@@ -1,3 +1,5 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Test helpers for real rclpy executors: bounded spins and a probe node."""
 
 from __future__ import annotations
@@ -5,8 +7,11 @@ from __future__ import annotations
 import time
 import typing
 
-import numpy as np
 from geometry_msgs.msg import PoseStamped
+import numpy as np
+from pr_msgs.msg import PRArrayH, SingularityStatus
+from pr_singularity_monitor.kinematics import quaternion_from_angles
+from pr_singularity_monitor.nodes.qos import sensor_qos, STATUS_QOS, STOP_QOS
 from rclpy.logging import LoggingSeverity
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -14,18 +19,14 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from pr_msgs.msg import PRArrayH, SingularityStatus
-from pr_singularity_monitor.kinematics import quaternion_from_angles
-from pr_singularity_monitor.nodes.qos import STATUS_QOS, STOP_QOS, sensor_qos
 
-
-STALL_PROOF = {"pose_timeout_s": 5.0, "joint_state_timeout_s": 5.0, "max_sample_age_s": 0.0}
+STALL_PROOF = {'pose_timeout_s': 5.0, 'joint_state_timeout_s': 5.0, 'max_sample_age_s': 0.0}
 """Monitor limits for tests about values, latching and data flow, not about timing: far above
 this shared machine's stalls (up to ~0.3 s seen under the full suite; more than 1 s once in
 CI), with the node-clock age check off (its bound is 1 s; the pairing and lag checks stay). The
 timing rules have tests of their own (test_failsafe*.py)."""
 
-JUMPY = {"max_actuator_speed_m_s": 100.0}
+JUMPY = {'max_actuator_speed_m_s': 100.0}
 """For tests whose samples jump between far poses (a safe pose, then a singular one 8 ms later)
 to test something else than the glitch rule, which has tests of its own."""
 
@@ -47,7 +48,7 @@ def spin_for(executor: typing.Any, duration: float) -> None:
 
 def ros_params(params: dict[str, typing.Any]) -> list[str]:
     """The same overrides as command-line arguments (after --ros-args)."""
-    return [arg for k, v in params.items() for arg in ("-p", f"{k}:={v}")]
+    return [arg for k, v in params.items() for arg in ('-p', f'{k}:={v}')]
 
 
 def overrides(params: dict[str, typing.Any]) -> list[Parameter]:
@@ -62,11 +63,11 @@ class Probe(Node):
         self.status: list[SingularityStatus] = []
         self.stops: list[bool] = []
         self.sent_stamps: list[int] = []
-        self.pose_pub = self.create_publisher(PoseStamped, "mocap/platform/pose", sensor_qos(50))
-        self.joint_pub = self.create_publisher(JointState, "joint_states", sensor_qos(50))
-        self.create_subscription(SingularityStatus, "singularity/status", self.status.append,
+        self.pose_pub = self.create_publisher(PoseStamped, 'mocap/platform/pose', sensor_qos(50))
+        self.joint_pub = self.create_publisher(JointState, 'joint_states', sensor_qos(50))
+        self.create_subscription(SingularityStatus, 'singularity/status', self.status.append,
                                  STATUS_QOS)
-        self.create_subscription(Bool, "singularity/stop", lambda m: self.stops.append(m.data),
+        self.create_subscription(Bool, 'singularity/stop', lambda m: self.stops.append(m.data),
                                  STOP_QOS)
 
     def last_stop(self) -> bool | None:
@@ -78,7 +79,7 @@ class Probe(Node):
         msg = PoseStamped()
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamp_ns), 1_000_000_000)
         self.sent_stamps.append(int(stamp_ns))
-        msg.header.frame_id = "mocap"
+        msg.header.frame_id = 'mocap'
         msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = float(x[0]), y, float(x[1])
         q = quaternion_from_angles(x[2], x[3]) if quat is None else quat
         (msg.pose.orientation.x, msg.pose.orientation.y,
@@ -86,7 +87,7 @@ class Probe(Node):
         self.pose_pub.publish(msg)
 
     def send_joints(self, q: typing.Sequence[float], stamp_ns: int,
-                    names: typing.Sequence[str] = ("q13", "q23", "q33", "q42")) -> None:
+                    names: typing.Sequence[str] = ('q13', 'q23', 'q33', 'q42')) -> None:
         msg = JointState()
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamp_ns), 1_000_000_000)
         msg.name = list(names)
@@ -99,7 +100,7 @@ BASE_S = 1000.0
 
 
 def pose_msg(x: typing.Sequence[float], stamp_s: float, *, y: float = 0.0,
-             quat: typing.Sequence[float] | None = None, frame_id: str = "mocap") -> PoseStamped:
+             quat: typing.Sequence[float] | None = None, frame_id: str = 'mocap') -> PoseStamped:
     msg = PoseStamped()
     msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(round(stamp_s * 1e9)),
                                                             1_000_000_000)
@@ -112,7 +113,7 @@ def pose_msg(x: typing.Sequence[float], stamp_s: float, *, y: float = 0.0,
 
 
 def joint_msg(q: typing.Sequence[float], stamp_s: float,
-              names: typing.Sequence[str] = ("q13", "q23", "q33", "q42")) -> JointState:
+              names: typing.Sequence[str] = ('q13', 'q23', 'q33', 'q42')) -> JointState:
     msg = JointState()
     msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(round(stamp_s * 1e9)),
                                                             1_000_000_000)
@@ -121,7 +122,7 @@ def joint_msg(q: typing.Sequence[float], stamp_s: float,
     return msg
 
 
-def array_h(values: typing.Sequence[float], stamp_s: float, frame_id: str = "") -> PRArrayH:
+def array_h(values: typing.Sequence[float], stamp_s: float, frame_id: str = '') -> PRArrayH:
     """The builders' pr_msgs/PRArrayH (x_mocap_sync, joint_position): four values, stamped."""
     msg = PRArrayH()
     msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(round(stamp_s * 1e9)),
@@ -132,8 +133,10 @@ def array_h(values: typing.Sequence[float], stamp_s: float, frame_id: str = "") 
 
 
 class DrivenMonitor:
-    """A real MonitorNode whose callbacks a test calls directly, on a fake clock (both the node
-    clock and the steady clock read `t`), recording every status and stop it publishes."""
+    """
+    A real MonitorNode whose callbacks a test calls directly, on a fake clock (both the node
+    clock and the steady clock read `t`), recording every status and stop it publishes.
+    """
 
     def __init__(self, context: typing.Any, params: dict[str, typing.Any],
                  t: float = BASE_S, record: bool = True) -> None:

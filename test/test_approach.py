@@ -1,20 +1,22 @@
-"""Approaching a singularity: speed_scale at and between the thresholds (and its hysteresis),
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Approaching a singularity: speed_scale at and between the thresholds (and its hysteresis),
 time_to_limit_s on constant-velocity ramps and on the simulator's noisy trajectories, escape_q
-against central finite differences and a small actuator step along it raising r."""
+against central finite differences and a small actuator step along it raising r.
+"""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
-import pytest
-
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.kinematics.gradients import escape
 from pr_singularity_monitor.monitoring.approach import Approach, ApproachConfig, band_scale
 from pr_singularity_monitor.monitoring.decision import Level, Reason
 from pr_singularity_monitor.monitoring.floats import track
-
+import pytest
 from rosutil import DrivenMonitor
 
 DET_LIMIT, OMEGA_LIMIT, MARGIN = 0.015, 1.80, 0.2
@@ -37,7 +39,7 @@ def ratio(robot: Robot, x: np.ndarray) -> float:
 
 # --- speed_scale ------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("r, expected", [(0.5, 0.0), (1.0, 0.0), (1.05, 0.25), (1.1, 0.5),
+@pytest.mark.parametrize('r, expected', [(0.5, 0.0), (1.0, 0.0), (1.05, 0.25), (1.1, 0.5),
                                          (1.2, 1.0), (1.5, 1.0)])
 def test_speed_scale_at_and_between_the_thresholds(r: float, expected: float) -> None:
     a = Approach(ApproachConfig(), MARGIN)
@@ -60,8 +62,10 @@ def test_hysteresis_off_follows_the_formula_on_an_oscillation() -> None:
 
 
 def test_hysteresis_on_never_speeds_up_on_a_turn() -> None:
-    """Leaving multiplier 2: while r oscillates around the WARN boundary the controller sees
-    the scale fall with r and then hold; it rises only along the leaving band (r - 1) / 0.4."""
+    """
+    Leaving multiplier 2: while r oscillates around the WARN boundary the controller sees
+    the scale fall with r and then hold; it rises only along the leaving band (r - 1) / 0.4.
+    """
     a = Approach(ApproachConfig(leaving_multiplier=2.0), MARGIN)
     previous = None
     for k in range(400):
@@ -79,11 +83,13 @@ def test_hysteresis_on_never_speeds_up_on_a_turn() -> None:
 
 # --- time_to_limit_s --------------------------------------------------------------------------
 
-@pytest.mark.parametrize("remaining_s", [0.3, 0.6, 1.0, 1.5])
+@pytest.mark.parametrize('remaining_s', [0.3, 0.6, 1.0, 1.5])
 def test_time_to_limit_on_a_constant_velocity_ramp(robot: Robot, remaining_s: float) -> None:
-    """The platform moves at constant velocity from SAFE towards UNSAFE's side; r(X(t)) is
+    """
+    The platform moves at constant velocity from SAFE towards UNSAFE's side; r(X(t)) is
     found where it crosses 1 (bisection on the numpy indices), and the estimate at
-    remaining_s before that is within 20 %."""
+    remaining_s before that is within 20 %.
+    """
     direction = UNSAFE - SAFE
     speed = 0.25                                    # of the SAFE->UNSAFE span per second
 
@@ -121,17 +127,19 @@ def test_time_to_limit_edges() -> None:
     assert ttl == pytest.approx((1.5 - 0.1 * 0.05 - 1.0) / 0.1)
 
 
-@pytest.mark.parametrize("name", ["TT1", "TT2", "ACT1", "VT3"])
+@pytest.mark.parametrize('name', ['TT1', 'TT2', 'ACT1', 'VT3'])
 def test_time_to_limit_on_the_simulators_noisy_trajectories(robot: Robot, name: str) -> None:
-    """Shipped SYNTHETIC bags (simulated mocap noise, 120 Hz) that cross r = 1 at a roughly
+    """
+    Shipped SYNTHETIC bags (simulated mocap noise, 120 Hz) that cross r = 1 at a roughly
     steady pace: over 0.3-1.5 s before the recorded poses first reach r <= 1, the median of
     estimate / truth is within 0.8-1.3 and no estimate says +inf (the index is falling). Bags
     whose platform decelerates into the limit (TT4, VT2) are first order's known blind spot:
-    docs/approach.md shows them."""
+    docs/approach.md shows them.
+    """
     import pathlib
 
     from pr_singularity_monitor.analysis.recording import load_recording
-    rec = load_recording(pathlib.Path(__file__).resolve().parents[1] / "bags" / name)
+    rec = load_recording(pathlib.Path(__file__).resolve().parents[1] / 'bags' / name)
     ind = robot.indices(rec.x_pose)
     r_det, r_om = np.abs(ind.det_jd) / DET_LIMIT, ind.omega_min_deg / OMEGA_LIMIT
     below = np.nonzero(np.minimum(r_det, r_om) <= 1.0)[0]
@@ -151,8 +159,10 @@ def test_time_to_limit_on_the_simulators_noisy_trajectories(robot: Robot, name: 
 # --- escape_q ---------------------------------------------------------------------------------
 
 def numeric_escape(robot: Robot, x: np.ndarray, h: float = 1e-6) -> np.ndarray:
-    """Central differences of r(X) (numpy indices) through dX/dq = (dq/dX)^-1 (central
-    differences of the inverse kinematics): no closed form reused."""
+    """
+    Central differences of r(X) (numpy indices) through dX/dq = (dq/dX)^-1 (central
+    differences of the inverse kinematics): no closed form reused.
+    """
     grad_x = np.array([(ratio(robot, x + h * e) - ratio(robot, x - h * e)) / (2 * h)
                        for e in np.eye(4)])
     jac = np.column_stack([(robot.inverse(x + h * e)[0] - robot.inverse(x - h * e)[0]) / (2 * h)
@@ -161,7 +171,7 @@ def numeric_escape(robot: Robot, x: np.ndarray, h: float = 1e-6) -> np.ndarray:
     return g / np.linalg.norm(g)
 
 
-@pytest.mark.parametrize("k", range(len(POSES)))
+@pytest.mark.parametrize('k', range(len(POSES)))
 def test_escape_q_matches_finite_differences(robot: Robot, k: int) -> None:
     x = POSES[k]
     e = escape(robot.single.base, robot.single.plat, tuple(float(v) for v in x), DET_LIMIT,
@@ -170,7 +180,7 @@ def test_escape_q_matches_finite_differences(robot: Robot, k: int) -> None:
     assert e.ratio == pytest.approx(ratio(robot, x), rel=1e-12)
 
 
-@pytest.mark.parametrize("k", range(len(POSES)))
+@pytest.mark.parametrize('k', range(len(POSES)))
 def test_a_small_actuator_step_along_escape_q_raises_r(robot: Robot, k: int) -> None:
     x = POSES[k]
     e = escape(robot.single.base, robot.single.plat, tuple(float(v) for v in x), DET_LIMIT,
@@ -203,7 +213,7 @@ def test_escape_q_is_nan_at_a_singular_jacobian(robot: Robot) -> None:
 
 def test_the_node_publishes_the_three_fields_and_the_topic(ros_context, robot: Robot,
                                                            tmp_path) -> None:
-    m = DrivenMonitor(ros_context, {"state_file": str(tmp_path / "s.json")})
+    m = DrivenMonitor(ros_context, {'state_file': str(tmp_path / 's.json')})
     speeds: list[float] = []
     m.node.speed_pub.publish = lambda msg: speeds.append(msg.data)
     try:
@@ -236,22 +246,24 @@ def test_the_node_publishes_the_three_fields_and_the_topic(ros_context, robot: R
 
 def test_check_trajectory_reports_speed_and_the_first_warning(tmp_path, capsys,
                                                              robot: Robot) -> None:
-    """A plan running at constant velocity from SAFE past VT2's end (120 Hz): the lowest
+    """
+    A plan running at constant velocity from SAFE past VT2's end (120 Hz): the lowest
     speed_scale is 0 and the first PREDICTED warning comes 0.4-0.6 s before the first sample
-    below the limits (horizon 0.5 s, first order on a nearly straight r)."""
+    below the limits (horizon 0.5 s, first order on a nearly straight r).
+    """
     import json
 
     from pr_singularity_monitor.cli import main
     t = np.arange(0.0, 5.0, 1 / 120)
     poses = SAFE + np.outer(t * 0.25, UNSAFE - SAFE)
-    plan = tmp_path / "plan.csv"
-    plan.write_text("t,x,z,theta_deg,psi_deg\n" + "".join(
-        f"{tk:.6f},{x:.8f},{z:.8f},{math.degrees(th):.8f},{math.degrees(ps):.8f}\n"
+    plan = tmp_path / 'plan.csv'
+    plan.write_text('t,x,z,theta_deg,psi_deg\n' + ''.join(
+        f'{tk:.6f},{x:.8f},{z:.8f},{math.degrees(th):.8f},{math.degrees(ps):.8f}\n'
         for tk, (x, z, th, ps) in zip(t, poses)))
-    assert main(["check-trajectory", str(plan), "--json"]) == 0
+    assert main(['check-trajectory', str(plan), '--json']) == 0
     result = json.loads(capsys.readouterr().out)
-    assert result["speed_scale_min"] == 0.0
-    lead = result["first_time_s"] - result["first_predicted_time_s"]
+    assert result['speed_scale_min'] == 0.0
+    lead = result['first_time_s'] - result['first_predicted_time_s']
     assert 0.4 <= lead <= 0.6
 
 
@@ -269,27 +281,31 @@ def test_lead_time_and_false_warnings_on_constructed_sequences() -> None:
 
 
 def test_analyze_reports_the_lead_time_on_a_stopping_bag(robot: Robot) -> None:
-    """TT2 (SYNTHETIC) approaches steadily: the warning is in force about the horizon before
-    the stop; a bag that never stops has no lead time."""
+    """
+    TT2 (SYNTHETIC) approaches steadily: the warning is in force about the horizon before
+    the stop; a bag that never stops has no lead time.
+    """
     import pathlib
 
     from pr_singularity_monitor.analysis.analyze import analyze
     from pr_singularity_monitor.analysis.recording import load_recording
     from pr_singularity_monitor.monitoring.decision import Limits
-    bags = pathlib.Path(__file__).resolve().parents[1] / "bags"
-    stopping = analyze(load_recording(bags / "TT2"), robot, Limits()).summary["approach"]
-    assert 0.3 <= stopping["lead_time_s"] <= 0.8
-    assert stopping["stop_s"] - stopping["first_predicted_s"] >= stopping["lead_time_s"] - 1e-9
-    assert stopping["speed_scale_min"] == 0.0
-    safe = analyze(load_recording(bags / "TT7"), robot, Limits()).summary["approach"]
-    assert safe["lead_time_s"] is None and safe["stop_s"] is None
-    assert safe["speed_scale_min"] > 0.5
+    bags = pathlib.Path(__file__).resolve().parents[1] / 'bags'
+    stopping = analyze(load_recording(bags / 'TT2'), robot, Limits()).summary['approach']
+    assert 0.3 <= stopping['lead_time_s'] <= 0.8
+    assert stopping['stop_s'] - stopping['first_predicted_s'] >= stopping['lead_time_s'] - 1e-9
+    assert stopping['speed_scale_min'] == 0.0
+    safe = analyze(load_recording(bags / 'TT7'), robot, Limits()).summary['approach']
+    assert safe['lead_time_s'] is None and safe['stop_s'] is None
+    assert safe['speed_scale_min'] > 0.5
 
 
 def test_a_warning_that_turns_back_never_stops(ros_context, robot: Robot, tmp_path) -> None:
-    """A fast approach that turns back before the limit: PREDICTED (WARN) while the limit is
-    near at that pace, never a stop, nothing latched, and speed_scale back to 1 afterwards."""
-    m = DrivenMonitor(ros_context, {"state_file": str(tmp_path / "s.json")})
+    """
+    A fast approach that turns back before the limit: PREDICTED (WARN) while the limit is
+    near at that pace, never a stop, nothing latched, and speed_scale back to 1 afterwards.
+    """
+    m = DrivenMonitor(ros_context, {'state_file': str(tmp_path / 's.json')})
     try:
         dt = 1 / 120
         near = SAFE + 0.72 * (UNSAFE - SAFE)            # r ~ 1.01, just above the limit

@@ -1,3 +1,5 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The benchmark script runs and writes every field (timings are never asserted)."""
 
 from __future__ import annotations
@@ -8,48 +10,48 @@ import pathlib
 
 from pr_singularity_monitor.cli import main
 
-BAGS = pathlib.Path(__file__).resolve().parent.parent / "bags"
+BAGS = pathlib.Path(__file__).resolve().parent.parent / 'bags'
 
 
 def test_bench_quick_writes_valid_json(tmp_path: pathlib.Path, capsys) -> None:
-    out = tmp_path / "bench.json"
-    assert main(["bench", "--quick", "--json", str(out), "--bags", str(BAGS)]) == 0
+    out = tmp_path / 'bench.json'
+    assert main(['bench', '--quick', '--json', str(out), '--bags', str(BAGS)]) == 0
     data = json.loads(out.read_text())
-    assert set(data) >= {"machine", "single_pose", "callback", "batch", "live", "forward",
-                         "offline"}
-    assert {"cores", "cpu", "python", "numpy"} <= set(data["machine"])
-    single = data["single_pose"]
-    assert {"ours_us_p50", "newton_us_p50", "newton_tol", "newton_iterations_mean",
-            "ratio"} <= set(single)
-    assert single["newton_tol"] == 1e-7 and 1.0 <= single["newton_iterations_mean"] <= 30.0
+    assert set(data) >= {'machine', 'single_pose', 'callback', 'batch', 'live', 'forward',
+                         'offline'}
+    assert {'cores', 'cpu', 'python', 'numpy'} <= set(data['machine'])
+    single = data['single_pose']
+    assert {'ours_us_p50', 'newton_us_p50', 'newton_tol', 'newton_iterations_mean',
+            'ratio'} <= set(single)
+    assert single['newton_tol'] == 1e-7 and 1.0 <= single['newton_iterations_mean'] <= 30.0
     # same indices by both methods on this deterministic path (Newton converges quadratically
     # past its 1e-7 residual tolerance: measured 3.8e-13)
-    assert single["max_abs_difference"] < 1e-9
+    assert single['max_abs_difference'] < 1e-9
     # the compiled core and the builders' Newton compiled the same way (issue 22's keys)
-    assert {"compiled_us_p50", "newton_cpp_us_p50", "ratio_compiled",
-            "compiled_python_call_us_p50"} <= set(single)
-    assert single["compiled_us_p50"] > 0 and single["newton_cpp_us_p50"] > 0
-    assert 1.0 <= single["newton_cpp_iterations_mean"] <= 30.0
-    assert single["compiled_max_abs_difference_vs_newton"] < 1e-9
-    assert data["batch"]["compiled_poses_per_s"] > 0
-    callback = data["callback"]
-    assert {"us_per_pair_p50", "us_per_pair_p99", "single_pose_us_p50", "echo_us_per_pair_p50",
-            "python_core_us_per_pair_p50", "ratio_vs_echo_p50"} <= set(callback)
-    assert callback["core"] == "compiled" and callback["python_core_stopped_at_end"] is False
-    assert {"full_speed_received_ratio", "khz_extra_drops_percent_of_sent",
-            "khz_extra_p99_ms"} <= set(data["vs_echo"])
-    assert callback["pairs"] >= 1000 and callback["stopped_at_end"] is False
-    live = data["live"]
-    assert {(r["node"], r["rate_hz"]) for r in live} == {("echo", 1000.0), ("monitor", 1000.0),
-                                                         ("echo", 0.0), ("monitor", 0.0)}
-    assert {r["node"] for r in data["live_every_sample"]} == {"monitor_every"}
-    for r in live + data["live_every_sample"]:
-        assert {"sent", "received", "dropped", "latency_ms", "cpu_percent",
-                "dropped_not_received_by_node", "dropped_status_not_delivered"} <= set(r)
-        assert {"p50", "p99", "max"} <= set(r["latency_ms"])
-        assert r["sent"] > 0 and r["received"] > 0
-        assert r["dropped"] == r["dropped_not_received_by_node"] + r["dropped_status_not_delivered"]
-        assert math.isfinite(r["cpu_percent"])
-    assert {"ours_ms", "multistart_ms", "ratio_p50"} <= set(data["forward"])
-    assert data["offline"]["bags"] == 15
-    assert "machine:" in capsys.readouterr().out
+    assert {'compiled_us_p50', 'newton_cpp_us_p50', 'ratio_compiled',
+            'compiled_python_call_us_p50'} <= set(single)
+    assert single['compiled_us_p50'] > 0 and single['newton_cpp_us_p50'] > 0
+    assert 1.0 <= single['newton_cpp_iterations_mean'] <= 30.0
+    assert single['compiled_max_abs_difference_vs_newton'] < 1e-9
+    assert data['batch']['compiled_poses_per_s'] > 0
+    callback = data['callback']
+    assert {'us_per_pair_p50', 'us_per_pair_p99', 'single_pose_us_p50', 'echo_us_per_pair_p50',
+            'python_core_us_per_pair_p50', 'ratio_vs_echo_p50'} <= set(callback)
+    assert callback['core'] == 'compiled' and callback['python_core_stopped_at_end'] is False
+    assert {'full_speed_received_ratio', 'khz_extra_drops_percent_of_sent',
+            'khz_extra_p99_ms'} <= set(data['vs_echo'])
+    assert callback['pairs'] >= 1000 and callback['stopped_at_end'] is False
+    live = data['live']
+    assert {(r['node'], r['rate_hz']) for r in live} == {('echo', 1000.0), ('monitor', 1000.0),
+                                                         ('echo', 0.0), ('monitor', 0.0)}
+    assert {r['node'] for r in data['live_every_sample']} == {'monitor_every'}
+    for r in live + data['live_every_sample']:
+        assert {'sent', 'received', 'dropped', 'latency_ms', 'cpu_percent',
+                'dropped_not_received_by_node', 'dropped_status_not_delivered'} <= set(r)
+        assert {'p50', 'p99', 'max'} <= set(r['latency_ms'])
+        assert r['sent'] > 0 and r['received'] > 0
+        assert r['dropped'] == r['dropped_not_received_by_node'] + r['dropped_status_not_delivered']
+        assert math.isfinite(r['cpu_percent'])
+    assert {'ours_ms', 'multistart_ms', 'ratio_p50'} <= set(data['forward'])
+    assert data['offline']['bags'] == 15
+    assert 'machine:' in capsys.readouterr().out

@@ -1,4 +1,7 @@
-"""The C++ core's own test target and its example CMake consumer, as installed by colcon.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The C++ core's own test target and its example CMake consumer, as installed by colcon.
 
 core_selftest checks the library against identities and finite differences (no Python in the
 loop); singularity_example is built by a separate package through find_package, as a builders'

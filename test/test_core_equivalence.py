@@ -1,4 +1,7 @@
-"""The compiled core (pr_singularity_core, C++) against the Python reference it was ported from.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The compiled core (pr_singularity_core, C++) against the Python reference it was ported from.
 
 Tolerances (the issue's): det_jd relative <= 1e-12 (plus 1e-15 absolute: the rounding floor of
 its O(1) terms, for poses where det_jd itself is ~0), each Omega <= 1e-10 deg, dominant pair
@@ -20,14 +23,13 @@ import pathlib
 import typing
 
 import numpy as np
-import pytest
-
 from pr_singularity_monitor.kinematics import Geometry, Robot
 from pr_singularity_monitor.kinematics.single import SinglePose
-from pr_singularity_monitor.monitoring.arithmetic import (CompiledArithmetic, PythonArithmetic,
-                                                          arithmetic)
 from pr_singularity_monitor.monitoring.approach import ApproachConfig
+from pr_singularity_monitor.monitoring.arithmetic import (arithmetic, CompiledArithmetic,
+                                                          PythonArithmetic)
 from pr_singularity_monitor.monitoring.pose_input import InputError, Transform
+import pytest
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 N_POSES = 100_000
@@ -49,7 +51,8 @@ def _repo_geometries() -> list[tuple[str, Geometry]]:
 
 
 def _imported_geometries() -> list[tuple[str, Geometry]]:
-    """Import every configuration of the builders' config_params files in the repository.
+    """
+    Import every configuration of the builders' config_params files in the repository.
 
     Also of $PR4DOF_CONFIG_PARAMS; through the import-geometry path (importers/pr4dof_config.py).
     """
@@ -108,7 +111,8 @@ def _reference_batch(base: np.ndarray, plat: np.ndarray, poses: np.ndarray) -> d
 
 
 def _random_poses(n: int, seed: int) -> np.ndarray:
-    """Draw poses over a range wider than the workspace.
+    """
+    Draw poses over a range wider than the workspace.
 
     Inside, near singularities, out of the strokes, upside down.
     """
@@ -293,7 +297,8 @@ def test_pose_conversion_equals_reference():
 
 
 def test_approach_equals_reference():
-    """Compare speed scale and time to limit over a long stream.
+    """
+    Compare speed scale and time to limit over a long stream.
 
     NaN samples, stamps going back, the re-basing of the running sums after 10 s, the leaving
     hysteresis, stops.
@@ -319,7 +324,8 @@ def test_approach_equals_reference():
 @pytest.mark.parametrize('per_pair', [(), (1.8, 1.8, 0.0, 1.8, 2.5, 1.8)],
                          ids=['scalar limit', 'per-pair limits'])
 def test_monitor_core_gives_the_same_statuses_with_either_core(per_pair):
-    """Feed one MonitorCore per core the same input sequence: the same statuses.
+    """
+    Feed one MonitorCore per core the same input sequence: the same statuses.
 
     A path through near-singular poses, glitches, NaN, an unsafe pose, pose_source both and
     encoders; the scalar Omega limit and per-pair limits with one pair not judged: the same

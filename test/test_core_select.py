@@ -1,4 +1,7 @@
-"""The node parameter `core`: compiled (the default) or python.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The node parameter `core`: compiled (the default) or python.
 
 The node says which it uses, and refuses to start (ConfigError, exit 1) when the compiled module
 cannot be imported unless it is told core: python. Either core runs the same rules
@@ -13,13 +16,11 @@ import selectors
 import subprocess
 import time
 
-import pytest
-
 from pr_singularity_monitor.bench.benchmarks import stop_process
 from pr_singularity_monitor.errors import ConfigError
 from pr_singularity_monitor.monitoring import arithmetic
 from pr_singularity_monitor.nodes.monitor import MonitorNode
-
+import pytest
 from rosutil import overrides
 from test_cli_indices import installed_tool
 
@@ -62,7 +63,8 @@ def test_missing_compiled_module_is_refused_unless_python(ros_context, tmp_path,
 
 
 def _run(tmp_path: pathlib.Path, env: dict, *params: str) -> tuple[int | None, str]:
-    """Start the installed monitor until it exits or logs its start-up line (at most 15 s).
+    """
+    Start the installed monitor until it exits or logs its start-up line (at most 15 s).
 
     Returns (exit code, or None while it runs; its output so far); the process is stopped.
     """
@@ -87,7 +89,8 @@ def _run(tmp_path: pathlib.Path, env: dict, *params: str) -> tuple[int | None, s
 
 
 def test_process_logs_its_core_and_exits_1_without_the_module(tmp_path) -> None:
-    """Shadow the compiled module with one that fails to import: exit 1, unless core python.
+    """
+    Shadow the compiled module with one that fails to import: exit 1, unless core python.
 
     As on a machine where it was never built: exit 1 with the reason; with core:=python the
     node runs and says so.

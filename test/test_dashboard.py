@@ -1,7 +1,11 @@
-"""The dashboard: its state (never a stale OK), the token, the HTTP API with a real monitor
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The dashboard: its state (never a stale OK), the token, the HTTP API with a real monitor
 (reset refused without / with a wrong token, accepted with the right one when safe), and the
 page in a real headless Chromium (selenium) while a test publisher runs, with screenshots of
-each state under build/dashboard/."""
+each state under build/dashboard/.
+"""
 
 from __future__ import annotations
 
@@ -17,23 +21,21 @@ import urllib.error
 import urllib.request
 
 import numpy as np
-import pytest
-from rclpy.executors import SingleThreadedExecutor
-
 from pr_singularity_monitor.dashboard import auth
 from pr_singularity_monitor.dashboard.state import DashboardState, way_out
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.nodes.dashboard import DashboardNode
 from pr_singularity_monitor.nodes.monitor import MonitorNode
-
-from rosutil import Probe, overrides
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rosutil import overrides, Probe
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])                                        # r ~ 1.39: OK
 UNSAFE = np.array([0.087, 0.705, math.radians(-3.93), math.radians(3.38)])   # below: STOP
 NEAR = SAFE + 0.6 * (UNSAFE - SAFE)                                          # r ~ 1.08: WARN
-SHOTS = pathlib.Path(__file__).resolve().parents[1] / "build" / "dashboard"
-RELAXED = {"pose_timeout_s": 0.3, "joint_state_timeout_s": 0.3, "max_sample_age_s": 0.3,
-           "max_stamp_skew_s": 0.2, "reset_window_s": 0.2}
+SHOTS = pathlib.Path(__file__).resolve().parents[1] / 'build' / 'dashboard'
+RELAXED = {'pose_timeout_s': 0.3, 'joint_state_timeout_s': 0.3, 'max_sample_age_s': 0.3,
+           'max_stamp_skew_s': 0.2, 'reset_window_s': 0.2}
 """This shared 2-core machine stalls processes by tens of ms (docs/fail-safety.md)."""
 
 
@@ -47,47 +49,47 @@ class FakeClock:
         return self.t
 
 
-def fields(stop: bool = False, level: str = "OK", stamp: float = 100.0) -> dict:
-    return {"stop": stop, "level": level, "det_jd": 0.02, "omega_deg": [10.0] * 6,
-            "omega_min_deg": 10.0, "dominant_pair": "3-4", "reason_text": "NONE", "stamp": stamp,
-            "escape_q": [0.5, -0.5, 0.5, -0.5]}
+def fields(stop: bool = False, level: str = 'OK', stamp: float = 100.0) -> dict:
+    return {'stop': stop, 'level': level, 'det_jd': 0.02, 'omega_deg': [10.0] * 6,
+            'omega_min_deg': 10.0, 'dominant_pair': '3-4', 'reason_text': 'NONE', 'stamp': stamp,
+            'escape_q': [0.5, -0.5, 0.5, -0.5]}
 
 
 def test_silence_reads_no_data_never_a_stale_ok() -> None:
     clock = FakeClock()
     s = DashboardState(stale_after_s=0.5, clock=clock, node_clock=clock)
-    assert s.snapshot()["state"] == "NO DATA" and s.snapshot()["stop"] is True
+    assert s.snapshot()['state'] == 'NO DATA' and s.snapshot()['stop'] is True
     s.on_status(fields())
     s.on_stop(False)
-    assert s.snapshot()["state"] == "OK" and s.snapshot()["stop"] is False
+    assert s.snapshot()['state'] == 'OK' and s.snapshot()['stop'] is False
     clock.t += 0.6
     snap = s.snapshot()
-    assert snap["state"] == "NO DATA" and snap["stop"] is True and snap["level"] == "STOP"
+    assert snap['state'] == 'NO DATA' and snap['stop'] is True and snap['level'] == 'STOP'
     s.on_status(fields(stamp=clock.t))
-    assert s.state() == "OK"
+    assert s.state() == 'OK'
     s.on_stop(True)                      # the latched flag wins over an OK status
-    assert s.state() == "STOP" and s.snapshot()["level"] == "STOP"
+    assert s.state() == 'STOP' and s.snapshot()['level'] == 'STOP'
 
 
 def test_way_out_in_words() -> None:
     text = way_out([0.9, -0.3, 0.1, 0.3], stop=True)
-    assert text.startswith("way out: lengthen actuator 1 (q13), shorten actuator 2 (q23), "
-                           "lengthen actuator 4 (q42)")
-    assert "no way out" in way_out([None] * 4, stop=True)
-    assert way_out([math.nan] * 4, stop=False) == ""
+    assert text.startswith('way out: lengthen actuator 1 (q13), shorten actuator 2 (q23), '
+                           'lengthen actuator 4 (q42)')
+    assert 'no way out' in way_out([None] * 4, stop=True)
+    assert way_out([math.nan] * 4, stop=False) == ''
 
 
 def test_token_file_is_created_0600_and_checked(tmp_path) -> None:
-    path = tmp_path / "token"
+    path = tmp_path / 'token'
     token = auth.load_or_create(path)
     assert stat.S_IMODE(path.stat().st_mode) == 0o600 and len(token) >= 32
     assert auth.load_or_create(path) == token                      # kept across starts
-    assert auth.authorized(f"Bearer {token}", token)
-    assert not auth.authorized("Bearer wrong", token)
+    assert auth.authorized(f'Bearer {token}', token)
+    assert not auth.authorized('Bearer wrong', token)
     assert not auth.authorized(token, token)                      # no scheme
     assert not auth.authorized(None, token)
-    assert auth.authorized(f"bearer  {token}", token)            # the scheme in any case
-    assert not auth.authorized("Bearer ", token) and not auth.authorized(f"Basic {token}", token)
+    assert auth.authorized(f'bearer  {token}', token)            # the scheme in any case
+    assert not auth.authorized('Bearer ', token) and not auth.authorized(f'Basic {token}', token)
     os.chmod(path, 0o644)
     with pytest.raises(PermissionError):
         auth.load_or_create(path)
@@ -101,16 +103,16 @@ class Graph:
     def __init__(self, context, tmp_path: pathlib.Path, robot: Robot, allow_reset: bool) -> None:
         self.robot = robot
         self.monitor = MonitorNode(context=context, parameter_overrides=overrides(
-            {"state_file": str(tmp_path / "state.json"), **RELAXED}))
+            {'state_file': str(tmp_path / 'state.json'), **RELAXED}))
         self.dashboard = DashboardNode(context=context, parameter_overrides=overrides({
-            "port": 0, "allow_reset": allow_reset, "token_file": str(tmp_path / "token"),
-            "incident_dir": str(tmp_path / "incidents")}))
-        self.token = (tmp_path / "token").read_text().strip()
+            'port': 0, 'allow_reset': allow_reset, 'token_file': str(tmp_path / 'token'),
+            'incident_dir': str(tmp_path / 'incidents')}))
+        self.token = (tmp_path / 'token').read_text().strip()
         self.probe = Probe(context)
         self.executor = SingleThreadedExecutor(context=context)
         for node in (self.monitor, self.dashboard, self.probe):
             self.executor.add_node(node)
-        self.url = f"http://127.0.0.1:{self.dashboard.port}"
+        self.url = f'http://127.0.0.1:{self.dashboard.port}'
         self.pose = self.current = SAFE
         self.sending = True
         self.running = True
@@ -139,9 +141,9 @@ class Graph:
             return json.loads(r.read())
 
     def reset(self, token: str | None) -> tuple[int, dict]:
-        req = urllib.request.Request(self.url + "/api/reset", method="POST", data=b"")
+        req = urllib.request.Request(self.url + '/api/reset', method='POST', data=b'')
         if token is not None:
-            req.add_header("Authorization", f"Bearer {token}")
+            req.add_header('Authorization', f'Bearer {token}')
         try:
             with urllib.request.urlopen(req, timeout=10) as r:
                 return r.status, json.loads(r.read())
@@ -151,7 +153,7 @@ class Graph:
     def wait_state(self, state: str, timeout: float) -> bool:
         end = time.monotonic() + timeout
         while time.monotonic() < end:
-            if self.get("/api/status")["state"] == state:
+            if self.get('/api/status')['state'] == state:
                 return True
             time.sleep(0.02)
         return False
@@ -180,61 +182,61 @@ def graph(ros_context, tmp_path, robot: Robot):
 def reach_ok(g: Graph) -> None:
     """From the start-up stop to OK: a clean stretch, then (if a stall latched a stop) reset."""
     for _ in range(10):
-        if g.wait_state("OK", 1.0):
+        if g.wait_state('OK', 1.0):
             return
         g.reset(g.token)
-    raise AssertionError(g.get("/api/status")["reason_text"])
+    raise AssertionError(g.get('/api/status')['reason_text'])
 
 
 def test_api_status_and_the_guarded_reset(graph) -> None:
     g = graph()
     reach_ok(g)
-    s = g.get("/api/status")
-    for key in ("stop", "level", "det_jd", "omega_deg", "omega_min_deg", "dominant_pair",
-                "reason_text", "stamp", "age_s"):
+    s = g.get('/api/status')
+    for key in ('stop', 'level', 'det_jd', 'omega_deg', 'omega_min_deg', 'dominant_pair',
+                'reason_text', 'stamp', 'age_s'):
         assert key in s
-    assert s["level"] == "OK" and s["stop"] is False and len(s["omega_deg"]) == 6
-    assert s["dominant_pair"] == "3-4" and 0 <= s["age_s"] < 0.5
+    assert s['level'] == 'OK' and s['stop'] is False and len(s['omega_deg']) == 6
+    assert s['dominant_pair'] == '3-4' and 0 <= s['age_s'] < 0.5
     g.pose = UNSAFE
-    assert g.wait_state("STOP", 2.0)
+    assert g.wait_state('STOP', 2.0)
     g.pose = SAFE
     time.sleep(0.5)
-    assert g.get("/api/status")["stop"] is True                    # latched
+    assert g.get('/api/status')['stop'] is True                    # latched
     code, body = g.reset(None)
-    assert code == 401 and body["success"] is False
-    code, body = g.reset("not-the-token")
+    assert code == 401 and body['success'] is False
+    code, body = g.reset('not-the-token')
     assert code == 401
-    assert g.get("/api/status")["stop"] is True
+    assert g.get('/api/status')['stop'] is True
     code, body = g.reset(g.token)
-    assert code == 200 and body["success"] is True, body
-    assert g.wait_state("OK", 2.0)
+    assert code == 200 and body['success'] is True, body
+    assert g.wait_state('OK', 2.0)
     g.pose = UNSAFE                                                # reset refused while unsafe
-    assert g.wait_state("STOP", 2.0)
+    assert g.wait_state('STOP', 2.0)
     code, body = g.reset(g.token)
-    assert code == 200 and body["success"] is False and "refused" in body["message"]
+    assert code == 200 and body['success'] is False and 'refused' in body['message']
 
 
 def test_reset_is_forbidden_unless_allowed(graph) -> None:
     g = graph(allow_reset=False)
     code, body = g.reset(g.token)
-    assert code == 403 and body["success"] is False
+    assert code == 403 and body['success'] is False
     import http.client
     import urllib.parse
     url = urllib.parse.urlsplit(g.url)
     conn = http.client.HTTPConnection(url.hostname, url.port, timeout=10)
-    conn.putrequest("POST", "/api/reset")
-    conn.putheader("Content-Length", "not-a-number")
+    conn.putrequest('POST', '/api/reset')
+    conn.putheader('Content-Length', 'not-a-number')
     conn.endheaders()
     assert conn.getresponse().status == 400                        # a clear error, no crash
     conn.close()
-    assert "state" in g.get("/api/status")                         # and the server still serves
+    assert 'state' in g.get('/api/status')                         # and the server still serves
 
 
 def test_the_dashboard_binds_to_loopback_by_default(ros_context, tmp_path) -> None:
     node = DashboardNode(context=ros_context, parameter_overrides=overrides({
-        "port": 0, "token_file": str(tmp_path / "t")}))
+        'port': 0, 'token_file': str(tmp_path / 't')}))
     try:
-        assert node.http.server_address[0] == "127.0.0.1"
+        assert node.http.server_address[0] == '127.0.0.1'
     finally:
         node.destroy_node()
 
@@ -245,13 +247,13 @@ def chromium_driver():
     from selenium import webdriver          # installed by make setup (requirements.lock)
     from selenium.webdriver.chrome.options import Options
     from selenium.webdriver.chrome.service import Service
-    binary = shutil.which("chromium") or shutil.which("chromium-browser")
-    driver = shutil.which("chromedriver")
-    assert binary and driver, "make setup installs chromium and chromium-driver (README)"
+    binary = shutil.which('chromium') or shutil.which('chromium-browser')
+    driver = shutil.which('chromedriver')
+    assert binary and driver, 'make setup installs chromium and chromium-driver (README)'
     options = Options()
     options.binary_location = binary
-    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                "--window-size=1280,1500"):
+    for arg in ('--headless=new', '--no-sandbox', '--disable-gpu', '--disable-dev-shm-usage',
+                '--window-size=1280,1500'):
         options.add_argument(arg)
     return webdriver.Chrome(service=Service(driver), options=options)
 
@@ -263,31 +265,31 @@ def test_the_page_in_headless_chromium(graph) -> None:
     browser = chromium_driver()          # first: its start-up load can stall the graph
     try:
         reach_ok(g)
-        browser.get(g.url + "/")
+        browser.get(g.url + '/')
         text = lambda i: browser.find_element(By.ID, i).text  # noqa: E731
 
         def wait_for(state: str, timeout: float) -> float:
             start = time.monotonic()
             while time.monotonic() - start < timeout:
-                if text("state") == state:
+                if text('state') == state:
                     return time.monotonic() - start
                 time.sleep(0.02)
             raise AssertionError(f"#state is {text('state')!r}, not {state!r}")
 
-        wait_for("OK", 5.0)
-        assert float(text("det-jd")) == pytest.approx(abs(g.get("/api/status")["det_jd"]),
+        wait_for('OK', 5.0)
+        assert float(text('det-jd')) == pytest.approx(abs(g.get('/api/status')['det_jd']),
                                                       abs=2e-4)
-        assert len(text("omega-min").split(".")[1]) >= 2
-        assert text("dominant-pair") == "3-4"
-        browser.save_screenshot(str(SHOTS / "dashboard-ok.png"))
+        assert len(text('omega-min').split('.')[1]) >= 2
+        assert text('dominant-pair') == '3-4'
+        browser.save_screenshot(str(SHOTS / 'dashboard-ok.png'))
         g.pose = NEAR
-        wait_for("WARN", 3.0)                      # PREDICTED on the way, then the band
+        wait_for('WARN', 3.0)                      # PREDICTED on the way, then the band
         end = time.monotonic() + 3.0
         while not np.allclose(g.current, NEAR) and time.monotonic() < end:
             time.sleep(0.02)
         time.sleep(0.3)
-        wait_for("WARN", 1.0)
-        browser.save_screenshot(str(SHOTS / "dashboard-warn.png"))
+        wait_for('WARN', 1.0)
+        browser.save_screenshot(str(SHOTS / 'dashboard-warn.png'))
         g.pose = UNSAFE
         flag_at = None
         start = time.monotonic()
@@ -296,28 +298,28 @@ def test_the_page_in_headless_chromium(graph) -> None:
                 flag_at = time.monotonic()
             time.sleep(0.005)
         assert flag_at is not None
-        wait_for("STOP", 3.0)
-        assert time.monotonic() - flag_at <= 1.0, "STOP shown more than 1 s after the flag"
-        assert "way out" in text("way-out") or "no way out" in text("way-out")
-        assert "BELOW_LIMIT" in text("reason")
-        browser.save_screenshot(str(SHOTS / "dashboard-stop.png"))
+        wait_for('STOP', 3.0)
+        assert time.monotonic() - flag_at <= 1.0, 'STOP shown more than 1 s after the flag'
+        assert 'way out' in text('way-out') or 'no way out' in text('way-out')
+        assert 'BELOW_LIMIT' in text('reason')
+        browser.save_screenshot(str(SHOTS / 'dashboard-stop.png'))
         g.sending = False                                   # the inputs stop
-        wait_for("NO DATA", 3.0)
-        assert text("det-jd") == "-" and text("omega-min") == "-"   # no stale numbers
-        assert text("inputs") == "no current data" and g.get("/api/status")["inputs"] == {}
-        browser.save_screenshot(str(SHOTS / "dashboard-nodata.png"))
+        wait_for('NO DATA', 3.0)
+        assert text('det-jd') == '-' and text('omega-min') == '-'   # no stale numbers
+        assert text('inputs') == 'no current data' and g.get('/api/status')['inputs'] == {}
+        browser.save_screenshot(str(SHOTS / 'dashboard-nodata.png'))
         assert browser.execute_script(
             "return [...document.querySelectorAll('script[src],link[href]')]"
-            ".every(e => (e.src || e.href).startsWith(location.origin))")   # no CDN
+            '.every(e => (e.src || e.href).startsWith(location.origin))')   # no CDN
         g.sending = True                                    # inputs back: the stop is latched
-        wait_for("STOP", 3.0)
-        browser.execute_script("window.dashboardEvents.close()")     # the push goes silent
-        silent = wait_for("NO DATA", 3.0)
+        wait_for('STOP', 3.0)
+        browser.execute_script('window.dashboardEvents.close()')     # the push goes silent
+        silent = wait_for('NO DATA', 3.0)
         assert 0.5 <= silent <= 2.0, silent                 # the page's own 1 s silence rule
     finally:
         browser.quit()
-    for name in ("ok", "warn", "stop", "nodata"):
-        assert (SHOTS / f"dashboard-{name}.png").stat().st_size > 10_000
+    for name in ('ok', 'warn', 'stop', 'nodata'):
+        assert (SHOTS / f'dashboard-{name}.png').stat().st_size > 10_000
 
 
 def test_incidents_are_listed_and_served(graph, tmp_path) -> None:
@@ -329,50 +331,52 @@ def test_incidents_are_listed_and_served(graph, tmp_path) -> None:
 
     from pr_singularity_monitor.incidents import recorder
     g = graph()
-    root = tmp_path / "incidents"
+    root = tmp_path / 'incidents'
     root.mkdir()
-    name = recorder.incident_name(1_797_000_000_000_000_000, "DET_BELOW_LIMIT")
+    name = recorder.incident_name(1_797_000_000_000_000_000, 'DET_BELOW_LIMIT')
     recorder.write_incident(root / name, [recorder.Sample(
-        1_797_000_000_000_000_000, "/singularity/stop", "std_msgs/msg/Bool",
-        serialize_message(Bool(data=True)))], {"reason": "DET_BELOW_LIMIT"})
-    listed = g.get("/api/incidents")["incidents"]
-    assert [i["name"] for i in listed] == [name]
-    assert listed[0]["reason"] == "DET_BELOW_LIMIT" and listed[0]["size_bytes"] > 0
-    with urllib.request.urlopen(f"{g.url}/api/incidents/{name}.zip", timeout=5) as r:
+        1_797_000_000_000_000_000, '/singularity/stop', 'std_msgs/msg/Bool',
+        serialize_message(Bool(data=True)))], {'reason': 'DET_BELOW_LIMIT'})
+    listed = g.get('/api/incidents')['incidents']
+    assert [i['name'] for i in listed] == [name]
+    assert listed[0]['reason'] == 'DET_BELOW_LIMIT' and listed[0]['size_bytes'] > 0
+    with urllib.request.urlopen(f'{g.url}/api/incidents/{name}.zip', timeout=5) as r:
         archive = zipfile.ZipFile(io.BytesIO(r.read()))
-    assert f"{name}/metadata.yaml" in archive.namelist()
-    for bad in ("../state.json", "incident_nope", "%2e%2e%2fstate.json"):
+    assert f'{name}/metadata.yaml' in archive.namelist()
+    for bad in ('../state.json', 'incident_nope', '%2e%2e%2fstate.json'):
         with pytest.raises(urllib.error.HTTPError) as err:
-            urllib.request.urlopen(f"{g.url}/api/incidents/{bad}", timeout=5)
+            urllib.request.urlopen(f'{g.url}/api/incidents/{bad}', timeout=5)
         assert err.value.code == 404
 
 
-@pytest.mark.parametrize("module, file", [("dashboard", "dashboard.yaml"),
-                                          ("incident_recorder", "incident_recorder.yaml")])
+@pytest.mark.parametrize('module, file', [('dashboard', 'dashboard.yaml'),
+                                          ('incident_recorder', 'incident_recorder.yaml')])
 def test_parameter_files_list_every_parameter(module: str, file: str) -> None:
     import importlib
 
     import yaml
     from ament_index_python.packages import get_package_share_directory
-    node = importlib.import_module(f"pr_singularity_monitor.nodes.{module}")
-    path = pathlib.Path(get_package_share_directory("pr_singularity_monitor")) / "config" / file
-    values = next(iter(yaml.safe_load(path.read_text()).values()))["ros__parameters"]
+    node = importlib.import_module(f'pr_singularity_monitor.nodes.{module}')
+    path = pathlib.Path(get_package_share_directory('pr_singularity_monitor')) / 'config' / file
+    values = next(iter(yaml.safe_load(path.read_text()).values()))['ros__parameters']
     assert set(values) == {spec.name for spec in node.PARAMETERS}
     for spec in node.PARAMETERS:
         assert values[spec.name] == spec.default, spec.name
 
 
 def test_events_are_pushed_at_most_30_per_second(graph) -> None:
-    """Statuses arrive at 100 Hz; the event stream carries at most 30 a second (plus the
-    first), each one JSON with a state."""
+    """
+    Statuses arrive at 100 Hz; the event stream carries at most 30 a second (plus the
+    first), each one JSON with a state.
+    """
     g = graph()
     reach_ok(g)
     events = 0
-    with urllib.request.urlopen(g.url + "/api/events", timeout=5) as stream:
+    with urllib.request.urlopen(g.url + '/api/events', timeout=5) as stream:
         end = time.monotonic() + 1.0
         while time.monotonic() < end:
             line = stream.readline().decode()
-            if line.startswith("data: "):
-                assert json.loads(line[6:])["state"] in ("OK", "WARN", "STOP", "NO DATA")
+            if line.startswith('data: '):
+                assert json.loads(line[6:])['state'] in ('OK', 'WARN', 'STOP', 'NO DATA')
                 events += 1
     assert 10 <= events <= 32, events

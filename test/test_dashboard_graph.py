@@ -1,8 +1,12 @@
-"""The dashboard node against a hostile ROS graph (issue 19): a forging node on the domain
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The dashboard node against a hostile ROS graph (issue 19): a forging node on the domain
 publishes statuses, the stop flag and /diagnostics with markup, and writes an incident folder
 whose name is markup. Nothing it sends runs in the page (real headless Chromium) and the page's
 state is always the API's; an hour-old status is never OK and blanks every number; a stop
-topic that falls silent (its DDS deadline missed) reads NO DATA; a bad or exposed host."""
+topic that falls silent (its DDS deadline missed) reads NO DATA; a bad or exposed host.
+"""
 
 from __future__ import annotations
 
@@ -13,19 +17,17 @@ import threading
 import time
 import urllib.request
 
-import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
-from std_msgs.msg import Bool
-
 from pr_msgs.msg import SingularityStatus
 from pr_singularity_monitor.dashboard import server
 from pr_singularity_monitor.errors import ConfigError
 from pr_singularity_monitor.nodes.dashboard import DashboardNode
 from pr_singularity_monitor.nodes.qos import DIAGNOSTICS_QOS, STATUS_QOS, STOP_QOS
-
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
 from rosutil import overrides
+from std_msgs.msg import Bool
 from test_dashboard import chromium_driver
 
 MARKUP_KEY = '<img src=x onerror="window.__xss=1;showState(\'OK\')">_rate_hz'
@@ -151,8 +153,10 @@ def test_an_hour_old_status_is_no_data_with_every_number_blanked(rig) -> None:
 
 
 def test_a_silent_stop_topic_reads_no_data(rig) -> None:
-    """Statuses keep coming but the stop flag's publisher falls silent: the DDS deadline (0.1 s)
-    is missed and the dashboard shows NO DATA, never the last False; back when it returns."""
+    """
+    Statuses keep coming but the stop flag's publisher falls silent: the DDS deadline (0.1 s)
+    is missed and the dashboard shows NO DATA, never the last False; back when it returns.
+    """
     r = rig()
     assert r.wait_state('OK', 5.0)['state'] == 'OK'
     r.forger.send_stop = False
@@ -209,7 +213,7 @@ def test_markup_from_the_graph_and_the_disk_never_runs_in_the_page(rig, tmp_path
         assert page_state('STOP', 8.0) == 'STOP'            # it retried and got through
         browser.execute_script(                             # the page itself obeys the CSP
             "window.__csp = []; document.addEventListener('securitypolicyviolation',"
-            " (e) => window.__csp.push(e.violatedDirective));")
+            ' (e) => window.__csp.push(e.violatedDirective));')
         end = time.monotonic() + 3.0                        # the inputs and incidents drawn
         while time.monotonic() < end and (MARKUP_KEY not in text('inputs') or
                                           '<img' not in text('incidents')):
@@ -252,8 +256,10 @@ def test_an_empty_host_in_a_params_file_is_refused(ros_context_factory, tmp_path
 
 
 class _Lines:
-    """A logger stand-in that keeps every line (rclpy's logger ties a call site to one
-    severity, so nothing is passed on)."""
+    """
+    A logger stand-in that keeps every line (rclpy's logger ties a call site to one
+    severity, so nothing is passed on).
+    """
 
     def __init__(self, inner, lines: list) -> None:
         self.inner, self.lines = inner, lines
@@ -313,9 +319,12 @@ def test_a_symlinked_incident_folder_is_neither_listed_nor_served(ros_context, t
 
 
 def test_a_second_publisher_never_makes_the_page_show_its_state(rig, ros_context) -> None:
-    """The monitor holds STOP; a forger joins and publishes OK statuses and a False stop flag.
+    """
+    The monitor holds STOP; a forger joins and publishes OK statuses and a False stop flag.
+
     The dashboard cannot tell which is the monitor: NO DATA (never OK) while both publish, the
-    monitor's STOP again once the forger is gone."""
+    monitor's STOP again once the forger is gone.
+    """
     r = rig()
     r.forger.stop = True                                    # (this one plays the monitor)
     assert r.wait_state('STOP', 5.0)['state'] == 'STOP'

@@ -1,8 +1,12 @@
-"""The dashboard's HTTP server under attack (issue 19), without ROS: a real server on loopback
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The dashboard's HTTP server under attack (issue 19), without ROS: a real server on loopback
 fed by a DashboardState. Security headers, a foreign Host (DNS rebinding), a cross-origin POST,
 a request hidden in an over-long body, the event rate under a flapping state, the event-stream
 cap, a connection flood under a low fd limit (in a subprocess), symlinks in incident folders,
-and freshness from the stamp with every number blanked under NO DATA."""
+and freshness from the stamp with every number blanked under NO DATA.
+"""
 
 from __future__ import annotations
 
@@ -19,10 +23,9 @@ import time
 import urllib.request
 import zipfile
 
-import pytest
-
 from pr_singularity_monitor.dashboard import server
 from pr_singularity_monitor.dashboard.state import DashboardState
+import pytest
 
 TOKEN = 'a-test-token-of-more-than-16-chars'
 NUMBERS = ('det_jd', 'omega_min_deg', 'speed_scale', 'time_to_limit_s', 'age_s',
@@ -239,8 +242,10 @@ def read_events(port: int, host: str, seconds: float) -> list[tuple[float, dict]
 
 
 def test_at_most_30_events_a_second_under_a_flapping_state(served) -> None:
-    """A status alternating OK/WARN at 200 Hz; then held WARN: the stream carries at most 30
-    events per second (plus the first), and the held state arrives (never dropped)."""
+    """
+    A status alternating OK/WARN at 200 Hz; then held WARN: the stream carries at most 30
+    events per second (plus the first), and the held state arrives (never dropped).
+    """
     s = served()
     running, hold = [True], [None]
 
@@ -334,9 +339,11 @@ sys.stdin.read()                      # until the parent closes the pipe
 
 
 def test_a_connection_flood_under_a_low_fd_limit_leaves_the_operator_served(tmp_path) -> None:
-    """A server limited to 256 descriptors (in a subprocess), flooded with up to 2,000
+    """
+    A server limited to 256 descriptors (in a subprocess), flooded with up to 2,000
     connections (idle or trickling a request) over at most 8 s from loopback: an open event
-    stream keeps getting events and a normal client's GET is answered every time."""
+    stream keeps getting events and a normal client's GET is answered every time.
+    """
     child = subprocess.Popen([sys.executable, '-c', FLOOD_CHILD], stdin=subprocess.PIPE,
                              stdout=subprocess.PIPE, env=os.environ.copy())
     flood: list[socket.socket] = []
@@ -514,9 +521,11 @@ def test_allowed_hosts_and_ipv6_loopback(tmp_path) -> None:
 
 @pytest.mark.parametrize('kind', ['line', 'headers', 'body'])
 def test_requests_trickling_in_cannot_take_every_slot(served, kind) -> None:
-    """Four slots, all held by clients that sent only part of a request (a request line, the
+    """
+    Four slots, all held by clients that sent only part of a request (a request line, the
     headers without their end, or headers promising a body that never comes): a normal client
-    is still answered, the oldest trickler being closed to make room."""
+    is still answered, the oldest trickler being closed to make room.
+    """
     s = served(max_connections=4)
     s.feed()
     partial = {'line': 'GET / HT',

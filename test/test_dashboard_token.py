@@ -1,5 +1,9 @@
-"""The reset token file's edge cases (issue 19, finding 13): another owner, a symlink, a FIFO
-(refused without blocking), a directory others can write, creation under umask 000."""
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The reset token file's edge cases (issue 19, finding 13): another owner, a symlink, a FIFO
+(refused without blocking), a directory others can write, creation under umask 000.
+"""
 
 from __future__ import annotations
 
@@ -7,12 +11,10 @@ import os
 import stat
 import threading
 
-import pytest
-
 from pr_singularity_monitor.dashboard import auth
 from pr_singularity_monitor.errors import ConfigError
 from pr_singularity_monitor.nodes.dashboard import DashboardNode
-
+import pytest
 from rosutil import overrides
 
 ROOT = os.geteuid() == 0

@@ -1,33 +1,27 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The stop decision: judge(), the latch and its reset, the limits' validation."""
 
 from __future__ import annotations
 
 import math
 
-import pytest
-
 from pr_msgs.msg import SingularityStatus
-from pr_singularity_monitor.monitoring.decision import (
-    Level,
-    Limits,
-    LimitsError,
-    Reason,
-    StopLatch,
-    judge,
-    reason_text,
-)
+from pr_singularity_monitor.monitoring.decision import (judge, Level, Limits, LimitsError, Reason,
+                                                        reason_text, StopLatch)
+import pytest
 
 LIM = Limits(det_jd_limit=0.015, omega_limit_deg=1.8, warn_margin=0.2)
 
 
 def test_flags_equal_the_message_constants() -> None:
     for flag in Reason:
-        assert getattr(SingularityStatus, f"REASON_{flag.name}") == flag.value
+        assert getattr(SingularityStatus, f'REASON_{flag.name}') == flag.value
     for level in Level:
-        assert getattr(SingularityStatus, f"LEVEL_{level.name}") == level.value
+        assert getattr(SingularityStatus, f'LEVEL_{level.name}') == level.value
 
 
-@pytest.mark.parametrize(("det", "omega", "mode", "level", "reason"), [
+@pytest.mark.parametrize(('det', 'omega', 'mode', 'level', 'reason'), [
     (0.030, 3.0, 0, Level.OK, Reason.NONE),
     (0.017, 3.0, 1, Level.WARN, Reason.NONE),
     (0.030, 2.0, 1, Level.WARN, Reason.NONE),
@@ -58,11 +52,11 @@ def test_latch_start_up_trip_and_reset() -> None:
     assert latch.update(Level.STOP, Reason.DET_BELOW_LIMIT) is True
     assert latch.update(Level.OK, Reason.NONE) is True            # latched after recovery
     ok, msg = latch.reset(Level.STOP, Reason.OMEGA_BELOW_LIMIT)
-    assert not ok and "unsafe" in msg and latch.stopped
+    assert not ok and 'unsafe' in msg and latch.stopped
     ok, msg = latch.reset(None, Reason.NONE)
-    assert not ok and "no fresh input" in msg and latch.stopped
+    assert not ok and 'no fresh input' in msg and latch.stopped
     ok, msg = latch.reset(Level.OK, Reason.NONE)
-    assert ok and "DET_BELOW_LIMIT" in msg and not latch.stopped
+    assert ok and 'DET_BELOW_LIMIT' in msg and not latch.stopped
     assert latch.update(Level.STOP, Reason.NO_DATA) is True       # after arming, it latches
 
 
@@ -73,14 +67,14 @@ def test_first_sample_unsafe_latches() -> None:
 
 
 def test_reason_text() -> None:
-    assert reason_text(Reason.NONE) == "NONE"
-    assert reason_text(Reason.DET_BELOW_LIMIT | Reason.STALE_INPUT) == "DET_BELOW_LIMIT|STALE_INPUT"
+    assert reason_text(Reason.NONE) == 'NONE'
+    assert reason_text(Reason.DET_BELOW_LIMIT | Reason.STALE_INPUT) == 'DET_BELOW_LIMIT|STALE_INPUT'
 
 
-@pytest.mark.parametrize("kwargs", [
-    {"det_jd_limit": math.nan}, {"det_jd_limit": 0.0}, {"det_jd_limit": 1.5},
-    {"omega_limit_deg": -1.0}, {"omega_limit_deg": 95.0}, {"warn_margin": -0.1},
-    {"omega_limit_deg": "1.8"},
+@pytest.mark.parametrize('kwargs', [
+    {'det_jd_limit': math.nan}, {'det_jd_limit': 0.0}, {'det_jd_limit': 1.5},
+    {'omega_limit_deg': -1.0}, {'omega_limit_deg': 95.0}, {'warn_margin': -0.1},
+    {'omega_limit_deg': '1.8'},
 ])
 def test_bad_limits_are_refused(kwargs: dict) -> None:
     with pytest.raises(LimitsError):

@@ -1,5 +1,9 @@
-"""design-check: per-pair fractions and the pairs a design keeps aligned (5P-like symmetric
-build: pair 14 at psi = 0; Table 1: none), on every build import-geometry makes."""
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+design-check: per-pair fractions and the pairs a design keeps aligned (5P-like symmetric
+build: pair 14 at psi = 0; Table 1: none), on every build import-geometry makes.
+"""
 
 from __future__ import annotations
 
@@ -7,12 +11,11 @@ import json
 import pathlib
 
 import numpy as np
-import pytest
-import yaml
-
 import pr4dof_port as port
 from pr_singularity_monitor.cli import main
 from pr_singularity_monitor.importers import pr4dof_config
+import pytest
+import yaml
 
 FIXTURE = pathlib.Path(__file__).parent / 'data' / 'pr4dof_config_params.yaml'
 KEYS = {'geometry', 'grid', 'grid_poses', 'reachable_poses', 'omega_limit_deg', 'det_jd_limit',

@@ -1,4 +1,7 @@
-"""Fail-safety at the edges, against the monitor executable over DDS (issue 18).
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Fail-safety at the edges, against the monitor executable over DDS (issue 18).
 
 Each test starts the installed monitor as its own process and drives it from a probe node: input
 values over the whole float64 range and a negative /clock never kill it (a latched stop, and it
@@ -20,28 +23,26 @@ import subprocess
 import time
 import typing
 
-import numpy as np
-import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
+import numpy as np
+from pr_msgs.msg import SingularityStatus
+from pr_singularity_monitor.bench.benchmarks import stop_process
+from pr_singularity_monitor.kinematics import Robot
+from pr_singularity_monitor.monitoring.decision import Reason
+from pr_singularity_monitor.nodes.qos import DIAGNOSTICS_QOS, sensor_qos, STATUS_QOS, STOP_QOS
+import pytest
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
+from rosutil import Probe, spin_for, spin_until
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
-
-from pr_msgs.msg import SingularityStatus
-from pr_singularity_monitor.bench.benchmarks import stop_process
-from pr_singularity_monitor.kinematics import Robot
-from pr_singularity_monitor.monitoring.decision import Reason
-from pr_singularity_monitor.nodes.qos import DIAGNOSTICS_QOS, STATUS_QOS, STOP_QOS, sensor_qos
-
-from rosutil import Probe, spin_for, spin_until
 from test_cli_indices import installed_tool
-from test_nodes_processes import RELAXED, SAFE, UNSAFE, stream
+from test_nodes_processes import RELAXED, SAFE, stream, UNSAFE
 
 WINDOW_S = 0.6
 """reset_window_s of these tests: twice RELAXED's 0.3 s input timeouts (a reset then sees two
@@ -58,8 +59,10 @@ HUGE = [1e308, 0.75, 0.75, 0.72]
 
 
 class EdgeProbe(Probe):
-    """The shared Probe's topics under a namespace, plus /diagnostics, /clock and the reset
-    service (Probe itself is bound to the absolute names)."""
+    """
+    The shared Probe's topics under a namespace, plus /diagnostics, /clock and the reset
+    service (Probe itself is bound to the absolute names).
+    """
 
     def __init__(self, context: typing.Any, ns: str = '') -> None:
         Node.__init__(self, f'edge_probe{ns.replace("/", "_")}', context=context)
@@ -91,8 +94,10 @@ class EdgeProbe(Probe):
 
 @pytest.fixture()
 def graph(ros_context):
-    """A SingleThreadedExecutor, a factory of probes (one per namespace) and of monitor
-    processes; every process still running at the end is stopped."""
+    """
+    A SingleThreadedExecutor, a factory of probes (one per namespace) and of monitor
+    processes; every process still running at the end is stopped.
+    """
     executor = SingleThreadedExecutor(context=ros_context)
     probes: list[EdgeProbe] = []
     procs: list[subprocess.Popen] = []
@@ -144,8 +149,10 @@ def reset(executor, probe: EdgeProbe) -> Trigger.Response:
 
 def reset_after_clean(executor, probe: EdgeProbe, robot: Robot, x: np.ndarray = SAFE,
                       tries: int = 5) -> Trigger.Response:
-    """Stream x for more than the reset window, then reset; again (a stall of this machine can
-    break a window) until it succeeds or `tries` resets were refused."""
+    """
+    Stream x for more than the reset window, then reset; again (a stall of this machine can
+    break a window) until it succeeds or `tries` resets were refused.
+    """
     for _ in range(tries):
         stream(executor, probe, robot, x, WINDOW_S + 0.2)
         response = reset(executor, probe)
@@ -155,8 +162,10 @@ def reset_after_clean(executor, probe: EdgeProbe, robot: Robot, x: np.ndarray = 
 
 
 def clear(executor, probe: EdgeProbe, robot: Robot) -> None:
-    """Stream SAFE until the stop reads False, by itself (the start-up stop) or after a reset
-    (a stall latched a stale stop, or a previous test step latched one). Asserts it did."""
+    """
+    Stream SAFE until the stop reads False, by itself (the start-up stop) or after a reset
+    (a stall latched a stale stop, or a previous test step latched one). Asserts it did.
+    """
     stream(executor, probe, robot, SAFE, 3.0, until=lambda: probe.last_stop() is False)
     for _ in range(5):
         if probe.last_stop() is False:
@@ -168,8 +177,10 @@ def clear(executor, probe: EdgeProbe, robot: Robot) -> None:
 
 def send_garbage(executor, probe: EdgeProbe, robot: Robot, q: typing.Sequence[float] | None,
                  pose: dict[str, typing.Any] | None, n: int = 3) -> None:
-    """n pairs, 10 ms apart, of garbage joints q with SAFE's pose, or of SAFE's joints with a
-    garbage pose (keyword arguments of Probe.send_pose: x, y, quat)."""
+    """
+    n pairs, 10 ms apart, of garbage joints q with SAFE's pose, or of SAFE's joints with a
+    garbage pose (keyword arguments of Probe.send_pose: x, y, quat).
+    """
     good_q = robot.inverse(SAFE)[0]
     for _ in range(n):
         stamp = time.time_ns()
@@ -288,8 +299,10 @@ class SimClock:
 
     def stream(self, x: np.ndarray, seconds: float, *, tick: bool = True,
                until: typing.Callable[[], bool] | None = None) -> None:
-        """Pairs of x every 10 ms stamped on the sim clock; with tick, the clock advances by
-        10 ms per pair and is published; without, it stands still and is not published."""
+        """
+        Pairs of x every 10 ms stamped on the sim clock; with tick, the clock advances by
+        10 ms per pair and is published; without, it stands still and is not published.
+        """
         q = self.robot.inverse(x)[0]
         end = time.monotonic() + seconds
         while time.monotonic() < end and not (until is not None and until()):
@@ -302,8 +315,10 @@ class SimClock:
             spin_for(self.executor, 0.01)
 
     def pause(self, seconds: float) -> None:
-        """Nothing published for `seconds` (the monitor takes what is in flight); the sim clock
-        then resumes where wall time is."""
+        """
+        Nothing published for `seconds` (the monitor takes what is in flight); the sim clock
+        then resumes where wall time is.
+        """
         spin_for(self.executor, seconds)
         self.t += seconds
 
@@ -459,8 +474,10 @@ def test_namespaced_monitors_keep_a_state_file_each(graph, robot, tmp_path) -> N
 
 @contextlib.contextmanager
 def small_tmpfs(mount_point: pathlib.Path, case: str) -> typing.Iterator[None]:
-    """A 64 KiB tmpfs at mount_point, filled to ENOSPC or remounted read-only; unmounted at
-    the end whatever happens."""
+    """
+    A 64 KiB tmpfs at mount_point, filled to ENOSPC or remounted read-only; unmounted at
+    the end whatever happens.
+    """
     mount_point.mkdir()
     subprocess.run(['mount', '-t', 'tmpfs', '-o', 'size=64k', 'tmpfs', str(mount_point)],
                    check=True)

@@ -1,3 +1,5 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Fail-safety of the monitor: stamps, sim time, publishers gone, load, diagnostics, fuzzing."""
 
 from __future__ import annotations
@@ -6,36 +8,35 @@ import math
 import threading
 import time
 
-import numpy as np
-import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, HealthCheck, settings
 from hypothesis import strategies as st
+import numpy as np
+from pr_singularity_monitor.kinematics import angles_from_quaternion, Robot
+from pr_singularity_monitor.monitoring.decision import Reason
+from pr_singularity_monitor.monitoring.stamps import (JointHistory, skew_problem, StampPolicy,
+                                                      StampTracker)
+from pr_singularity_monitor.nodes.monitor import MonitorNode
+import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock as ClockMsg
+from rosutil import JUMPY, overrides, Probe, spin_for, spin_until
 from sensor_msgs.msg import JointState
-
-from pr_singularity_monitor.monitoring.decision import Reason
-from pr_singularity_monitor.kinematics import Robot, angles_from_quaternion
-from pr_singularity_monitor.nodes.monitor import MonitorNode
-from pr_singularity_monitor.monitoring.stamps import JointHistory, StampPolicy, StampTracker, skew_problem
-
-from rosutil import JUMPY, Probe, overrides, spin_for, spin_until
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])
 POLICY = StampPolicy(max_future_s=0.1, max_skew_s=0.05)
 
 
 def test_stamp_tracker() -> None:
-    tr = StampTracker("pose")
-    assert tr.check(10.0, 10.0, POLICY) == ""
-    assert "repeated" in tr.check(10.0, 10.0, POLICY)
-    assert "backwards" in tr.check(9.9, 10.0, POLICY)
-    assert "future" in tr.check(10.5, 10.0, POLICY)
-    assert "no time stamp" in tr.check(0.0, 10.0, POLICY)
-    assert tr.check(10.05, 10.0, POLICY) == ""
-    assert skew_problem(10.0, 10.04, POLICY) == "" and "apart" in skew_problem(10.0, 10.06, POLICY)
+    tr = StampTracker('pose')
+    assert tr.check(10.0, 10.0, POLICY) == ''
+    assert 'repeated' in tr.check(10.0, 10.0, POLICY)
+    assert 'backwards' in tr.check(9.9, 10.0, POLICY)
+    assert 'future' in tr.check(10.5, 10.0, POLICY)
+    assert 'no time stamp' in tr.check(0.0, 10.0, POLICY)
+    assert tr.check(10.05, 10.0, POLICY) == ''
+    assert skew_problem(10.0, 10.04, POLICY) == '' and 'apart' in skew_problem(10.0, 10.06, POLICY)
     history = JointHistory(size=3)
     assert history.nearest(1.0) is None
     for t in (1.0, 1.01, 1.02, 1.03):
@@ -74,9 +75,9 @@ def feed(executor, monitor, probe, robot: Robot, stamps_ns, x: np.ndarray = SAFE
 
 
 def test_watchdog_keeps_running_when_sim_time_is_paused(node, robot: Robot) -> None:
-    executor, monitor, probe = node({"use_sim_time": True, "pose_timeout_s": 0.2,
-                                     "joint_state_timeout_s": 0.2})
-    clock_pub = probe.create_publisher(ClockMsg, "/clock", 10)
+    executor, monitor, probe = node({'use_sim_time': True, 'pose_timeout_s': 0.2,
+                                     'joint_state_timeout_s': 0.2})
+    clock_pub = probe.create_publisher(ClockMsg, '/clock', 10)
     clock = ClockMsg()
     clock.clock.sec = 2
     for _ in range(20):
@@ -93,24 +94,24 @@ def test_watchdog_keeps_running_when_sim_time_is_paused(node, robot: Robot) -> N
 
 
 def test_future_stamps_are_rejected_under_sim_time(node, robot: Robot) -> None:
-    executor, monitor, probe = node({"use_sim_time": True, "pose_timeout_s": 5.0,
-                                     "joint_state_timeout_s": 5.0})
+    executor, monitor, probe = node({'use_sim_time': True, 'pose_timeout_s': 5.0,
+                                     'joint_state_timeout_s': 5.0})
     feed(executor, monitor, probe, robot, [1_000_000_000])      # /clock never published: now = 0
     assert spin_until(executor, lambda: bool(probe.status), 2.0)
-    assert probe.status[-1].stop and "no /clock" in probe.status[-1].reason_text
+    assert probe.status[-1].stop and 'no /clock' in probe.status[-1].reason_text
     assert not monitor.core.latch.latched & Reason.BAD_INPUT    # not judged: nothing latched
-    clock_pub = probe.create_publisher(ClockMsg, "/clock", 10)
+    clock_pub = probe.create_publisher(ClockMsg, '/clock', 10)
     clock = ClockMsg()
     clock.clock.sec = 2
     assert spin_until(executor, lambda: (clock_pub.publish(clock),
                                          monitor.get_clock().now().nanoseconds > 0)[1], 2.0)
     feed(executor, monitor, probe, robot, [3_000_000_000])      # 1 s after /clock
-    assert spin_until(executor, lambda: "in the future" in probe.status[-1].reason_text, 2.0)
+    assert spin_until(executor, lambda: 'in the future' in probe.status[-1].reason_text, 2.0)
     assert probe.status[-1].stop and monitor.core.latch.latched & Reason.BAD_INPUT
 
 
 def test_publisher_gone_raises_the_stop(node, robot: Robot) -> None:
-    executor, monitor, probe = node({"pose_timeout_s": 30.0, "joint_state_timeout_s": 30.0})
+    executor, monitor, probe = node({'pose_timeout_s': 30.0, 'joint_state_timeout_s': 30.0})
     feed(executor, monitor, probe, robot, [time.time_ns() + k * 10_000_000 for k in range(3)])
     assert probe.status[-1].stop is False
     probe.destroy_publisher(probe.pose_pub)
@@ -123,9 +124,9 @@ def test_joint_state_burst_does_not_delay_the_watchdog(node, robot: Robot) -> No
     # The load generator shares this jittery machine: allow its own gaps in the joint stream.
     # Depth 100: the monitor must really take the 2 kHz load (with the default depth 1 it
     # would judge only the newest joint state and the middleware would drop the rest).
-    executor, monitor, probe = node({"pose_timeout_s": timeout, "joint_state_timeout_s": 5.0,
-                                     "max_stamp_skew_s": 0.3, "max_sample_age_s": 0.3,
-                                     "sensor_qos_depth": 100})
+    executor, monitor, probe = node({'pose_timeout_s': timeout, 'joint_state_timeout_s': 5.0,
+                                     'max_stamp_skew_s': 0.3, 'max_sample_age_s': 0.3,
+                                     'sensor_qos_depth': 100})
     q = robot.inverse(SAFE)[0]
     stop_burst = threading.Event()
     sent = [0]
@@ -160,7 +161,7 @@ def test_joint_state_burst_does_not_delay_the_watchdog(node, robot: Robot) -> No
     assert ok_before, probe.status[-1].reason_text
     assert sent[0] > 1800                                # the burst really ran at ~2 kHz
     assert monitor.core.joints.received > 1000         # and the monitor took most of it
-    assert latency < timeout + 0.01 + 0.15, f"stop after {latency:.3f} s"
+    assert latency < timeout + 0.01 + 0.15, f'stop after {latency:.3f} s'
 
 
 def feed_live(executor, monitor, probe, robot: Robot, x: np.ndarray, seconds: float) -> None:
@@ -171,8 +172,10 @@ def feed_live(executor, monitor, probe, robot: Robot, x: np.ndarray, seconds: fl
 
 
 def warn_pose(robot: Robot) -> np.ndarray:
-    """A pose on the way from SAFE to VT2's end whose indices are between 1x and 1.2x the
-    limits: WARN (found here from the core's indices, not assumed)."""
+    """
+    A pose on the way from SAFE to VT2's end whose indices are between 1x and 1.2x the
+    limits: WARN (found here from the core's indices, not assumed).
+    """
     unsafe = np.array([0.087, 0.705, math.radians(-3.93), math.radians(3.38)])
     path = SAFE + np.linspace(0, 1, 201)[:, None] * (unsafe - SAFE)
     ind = robot.indices(path)
@@ -181,29 +184,29 @@ def warn_pose(robot: Robot) -> np.ndarray:
 
 
 def test_diagnostics_levels(node, robot: Robot) -> None:
-    executor, monitor, probe = node({"diagnostics_period_s": 0.1, "pose_timeout_s": 0.3,
-                                     "joint_state_timeout_s": 0.3})
+    executor, monitor, probe = node({'diagnostics_period_s': 0.1, 'pose_timeout_s': 0.3,
+                                     'joint_state_timeout_s': 0.3})
     diags: list[DiagnosticStatus] = []
-    probe.create_subscription(DiagnosticArray, "/diagnostics",
+    probe.create_subscription(DiagnosticArray, '/diagnostics',
                               lambda m: diags.extend(m.status), 10)
     assert spin_until(executor, lambda: bool(diags), 2.0)
-    assert diags[-1].level == DiagnosticStatus.ERROR and diags[-1].message == "no data"
+    assert diags[-1].level == DiagnosticStatus.ERROR and diags[-1].message == 'no data'
     feed_live(executor, monitor, probe, robot, SAFE, 0.35)
     values = {kv.key: kv.value for kv in diags[-1].values}
     assert diags[-1].level == DiagnosticStatus.OK, diags[-1].message
-    for key in ("stop", "pose_rate_hz", "pose_sample_age_s", "joint_state_sample_age_s",
-                "rejected_for_age_pose", "rejected_for_age_joint_state", "det_jd",
-                "omega_min_deg", "det_jd_limit", "state_file"):
+    for key in ('stop', 'pose_rate_hz', 'pose_sample_age_s', 'joint_state_sample_age_s',
+                'rejected_for_age_pose', 'rejected_for_age_joint_state', 'det_jd',
+                'omega_min_deg', 'det_jd_limit', 'state_file'):
         assert key in values
-    assert 0.0 <= float(values["pose_sample_age_s"]) < 0.1
-    assert values["rejected_for_age_pose"] == "0"
+    assert 0.0 <= float(values['pose_sample_age_s']) < 0.1
+    assert values['rejected_for_age_pose'] == '0'
     feed_live(executor, monitor, probe, robot, warn_pose(robot), 0.35)
     assert diags[-1].level == DiagnosticStatus.WARN, diags[-1].message
     assert probe.status[-1].level == 1 and not probe.status[-1].stop
     feed_live(executor, monitor, probe, robot, np.array([0.087, 0.705, math.radians(-3.93),
                                                          math.radians(3.38)]), 0.35)
     assert diags[-1].level == DiagnosticStatus.ERROR
-    assert "stop latched: DET_BELOW_LIMIT|OMEGA_BELOW_LIMIT" in diags[-1].message
+    assert 'stop latched: DET_BELOW_LIMIT|OMEGA_BELOW_LIMIT' in diags[-1].message
     assert spin_until(executor, lambda: diags[-1].level == DiagnosticStatus.STALE, 2.0)
 
 
@@ -215,8 +218,10 @@ anything = st.one_of(finite, st.just(math.nan), st.just(math.inf), st.just(-math
 
 
 def independent_validity(robot: Robot, pos, quat) -> bool:
-    """A pose the monitor may call safe: finite, unit quaternion, on the robot's model, inside
-    the workspace, above the paper's limits. Written without the node's code path."""
+    """
+    A pose the monitor may call safe: finite, unit quaternion, on the robot's model, inside
+    the workspace, above the paper's limits. Written without the node's code path.
+    """
     if not all(math.isfinite(v) for v in (*pos, *quat)):
         return False
     norm = math.sqrt(sum(v * v for v in quat))
@@ -242,13 +247,13 @@ def test_fuzzed_poses_never_kill_the_node_nor_read_safe_when_invalid(ros_context
         pos = (0.1 + 0.01 * np.tanh(pos[0]), 0.002 * np.tanh(pos[1]), 0.7 + 0.01 * np.tanh(pos[2]))
         quat = tuple(0.02 * np.tanh(v) for v in quat[:3]) + (1.0,)
     monitor = MonitorNode(context=ros_context, parameter_overrides=overrides(
-        {"pose_timeout_s": 60.0, "joint_state_timeout_s": 60.0, "max_sample_age_s": 0.0}))
+        {'pose_timeout_s': 60.0, 'joint_state_timeout_s': 60.0, 'max_sample_age_s': 0.0}))
     published = []
     monitor.status_pub.publish = published.append
     try:
         js = JointState()
         js.header.stamp.sec = 1
-        js.name = ["q13", "q23", "q33", "q42"]
+        js.name = ['q13', 'q23', 'q33', 'q42']
         q_model = robot.inverse(SAFE)[0]
         js.position = [float(v) for v in q_model]
         monitor.on_joint_state(js)
@@ -269,12 +274,12 @@ def test_fuzzed_poses_never_kill_the_node_nor_read_safe_when_invalid(ros_context
 
 @settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(names=st.one_of(
-    st.lists(st.sampled_from(["q13", "q23", "q33", "q42", "other", ""]), max_size=6),
-    st.permutations(["q13", "q23", "q33", "q42", "knee", "hip"])),
+    st.lists(st.sampled_from(['q13', 'q23', 'q33', 'q42', 'other', '']), max_size=6),
+    st.permutations(['q13', 'q23', 'q33', 'q42', 'knee', 'hip'])),
     positions=st.lists(anything, max_size=6))
 def test_fuzzed_joint_states_never_kill_the_node(ros_context, robot: Robot, names, positions) -> None:
     monitor = MonitorNode(context=ros_context, parameter_overrides=overrides(
-        {"pose_timeout_s": 60.0, "joint_state_timeout_s": 60.0, "max_sample_age_s": 0.0}))
+        {'pose_timeout_s': 60.0, 'joint_state_timeout_s': 60.0, 'max_sample_age_s': 0.0}))
     try:
         js = JointState()
         js.header.stamp.sec = 1
@@ -283,7 +288,7 @@ def test_fuzzed_joint_states_never_kill_the_node(ros_context, robot: Robot, name
         monitor.on_joint_state(js)
         # Valid (ROS convention: a JointState may carry other joints too): names and
         # positions pair up, no name twice, each actuator present with a finite length > 0.
-        wanted = ["q13", "q23", "q33", "q42"]
+        wanted = ['q13', 'q23', 'q33', 'q42']
         valid = (len(positions) == len(names) and len(set(names)) == len(names)
                  and all(w in names for w in wanted)
                  and all(math.isfinite(positions[names.index(w)]) and positions[names.index(w)] > 0

@@ -1,5 +1,9 @@
-"""Input sequences through the monitor node's own callbacks on a fake clock: the four sequences
-an outside review found reading "safe", and the rules of docs/fail-safety.md around them."""
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Input sequences through the monitor node's own callbacks on a fake clock: the four sequences
+an outside review found reading "safe", and the rules of docs/fail-safety.md around them.
+"""
 
 from __future__ import annotations
 
@@ -7,12 +11,10 @@ import json
 import math
 
 import numpy as np
-import pytest
-
 from pr_msgs.msg import SingularityStatus
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.monitoring.decision import Reason
-
+import pytest
 from rosutil import DrivenMonitor, pose_msg
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])                                        # det 0.021
@@ -26,7 +28,7 @@ def driven(ros_context, tmp_path):
     made: list[DrivenMonitor] = []
 
     def build(**params) -> DrivenMonitor:
-        settings = {"state_file": str(tmp_path / "state.json"), **params}
+        settings = {'state_file': str(tmp_path / 'state.json'), **params}
         monitor = DrivenMonitor(ros_context, settings)
         made.append(monitor)
         return monitor
@@ -50,7 +52,7 @@ def clean_run(m: DrivenMonitor, robot: Robot, x: np.ndarray = SAFE, seconds: flo
 
 # --- the four sequences of the review ---------------------------------------------------------
 
-@pytest.mark.parametrize("source", ["both", "mocap"])
+@pytest.mark.parametrize('source', ['both', 'mocap'])
 def test_steadily_late_mocap_never_reads_safe(driven, robot: Robot, source: str) -> None:
     """Joint states live, every pose 0.5 s late with monotone stamps, moving to VT2's end."""
     m = driven(pose_source=source)
@@ -62,7 +64,7 @@ def test_steadily_late_mocap_never_reads_safe(driven, robot: Robot, source: str)
     assert m.status and all(s.stop for s in m.status)
     assert all(s.reason & Reason.STALE_INPUT for s in m.status)
     assert all(m.stops)
-    assert "0.5" in m.status[-1].reason_text
+    assert '0.5' in m.status[-1].reason_text
 
 
 def test_late_mocap_is_caught_by_the_lag_check_without_clock_sync(driven, robot: Robot) -> None:
@@ -74,10 +76,10 @@ def test_late_mocap_is_caught_by_the_lag_check_without_clock_sync(driven, robot:
         m.advance(DT)
     assert all(s.stop and s.reason & Reason.STALE_INPUT for s in m.status)
     text = m.status[-1].reason_text
-    assert "lags the newest joint state" in text or "joint-state stamps" in text
+    assert 'lags the newest joint state' in text or 'joint-state stamps' in text
 
 
-@pytest.mark.parametrize("bad", ["nan", "frozen", "backwards", "skewed", "old", "future"])
+@pytest.mark.parametrize('bad', ['nan', 'frozen', 'backwards', 'skewed', 'old', 'future'])
 def test_reset_is_refused_while_poses_are_rejected(driven, robot: Robot, bad: str) -> None:
     m = driven()
     clean_run(m, robot)
@@ -88,15 +90,15 @@ def test_reset_is_refused_while_poses_are_rejected(driven, robot: Robot, bad: st
     last = m.t - DT
     for k in range(30):
         m.joints(robot.inverse(SAFE)[0])
-        if bad == "nan":
+        if bad == 'nan':
             m.pose(SAFE, quat=(math.nan, 0.0, 0.0, 1.0))
-        elif bad == "frozen":
+        elif bad == 'frozen':
             m.pose(SAFE, last)
-        elif bad == "backwards":
+        elif bad == 'backwards':
             m.pose(SAFE, last - 1.0 - k * DT)    # a stream that keeps running behind
-        elif bad == "skewed":
+        elif bad == 'skewed':
             m.pose(SAFE, m.t - 0.07)
-        elif bad == "old":
+        elif bad == 'old':
             m.pose(SAFE, m.t - 0.3)
         else:
             m.pose(SAFE, m.t + 0.5)
@@ -112,8 +114,8 @@ def test_restart_keeps_a_latched_stop_until_reset(driven, robot: Robot, tmp_path
     clean_run(first, robot)
     pair(first, robot, UNSAFE)
     assert first.stop
-    state = json.loads((tmp_path / "state.json").read_text())
-    assert state["stopped"] is True and state["latched_reason"] & Reason.DET_BELOW_LIMIT
+    state = json.loads((tmp_path / 'state.json').read_text())
+    assert state['stopped'] is True and state['latched_reason'] & Reason.DET_BELOW_LIMIT
     first.destroy()
 
     second = driven()
@@ -123,19 +125,19 @@ def test_restart_keeps_a_latched_stop_until_reset(driven, robot: Robot, tmp_path
     assert second.stop and all(s.stop for s in second.status)
     last = second.status[-1]
     assert last.reason & Reason.LATCHED and last.latched_reason & Reason.DET_BELOW_LIMIT
-    assert "previous" in last.reason_text or "before this start" in last.reason_text
+    assert 'previous' in last.reason_text or 'before this start' in last.reason_text
     response = second.reset()
     assert response.success, response.message
     assert not second.stop and second.stops[-1] is False
-    assert json.loads((tmp_path / "state.json").read_text())["stopped"] is False
+    assert json.loads((tmp_path / 'state.json').read_text())['stopped'] is False
 
 
-@pytest.mark.parametrize("content", ["{not json", '{"format": "other"}', ""])
+@pytest.mark.parametrize('content', ['{not json', '{"format": "other"}', ''])
 def test_a_corrupt_state_file_counts_as_latched(driven, robot: Robot, tmp_path, content) -> None:
-    (tmp_path / "state.json").write_text(content)
+    (tmp_path / 'state.json').write_text(content)
     m = driven()
     clean_run(m, robot)
-    assert m.stop and "unreadable" in m.status[-1].reason_text
+    assert m.stop and 'unreadable' in m.status[-1].reason_text
     assert m.reset().success and not m.stop
 
 
@@ -147,8 +149,10 @@ def test_a_missing_state_file_is_a_clean_start(driven, robot: Robot) -> None:
 
 
 def test_a_backlog_judged_late_is_rejected_for_age(driven, robot: Robot) -> None:
-    """Samples queued while the node was busy: their stamps are older than max_sample_age_s
-    when their callbacks finally run, although they arrive back to back now."""
+    """
+    Samples queued while the node was busy: their stamps are older than max_sample_age_s
+    when their callbacks finally run, although they arrive back to back now.
+    """
     m = driven()
     clean_run(m, robot)
     assert not m.stop
@@ -166,7 +170,7 @@ def test_a_backlog_judged_late_is_rejected_for_age(driven, robot: Robot) -> None
 # --- pose sources -----------------------------------------------------------------------------
 
 def test_encoders_alone_monitor_from_joint_states(driven, robot: Robot) -> None:
-    m = driven(pose_source="encoders", initial_pose=[0.09, 0.71, 0.0, 0.0])
+    m = driven(pose_source='encoders', initial_pose=[0.09, 0.71, 0.0, 0.0])
     path = [SAFE + (UNSAFE - SAFE) * k / 40 for k in range(41)]
     for x in path:
         m.joints(robot.inverse(x)[0])
@@ -207,7 +211,7 @@ def test_both_sources_stop_when_they_disagree(driven, robot: Robot) -> None:
     assert math.isfinite(m.status[-1].encoder_det_jd)
 
 
-@pytest.mark.parametrize("source", ["both", "mocap", "encoders"])
+@pytest.mark.parametrize('source', ['both', 'mocap', 'encoders'])
 def test_a_silent_required_stream_stops(driven, robot: Robot, source: str) -> None:
     m = driven(pose_source=source, initial_pose=list(SAFE))
     clean_run(m, robot)
@@ -239,7 +243,7 @@ def test_accept_assembly_mode_is_refused_on_an_unsafe_pose(driven, robot: Robot)
     clean_run(m, robot)
     pair(m, robot, UNSAFE)
     response = m.accept_assembly_mode()
-    assert not response.success and "DET_BELOW_LIMIT" in response.message
+    assert not response.success and 'DET_BELOW_LIMIT' in response.message
     m.pose(SAFE, quat=(math.nan, 0.0, 0.0, 1.0))
     assert not m.accept_assembly_mode().success
 
@@ -254,8 +258,10 @@ def test_det_sign_flip_stops_with_assembly_mode(driven, robot: Robot) -> None:
 
 
 def test_reset_after_an_assembly_change(driven, robot: Robot) -> None:
-    """The platform shows up in another assembly mode of the same actuator lengths (a real
-    forward-kinematics solution of q(SAFE), det_jd of the other sign): stop, relearn, reset."""
+    """
+    The platform shows up in another assembly mode of the same actuator lengths (a real
+    forward-kinematics solution of q(SAFE), det_jd of the other sign): stop, relearn, reset.
+    """
     m = driven()
     clean_run(m, robot)
     q = robot.inverse(SAFE)[0]
@@ -281,7 +287,7 @@ def test_reset_after_an_assembly_change(driven, robot: Robot) -> None:
 def test_problems_are_logged_once_per_episode(driven, robot: Robot) -> None:
     m = driven()
     lines: list[str] = []
-    m.node.episodes._logger = type("L", (), {"warning": lines.append, "info": lines.append})()
+    m.node.episodes._logger = type('L', (), {'warning': lines.append, 'info': lines.append})()
     clean_run(m, robot)
     for _ in range(20):
         m.joints(robot.inverse(SAFE)[0])
@@ -292,22 +298,22 @@ def test_problems_are_logged_once_per_episode(driven, robot: Robot) -> None:
         m.joints(robot.inverse(SAFE)[0])
         m.pose(SAFE, quat=(math.nan, 0.0, 0.0, 1.0))
         m.advance(DT)
-    rejected = [line for line in lines if "pose rejected" in line]
+    rejected = [line for line in lines if 'pose rejected' in line]
     assert len(rejected) == 2, lines
-    assert sum("cleared" in line and "pose_input" in line for line in lines) == 1
+    assert sum('cleared' in line and 'pose_input' in line for line in lines) == 1
 
 
 # --- inputs: frames, transforms, workspace, publisher restarts ---------------------------------
 
 def test_mocap_frame_id_is_enforced(driven, robot: Robot) -> None:
-    m = driven(mocap_frame_id="optitrack")
+    m = driven(mocap_frame_id='optitrack')
     for _ in range(10):
         m.joints(robot.inverse(SAFE)[0])
-        m.pose(SAFE, frame_id="optitrack")
+        m.pose(SAFE, frame_id='optitrack')
         m.advance(DT)
     assert not m.stop
     m.joints(robot.inverse(SAFE)[0])
-    m.pose(SAFE, frame_id="world")
+    m.pose(SAFE, frame_id='world')
     assert m.stop and m.status[-1].reason & Reason.BAD_INPUT
     assert "frame 'world' is not 'optitrack'" in m.status[-1].reason_text
 
@@ -334,8 +340,10 @@ def _quat(r: np.ndarray) -> list[float]:
 
 
 def test_both_frame_transforms_through_the_node(driven, robot: Robot) -> None:
-    """Body pose in a Y-up mocap frame with the marker body offset from O_m: the node must
-    recover the platform pose exactly (inverse transforms computed here with 4x4 matrices)."""
+    """
+    Body pose in a Y-up mocap frame with the marker body offset from O_m: the node must
+    recover the platform pose exactly (inverse transforms computed here with 4x4 matrices).
+    """
     from pr_singularity_monitor.kinematics import rotation
 
     base_mocap = _transform(_rot(0, math.pi / 2), [0.1, -0.2, 0.3])        # mocap in base
@@ -370,20 +378,22 @@ def test_out_of_workspace_stops(driven, robot: Robot) -> None:
     m.joints(robot.inverse(beyond)[0])
     m.pose(beyond)
     assert m.stop and m.status[-1].reason & Reason.OUT_OF_WORKSPACE
-    assert "psi" in m.status[-1].reason_text
+    assert 'psi' in m.status[-1].reason_text
 
 
 def test_a_publisher_restart_whose_stamps_start_earlier(driven, robot: Robot) -> None:
-    """A simulation (or a replay with /clock) restarts: the node clock and both streams' stamps
+    """
+    A simulation (or a replay with /clock) restarts: the node clock and both streams' stamps
     start 5 s earlier. The first samples go backwards (rejected, the stop latches), the streams
     are followed from their new stamps on, and a reset after reset_window_s of clean input
-    clears the stop; nothing clears it by itself."""
+    clears the stop; nothing clears it by itself.
+    """
     m = driven()
     clean_run(m, robot)
     m.node_offset = -5.0
     m.joints(robot.inverse(SAFE)[0], m.node_now)
     m.pose(SAFE, m.node_now)
-    assert m.stop and "backwards" in m.status[-1].reason_text
+    assert m.stop and 'backwards' in m.status[-1].reason_text
     for _ in range(40):
         m.joints(robot.inverse(SAFE)[0], m.node_now)
         m.pose(SAFE, m.node_now)
@@ -393,9 +403,11 @@ def test_a_publisher_restart_whose_stamps_start_earlier(driven, robot: Robot) ->
 
 
 def test_samples_before_the_first_clock_message_are_not_judged(driven, robot: Robot) -> None:
-    """use_sim_time: the node clock reads 0 until /clock arrives, which may be after the first
+    """
+    use_sim_time: the node clock reads 0 until /clock arrives, which may be after the first
     samples. Those are NO_DATA (stop held, nothing latched); once /clock runs, the first clean
-    pair clears the start-up stop. After that, a clock back at 0 is a latched stop."""
+    pair clears the start-up stop. After that, a clock back at 0 is a latched stop.
+    """
     m = driven()
     m.node_offset = -m.t                                   # node clock 0: no /clock yet
     stamp = 1700000000.0
@@ -406,7 +418,7 @@ def test_samples_before_the_first_clock_message_are_not_judged(driven, robot: Ro
         m.node_offset = -m.t
     assert m.stop and all(s.stop for s in m.status) and all(m.stops)
     assert all(s.reason & Reason.NO_DATA and not s.reason & Reason.BAD_INPUT for s in m.status)
-    assert "no /clock" in m.status[-1].reason_text
+    assert 'no /clock' in m.status[-1].reason_text
     assert all(math.isnan(s.age) for s in m.status)        # no age without a running clock
     m.node_offset = stamp + 5 * DT - m.t                   # /clock arrives
     clean_run(m, robot)
@@ -421,9 +433,11 @@ def test_samples_before_the_first_clock_message_are_not_judged(driven, robot: Ro
 
 def test_poses_before_the_first_joint_state_hold_the_start_up_stop_only(
         driven, robot: Robot) -> None:
-    """The mocap stream starts 0.2 s (four pose timeouts) before the joint states: its poses
+    """
+    The mocap stream starts 0.2 s (four pose timeouts) before the joint states: its poses
     are judged NO_DATA and keep the pose stream fresh, nothing latches, and the first clean
-    pairs clear the start-up stop. Once that is over, poses without joint states latch."""
+    pairs clear the start-up stop. Once that is over, poses without joint states latch.
+    """
     m = driven(pose_timeout_s=0.05, joint_state_timeout_s=0.05)
     for _ in range(25):
         m.pose(SAFE)

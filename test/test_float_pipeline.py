@@ -1,20 +1,22 @@
-"""The monitor's plain-float per-sample path against the array (numpy) path, on random poses:
-pose conversion, branch tracking and the indices of a judged sample agree to 1e-9."""
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The monitor's plain-float per-sample path against the array (numpy) path, on random poses:
+pose conversion, branch tracking and the indices of a judged sample agree to 1e-9.
+"""
 
 from __future__ import annotations
 
 import math
 
+from conftest import random_poses
 import numpy as np
-import pytest
-
-from pr_singularity_monitor.kinematics import Robot, quaternion_from_angles, rotation
+from pr_singularity_monitor.kinematics import quaternion_from_angles, Robot, rotation
 from pr_singularity_monitor.monitoring.config import CoreConfig
 from pr_singularity_monitor.monitoring.core import MonitorCore
 from pr_singularity_monitor.monitoring.floats import PoseConverter, track
-from pr_singularity_monitor.monitoring.pose_input import Transform, platform_pose
-
-from conftest import random_poses
+from pr_singularity_monitor.monitoring.pose_input import platform_pose, Transform
+import pytest
 
 
 def _random_transform(rng: np.random.Generator) -> Transform:
@@ -54,10 +56,12 @@ def test_branch_tracking_equals_the_array_newton(robot: Robot) -> None:
         np.testing.assert_allclose(ours.pose, x + dx, atol=1e-9)
 
 
-@pytest.mark.parametrize("source", ["both", "encoders"])
+@pytest.mark.parametrize('source', ['both', 'encoders'])
 def test_judged_samples_equal_the_array_indices(robot: Robot, source: str) -> None:
-    """Each status of a moving random walk: pose, q, det_jd, Omega, encoder pose as the array
-    core computes them for the same pose."""
+    """
+    Each status of a moving random walk: pose, q, det_jd, Omega, encoder pose as the array
+    core computes them for the same pose.
+    """
     rng = np.random.default_rng(7)
     x = np.array([0.05, 0.72, 0.05, 0.1])
     core = MonitorCore(robot, CoreConfig(pose_source=source, initial_pose=tuple(x),
@@ -67,10 +71,10 @@ def test_judged_samples_equal_the_array_indices(robot: Robot, source: str) -> No
         x = x + rng.normal(scale=[0.001, 0.001, 0.003, 0.003])
         q = robot.inverse(x)[0]
         t += 0.008
-        s_joint = core.on_joint_state(["q13", "q23", "q33", "q42"], list(q), t, t, t)
-        s_pose = core.on_pose("m", t, (x[0], 0.0, x[1]), tuple(quaternion_from_angles(x[2], x[3])),
+        s_joint = core.on_joint_state(['q13', 'q23', 'q33', 'q42'], list(q), t, t, t)
+        s_pose = core.on_pose('m', t, (x[0], 0.0, x[1]), tuple(quaternion_from_angles(x[2], x[3])),
                               t, t)
-        status = s_joint if source == "encoders" else s_pose
+        status = s_joint if source == 'encoders' else s_pose
         ind = robot.indices(x)
         np.testing.assert_allclose(status.pose, x, atol=1e-9)
         np.testing.assert_allclose(status.q, ind.q[0], atol=1e-9)

@@ -1,31 +1,34 @@
-"""The incident recorder: the rising-edge rule, the window, the disk bound (pure), and a
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The incident recorder: the rising-edge rule, the window, the disk bound (pure), and a
 replayed stop (shipped SYNTHETIC bag TT2) that leaves one bag with the expected window, read by
-rosbags and Foxglove's mcap reader, which replays through the monitor to the same stop."""
+rosbags and Foxglove's mcap reader, which replays through the monitor to the same stop.
+"""
 
 from __future__ import annotations
 
 import math
 import pathlib
 
-import numpy as np
-import pytest
 from mcap.reader import make_reader
-from rclpy.parameter import Parameter
-
+import numpy as np
 from pr_singularity_monitor.bagio import deserialize, read_bag
 from pr_singularity_monitor.incidents import recorder
 from pr_singularity_monitor.nodes.incident_recorder import IncidentRecorderNode
 from pr_singularity_monitor.nodes.pipeline import replay_through_monitor
+import pytest
+from rclpy.parameter import Parameter
 from rosutil import STALL_PROOF
 
-BAGS = pathlib.Path(__file__).resolve().parents[1] / "bags"
-RELAXED = {**STALL_PROOF, "max_stamp_skew_s": 0.3}
+BAGS = pathlib.Path(__file__).resolve().parents[1] / 'bags'
+RELAXED = {**STALL_PROOF, 'max_stamp_skew_s': 0.3}
 """A stall of this shared machine must not stop the replay first: the stop under test is the
 trajectory's own."""
 
 
-def sample(t_s: float, topic: str = "/x") -> recorder.Sample:
-    return recorder.Sample(int(t_s * 1e9), topic, "std_msgs/msg/Bool", b"")
+def sample(t_s: float, topic: str = '/x') -> recorder.Sample:
+    return recorder.Sample(int(t_s * 1e9), topic, 'std_msgs/msg/Bool', b'')
 
 
 def test_only_a_rising_edge_after_a_clear_flag_is_an_incident() -> None:
@@ -54,33 +57,35 @@ def test_the_window_and_the_ring_buffer() -> None:
 
 def test_disk_bound_removes_the_oldest(tmp_path) -> None:
     for k, size in enumerate((400_000, 400_000, 400_000)):
-        folder = tmp_path / f"incident_2026121{k}T000000.000Z_DET_BELOW_LIMIT"
+        folder = tmp_path / f'incident_2026121{k}T000000.000Z_DET_BELOW_LIMIT'
         folder.mkdir()
-        (folder / "metadata.yaml").write_text("x")
-        (folder / "data.mcap").write_bytes(b"\0" * size)
+        (folder / 'metadata.yaml').write_text('x')
+        (folder / 'data.mcap').write_bytes(b'\0' * size)
     logged: list[str] = []
     removed = recorder.enforce_limit(tmp_path, 1_000_000, logged.append)
-    assert removed == ["incident_20261210T000000.000Z_DET_BELOW_LIMIT"] and len(logged) == 1
-    names = [i["name"] for i in recorder.listing(tmp_path)]
-    assert names == ["incident_20261212T000000.000Z_DET_BELOW_LIMIT",
-                     "incident_20261211T000000.000Z_DET_BELOW_LIMIT"]
-    assert recorder.listing(tmp_path)[0]["reason"] == "DET_BELOW_LIMIT"
-    assert recorder.incident_name(0, "DET_BELOW_LIMIT|OMEGA_BELOW_LIMIT") == \
-        "incident_19700101T000000.000Z_DET_BELOW_LIMIT-OMEGA_BELOW_LIMIT"
+    assert removed == ['incident_20261210T000000.000Z_DET_BELOW_LIMIT'] and len(logged) == 1
+    names = [i['name'] for i in recorder.listing(tmp_path)]
+    assert names == ['incident_20261212T000000.000Z_DET_BELOW_LIMIT',
+                     'incident_20261211T000000.000Z_DET_BELOW_LIMIT']
+    assert recorder.listing(tmp_path)[0]['reason'] == 'DET_BELOW_LIMIT'
+    assert recorder.incident_name(0, 'DET_BELOW_LIMIT|OMEGA_BELOW_LIMIT') == \
+        'incident_19700101T000000.000Z_DET_BELOW_LIMIT-OMEGA_BELOW_LIMIT'
 
 
 def record_replay(bag: pathlib.Path, incident_dir: pathlib.Path) -> list[pathlib.Path]:
-    """Replay bag (restamped) through a monitor with the incident recorder beside it, until the
-    post window has passed; the incident folders written."""
+    """
+    Replay bag (restamped) through a monitor with the incident recorder beside it, until the
+    post window has passed; the incident folders written.
+    """
     made: list[IncidentRecorderNode] = []
 
     def recorder_node(context) -> list:
         made.append(IncidentRecorderNode(context=context, parameter_overrides=[
-            Parameter("incident_dir", value=str(incident_dir))]))
+            Parameter('incident_dir', value=str(incident_dir))]))
         return made
 
     replay_through_monitor(bag, monitor_params=RELAXED, extra_nodes=recorder_node,
-                           topics=("/mocap/platform/pose", "/joint_states"), drain_s=2.5,
+                           topics=('/mocap/platform/pose', '/joint_states'), drain_s=2.5,
                            on_end=lambda: made[0].on_timer(flush=True))
     return list(made[0].written)
 
@@ -92,31 +97,31 @@ def first_stop_after_clear(statuses) -> object:
             cleared = True
         elif cleared:
             return s
-    raise AssertionError("no stop after a clear flag")
+    raise AssertionError('no stop after a clear flag')
 
 
 def test_a_replayed_stop_leaves_one_incident_that_replays_to_the_same_stop(tmp_path) -> None:
-    written = record_replay(BAGS / "TT2", tmp_path / "incidents")
-    folders = sorted((tmp_path / "incidents").glob("incident_*"))
+    written = record_replay(BAGS / 'TT2', tmp_path / 'incidents')
+    folders = sorted((tmp_path / 'incidents').glob('incident_*'))
     assert len(written) == 1 and folders == written, folders
     folder = folders[0]
-    assert "BELOW_LIMIT" in folder.name
+    assert 'BELOW_LIMIT' in folder.name
     bag = read_bag(folder)
     topics = {t.name for t in bag.topics}
-    assert {"/mocap/platform/pose", "/joint_states", "/singularity/status",
-            "/singularity/stop"} <= topics
+    assert {'/mocap/platform/pose', '/joint_states', '/singularity/status',
+            '/singularity/stop'} <= topics
     stops = [(m.timestamp_ns, deserialize(m).data) for m in bag.messages
-             if m.topic == "/singularity/stop"]
+             if m.topic == '/singularity/stop']
     rise = next(t for (t, v), (_, before) in zip(stops[1:], stops) if v and not before)
     times = np.array([m.timestamp_ns for m in bag.messages])
     assert (rise - times[0]) / 1e9 == pytest.approx(5.0, abs=0.05)      # incident_pre_s
     assert times[-1] <= rise + 2.0e9 + 1                                 # incident_post_s
-    with open(next(folder.glob("*.mcap")), "rb") as fh:                  # Foxglove's reader
+    with open(next(folder.glob('*.mcap')), 'rb') as fh:                  # Foxglove's reader
         assert sum(1 for _ in make_reader(fh).iter_messages()) == len(bag.messages)
     recorded = first_stop_after_clear(
-        [deserialize(m) for m in bag.messages if m.topic == "/singularity/status"])
+        [deserialize(m) for m in bag.messages if m.topic == '/singularity/status'])
     again = replay_through_monitor(folder, monitor_params=RELAXED,
-                                   topics=("/mocap/platform/pose", "/joint_states"))
+                                   topics=('/mocap/platform/pose', '/joint_states'))
     replayed = first_stop_after_clear(again.statuses)
     np.testing.assert_allclose(replayed.pose, recorded.pose, atol=1e-12)  # the same sample
     assert replayed.reason == recorded.reason and replayed.reason & 3

@@ -1,8 +1,12 @@
-"""The incident recorder when things go wrong (issue 19): a stale-input stop is named
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The incident recorder when things go wrong (issue 19): a stale-input stop is named
 STALE_INPUT (from the monitor's /diagnostics: it publishes no status while its inputs are
 silent), a full disk (a 1 MiB tmpfs) prunes the oldest incidents and retries once, then reports
 the loss in /diagnostics and on the dashboard, names written are of a safe alphabet, and a stop
-topic that falls silent is noted."""
+topic that falls silent is noted.
+"""
 
 from __future__ import annotations
 
@@ -13,21 +17,19 @@ import subprocess
 import time
 
 import numpy as np
-import pytest
-import yaml
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
-from std_msgs.msg import Bool
-from std_srvs.srv import Trigger
-
 from pr_singularity_monitor.incidents import recorder
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.nodes.dashboard import DashboardNode
 from pr_singularity_monitor.nodes.incident_recorder import IncidentRecorderNode
 from pr_singularity_monitor.nodes.monitor import MonitorNode
 from pr_singularity_monitor.nodes.qos import STOP_QOS
-
-from rosutil import Probe, overrides
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rosutil import overrides, Probe
+from std_msgs.msg import Bool
+from std_srvs.srv import Trigger
+import yaml
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])
 RELAXED = {'pose_timeout_s': 0.3, 'joint_state_timeout_s': 0.3, 'max_sample_age_s': 0.3,

@@ -1,3 +1,5 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The constraint equations: eq. (15) as printed in the paper, and the geometry file."""
 
 from __future__ import annotations
@@ -5,13 +7,11 @@ from __future__ import annotations
 import math
 import pathlib
 
+from conftest import random_poses
 import numpy as np
+from pr_singularity_monitor.kinematics import Geometry, GeometryError, Robot
 import pytest
 import yaml
-
-from pr_singularity_monitor.kinematics import Geometry, GeometryError, Robot
-
-from conftest import random_poses
 
 
 def paper_eq15(g: Geometry, pose: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -70,14 +70,14 @@ def test_default_geometry_is_table1() -> None:
 
 def shipped_geometry() -> dict:
     import pr_singularity_monitor.kinematics as kin
-    return yaml.safe_load((pathlib.Path(kin.__file__).parent / "geometry.yaml").read_text())
+    return yaml.safe_load((pathlib.Path(kin.__file__).parent / 'geometry.yaml').read_text())
 
 
 def test_geometry_file_of_another_build(tmp_path: pathlib.Path) -> None:
     data = shipped_geometry()
-    data["base"]["R1"] = 0.45
-    data["platform"]["beta_MB_deg"] = 40.0
-    path = tmp_path / "other.yaml"
+    data['base']['R1'] = 0.45
+    data['platform']['beta_MB_deg'] = 40.0
+    path = tmp_path / 'other.yaml'
     path.write_text(yaml.safe_dump(data))
     other = Robot.from_yaml(path)
     assert other.geometry.R1 == 0.45
@@ -89,32 +89,32 @@ def test_geometry_file_of_another_build(tmp_path: pathlib.Path) -> None:
         paper_eq15(other.geometry, pose, np.array([0.8, 0.8, 0.8, 0.8])), atol=1e-12)
 
 
-@pytest.mark.parametrize(("edit", "match"), [
-    (lambda d: d["base"].pop("R2"), "R2"),
-    (lambda d: d["base"].update(R1=float("nan")), "not finite"),
-    (lambda d: d["platform"].update(Rm1=-0.3), "must be > 0"),
-    (lambda d: d["base"].update(ds="wide"), "non-numeric"),
-    (lambda d: d["limits"].update(q_min=[0.9, 0.5, 0.5, 0.5], q_max=[0.8, 1, 1, 1]), "stroke"),
-    (lambda d: d["limits"].update(q_min=[0.5, 0.5]), "4 values"),
+@pytest.mark.parametrize(('edit', 'match'), [
+    (lambda d: d['base'].pop('R2'), 'R2'),
+    (lambda d: d['base'].update(R1=float('nan')), 'not finite'),
+    (lambda d: d['platform'].update(Rm1=-0.3), 'must be > 0'),
+    (lambda d: d['base'].update(ds='wide'), 'non-numeric'),
+    (lambda d: d['limits'].update(q_min=[0.9, 0.5, 0.5, 0.5], q_max=[0.8, 1, 1, 1]), 'stroke'),
+    (lambda d: d['limits'].update(q_min=[0.5, 0.5]), '4 values'),
 ])
 def test_bad_geometry_file_is_refused(tmp_path: pathlib.Path, edit, match: str) -> None:
     data = shipped_geometry()
     edit(data)
-    path = tmp_path / "bad.yaml"
+    path = tmp_path / 'bad.yaml'
     path.write_text(yaml.safe_dump(data))
     with pytest.raises(GeometryError, match=match):
         Robot.from_yaml(path)
 
 
 def test_unreadable_geometry_file(tmp_path: pathlib.Path) -> None:
-    with pytest.raises(GeometryError, match="cannot read"):
-        Robot.from_yaml(tmp_path / "missing.yaml")
-    (tmp_path / "broken.yaml").write_text("base: [1, 2\n")
-    with pytest.raises(GeometryError, match="not valid YAML"):
-        Robot.from_yaml(tmp_path / "broken.yaml")
-    (tmp_path / "list.yaml").write_text("- 1\n- 2\n")
-    with pytest.raises(GeometryError, match="mapping"):
-        Robot.from_yaml(tmp_path / "list.yaml")
+    with pytest.raises(GeometryError, match='cannot read'):
+        Robot.from_yaml(tmp_path / 'missing.yaml')
+    (tmp_path / 'broken.yaml').write_text('base: [1, 2\n')
+    with pytest.raises(GeometryError, match='not valid YAML'):
+        Robot.from_yaml(tmp_path / 'broken.yaml')
+    (tmp_path / 'list.yaml').write_text('- 1\n- 2\n')
+    with pytest.raises(GeometryError, match='mapping'):
+        Robot.from_yaml(tmp_path / 'list.yaml')
 
 
 def test_reachability(robot: Robot) -> None:
@@ -126,6 +126,6 @@ def test_reachability(robot: Robot) -> None:
     nan = np.array([np.nan, 0.7, 0.0, 0.0])
     assert robot.reachable(np.stack([low, far, nan])).tolist() == [False, False, False]
     broken = robot.workspace_violations(np.stack([low, far, nan]))
-    assert any("z_m" in b for b in broken[0])
-    assert any("outside stroke" in b for b in broken[1])
-    assert broken[2] == ["pose is not finite"]
+    assert any('z_m' in b for b in broken[0])
+    assert any('outside stroke' in b for b in broken[1])
+    assert broken[2] == ['pose is not finite']

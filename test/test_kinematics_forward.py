@@ -1,18 +1,20 @@
-"""Forward kinematics: complete against a dense multistart Newton oracle, exact, and checked
-against the paper's assembly-mode counts (sec. 4.4)."""
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Forward kinematics: complete against a dense multistart Newton oracle, exact, and checked
+against the paper's assembly-mode counts (sec. 4.4).
+"""
 
 from __future__ import annotations
 
 import math
 
+from conftest import random_poses
 import numpy as np
-import pytest
-
 from pr_singularity_monitor.bench.benchmarks import multistart_forward
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.paper import PAPER_ASSEMBLY_MODES, PUBLISHED_END_POSES
-
-from conftest import random_poses
+import pytest
 
 
 def wrap(a: np.ndarray) -> np.ndarray:
@@ -40,15 +42,15 @@ def test_forward_is_complete_and_exact(robot: Robot) -> None:
     for k, pose in enumerate(poses):
         q = robot.inverse(pose)[0]
         sol = robot.forward(q)
-        assert sol.reason == ""
+        assert sol.reason == ''
         assert np.all(sol.residual_m <= 1e-9)
         np.testing.assert_allclose(robot.inverse(sol.poses), np.repeat(q[None], len(sol.poses), 0),
                                    rtol=0, atol=1e-9)
-        assert any(distance(pose, p) < 1e-7 for p in sol.poses), f"pose {k} itself not found"
+        assert any(distance(pose, p) < 1e-7 for p in sol.poses), f'pose {k} itself not found'
         for p in oracle(robot, q, starts=300, seed=k):
             if not any(distance(p, s) < 1e-6 for s in sol.poses):
                 missed.append((k, p))
-    assert not missed, f"{len(missed)} oracle solutions missing, e.g. {missed[:3]}"
+    assert not missed, f'{len(missed)} oracle solutions missing, e.g. {missed[:3]}'
 
 
 def test_solutions_come_in_mirror_pairs(robot: Robot) -> None:
@@ -60,7 +62,7 @@ def test_solutions_come_in_mirror_pairs(robot: Robot) -> None:
         assert np.all(sol.feasible <= (sol.poses[:, 1] > 0))
 
 
-@pytest.mark.parametrize("name", ["ACT1", "ACT2", "ACT3"])
+@pytest.mark.parametrize('name', ['ACT1', 'ACT2', 'ACT3'])
 def test_real_solution_counts_match_the_paper(robot: Robot, name: str) -> None:
     p = next(p for p in PUBLISHED_END_POSES if p.name == name)
     q = robot.inverse([p.x, p.z, math.radians(p.theta_deg), math.radians(p.psi_deg)])[0]
@@ -68,12 +70,12 @@ def test_real_solution_counts_match_the_paper(robot: Robot, name: str) -> None:
     assert len(sol.poses) == PAPER_ASSEMBLY_MODES[name][0]
 
 
-@pytest.mark.parametrize(("q", "match"), [
-    ([np.nan, 0.7, 0.7, 0.7], "finite"),
-    ([-0.7, 0.7, 0.7, 0.7], "> 0"),
-    ([0.1, 0.1, 0.1, 0.1], "strokes"),
-    ([0.5, 1.05, 0.5, 1.05], "unreachable"),
-    ([0.7, 0.7, 0.7], "finite"),
+@pytest.mark.parametrize(('q', 'match'), [
+    ([np.nan, 0.7, 0.7, 0.7], 'finite'),
+    ([-0.7, 0.7, 0.7, 0.7], '> 0'),
+    ([0.1, 0.1, 0.1, 0.1], 'strokes'),
+    ([0.5, 1.05, 0.5, 1.05], 'unreachable'),
+    ([0.7, 0.7, 0.7], 'finite'),
 ])
 def test_bad_q_gives_an_empty_result_with_a_reason(robot: Robot, q, match: str) -> None:
     sol = robot.forward(q)
@@ -83,7 +85,7 @@ def test_bad_q_gives_an_empty_result_with_a_reason(robot: Robot, q, match: str) 
 def test_track_follows_a_smooth_trajectory_without_branch_jumps(robot: Robot) -> None:
     from pr_singularity_monitor.sim.trajectories import BY_NAME
 
-    poses = BY_NAME["TT6"].poses()
+    poses = BY_NAME['TT6'].poses()
     tracked = poses[0]
     for pose in poses[1:]:
         tracked = robot.track(tracked, robot.inverse(pose)[0])

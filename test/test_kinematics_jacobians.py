@@ -1,14 +1,14 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """J_D, J_I and det_jd in closed form against central finite differences."""
 
 from __future__ import annotations
 
-import numpy as np
-import pytest
-
-import pr_singularity_monitor.kinematics.robot as robot_module
-from pr_singularity_monitor.kinematics import Robot
-
 from conftest import random_poses
+import numpy as np
+from pr_singularity_monitor.kinematics import Robot
+import pr_singularity_monitor.kinematics.robot as robot_module
+import pytest
 
 STEP = 1e-6
 
@@ -65,13 +65,13 @@ def test_batch_equals_single_pose_and_chunks(robot: Robot, monkeypatch: pytest.M
         assert single.omega_deg.shape == (1, 6)
         np.testing.assert_allclose(single.det_jd[0], batch.det_jd[k], rtol=1e-13)
         np.testing.assert_allclose(single.omega_deg[0], batch.omega_deg[k], rtol=1e-12)
-    monkeypatch.setattr(robot_module, "CHUNK", 8)
+    monkeypatch.setattr(robot_module, 'CHUNK', 8)
     chunked = robot.indices(poses)
     for field in batch._fields:
         assert_same_array(getattr(chunked, field), getattr(batch, field), field)
     lean = robot.indices(poses, screws=False)
     assert lean.ots_w is None and lean.ots_v is None
-    for field in ("q", "det_jd", "det_jd_raw", "omega_deg", "dominant_pair", "linear_gap"):
+    for field in ('q', 'det_jd', 'det_jd_raw', 'omega_deg', 'dominant_pair', 'linear_gap'):
         assert_same_array(getattr(lean, field), getattr(batch, field), field)
 
 
@@ -79,16 +79,16 @@ def assert_same_array(got: np.ndarray, want: np.ndarray, field: str) -> None:
     """Same shape; integers exact, floats within 1e-12 (SIMD paths may differ by ~1e-16)."""
     got, want = np.asarray(got), np.asarray(want)
     assert got.shape == want.shape and got.dtype == want.dtype, field
-    if want.dtype.kind == "f":
+    if want.dtype.kind == 'f':
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-15, err_msg=field)
     else:
         np.testing.assert_array_equal(got, want, err_msg=field)
 
 
 def test_bad_pose_shapes_are_refused(robot: Robot) -> None:
-    with pytest.raises(ValueError, match="shape"):
+    with pytest.raises(ValueError, match='shape'):
         robot.indices(np.zeros(3))
-    with pytest.raises(ValueError, match="shape"):
+    with pytest.raises(ValueError, match='shape'):
         robot.indices(np.zeros((2, 5)))
 
 

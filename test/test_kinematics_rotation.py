@@ -1,10 +1,10 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Eq. (14) rotation, eq. (19) angular velocity and the quaternion <-> (theta, psi) helpers."""
 
 from __future__ import annotations
 
 import numpy as np
-import pytest
-
 from pr_singularity_monitor.kinematics import (
     angles_from_matrix,
     angles_from_quaternion,
@@ -14,6 +14,7 @@ from pr_singularity_monitor.kinematics import (
     rotation,
 )
 from pr_singularity_monitor.kinematics.rotation import rotation_derivatives
+import pytest
 
 
 def ry(a: float) -> np.ndarray:
@@ -66,7 +67,7 @@ def axis_rotation(axis: np.ndarray, a: float) -> np.ndarray:
     return np.eye(3) + np.sin(a) * k + (1 - np.cos(a)) * k @ k
 
 
-@pytest.mark.parametrize("alpha", [0.01, 0.05, 0.2])
+@pytest.mark.parametrize('alpha', [0.01, 0.05, 0.2])
 def test_rotation_outside_the_robot_set_is_reported(alpha: float) -> None:
     """Body rates of the set span (sin psi, cos psi, 0) and z; (cos psi, -sin psi, 0) leaves it."""
     for th, ps in ANGLES[:10]:
@@ -80,7 +81,7 @@ def test_rotation_outside_the_robot_set_is_reported(alpha: float) -> None:
 
 
 def test_bad_quaternions_are_refused() -> None:
-    with pytest.raises(ValueError, match="non-zero"):
+    with pytest.raises(ValueError, match='non-zero'):
         angles_from_quaternion([0.0, 0.0, 0.0, 0.0])
-    with pytest.raises(ValueError, match="finite"):
+    with pytest.raises(ValueError, match='finite'):
         angles_from_quaternion([np.nan, 0.0, 0.0, 1.0])

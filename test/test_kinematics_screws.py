@@ -1,4 +1,7 @@
-"""Output Twist Screws against the paper's own equations (6), (17), (18), (20).
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Output Twist Screws against the paper's own equations (6), (17), (18), (20).
 
 The product computes each OTS from the adjugate of dq/dX; these tests rebuild it from the
 paper's definitions: the TWS of eq. (17) and the 5-unknown nonlinear system solved by
@@ -9,13 +12,11 @@ from __future__ import annotations
 
 import itertools
 
+from conftest import random_poses
 import numpy as np
+from pr_singularity_monitor.kinematics import PAIRS, Robot, rotation
 import pytest
 from scipy.optimize import root
-
-from pr_singularity_monitor.kinematics import PAIRS, Robot, rotation
-
-from conftest import random_poses
 
 
 def transmission_wrenches(robot: Robot, pose: np.ndarray) -> np.ndarray:
@@ -45,7 +46,7 @@ def paper_ots_system(robot: Robot, pose: np.ndarray, i: int, start: np.ndarray) 
             u[0] * np.cos(theta) - np.sin(theta) * u[2],
         ])
 
-    sol = root(equations, start, method="hybr", tol=1e-13)
+    sol = root(equations, start, method='hybr', tol=1e-13)
     # hybr may report "xtol too small" once it sits on the root; the residual is what counts.
     np.testing.assert_allclose(equations(sol.x), 0.0, atol=1e-11, err_msg=sol.message)
     return sol.x
@@ -88,7 +89,7 @@ def test_omega_is_the_acute_axis_angle(robot: Robot) -> None:
     ind = robot.indices(poses)
     assert np.all((ind.omega_deg >= 0.0) & (ind.omega_deg <= 90.0))
     for p, (i, j) in enumerate(PAIRS):
-        dot = np.abs(np.einsum("nk,nk->n", ind.ots_w[:, i], ind.ots_w[:, j]))
+        dot = np.abs(np.einsum('nk,nk->n', ind.ots_w[:, i], ind.ots_w[:, j]))
         np.testing.assert_allclose(ind.omega_deg[:, p], np.degrees(np.arccos(np.clip(dot, 0, 1))),
                                    atol=1e-6)
     np.testing.assert_array_equal(ind.omega_min_deg, ind.omega_deg.min(axis=1))

@@ -1,3 +1,5 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Type II singularities and AC points found numerically, and the paper's published numbers."""
 
 from __future__ import annotations
@@ -5,16 +7,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from pr_singularity_monitor.kinematics import (AC_OMEGA_TOL_DEG, Classification, Robot,
+                                               TYPE2_DET_TOL)
+from pr_singularity_monitor.paper import PUBLISHED_END_POSES
 import pytest
 from scipy.optimize import brentq
-
-from pr_singularity_monitor.kinematics import (
-    AC_OMEGA_TOL_DEG,
-    TYPE2_DET_TOL,
-    Classification,
-    Robot,
-)
-from pr_singularity_monitor.paper import PUBLISHED_END_POSES
 
 
 def published(name: str) -> np.ndarray:
@@ -26,12 +23,12 @@ def on_segment(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
     return a + s * (b - a)
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope='module')
 def type2_pose(robot: Robot) -> np.ndarray:
     """A pose with det_jd = 0, on the segment from the VT2 end pose to the ACT1 end pose."""
-    a, b = published("VT2"), published("ACT1")
+    a, b = published('VT2'), published('ACT1')
     det = lambda s: float(robot.indices(on_segment(a, b, s)).det_jd[0])  # noqa: E731
-    assert det(0.0) > 0 > det(1.0), "the segment must cross det_jd = 0"
+    assert det(0.0) > 0 > det(1.0), 'the segment must cross det_jd = 0'
     s = brentq(det, 0.0, 1.0, xtol=1e-15, rtol=1e-15)
     return on_segment(a, b, s)
 
@@ -47,7 +44,7 @@ def test_type2_singularity_collapses_omega_and_linear_parts(robot: Robot,
 
 
 def test_omega_falls_with_det_towards_the_singularity(robot: Robot, type2_pose: np.ndarray) -> None:
-    direction = published("VT2") - type2_pose
+    direction = published('VT2') - type2_pose
     dets, omegas = [], []
     for eps in (1e-1, 1e-2, 1e-3, 1e-4):
         ind = robot.indices(type2_pose + eps * direction)
@@ -67,11 +64,11 @@ def signed_omega34(robot: Robot, pose: np.ndarray) -> float:
 
 
 def test_ac_point_has_zero_omega_but_clear_det(robot: Robot) -> None:
-    base = published("ACT3")
+    base = published('ACT3')
     psi_line = lambda d: base + np.array([0, 0, 0, d])  # noqa: E731
     f = lambda d: signed_omega34(robot, psi_line(d))  # noqa: E731
     lo, hi = math.radians(-3.0), math.radians(3.0)
-    assert f(lo) * f(hi) < 0, "Omega_3,4 must change side along the psi line"
+    assert f(lo) * f(hi) < 0, 'Omega_3,4 must change side along the psi line'
     pose = psi_line(brentq(f, lo, hi, xtol=1e-15))
     ind = robot.indices(pose)
     assert ind.omega_deg[0, 5] < 1e-8
@@ -82,14 +79,14 @@ def test_ac_point_has_zero_omega_but_clear_det(robot: Robot) -> None:
 
 
 def test_classification_bands(robot: Robot) -> None:
-    assert robot.classify(published("VT1")) == [Classification.REGULAR]
-    assert robot.classify(published("VT2")) == [Classification.NEAR_TYPE2]
-    assert robot.classify(published("VT1"), det_jd_limit=0.02) == [Classification.NEAR_TYPE2]
-    assert robot.classify(published("VT1"), omega_limit_deg=3.0) == [Classification.NEAR_TYPE2]
+    assert robot.classify(published('VT1')) == [Classification.REGULAR]
+    assert robot.classify(published('VT2')) == [Classification.NEAR_TYPE2]
+    assert robot.classify(published('VT1'), det_jd_limit=0.02) == [Classification.NEAR_TYPE2]
+    assert robot.classify(published('VT1'), omega_limit_deg=3.0) == [Classification.NEAR_TYPE2]
     assert AC_OMEGA_TOL_DEG < 1.80
 
 
-@pytest.mark.parametrize("name", ["VT1", "VT2"])
+@pytest.mark.parametrize('name', ['VT1', 'VT2'])
 def test_paper_table6_theoretical_values(robot: Robot, name: str) -> None:
     p = next(p for p in PUBLISHED_END_POSES if p.name == name)
     ind = robot.indices(published(name))

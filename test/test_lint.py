@@ -99,7 +99,6 @@ def test_ament_pep257_reports_nothing() -> None:
     assert findings == collections.Counter(), f'{sum(findings.values())} findings: {findings}'
 
 
-@PENDING
 def test_every_python_file_carries_copyright_and_spdx_lines() -> None:
     missing = licence_findings(python_files())
     assert missing == [], f'{len(missing)} files without the licence lines: {missing[:10]}'

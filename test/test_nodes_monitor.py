@@ -1,3 +1,5 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The monitor node in a real SingleThreadedExecutor with a probe node (own Context per test)."""
 
 from __future__ import annotations
@@ -6,17 +8,15 @@ import math
 import time
 
 import numpy as np
+from pr_msgs.msg import SingularityStatus
+from pr_singularity_monitor.errors import ConfigError
+from pr_singularity_monitor.kinematics import Robot
+from pr_singularity_monitor.monitoring.decision import Reason
+from pr_singularity_monitor.nodes.monitor import MonitorNode, RESET_SERVICE
 import pytest
 from rclpy.executors import SingleThreadedExecutor
+from rosutil import JUMPY, overrides, Probe, spin_for, spin_until, STALL_PROOF
 from std_srvs.srv import Trigger
-
-from pr_msgs.msg import SingularityStatus
-from pr_singularity_monitor.monitoring.decision import Reason
-from pr_singularity_monitor.kinematics import Robot
-from pr_singularity_monitor.nodes.monitor import RESET_SERVICE, MonitorNode
-from pr_singularity_monitor.errors import ConfigError
-
-from rosutil import JUMPY, STALL_PROOF, Probe, overrides, spin_for, spin_until
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])                                       # det 0.021, O34 2.67
 UNSAFE = np.array([0.087, 0.705, math.radians(-3.93), math.radians(3.38)])  # VT2 end: det 0.014
@@ -54,7 +54,7 @@ def send(executor, monitor: MonitorNode, probe: Probe, robot: Robot, x: np.ndarr
     probe.send_joints(robot.inverse(x)[0] if q is None else q, stamp)
     assert spin_until(executor, lambda: monitor.core.joints.received > joints, 2.0)
     probe.send_pose(x, stamp, **kwargs)
-    assert spin_until(executor, lambda: len(probe.status) > n, 2.0), "no status for the pose"
+    assert spin_until(executor, lambda: len(probe.status) > n, 2.0), 'no status for the pose'
     return probe.status[-1]
 
 
@@ -86,10 +86,10 @@ def test_status_values_equal_the_core(graph, robot: Robot) -> None:
     np.testing.assert_allclose(status.pose, SAFE, atol=1e-12)
     np.testing.assert_allclose(status.q, ind.q[0], atol=1e-12)
     assert status.ik_residual < 1e-9
-    assert status.header.frame_id == "base_link"
+    assert status.header.frame_id == 'base_link'
     sent = probe.sent_stamps[-1]
     assert status.header.stamp.sec * 1_000_000_000 + status.header.stamp.nanosec == sent
-    assert 0.0 <= status.age < RELAXED["pose_timeout_s"]           # a value, not timing
+    assert 0.0 <= status.age < RELAXED['pose_timeout_s']           # a value, not timing
     assert status.source == SingularityStatus.SOURCE_MOCAP
     np.testing.assert_allclose(status.encoder_pose, SAFE, atol=1e-9)
     assert status.limits.det_jd_limit == 0.015 and status.limits.assembly_mode_sign == 1
@@ -113,9 +113,9 @@ def test_latch_and_reset(graph, robot: Robot) -> None:
     back = send(executor, monitor, probe, robot, SAFE)
     # (PREDICTED may be set too: the last 0.1 s of r jumped down and back, a steep slope)
     assert back.stop and back.reason & ~Reason.PREDICTED == Reason.LATCHED  # latched after recovery
-    assert "latched: DET_BELOW_LIMIT|OMEGA_BELOW_LIMIT" in back.reason_text
+    assert 'latched: DET_BELOW_LIMIT|OMEGA_BELOW_LIMIT' in back.reason_text
     response = call_reset(executor, probe)                      # safe, but not for 0.2 s yet
-    assert not response.success and "0.2 s" in response.message
+    assert not response.success and '0.2 s' in response.message
     send_for(executor, monitor, probe, robot, SAFE, 0.3)
     response = call_reset(executor, probe)
     assert response.success, response.message
@@ -124,21 +124,21 @@ def test_latch_and_reset(graph, robot: Robot) -> None:
 
 
 def test_reset_is_refused_on_stale_input(graph, robot: Robot) -> None:
-    executor, monitor, probe = graph({"pose_timeout_s": 0.2, "joint_state_timeout_s": 0.2})
+    executor, monitor, probe = graph({'pose_timeout_s': 0.2, 'joint_state_timeout_s': 0.2})
     send_for(executor, monitor, probe, robot, SAFE, 0.3)
     send(executor, monitor, probe, robot, UNSAFE)
     send_for(executor, monitor, probe, robot, SAFE, 0.3)
     spin_for(executor, 0.4)                                      # both inputs go silent
     response = call_reset(executor, probe)
-    assert not response.success and "fresh" in response.message
+    assert not response.success and 'fresh' in response.message
     assert probe.last_stop() is True
 
 
-@pytest.mark.parametrize(("kwargs", "reason"), [
-    ({"quat": (0.0, 0.0, 0.0, 0.0)}, Reason.BAD_INPUT),
-    ({"quat": (math.nan, 0.0, 0.0, 1.0)}, Reason.BAD_INPUT),
-    ({"y": 0.05}, Reason.BAD_INPUT),
-    ({"quat": (math.sin(0.05), 0.0, 0.0, math.cos(0.05))}, Reason.BAD_INPUT),
+@pytest.mark.parametrize(('kwargs', 'reason'), [
+    ({'quat': (0.0, 0.0, 0.0, 0.0)}, Reason.BAD_INPUT),
+    ({'quat': (math.nan, 0.0, 0.0, 1.0)}, Reason.BAD_INPUT),
+    ({'y': 0.05}, Reason.BAD_INPUT),
+    ({'quat': (math.sin(0.05), 0.0, 0.0, math.cos(0.05))}, Reason.BAD_INPUT),
 ])
 def test_bad_pose_stops_and_the_node_lives_on(graph, robot: Robot, kwargs, reason) -> None:
     executor, monitor, probe = graph()
@@ -167,7 +167,7 @@ def test_pose_without_joint_states_is_not_safe(graph) -> None:
 
 
 def test_stale_joint_states_raise_the_stop(graph, robot: Robot) -> None:
-    executor, monitor, probe = graph({"joint_state_timeout_s": 0.1, "pose_timeout_s": 5.0})
+    executor, monitor, probe = graph({'joint_state_timeout_s': 0.1, 'pose_timeout_s': 5.0})
     assert not send(executor, monitor, probe, robot, SAFE).stop
     last_joint = time.monotonic()
     assert spin_until(executor, lambda: probe.last_stop() is False, 1.0)
@@ -175,23 +175,25 @@ def test_stale_joint_states_raise_the_stop(graph, robot: Robot) -> None:
     # timeout + watchdog period + this machine's scheduling stalls (up to ~60 ms seen)
     assert time.monotonic() - last_joint < 0.1 + 0.01 + 0.09
     assert monitor.core.latch.latched == Reason.STALE_INPUT
-    assert any(item.startswith("joint state silent") for item in monitor.core.stale)
+    assert any(item.startswith('joint state silent') for item in monitor.core.stale)
 
 
 def test_bad_configuration_is_refused(ros_context) -> None:
-    with pytest.raises(ConfigError, match="det_jd_limit"):
-        MonitorNode(context=ros_context, parameter_overrides=overrides({"det_jd_limit": -1.0}))
-    with pytest.raises(ConfigError, match="joint_names"):
+    with pytest.raises(ConfigError, match='det_jd_limit'):
+        MonitorNode(context=ros_context, parameter_overrides=overrides({'det_jd_limit': -1.0}))
+    with pytest.raises(ConfigError, match='joint_names'):
         MonitorNode(context=ros_context,
-                    parameter_overrides=overrides({"joint_names": ["a", "a", "b", "c"]}))
-    with pytest.raises(ConfigError, match="geometry"):
+                    parameter_overrides=overrides({'joint_names': ['a', 'a', 'b', 'c']}))
+    with pytest.raises(ConfigError, match='geometry'):
         MonitorNode(context=ros_context,
-                    parameter_overrides=overrides({"geometry_file": "/nonexistent.yaml"}))
+                    parameter_overrides=overrides({'geometry_file': '/nonexistent.yaml'}))
 
 
 def test_assembly_change_with_the_same_q_stops(graph, robot: Robot) -> None:
-    """The platform jumps to another real solution of the same q (as under an external push at
-    an AC point): ASSEMBLY_MODE, even though IK of the new pose matches the encoders."""
+    """
+    The platform jumps to another real solution of the same q (as under an external push at
+    an AC point): ASSEMBLY_MODE, even though IK of the new pose matches the encoders.
+    """
     executor, monitor, probe = graph()
     assert not send(executor, monitor, probe, robot, SAFE).stop
     q = robot.inverse(SAFE)[0]
@@ -201,7 +203,7 @@ def test_assembly_change_with_the_same_q_stops(graph, robot: Robot) -> None:
     status = send(executor, monitor, probe, robot, other, q=q)
     assert status.stop and status.reason & Reason.ASSEMBLY_MODE
     assert status.ik_residual < 1e-6                      # the encoders cannot tell
-    assert "assembly branch" in status.reason_text
+    assert 'assembly branch' in status.reason_text
 
 
 def test_branch_tracking_follows_a_smooth_trajectory(graph, robot: Robot) -> None:
@@ -213,8 +215,10 @@ def test_branch_tracking_follows_a_smooth_trajectory(graph, robot: Robot) -> Non
 
 
 def test_the_shipped_parameter_file_lists_every_parameter(ros_context_factory) -> None:
-    """config/monitor.yaml (installed to share/) documents each declared parameter, with the
-    declared default, and the node starts from it."""
+    """
+    config/monitor.yaml (installed to share/) documents each declared parameter, with the
+    declared default, and the node starts from it.
+    """
     import pathlib
 
     import yaml
@@ -223,16 +227,16 @@ def test_the_shipped_parameter_file_lists_every_parameter(ros_context_factory) -
 
     from pr_singularity_monitor.nodes.monitor import PARAMETERS
 
-    path = pathlib.Path(get_package_share_directory("pr_singularity_monitor")) / "config" / \
-        "monitor.yaml"
-    values = yaml.safe_load(path.read_text())["/**"]["ros__parameters"]
+    path = pathlib.Path(get_package_share_directory('pr_singularity_monitor')) / 'config' / \
+        'monitor.yaml'
+    values = yaml.safe_load(path.read_text())['/**']['ros__parameters']
     assert set(values) == {spec.name for spec in PARAMETERS}
     for spec in PARAMETERS:
         # a parameter declared by type only (no default) is written as an empty list
         default = [] if isinstance(spec.default, Parameter.Type) else spec.default
         assert values[spec.name] == default, spec.name
-    node = MonitorNode(context=ros_context_factory(["--ros-args", "--params-file", str(path)]))
+    node = MonitorNode(context=ros_context_factory(['--ros-args', '--params-file', str(path)]))
     try:
-        assert node.core.config.pose_source == "both"
+        assert node.core.config.pose_source == 'both'
     finally:
         node.destroy_node()

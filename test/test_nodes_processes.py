@@ -1,6 +1,10 @@
-"""The monitor as a real process over DDS: SIGKILL and respawn on the same state file, a bad
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The monitor as a real process over DDS: SIGKILL and respawn on the same state file, a bad
 parameter (exit 1, nothing published), the stop's republish rate, a joint-state publisher that
-goes away, and an input publisher with incompatible QoS."""
+goes away, and an input publisher with incompatible QoS.
+"""
 
 from __future__ import annotations
 
@@ -13,38 +17,38 @@ import time
 import typing
 
 import numpy as np
-import pytest
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import JointState
-from std_srvs.srv import Trigger
-
 from pr_singularity_monitor.bench.benchmarks import stop_process
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.monitoring.decision import Reason
 from pr_singularity_monitor.nodes.monitor import MonitorNode
-
-from rosutil import Probe, overrides, spin_for, spin_until
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosutil import overrides, Probe, spin_for, spin_until
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
 from test_cli_indices import installed_tool
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])
 UNSAFE = np.array([0.087, 0.705, math.radians(-3.93), math.radians(3.38)])
 # This shared machine stalls processes by tens of ms: relaxed timeouts for the real processes.
-RELAXED = ["-p", "pose_timeout_s:=0.3", "-p", "joint_state_timeout_s:=0.3",
-           "-p", "max_sample_age_s:=0.3", "-p", "max_stamp_skew_s:=0.1",
-           "-p", "max_actuator_speed_m_s:=100.0"]     # these streams jump from safe to singular
+RELAXED = ['-p', 'pose_timeout_s:=0.3', '-p', 'joint_state_timeout_s:=0.3',
+           '-p', 'max_sample_age_s:=0.3', '-p', 'max_stamp_skew_s:=0.1',
+           '-p', 'max_actuator_speed_m_s:=100.0']     # these streams jump from safe to singular
 
 
 def start_monitor(state_file: pathlib.Path, *extra: str) -> subprocess.Popen:
-    return subprocess.Popen([str(installed_tool("monitor")), "--ros-args", *RELAXED,
-                             "-p", f"state_file:={state_file}", *extra],
+    return subprocess.Popen([str(installed_tool('monitor')), '--ros-args', *RELAXED,
+                             '-p', f'state_file:={state_file}', *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
 def stream(executor, probe: Probe, robot: Robot, x: np.ndarray, seconds: float,
            until: typing.Callable[[], bool] | None = None) -> None:
-    """Live pairs of x every 10 ms for `seconds` (or, with until, until it holds, at most
-    `seconds`), spinning in between."""
+    """
+    Live pairs of x every 10 ms for `seconds` (or, with until, until it holds, at most
+    `seconds`), spinning in between.
+    """
     end = time.monotonic() + seconds
     q = robot.inverse(x)[0]
     while time.monotonic() < end and not (until is not None and until()):
@@ -55,9 +59,11 @@ def stream(executor, probe: Probe, robot: Robot, x: np.ndarray, seconds: float,
 
 
 def run_clear(executor, probe: Probe, robot: Robot) -> None:
-    """Stream SAFE until the monitor's stop reads False: the start-up stop clears by itself, or,
+    """
+    Stream SAFE until the monitor's stop reads False: the start-up stop clears by itself, or,
     if a stall of this machine latched a stale stop during start-up (as the rules say it must),
-    a reset after a clean stretch clears it. Asserts that it did."""
+    a reset after a clean stretch clears it. Asserts that it did.
+    """
     stream(executor, probe, robot, SAFE, 3.0, until=lambda: probe.last_stop() is False)
     for _ in range(5):
         if probe.last_stop() is False:
@@ -65,11 +71,11 @@ def run_clear(executor, probe: Probe, robot: Robot) -> None:
         stream(executor, probe, robot, SAFE, 0.3)
         reset(executor, probe)
         stream(executor, probe, robot, SAFE, 1.0, until=lambda: probe.last_stop() is False)
-    assert probe.last_stop() is False, probe.status[-1].reason_text if probe.status else ""
+    assert probe.last_stop() is False, probe.status[-1].reason_text if probe.status else ''
 
 
 def reset(executor, probe: Probe) -> Trigger.Response:
-    client = probe.create_client(Trigger, "/singularity/reset")
+    client = probe.create_client(Trigger, '/singularity/reset')
     assert client.wait_for_service(timeout_sec=10.0)
     future = client.call_async(Trigger.Request())
     executor.spin_until_future_complete(future, timeout_sec=5.0)
@@ -89,14 +95,14 @@ def probe_graph(ros_context):
 
 def test_sigkill_and_respawn_keep_a_latched_stop(probe_graph, robot: Robot, tmp_path) -> None:
     executor, probe = probe_graph
-    state = tmp_path / "monitor.json"
+    state = tmp_path / 'monitor.json'
     first = start_monitor(state)
     try:
         assert spin_until(executor, lambda: probe.pose_pub.get_subscription_count() > 0, 20.0)
         run_clear(executor, probe, robot)
         stream(executor, probe, robot, UNSAFE, 0.2)
         assert spin_until(executor, lambda: probe.last_stop() is True, 2.0)
-        assert json.loads(state.read_text())["stopped"] is True
+        assert json.loads(state.read_text())['stopped'] is True
         first.send_signal(signal.SIGKILL)
         first.wait(timeout=10)
     finally:
@@ -124,30 +130,30 @@ def test_sigkill_and_respawn_keep_a_latched_stop(probe_graph, robot: Robot, tmp_
         assert spin_until(executor, lambda: probe.last_stop() is False, 2.0)
     finally:
         stop_process(second)
-        output = second.stdout.read() if second.stdout else ""
-    assert "latched by a previous run" in output
+        output = second.stdout.read() if second.stdout else ''
+    assert 'latched by a previous run' in output
 
 
 def test_bad_parameter_exits_1_and_publishes_nothing(probe_graph, tmp_path) -> None:
     executor, probe = probe_graph
-    proc = start_monitor(tmp_path / "s.json", "-p", "det_jd_limit:=-1.0")
+    proc = start_monitor(tmp_path / 's.json', '-p', 'det_jd_limit:=-1.0')
     try:
         code = proc.wait(timeout=30)
         spin_for(executor, 0.5)
     finally:
         stop_process(proc)
     assert code == 1
-    assert "det_jd_limit" in proc.stdout.read()
+    assert 'det_jd_limit' in proc.stdout.read()
     assert probe.stops == [] and probe.status == []
-    proc = start_monitor(tmp_path / "s.json", "-p", "pose_source:=wishful")
+    proc = start_monitor(tmp_path / 's.json', '-p', 'pose_source:=wishful')
     assert proc.wait(timeout=30) == 1
-    assert "pose_source" in proc.stdout.read()
+    assert 'pose_source' in proc.stdout.read()
 
 
 def test_stop_is_republished_at_its_rate(probe_graph, ros_context, tmp_path) -> None:
     executor, probe = probe_graph
     monitor = MonitorNode(context=ros_context, parameter_overrides=overrides(
-        {"stop_publish_rate_hz": 20.0, "state_file": str(tmp_path / "s.json")}))
+        {'stop_publish_rate_hz': 20.0, 'state_file': str(tmp_path / 's.json')}))
     executor.add_node(monitor)
     try:
         assert spin_until(executor, lambda: bool(probe.stops), 5.0)
@@ -165,8 +171,8 @@ def test_joint_state_publisher_gone_stops(probe_graph, ros_context, robot: Robot
                                           tmp_path) -> None:
     executor, probe = probe_graph
     monitor = MonitorNode(context=ros_context, parameter_overrides=overrides(
-        {"pose_timeout_s": 30.0, "joint_state_timeout_s": 30.0, "max_sample_age_s": 0.3,
-         "state_file": str(tmp_path / "s.json")}))
+        {'pose_timeout_s': 30.0, 'joint_state_timeout_s': 30.0, 'max_sample_age_s': 0.3,
+         'state_file': str(tmp_path / 's.json')}))
     executor.add_node(monitor)
     try:
         assert spin_until(executor, lambda: probe.joint_pub.get_subscription_count() > 0, 5.0)
@@ -174,7 +180,7 @@ def test_joint_state_publisher_gone_stops(probe_graph, ros_context, robot: Robot
         probe.destroy_publisher(probe.joint_pub)
         assert spin_until(executor, lambda: probe.last_stop() is True, 3.0)
         assert monitor.core.latch.latched & Reason.STALE_INPUT
-        assert any("joint state publisher gone" in s for s in monitor.core.stale)
+        assert any('joint state publisher gone' in s for s in monitor.core.stale)
     finally:
         executor.remove_node(monitor)
         monitor.destroy_node()
@@ -183,16 +189,16 @@ def test_joint_state_publisher_gone_stops(probe_graph, ros_context, robot: Robot
 def test_incompatible_qos_publisher_is_reported(probe_graph, ros_context, tmp_path) -> None:
     executor, probe = probe_graph
     monitor = MonitorNode(context=ros_context, parameter_overrides=overrides(
-        {"sensor_qos_reliable": True, "state_file": str(tmp_path / "s.json")}))
+        {'sensor_qos_reliable': True, 'state_file': str(tmp_path / 's.json')}))
     logged: list[str] = []
-    monitor.episodes._logger = type("L", (), {"warning": logged.append, "info": logged.append})()
+    monitor.episodes._logger = type('L', (), {'warning': logged.append, 'info': logged.append})()
     executor.add_node(monitor)
     try:
-        probe.create_publisher(JointState, "/joint_states",
+        probe.create_publisher(JointState, '/joint_states',
                                QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT))
-        assert spin_until(executor, lambda: monitor.episodes.active("incompatible_qos"), 5.0)
+        assert spin_until(executor, lambda: monitor.episodes.active('incompatible_qos'), 5.0)
         spin_for(executor, 0.3)
     finally:
         executor.remove_node(monitor)
         monitor.destroy_node()
-    assert sum("incompatible QoS" in line for line in logged) == 1
+    assert sum('incompatible QoS' in line for line in logged) == 1

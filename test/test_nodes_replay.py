@@ -1,3 +1,5 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Replay -> monitor -> probe: in one executor, and as separate processes over DDS."""
 
 from __future__ import annotations
@@ -8,18 +10,16 @@ import pathlib
 import subprocess
 
 import numpy as np
+from pr_singularity_monitor.bagio import BagError, read_bag
+from pr_singularity_monitor.errors import ConfigError
+from pr_singularity_monitor.kinematics import Robot
+from pr_singularity_monitor.monitoring.decision import judge, Level, Limits, Reason
+from pr_singularity_monitor.nodes.pipeline import replay_through_monitor
+from pr_singularity_monitor.nodes.replay import parse_remap
+from pr_singularity_monitor.sim.ideal import out_and_back, trajectory_bag
 import pytest
 from rclpy.executors import SingleThreadedExecutor
-
-from pr_singularity_monitor.bagio import BagError, read_bag
-from pr_singularity_monitor.monitoring.decision import Level, Limits, Reason, judge
-from pr_singularity_monitor.kinematics import Robot
-from pr_singularity_monitor.nodes.pipeline import replay_through_monitor
-from pr_singularity_monitor.errors import ConfigError
-from pr_singularity_monitor.nodes.replay import parse_remap
-
-from pr_singularity_monitor.sim.ideal import out_and_back, trajectory_bag
-from rosutil import STALL_PROOF, Probe, overrides, ros_params, spin_until
+from rosutil import overrides, Probe, ros_params, spin_until, STALL_PROOF
 from test_cli_indices import installed_tool
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])
@@ -29,7 +29,7 @@ N_POSES = 61
 
 @pytest.fixture()
 def bag(tmp_path: pathlib.Path, robot: Robot) -> pathlib.Path:
-    return trajectory_bag(tmp_path / "traj", robot, out_and_back(SAFE, UNSAFE, N_POSES))
+    return trajectory_bag(tmp_path / 'traj', robot, out_and_back(SAFE, UNSAFE, N_POSES))
 
 
 def expected_first_stop(robot: Robot, poses: np.ndarray) -> int:
@@ -40,49 +40,49 @@ def expected_first_stop(robot: Robot, poses: np.ndarray) -> int:
 
 def test_read_bag(bag: pathlib.Path) -> None:
     content = read_bag(bag)
-    assert {t.name: t.count for t in content.topics}["/mocap/platform/pose"] == N_POSES
+    assert {t.name: t.count for t in content.topics}['/mocap/platform/pose'] == N_POSES
     stamps = [m.timestamp_ns for m in content.messages]
     assert stamps == sorted(stamps)
-    only = read_bag(bag, ["/joint_states"])
-    assert {t.name for t in only.topics} == {"/joint_states"}
-    with pytest.raises(BagError, match="no topic"):
-        read_bag(bag, ["/nope"])
+    only = read_bag(bag, ['/joint_states'])
+    assert {t.name for t in only.topics} == {'/joint_states'}
+    with pytest.raises(BagError, match='no topic'):
+        read_bag(bag, ['/nope'])
 
 
 def test_truncated_and_missing_bags_are_clear_errors(bag: pathlib.Path, tmp_path) -> None:
-    with pytest.raises(BagError, match="does not exist"):
-        read_bag(tmp_path / "missing")
-    mcap = next(bag.glob("*.mcap"))
+    with pytest.raises(BagError, match='does not exist'):
+        read_bag(tmp_path / 'missing')
+    mcap = next(bag.glob('*.mcap'))
     data = mcap.read_bytes()
     mcap.write_bytes(data[: len(data) // 2])
-    with pytest.raises(BagError, match="cannot read bag"):
+    with pytest.raises(BagError, match='cannot read bag'):
         read_bag(bag)
-    (bag / "metadata.yaml").write_text("not: [valid")
+    (bag / 'metadata.yaml').write_text('not: [valid')
     with pytest.raises(BagError):
         read_bag(bag)
 
 
 def test_remap_parsing() -> None:
-    assert parse_remap("/a:=/b, /c:=/d") == {"/a": "/b", "/c": "/d"}
-    assert parse_remap("") == {}
-    with pytest.raises(ConfigError, match="FROM:=TO"):
-        parse_remap("/a=/b")
+    assert parse_remap('/a:=/b, /c:=/d') == {'/a': '/b', '/c': '/d'}
+    assert parse_remap('') == {}
+    with pytest.raises(ConfigError, match='FROM:=TO'):
+        parse_remap('/a=/b')
 
 
 def test_replay_through_monitor_in_one_process(bag: pathlib.Path, robot: Robot) -> None:
     """Real replay and monitor nodes on one Context: every pose yields one status."""
     run = replay_through_monitor(bag, monitor_params=STALL_PROOF)
     statuses = run.statuses
-    sent = [m for _, m in run.sent if m.topic == "/mocap/platform/pose"]
+    sent = [m for _, m in run.sent if m.topic == '/mocap/platform/pose']
     assert len(sent) == N_POSES
-    assert len(statuses) == N_POSES, f"{len(statuses)} statuses for {len(sent)} poses sent"
+    assert len(statuses) == N_POSES, f'{len(statuses)} statuses for {len(sent)} poses sent'
     # re-stamped to the present, spaced as recorded: the monitor judged them as live samples
     stamps = np.array([s.header.stamp.sec * 10**9 + s.header.stamp.nanosec for s in statuses])
     recorded = np.array([m.timestamp_ns for m in sent])
     assert np.max(np.abs(np.diff(stamps) - np.diff(recorded))) <= 1          # ns
     ages = [s.age for s in statuses]
     # never stamped after it was sent; seconds since 1970 as float64 resolve 0.24 us
-    assert all(-1e-6 <= a < STALL_PROOF["pose_timeout_s"] for a in ages), ages
+    assert all(-1e-6 <= a < STALL_PROOF['pose_timeout_s'] for a in ages), ages
     poses = out_and_back(SAFE, UNSAFE, N_POSES)
     ind = robot.indices(poses)
     np.testing.assert_allclose([s.det_jd for s in statuses], ind.det_jd, rtol=1e-9)
@@ -91,15 +91,15 @@ def test_replay_through_monitor_in_one_process(bag: pathlib.Path, robot: Robot) 
     first = expected_first_stop(robot, poses)
     assert 0 < first < N_POSES // 2
     assert stops.index(True) == first
-    assert all(stops[first:]), "the stop must stay latched after the values recover"
+    assert all(stops[first:]), 'the stop must stay latched after the values recover'
 
 
 def test_replay_entry_point_errors(tmp_path: pathlib.Path) -> None:
-    tool = installed_tool("replay")
-    done = subprocess.run([str(tool), "--ros-args", "-p", f"bag:={tmp_path / 'none'}"],
+    tool = installed_tool('replay')
+    done = subprocess.run([str(tool), '--ros-args', '-p', f"bag:={tmp_path / 'none'}"],
                           capture_output=True, text=True, timeout=60, check=False)
-    assert done.returncode == 1 and "does not exist" in done.stderr
-    assert "Traceback" not in done.stderr
+    assert done.returncode == 1 and 'does not exist' in done.stderr
+    assert 'Traceback' not in done.stderr
     done = subprocess.run([str(tool)], capture_output=True, text=True, timeout=60, check=False)
     assert done.returncode == 1 and "'bag' is required" in done.stderr
 
@@ -108,9 +108,9 @@ def test_two_processes_over_dds(ros_context, bag: pathlib.Path, robot: Robot) ->
     """replay process -> monitor process -> probe in this process, over DDS on loopback."""
     env = dict(os.environ)
     monitor = subprocess.Popen(
-        [str(installed_tool("monitor")), "--ros-args", *ros_params(STALL_PROOF),
-         "-p", "sensor_qos_reliable:=true",
-         "-p", "sensor_qos_depth:=1000"], env=env, stdout=subprocess.PIPE,
+        [str(installed_tool('monitor')), '--ros-args', *ros_params(STALL_PROOF),
+         '-p', 'sensor_qos_reliable:=true',
+         '-p', 'sensor_qos_depth:=1000'], env=env, stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT, text=True)
     probe = Probe(ros_context)
     executor = SingleThreadedExecutor(context=ros_context)
@@ -118,10 +118,10 @@ def test_two_processes_over_dds(ros_context, bag: pathlib.Path, robot: Robot) ->
     replay = None
     try:
         assert spin_until(executor, lambda: bool(probe.stops) and probe.stops[0] is True, 20.0), \
-            "the monitor process did not publish its start-up stop"
+            'the monitor process did not publish its start-up stop'
         replay = subprocess.Popen(
-            [str(installed_tool("replay")), "--ros-args", "-p", f"bag:={bag}",
-             "-p", "wait_for_subscribers_s:=10.0", "-p", "restamp:=true"], env=env, stdout=subprocess.PIPE,
+            [str(installed_tool('replay')), '--ros-args', '-p', f'bag:={bag}',
+             '-p', 'wait_for_subscribers_s:=10.0', '-p', 'restamp:=true'], env=env, stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT, text=True)
         assert spin_until(executor, lambda: len(probe.status) >= N_POSES, 30.0)
         assert replay.wait(timeout=20) == 0
@@ -140,16 +140,18 @@ def test_two_processes_over_dds(ros_context, bag: pathlib.Path, robot: Robot) ->
 
 
 def test_shipped_bag_through_the_monitor(robot: Robot) -> None:
-    """A shipped (SYNTHETIC) bag: one status per pose, values of the core on the same pose,
-    and the stop at the first pose whose values cross the limits."""
+    """
+    A shipped (SYNTHETIC) bag: one status per pose, values of the core on the same pose,
+    and the stop at the first pose whose values cross the limits.
+    """
     from pr_singularity_monitor.analysis.recording import load_recording
     from pr_singularity_monitor.sim.bags import JOINT_STATES_TOPIC, POSE_TOPIC
 
-    bag = pathlib.Path(__file__).resolve().parent.parent / "bags" / "TT2"
+    bag = pathlib.Path(__file__).resolve().parent.parent / 'bags' / 'TT2'
     rec = load_recording(bag)
     statuses = replay_through_monitor(bag, rate=2.0, topics=(POSE_TOPIC, JOINT_STATES_TOPIC),
                                       monitor_params={**STALL_PROOF,
-                                                      "ik_residual_max_m": 0.05}).statuses
+                                                      'ik_residual_max_m': 0.05}).statuses
     assert len(statuses) == len(rec.t_pose)
     got = np.array([s.pose for s in statuses])
     np.testing.assert_allclose(got, rec.x_pose, atol=1e-12)
@@ -169,7 +171,7 @@ def _collector(context, topics: dict) -> tuple:
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-    node = Node("collector", context=context)
+    node = Node('collector', context=context)
     got: dict[str, list] = {topic: [] for topic in topics}
     qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
     for topic, msgtype in topics.items():
@@ -188,17 +190,17 @@ def test_replay_parameters_at_run_time(ros_context, bag: pathlib.Path) -> None:
 
     from pr_singularity_monitor.nodes.replay import ReplayNode
 
-    collector, got = _collector(ros_context, {"/renamed/pose": PoseStamped, "/clock": ClockMsg})
+    collector, got = _collector(ros_context, {'/renamed/pose': PoseStamped, '/clock': ClockMsg})
     replay = ReplayNode(context=ros_context, parameter_overrides=[
-        Parameter("bag", value=str(bag)), Parameter("rate", value=2.0),
-        Parameter("start_offset_s", value=0.1), Parameter("topics", value="/mocap/platform/pose"),
-        Parameter("remap", value="/mocap/platform/pose:=/renamed/pose"),
-        Parameter("publish_clock", value=True), Parameter("wait_for_subscribers_s", value=5.0)])
+        Parameter('bag', value=str(bag)), Parameter('rate', value=2.0),
+        Parameter('start_offset_s', value=0.1), Parameter('topics', value='/mocap/platform/pose'),
+        Parameter('remap', value='/mocap/platform/pose:=/renamed/pose'),
+        Parameter('publish_clock', value=True), Parameter('wait_for_subscribers_s', value=5.0)])
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(collector)
     executor.add_node(replay)
     try:
-        content = read_bag(bag, ["/mocap/platform/pose"]).messages
+        content = read_bag(bag, ['/mocap/platform/pose']).messages
         t_first = content[0].timestamp_ns
         expected = [m for m in content if m.timestamp_ns >= t_first + 100_000_000]
         thread = threading.Thread(target=replay.play)
@@ -207,15 +209,15 @@ def test_replay_parameters_at_run_time(ros_context, bag: pathlib.Path) -> None:
         while thread.is_alive():
             executor.spin_once(timeout_sec=0.01)
         elapsed = time.monotonic() - start - 0.3          # minus the discovery settle pause
-        assert spin_until(executor, lambda: len(got["/renamed/pose"]) >= len(expected)
-                          and len(got["/clock"]) >= len(expected), 5.0)
+        assert spin_until(executor, lambda: len(got['/renamed/pose']) >= len(expected)
+                          and len(got['/clock']) >= len(expected), 5.0)
     finally:
         executor.shutdown()
         replay.destroy_node()
         collector.destroy_node()
-    stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in got["/renamed/pose"]]
+    stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in got['/renamed/pose']]
     assert stamps == [m.timestamp_ns for m in expected]            # offset, order, no restamp
-    clock = [c.clock.sec * 10**9 + c.clock.nanosec for c in got["/clock"]]
+    clock = [c.clock.sec * 10**9 + c.clock.nanosec for c in got['/clock']]
     assert clock == [m.timestamp_ns for m in expected]
     span = (expected[-1].timestamp_ns - expected[0].timestamp_ns) * 1e-9
     assert span / 2 - 0.02 <= elapsed <= span / 2 + 0.5, (elapsed, span)
@@ -223,8 +225,10 @@ def test_replay_parameters_at_run_time(ros_context, bag: pathlib.Path) -> None:
 
 def test_a_looped_replay_with_sim_time_stops_the_monitor_at_the_loop(
         ros_context, robot: Robot, tmp_path: pathlib.Path) -> None:
-    """loop + publish_clock into a monitor on use_sim_time: at the loop the recording's
-    stamps (and /clock) go back to the start, which the monitor must not take as new data."""
+    """
+    loop + publish_clock into a monitor on use_sim_time: at the loop the recording's
+    stamps (and /clock) go back to the start, which the monitor must not take as new data.
+    """
     import threading
 
     from pr_msgs.msg import SingularityStatus
@@ -235,18 +239,18 @@ def test_a_looped_replay_with_sim_time_stops_the_monitor_at_the_loop(
 
     safe_b = np.array([0.05, 0.7, 0.0, 0.0])
     n = 41
-    loop_bag = trajectory_bag(tmp_path / "loop", robot, out_and_back(SAFE, safe_b, n))
+    loop_bag = trajectory_bag(tmp_path / 'loop', robot, out_and_back(SAFE, safe_b, n))
     monitor = MonitorNode(context=ros_context, parameter_overrides=overrides({
-        "use_sim_time": True, "sensor_qos_reliable": True, "sensor_qos_depth": 1000,
-        "pose_timeout_s": 1.0, "joint_state_timeout_s": 1.0,
+        'use_sim_time': True, 'sensor_qos_reliable': True, 'sensor_qos_depth': 1000,
+        'pose_timeout_s': 1.0, 'joint_state_timeout_s': 1.0,
         # /clock can reach the monitor after the samples it stamps when this machine is
         # loaded: tolerate that lag; the loop (time going back) is what is tested here
-        "max_future_s": 0.5,
-        "state_file": str(tmp_path / "state.json")}))
-    collector, got = _collector(ros_context, {"/singularity/status": SingularityStatus})
+        'max_future_s': 0.5,
+        'state_file': str(tmp_path / 'state.json')}))
+    collector, got = _collector(ros_context, {'/singularity/status': SingularityStatus})
     replay = ReplayNode(context=ros_context, parameter_overrides=[
-        Parameter("bag", value=str(loop_bag)), Parameter("loop", value=True),
-        Parameter("publish_clock", value=True), Parameter("wait_for_subscribers_s", value=5.0)])
+        Parameter('bag', value=str(loop_bag)), Parameter('loop', value=True),
+        Parameter('publish_clock', value=True), Parameter('wait_for_subscribers_s', value=5.0)])
     executor = SingleThreadedExecutor(context=ros_context)
     for node in (monitor, collector, replay):
         executor.add_node(node)
@@ -254,24 +258,26 @@ def test_a_looped_replay_with_sim_time_stops_the_monitor_at_the_loop(
     thread = threading.Thread(target=replay.play, args=(stop,))
     try:
         thread.start()
-        assert spin_until(executor, lambda: len(got["/singularity/status"]) >= n + 10, 20.0)
+        assert spin_until(executor, lambda: len(got['/singularity/status']) >= n + 10, 20.0)
     finally:
         stop.set()
         thread.join()
         executor.shutdown()
         for node in (monitor, collector, replay):
             node.destroy_node()
-    statuses = got["/singularity/status"]
+    statuses = got['/singularity/status']
     first_pass = statuses[:n]
     assert not first_pass[-1].stop, [s.reason_text for s in first_pass]  # safe all the way
     assert all(s.stop for s in statuses[n:])                        # from the loop on
-    assert statuses[n].reason & Reason.BAD_INPUT and "backwards" in statuses[n].reason_text
+    assert statuses[n].reason & Reason.BAD_INPUT and 'backwards' in statuses[n].reason_text
 
 
 def test_restamped_messages_are_never_stamped_after_they_are_sent(
         ros_context, bag: pathlib.Path) -> None:
-    """restamp: each header.stamp <= the wall time at which it was published, even when the
-    replay thread is held up (here: a clock read taking 50 ms) while the pass starts."""
+    """
+    restamp: each header.stamp <= the wall time at which it was published, even when the
+    replay thread is held up (here: a clock read taking 50 ms) while the pass starts.
+    """
     import time
 
     from rclpy.parameter import Parameter
@@ -279,8 +285,8 @@ def test_restamped_messages_are_never_stamped_after_they_are_sent(
     from pr_singularity_monitor.nodes.replay import ReplayNode
 
     replay = ReplayNode(context=ros_context, parameter_overrides=[
-        Parameter("bag", value=str(bag)), Parameter("restamp", value=True),
-        Parameter("rate", value=4.0), Parameter("wait_for_subscribers_s", value=0.0)])
+        Parameter('bag', value=str(bag)), Parameter('restamp', value=True),
+        Parameter('rate', value=4.0), Parameter('wait_for_subscribers_s', value=0.0)])
     real_clock = replay.get_clock()
 
     class SlowClock:
@@ -292,7 +298,7 @@ def test_restamped_messages_are_never_stamped_after_they_are_sent(
     sent: list[tuple[int, int]] = []
     for topic, pub in replay.publishers_by_topic.items():
         def publish(msg, _topic=topic) -> None:
-            if hasattr(msg, "header"):
+            if hasattr(msg, 'header'):
                 sent.append((msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec,
                              time.time_ns()))
         pub.publish = publish
@@ -303,4 +309,4 @@ def test_restamped_messages_are_never_stamped_after_they_are_sent(
         replay.destroy_node()
     assert len(sent) == len(read_bag(bag).messages)
     ahead = [stamp - sent_ns for stamp, sent_ns in sent if stamp > sent_ns]
-    assert not ahead, f"{len(ahead)} stamps ahead of their send time, up to {max(ahead)} ns"
+    assert not ahead, f'{len(ahead)} stamps ahead of their send time, up to {max(ahead)} ns'

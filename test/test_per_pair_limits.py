@@ -1,6 +1,10 @@
-"""Per-pair Omega limits (omega_limits_deg; 0 = pair not judged) in the decision and the node,
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Per-pair Omega limits (omega_limits_deg; 0 = pair not judged) in the decision and the node,
 and the builders' robot_config_params parameter, on a symmetric five-bar-like build whose pair
-14 is aligned at psi = 0 (fixture robot_5p config 1)."""
+14 is aligned at psi = 0 (fixture robot_5p config 1).
+"""
 
 from __future__ import annotations
 
@@ -8,24 +12,16 @@ import math
 import pathlib
 
 import numpy as np
-import pytest
-import yaml
-
 from pr_singularity_monitor.errors import ConfigError
 from pr_singularity_monitor.importers import pr4dof_config
 from pr_singularity_monitor.kinematics import Robot
-from pr_singularity_monitor.monitoring.decision import (
-    Level,
-    Limits,
-    LimitsError,
-    Reason,
-    judge,
-    judged_omega,
-)
-
+from pr_singularity_monitor.monitoring.decision import (judge, judged_omega, Level, Limits,
+                                                        LimitsError, Reason)
+import pytest
 from rosutil import DrivenMonitor
 from test_pr4dof_profile import pr4dof  # noqa: F401 (fixture)
 from test_pr4dof_profile import Pr4dofDriven
+import yaml
 
 FIXTURE = pathlib.Path(__file__).parent / 'data' / 'pr4dof_config_params.yaml'
 VECTOR = yaml.safe_load(FIXTURE.read_text())['robot_5p']['geometry'][1]
@@ -118,8 +114,10 @@ def test_node_scalar_limit_stops_the_same_pose(pr4dof, five_bar) -> None:
 
 
 def test_robot_config_params_wins_over_geometry_file(pr4dof, five_bar) -> None:
-    """Their 11-vector on the Table 1 file: the 5P build is monitored (no IK mismatch), with
-    geometry_file's strokes kept."""
+    """
+    Their 11-vector on the Table 1 file: the 5P build is monitored (no IK mismatch), with
+    geometry_file's strokes kept.
+    """
     robot, _ = five_bar
     m = pr4dof(robot_config_params=[float(v) for v in VECTOR], omega_limits_deg=PAIR_14_OFF)
     g = m.node.core.robot.geometry

@@ -1,3 +1,5 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Mocap pose and joint-state conversion to robot coordinates."""
 
 from __future__ import annotations
@@ -5,15 +7,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
-
 from pr_singularity_monitor.kinematics import quaternion_from_angles, rotation
-from pr_singularity_monitor.monitoring.pose_input import (
-    InputError,
-    Transform,
-    joint_lengths,
-    platform_pose,
-)
+from pr_singularity_monitor.monitoring.pose_input import (InputError, joint_lengths, platform_pose,
+                                                          Transform)
+import pytest
 
 IDENT = Transform.identity()
 
@@ -57,11 +54,11 @@ def test_out_of_model_parts_are_reported() -> None:
     assert math.degrees(got.off_model_rad) == pytest.approx(4.0, rel=1e-6)
 
 
-@pytest.mark.parametrize(("pos", "quat", "match"), [
-    ((math.nan, 0, 0.7), (0, 0, 0, 1), "NaN"),
-    ((0, 0, 0.7), (0, 0, 0, 0), "norm"),
-    ((0, 0, 0.7), (0, 0, 0, 1.5), "norm"),
-    ((0, 0, math.inf), (0, 0, 0, 1), "NaN"),
+@pytest.mark.parametrize(('pos', 'quat', 'match'), [
+    ((math.nan, 0, 0.7), (0, 0, 0, 1), 'NaN'),
+    ((0, 0, 0.7), (0, 0, 0, 0), 'norm'),
+    ((0, 0, 0.7), (0, 0, 0, 1.5), 'norm'),
+    ((0, 0, math.inf), (0, 0, 0, 1), 'NaN'),
 ])
 def test_bad_poses_raise(pos, quat, match: str) -> None:
     with pytest.raises(InputError, match=match):
@@ -69,27 +66,27 @@ def test_bad_poses_raise(pos, quat, match: str) -> None:
 
 
 def test_transform_validation() -> None:
-    with pytest.raises(InputError, match="7 finite"):
+    with pytest.raises(InputError, match='7 finite'):
         Transform.from_xyz_quat([0, 0, 0, 0, 0, 1])
-    with pytest.raises(InputError, match="unit length"):
+    with pytest.raises(InputError, match='unit length'):
         Transform.from_xyz_quat([0, 0, 0, 0, 0, 0, 2])
 
 
-WANTED = ("q13", "q23", "q33", "q42")
+WANTED = ('q13', 'q23', 'q33', 'q42')
 
 
 def test_joint_lengths_by_name() -> None:
-    names = ["other", "q42", "q13", "q33", "q23"]
+    names = ['other', 'q42', 'q13', 'q33', 'q23']
     q = joint_lengths(names, [9.0, 0.74, 0.71, 0.73, 0.72], WANTED)
     np.testing.assert_array_equal(q, [0.71, 0.72, 0.73, 0.74])
 
 
-@pytest.mark.parametrize(("names", "positions", "match"), [
-    (["q13", "q23", "q33"], [0.7, 0.7, 0.7], "lacks joint"),
-    (["q13", "q23", "q33", "q42"], [0.7, 0.7, 0.7], "4 names but 3"),
-    (["q13", "q13", "q23", "q33", "q42"], [0.7] * 5, "repeats"),
-    (["q13", "q23", "q33", "q42"], [0.7, math.nan, 0.7, 0.7], "NaN"),
-    (["q13", "q23", "q33", "q42"], [0.7, -0.1, 0.7, 0.7], "> 0"),
+@pytest.mark.parametrize(('names', 'positions', 'match'), [
+    (['q13', 'q23', 'q33'], [0.7, 0.7, 0.7], 'lacks joint'),
+    (['q13', 'q23', 'q33', 'q42'], [0.7, 0.7, 0.7], '4 names but 3'),
+    (['q13', 'q13', 'q23', 'q33', 'q42'], [0.7] * 5, 'repeats'),
+    (['q13', 'q23', 'q33', 'q42'], [0.7, math.nan, 0.7, 0.7], 'NaN'),
+    (['q13', 'q23', 'q33', 'q42'], [0.7, -0.1, 0.7, 0.7], '> 0'),
 ])
 def test_bad_joint_states_raise(names, positions, match: str) -> None:
     with pytest.raises(InputError, match=match):

@@ -1,4 +1,7 @@
-"""The builders' robot configurations: import-geometry, ds = 0, and our indices against a port
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The builders' robot configurations: import-geometry, ds = 0, and our indices against a port
 of their online formulas (test/pr4dof_port.py) for every configuration.
 
 The configurations come from test/data/pr4dof_config_params.yaml (this project's own values in
@@ -13,13 +16,12 @@ import os
 import pathlib
 
 import numpy as np
-import pytest
-import yaml
-
 import pr4dof_port as port
 from pr_singularity_monitor.cli import main
 from pr_singularity_monitor.importers import pr4dof_config
 from pr_singularity_monitor.kinematics import Geometry, GeometryError, Robot
+import pytest
+import yaml
 
 FIXTURE = pathlib.Path(__file__).parent / 'data' / 'pr4dof_config_params.yaml'
 POSES_PER_CONFIG = 200
@@ -180,8 +182,10 @@ def test_home_pose_of_a_symmetric_build_has_o14_zero() -> None:
 
 
 def test_det_jd_is_in_square_metres() -> None:
-    """Doubling every length of a build (and the pose's x, z) multiplies det_jd by 4: it has a
-    unit (m^2), so a det_jd limit belongs to one build; Omega does not change."""
+    """
+    Doubling every length of a build (and the pose's x, z) multiplies det_jd by 4: it has a
+    unit (m^2), so a det_jd limit belongs to one build; Omega does not change.
+    """
     g = Geometry.default()
     big = pr4dof_config.geometry_from_vector(
         [2 * g.R1, 2 * g.R2, 2 * g.R3, 2 * g.ds, g.beta_FB, g.beta_FC, 2 * g.Rm1, 2 * g.Rm2,

@@ -1,6 +1,10 @@
-"""Per-pair limits in the offline tools (analyze, calibrate, verify, check-trajectory, the
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Per-pair limits in the offline tools (analyze, calibrate, verify, check-trajectory, the
 limits YAML) and check-trajectory on the builders' reference formats (ref_cart_*, ref_qinde_*),
-on files of their format written here."""
+on files of their format written here.
+"""
 
 from __future__ import annotations
 
@@ -9,8 +13,6 @@ import math
 import pathlib
 
 import numpy as np
-import pytest
-
 from pr_singularity_monitor.analysis.analyze import analyze
 from pr_singularity_monitor.analysis.calibration import read_limits_yaml
 from pr_singularity_monitor.analysis.recording import load_recording
@@ -18,6 +20,7 @@ from pr_singularity_monitor.cli import main
 from pr_singularity_monitor.importers import pr4dof_config
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.monitoring.decision import Limits
+import pytest
 
 BAGS = pathlib.Path(__file__).resolve().parent.parent / 'bags'
 FIXTURE = pathlib.Path(__file__).parent / 'data' / 'pr4dof_config_params.yaml'

@@ -1,4 +1,7 @@
-"""The monitor's pr4dof profile: the builders' topics and types in and out.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The monitor's pr4dof profile: the builders' topics and types in and out.
 
 Node-level sequences on a fake clock (the same rules as the ros profile: NaN, frozen, late,
 restart after a latched stop), the outputs against an independent derivation of the OTS, and
@@ -12,17 +15,15 @@ import math
 import subprocess
 
 import numpy as np
-import pytest
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
-
 from pr_msgs.msg import PRArrayH, PRBoolH, PRFloatH, PRMocap, PROTS
 from pr_singularity_monitor.bench.benchmarks import stop_process
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.monitoring.decision import Reason
 from pr_singularity_monitor.nodes.qos import RCLCPP_DEFAULT_QOS
-
-from rosutil import DrivenMonitor, array_h, spin_for, spin_until
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rosutil import array_h, DrivenMonitor, spin_for, spin_until
 from test_cli_indices import installed_tool
 from test_nodes_processes import RELAXED, reset
 
@@ -41,7 +42,7 @@ class Pr4dofDriven(DrivenMonitor):
     """DrivenMonitor with the pr4dof profile; records PROTS, PRFloatH and PRBoolH outputs."""
 
     def __init__(self, context, params) -> None:
-        super().__init__(context, {"input_profile": "pr4dof", **params})
+        super().__init__(context, {'input_profile': 'pr4dof', **params})
         io = self.node.pr4dof
         self.ots: list[tuple] = []
         self.dets: list[tuple] = []
@@ -55,8 +56,10 @@ class Pr4dofDriven(DrivenMonitor):
         self.iteration = 0
 
     def pr_pair(self, robot: Robot, x, pose_stamp: float | None = None, pose=None) -> None:
-        """One joint_position and one x_mocap_sync sample (the builders' synchroniser stamps
-        the pose with its joint sample's stamp and puts an iteration counter in frame_id)."""
+        """
+        One joint_position and one x_mocap_sync sample (the builders' synchroniser stamps
+        the pose with its joint sample's stamp and puts an iteration counter in frame_id).
+        """
         self.iteration += 1
         stamp = self.node_now
         self.node.pr4dof.on_joint_position(array_h(robot.inverse(np.asarray(x))[0], stamp,
@@ -72,7 +75,7 @@ def pr4dof(ros_context, tmp_path):
     made = []
 
     def build(**params) -> Pr4dofDriven:
-        monitor = Pr4dofDriven(ros_context, {"state_file": str(tmp_path / "state.json"),
+        monitor = Pr4dofDriven(ros_context, {'state_file': str(tmp_path / 'state.json'),
                                              **params})
         made.append(monitor)
         return monitor
@@ -112,7 +115,7 @@ def numeric_ots(robot: Robot, x: np.ndarray) -> np.ndarray:
     return out
 
 
-@pytest.mark.parametrize("x", [SAFE, SAFE_B])
+@pytest.mark.parametrize('x', [SAFE, SAFE_B])
 def test_outputs_in_the_builders_layout(pr4dof, robot: Robot, x) -> None:
     m = pr4dof()
     clean(m, robot, x)
@@ -136,12 +139,12 @@ def test_outputs_in_the_builders_layout(pr4dof, robot: Robot, x) -> None:
 
 
 def test_frame_id_is_ignored_even_with_mocap_frame_id_set(pr4dof, robot: Robot) -> None:
-    m = pr4dof(mocap_frame_id="mocap")                 # a ros-profile setting; pr4dof ignores it
+    m = pr4dof(mocap_frame_id='mocap')                 # a ros-profile setting; pr4dof ignores it
     clean(m, robot)
     assert not m.stop
 
 
-@pytest.mark.parametrize("bad", ["nan", "old", "future", "repeated_stamp"])
+@pytest.mark.parametrize('bad', ['nan', 'old', 'future', 'repeated_stamp'])
 def test_bad_pose_stops_and_sends_no_numbers(pr4dof, robot: Robot, bad: str) -> None:
     m = pr4dof()
     clean(m, robot)
@@ -149,11 +152,11 @@ def test_bad_pose_stops_and_sends_no_numbers(pr4dof, robot: Robot, bad: str) -> 
     n_ots = len(m.ots)
     frozen_stamp = m.node_now - DT
     for _ in range(30):
-        if bad == "nan":
+        if bad == 'nan':
             m.pr_pair(robot, SAFE, pose=[0.1, math.nan, 0.0, 0.0])
-        elif bad == "old":
+        elif bad == 'old':
             m.pr_pair(robot, SAFE, pose_stamp=m.node_now - 0.5)
-        elif bad == "future":
+        elif bad == 'future':
             m.pr_pair(robot, SAFE, pose_stamp=m.node_now + 5.0)
         else:
             m.pr_pair(robot, SAFE, pose_stamp=frozen_stamp)
@@ -164,9 +167,11 @@ def test_bad_pose_stops_and_sends_no_numbers(pr4dof, robot: Robot, bad: str) -> 
 
 
 def test_frozen_synchroniser_stops_and_blocks_a_reset(pr4dof, robot: Robot) -> None:
-    """x_mocap_sync re-publishes the last mocap pose under fresh stamps when the cameras drop
+    """
+    x_mocap_sync re-publishes the last mocap pose under fresh stamps when the cameras drop
     out: exactly repeated values beyond max_repeated_poses stop, and a reset is refused while
-    they go on; once the pose moves again, a reset after the window clears the stop."""
+    they go on; once the pose moves again, a reset after the window clears the stop.
+    """
     m = pr4dof(max_repeated_poses=5)
     path = [SAFE + np.array([1e-4 * k, 0, 0, 0]) for k in range(40)]
     for x in path:
@@ -178,7 +183,7 @@ def test_frozen_synchroniser_stops_and_blocks_a_reset(pr4dof, robot: Robot) -> N
         if k >= 5:
             assert m.stop
             assert m.status[-1].reason & Reason.STALE_INPUT
-    assert "repeated" in m.status[-1].reason_text
+    assert 'repeated' in m.status[-1].reason_text
     assert m.reset().success is False
     for k in range(40):
         m.pr_pair(robot, path[-1] + np.array([1e-5 * (40 + k), 0, 0, 0]))
@@ -208,9 +213,11 @@ def test_silent_joint_position_stops(pr4dof, robot: Robot) -> None:
 
 
 def test_prmocap_input_uses_current_time_when_the_header_is_unset(pr4dof, robot: Robot) -> None:
-    """The builders' mocap node fills current_time only: that is the sample's time; with no
-    time at all the sample is rejected."""
-    m = pr4dof(pr4dof_pose_input="mocap")
+    """
+    The builders' mocap node fills current_time only: that is the sample's time; with no
+    time at all the sample is rejected.
+    """
+    m = pr4dof(pr4dof_pose_input='mocap')
     io = m.node.pr4dof
 
     def mocap(x, current_s: float | None) -> PRMocap:
@@ -235,30 +242,32 @@ def test_prmocap_input_uses_current_time_when_the_header_is_unset(pr4dof, robot:
 
 def test_unknown_profile_is_refused(ros_context, tmp_path) -> None:
     from pr_singularity_monitor.errors import ConfigError
-    with pytest.raises(ConfigError, match="input_profile"):
-        DrivenMonitor(ros_context, {"input_profile": "lab", "state_file": str(tmp_path / "s")})
-    with pytest.raises(ConfigError, match="pr4dof_pose_input"):
-        DrivenMonitor(ros_context, {"input_profile": "pr4dof", "pr4dof_pose_input": "raw",
-                                    "state_file": str(tmp_path / "s")})
+    with pytest.raises(ConfigError, match='input_profile'):
+        DrivenMonitor(ros_context, {'input_profile': 'lab', 'state_file': str(tmp_path / 's')})
+    with pytest.raises(ConfigError, match='pr4dof_pose_input'):
+        DrivenMonitor(ros_context, {'input_profile': 'pr4dof', 'pr4dof_pose_input': 'raw',
+                                    'state_file': str(tmp_path / 's')})
 
 
 # --- end to end over DDS ----------------------------------------------------------------------
 
 class LabSide(Node):
-    """The builders' side: their synchroniser's and encoders' topics in their QoS, and their
-    evader's subscriptions to ang_ots_med, for_jac_det_med and our PRBoolH stop."""
+    """
+    The builders' side: their synchroniser's and encoders' topics in their QoS, and their
+    evader's subscriptions to ang_ots_med, for_jac_det_med and our PRBoolH stop.
+    """
 
     def __init__(self, context) -> None:
-        super().__init__("lab_side", context=context)
-        self.pose_pub = self.create_publisher(PRArrayH, "x_mocap_sync", RCLCPP_DEFAULT_QOS)
-        self.joint_pub = self.create_publisher(PRArrayH, "joint_position", RCLCPP_DEFAULT_QOS)
+        super().__init__('lab_side', context=context)
+        self.pose_pub = self.create_publisher(PRArrayH, 'x_mocap_sync', RCLCPP_DEFAULT_QOS)
+        self.joint_pub = self.create_publisher(PRArrayH, 'joint_position', RCLCPP_DEFAULT_QOS)
         self.ots: list[PROTS] = []
         self.dets: list[PRFloatH] = []
         self.stops: list[bool] = []
-        self.create_subscription(PROTS, "ang_ots_med", self.ots.append, RCLCPP_DEFAULT_QOS)
-        self.create_subscription(PRFloatH, "for_jac_det_med", self.dets.append,
+        self.create_subscription(PROTS, 'ang_ots_med', self.ots.append, RCLCPP_DEFAULT_QOS)
+        self.create_subscription(PRFloatH, 'for_jac_det_med', self.dets.append,
                                  RCLCPP_DEFAULT_QOS)
-        self.create_subscription(PRBoolH, "singularity_stop", lambda m: self.stops.append(m.data),
+        self.create_subscription(PRBoolH, 'singularity_stop', lambda m: self.stops.append(m.data),
                                  RCLCPP_DEFAULT_QOS)
 
     def send(self, robot: Robot, x, k: int) -> None:
@@ -273,12 +282,12 @@ def test_pr4dof_profile_end_to_end_over_dds(ros_context, robot: Robot, tmp_path)
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(lab)
     monitor = subprocess.Popen(
-        [str(installed_tool("monitor")), "--ros-args", *RELAXED, "-p", "input_profile:=pr4dof",
-         "-p", f"state_file:={tmp_path / 'state.json'}"],
+        [str(installed_tool('monitor')), '--ros-args', *RELAXED, '-p', 'input_profile:=pr4dof',
+         '-p', f"state_file:={tmp_path / 'state.json'}"],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         assert spin_until(executor, lambda: lab.pose_pub.get_subscription_count() > 0
-                          and lab.count_publishers("ang_ots_med") > 0, 20.0)
+                          and lab.count_publishers('ang_ots_med') > 0, 20.0)
         k = 0
 
         def run(x, seconds: float, until=None) -> None:
@@ -301,7 +310,7 @@ def test_pr4dof_profile_end_to_end_over_dds(ros_context, robot: Robot, tmp_path)
             run(SAFE, 0.4)
             reset(executor, lab)
             run(SAFE, 1.0, until=cleared)
-        assert cleared(), "the start-up stop did not clear"
+        assert cleared(), 'the start-up stop did not clear'
         ots = lab.ots[-1]
         np.testing.assert_allclose(np.array(ots.ots.data).reshape(ots.ots.rows, ots.ots.cols),
                                    numeric_ots(robot, SAFE), atol=2e-5)

@@ -1,4 +1,7 @@
-"""The stop as the builders' stack obeys it (pr4dof profile), tested against stand-in nodes
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The stop as the builders' stack obeys it (pr4dof profile), tested against stand-in nodes
 with their semantics, written from their code (Lab-Robotica-UPV/pr_4dof, commit ccc09bb):
 
 - a reference generator: subscribes std_msgs/Bool `external_stop` (depth 1, rclcpp default
@@ -77,8 +80,10 @@ def connect(m, node: TheirStack, executor) -> None:
 
 
 def tick(m, executor, seconds: float, robot: Robot | None = None, x=SAFE) -> None:
-    """Let `seconds` pass on the fake clock in controller periods, with (robot given) or
-    without input; the stop republish timer's call every 5 periods; deliver what was sent."""
+    """
+    Let `seconds` pass on the fake clock in controller periods, with (robot given) or
+    without input; the stop republish timer's call every 5 periods; deliver what was sent.
+    """
     for k in range(int(round(seconds / DT))):
         if robot is not None:
             m.pr_pair(robot, x)
@@ -184,8 +189,10 @@ def test_a_reset_disarms_until_clean_input_again(pr4dof, robot: Robot) -> None:
 
 
 def test_stop_before_arming_never_goes_out(pr4dof, robot: Robot) -> None:
-    """The robot starts on the limit: our stop latches, the external stop stays false (their
-    generator would otherwise end the run at start-up); singularity_ok stays false."""
+    """
+    The robot starts on the limit: our stop latches, the external stop stays false (their
+    generator would otherwise end the run at start-up); singularity_ok stays false.
+    """
     m = pr4dof()
     sent, ok = [], []
     m.node.pr4dof.external_pub.publish = lambda msg: sent.append(msg.data)

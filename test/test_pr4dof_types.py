@@ -1,5 +1,9 @@
-"""One pr_msgs for both stacks: our built interfaces carry the type hashes of the builders'
-pr_4dof interfaces (expected values kept as data, measured from their package built apart)."""
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+One pr_msgs for both stacks: our built interfaces carry the type hashes of the builders'
+pr_4dof interfaces (expected values kept as data, measured from their package built apart).
+"""
 
 from __future__ import annotations
 
@@ -8,17 +12,17 @@ import pathlib
 
 from ament_index_python.packages import get_package_share_directory
 
-EXPECTED = json.loads((pathlib.Path(__file__).parent / "data" / "pr4dof_type_hashes.json")
-                      .read_text())["type_hashes"]
+EXPECTED = json.loads((pathlib.Path(__file__).parent / 'data' / 'pr4dof_type_hashes.json')
+                      .read_text())['type_hashes']
 
 
 def test_all_eleven_type_hashes_equal_the_builders() -> None:
-    share = pathlib.Path(get_package_share_directory("pr_msgs"))
+    share = pathlib.Path(get_package_share_directory('pr_msgs'))
     assert len(EXPECTED) == 11
     for type_name, expected in EXPECTED.items():
-        _, kind, name = type_name.split("/")
-        described = json.loads((share / kind / f"{name}.json").read_text())
-        hashes = {t["type_name"]: t["hash_string"] for t in described["type_hashes"]}
+        _, kind, name = type_name.split('/')
+        described = json.loads((share / kind / f'{name}.json').read_text())
+        hashes = {t['type_name']: t['hash_string'] for t in described['type_hashes']}
         assert hashes[type_name] == expected, type_name
 
 

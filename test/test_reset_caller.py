@@ -1,17 +1,19 @@
-"""The ROS side of a reset (issue 19, finding 15): the graph is unauthenticated, so any node on
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The ROS side of a reset (issue 19, finding 15): the graph is unauthenticated, so any node on
 the domain can call /singularity/reset without the dashboard's token. The monitor logs what
 can honestly be known of the caller: rclpy passes a service callback no caller identity, so it
-names the nodes that hold a client of the service."""
+names the nodes that hold a client of the service.
+"""
 
 from __future__ import annotations
 
+from pr_singularity_monitor.nodes.monitor import MonitorNode, RESET_SERVICE
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from std_srvs.srv import Trigger
-
-from pr_singularity_monitor.nodes.monitor import RESET_SERVICE, MonitorNode
-
 from rosutil import overrides, spin_until
+from std_srvs.srv import Trigger
 from test_dashboard_graph import _Lines
 
 

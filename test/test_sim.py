@@ -1,3 +1,5 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The trajectory simulator and the shipped SYNTHETIC bags."""
 
 from __future__ import annotations
@@ -10,36 +12,35 @@ import pathlib
 import typing
 
 import numpy as np
-import pytest
-
 from pr_singularity_monitor.bagio import deserialize, read_bag
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.paper import PUBLISHED_END_POSES, SAMPLE_PERIOD_S
-from pr_singularity_monitor.sim.bags import NOTICE, make_bags, sha256
+from pr_singularity_monitor.sim.bags import make_bags, NOTICE, sha256
 from pr_singularity_monitor.sim.physical import PhysicalModel, simulate
 from pr_singularity_monitor.sim.trajectories import BY_NAME, TRAJECTORIES
+import pytest
 
-BAGS = pathlib.Path(__file__).resolve().parent.parent / "bags"
+BAGS = pathlib.Path(__file__).resolve().parent.parent / 'bags'
 
 
 def reference_indices(robot: Robot, name: str):
     return robot.indices(BY_NAME[name].poses())
 
 
-@pytest.mark.parametrize("name", ["TT2", "TT3", "TT4"])
+@pytest.mark.parametrize('name', ['TT2', 'TT3', 'TT4'])
 def test_singular_test_trajectories_cross_det_zero(robot: Robot, name: str) -> None:
     det = reference_indices(robot, name).det_jd
     assert det[0] > 0.015 and np.min(det) < 0 < np.max(det)
 
 
-@pytest.mark.parametrize("name", ["TT1", "TT5"])
+@pytest.mark.parametrize('name', ['TT1', 'TT5'])
 def test_near_singular_test_trajectories_come_close(robot: Robot, name: str) -> None:
     ind = reference_indices(robot, name)
     assert np.all(ind.det_jd > 0)
     assert ind.omega_min_deg.min() < 0.1          # they cross an AC band (Omega ~ 0)
 
 
-@pytest.mark.parametrize("name", ["TT6", "TT7", "TT8", "TT9"])
+@pytest.mark.parametrize('name', ['TT6', 'TT7', 'TT8', 'TT9'])
 def test_regular_test_trajectories_stay_clear(robot: Robot, name: str) -> None:
     ind = reference_indices(robot, name)
     assert np.abs(ind.det_jd).min() > 0.015 and ind.omega_min_deg.min() > 1.8
@@ -61,12 +62,12 @@ def test_all_trajectories_are_reachable_and_sampled_at_0_1_s(robot: Robot) -> No
 
 def test_simulation_is_deterministic_and_loses_control_below_the_hidden_limits(robot: Robot) -> None:
     model = PhysicalModel()
-    a = simulate(robot, BY_NAME["TT2"].poses(), model, seed=7)
-    b = simulate(robot, BY_NAME["TT2"].poses(), model, seed=7)
+    a = simulate(robot, BY_NAME['TT2'].poses(), model, seed=7)
+    b = simulate(robot, BY_NAME['TT2'].poses(), model, seed=7)
     np.testing.assert_array_equal(a.mocap_position, b.mocap_position)
     np.testing.assert_array_equal(a.q_encoder, b.q_encoder)
     ex = a.execution
-    assert not ex.completed and ex.loss_cause == "det_jd"
+    assert not ex.completed and ex.loss_cause == 'det_jd'
     k_loss = int(round(ex.loss_time_s / 0.01))
     ind = robot.indices(a.x_phys)
     assert abs(ind.det_jd[k_loss]) < model.loss_det_jd
@@ -75,7 +76,7 @@ def test_simulation_is_deterministic_and_loses_control_below_the_hidden_limits(r
 
 
 def test_mocap_noise_and_rates(robot: Robot) -> None:
-    sim = simulate(robot, BY_NAME["TT6"].poses(), PhysicalModel(), seed=3)
+    sim = simulate(robot, BY_NAME['TT6'].poses(), PhysicalModel(), seed=3)
     assert sim.execution.completed
     assert np.diff(sim.t_mocap).mean() == pytest.approx(1 / 120, rel=1e-6)
     assert np.diff(sim.t_encoder).mean() == pytest.approx(0.01, rel=1e-6)
@@ -87,13 +88,13 @@ def test_mocap_noise_and_rates(robot: Robot) -> None:
 
 
 def test_shipped_bags_match_their_manifest() -> None:
-    manifest = json.loads((BAGS / "manifest.json").read_text())
-    assert manifest["notice"] == NOTICE
-    assert {b["name"] for b in manifest["bags"]} == set(BY_NAME)
-    for entry in manifest["bags"]:
-        folder = BAGS / entry["name"]
-        assert (folder / "metadata.yaml").is_file()
-        for name, digest in entry["files"].items():
+    manifest = json.loads((BAGS / 'manifest.json').read_text())
+    assert manifest['notice'] == NOTICE
+    assert {b['name'] for b in manifest['bags']} == set(BY_NAME)
+    for entry in manifest['bags']:
+        folder = BAGS / entry['name']
+        assert (folder / 'metadata.yaml').is_file()
+        for name, digest in entry['files'].items():
             assert sha256(folder / name) == digest, f"{entry['name']}/{name} differs from manifest"
             assert (folder / name).stat().st_size < 20 * 1024 * 1024
 
@@ -125,7 +126,8 @@ def assert_same_values(fresh: typing.Any, shipped: typing.Any, where: str) -> No
 
 
 def test_make_bags_regenerates_the_shipped_values(tmp_path: pathlib.Path) -> None:
-    """Regenerated bags decode to the shipped values (floats within 1e-12, CPU-independent).
+    """
+    Regenerated bags decode to the shipped values (floats within 1e-12, CPU-independent).
 
     Topics, message counts, stamps, strings and the manifest's other fields are exact; the
     files' hashes are not compared here (the bytes of a float differ between CPU makes):
@@ -175,17 +177,17 @@ def test_bags_are_readable_by_foxglove_mcap() -> None:
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
-    mcap_file = next((BAGS / "TT1").glob("*.mcap"))
+    mcap_file = next((BAGS / 'TT1').glob('*.mcap'))
     topics: dict[str, int] = {}
     first_pose = None
-    with mcap_file.open("rb") as fh:
+    with mcap_file.open('rb') as fh:
         reader = make_reader(fh, decoder_factories=[DecoderFactory()])
         for _, channel, _, msg in reader.iter_decoded_messages():
             topics[channel.topic] = topics.get(channel.topic, 0) + 1
-            if first_pose is None and channel.topic == "/mocap/platform/pose":
+            if first_pose is None and channel.topic == '/mocap/platform/pose':
                 first_pose = msg
-    manifest = json.loads((BAGS / "manifest.json").read_text())
-    entry = next(b for b in manifest["bags"] if b["name"] == "TT1")
-    assert topics == entry["messages"]
-    assert first_pose.header.frame_id == "mocap"
+    manifest = json.loads((BAGS / 'manifest.json').read_text())
+    entry = next(b for b in manifest['bags'] if b['name'] == 'TT1')
+    assert topics == entry['messages']
+    assert first_pose.header.frame_id == 'mocap'
     assert abs(first_pose.pose.position.z - 0.70) < 0.005

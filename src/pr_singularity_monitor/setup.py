@@ -1,34 +1,36 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """ament_python package: console entry points are installed under lib/<pkg> for `ros2 run`."""
 
 from glob import glob
 
 from setuptools import find_packages, setup
 
-PACKAGE = "pr_singularity_monitor"
+PACKAGE = 'pr_singularity_monitor'
 
 setup(
     name=PACKAGE,
-    version="0.1.0",
-    packages=find_packages(exclude=["test"]),
-    package_data={f"{PACKAGE}.kinematics": ["geometry.yaml"],
-                  f"{PACKAGE}.dashboard": ["static/*"]},
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    package_data={f'{PACKAGE}.kinematics': ['geometry.yaml'],
+                  f'{PACKAGE}.dashboard': ['static/*']},
     data_files=[
-        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
-        (f"share/{PACKAGE}", ["package.xml"]),
-        (f"share/{PACKAGE}/config", [f"{PACKAGE}/kinematics/geometry.yaml", *glob("config/*.yaml")]),
-        (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
-        (f"share/{PACKAGE}", ["LICENSE"]),
+        ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
+        (f'share/{PACKAGE}', ['package.xml']),
+        (f'share/{PACKAGE}/config', [f'{PACKAGE}/kinematics/geometry.yaml', *glob('config/*.yaml')]),
+        (f'share/{PACKAGE}/launch', glob('launch/*.launch.py')),
+        (f'share/{PACKAGE}', ['LICENSE']),
     ],
-    install_requires=["setuptools"],
+    install_requires=['setuptools'],
     # colcon's pytest step runs when pytest is a test dependency; pytest.ini in this folder
     # points it at the repository's suite (../../test).
-    tests_require=["pytest"],
-    extras_require={"test": ["pytest"]},
+    tests_require=['pytest'],
+    extras_require={'test': ['pytest']},
     zip_safe=False,
-    maintainer="pr-singularity-monitor maintainers",
-    maintainer_email="maintainers@pr-singularity-monitor.org",
-    description="Type II singularity monitor for the 3UPS+RPU knee-rehabilitation robot.",
-    license="Apache-2.0",
+    maintainer='pr-singularity-monitor maintainers',
+    maintainer_email='maintainers@pr-singularity-monitor.org',
+    description='Type II singularity monitor for the 3UPS+RPU knee-rehabilitation robot.',
+    license='Apache-2.0',
     entry_points={
         'console_scripts': [
             # ROS nodes (`ros2 run pr_singularity_monitor <node>`).

@@ -1,5 +1,9 @@
-"""rosbag2 (MCAP) reading and writing with rosbags; no rclpy. Messages stay CDR bytes on read so
-that replay publishes exactly what was recorded.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+rosbag2 (MCAP) reading and writing with rosbags; no rclpy.
+
+Messages stay CDR bytes on read so that replay publishes exactly what was recorded.
 """
 
 from __future__ import annotations
@@ -10,33 +14,37 @@ import typing
 
 import numpy as np
 from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer, WriterError
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
-POSE_TYPE = "geometry_msgs/msg/PoseStamped"
-JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
-PROTS_TYPE = "pr_msgs/msg/PROTS"
+POSE_TYPE = 'geometry_msgs/msg/PoseStamped'
+JOINT_STATE_TYPE = 'sensor_msgs/msg/JointState'
+PROTS_TYPE = 'pr_msgs/msg/PROTS'
 
 
 def _pr_msgs_dir() -> pathlib.Path | None:
-    """Our pr_msgs .msg files: installed (share/pr_msgs/msg on AMENT_PREFIX_PATH) or, in a
-    source checkout, beside this package."""
-    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-        if prefix and (pathlib.Path(prefix) / "share/pr_msgs/msg/PROTS.msg").is_file():
-            return pathlib.Path(prefix) / "share/pr_msgs/msg"
-    here = pathlib.Path(__file__).resolve().parents[2] / "pr_msgs/msg"
-    return here if (here / "PROTS.msg").is_file() else None
+    """
+    Our pr_msgs .msg files: installed (share/pr_msgs/msg on AMENT_PREFIX_PATH) or, in a
+    source checkout, beside this package.
+    """
+    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
+        if prefix and (pathlib.Path(prefix) / 'share/pr_msgs/msg/PROTS.msg').is_file():
+            return pathlib.Path(prefix) / 'share/pr_msgs/msg'
+    here = pathlib.Path(__file__).resolve().parents[2] / 'pr_msgs/msg'
+    return here if (here / 'PROTS.msg').is_file() else None
 
 
 def _register_pr_msgs() -> None:
-    """Teach rosbags our pr_msgs types (the builders' PROTS and friends, our status), so that
-    bags holding them can be written and read without rclpy."""
+    """
+    Teach rosbags our pr_msgs types (the builders' PROTS and friends, our status), so that
+    bags holding them can be written and read without rclpy.
+    """
     folder = _pr_msgs_dir()
     if folder is None:
         return
     types: dict = {}
-    for path in sorted(folder.glob("*.msg")):
-        types.update(get_types_from_msg(path.read_text(), f"pr_msgs/msg/{path.stem}"))
+    for path in sorted(folder.glob('*.msg')):
+        types.update(get_types_from_msg(path.read_text(), f'pr_msgs/msg/{path.stem}'))
     TYPESTORE.register(types)
 
 
@@ -67,14 +75,15 @@ class Bag(typing.NamedTuple):
 
 
 def read_bag(path: str | pathlib.Path, topics: typing.Collection[str] = ()) -> Bag:
-    """Every message of the bag (or of the given topics), fully read up front.
+    """
+    Every message of the bag (or of the given topics), fully read up front.
 
     Reading everything first means a truncated or corrupt bag fails here, with a clear
     BagError, before a single message is played.
     """
     path = pathlib.Path(path)
     if not path.exists():
-        raise BagError(f"bag {path} does not exist")
+        raise BagError(f'bag {path} does not exist')
     try:
         with Reader(path) as reader:
             known = {c.topic for c in reader.connections}
@@ -88,9 +97,9 @@ def read_bag(path: str | pathlib.Path, topics: typing.Collection[str] = ()) -> B
     except BagError:
         raise
     except (ReaderError, OSError, ValueError, KeyError, EOFError) as err:
-        raise BagError(f"cannot read bag {path}: {err}") from err
+        raise BagError(f'cannot read bag {path}: {err}') from err
     except Exception as err:  # noqa: BLE001 - a damaged MCAP file can fail deep in the parser
-        raise BagError(f"cannot read bag {path} ({type(err).__name__}): {err}") from err
+        raise BagError(f'cannot read bag {path} ({type(err).__name__}): {err}') from err
     messages.sort(key=lambda m: m.timestamp_ns)
     counts: dict[tuple[str, str], int] = {}
     for m in messages:
@@ -105,7 +114,7 @@ def deserialize(message: BagMessage) -> typing.Any:
 
 
 def _time(t_ns: int) -> typing.Any:
-    Time = TYPESTORE.types["builtin_interfaces/msg/Time"]
+    Time = TYPESTORE.types['builtin_interfaces/msg/Time']
     return Time(sec=int(t_ns // 1_000_000_000), nanosec=int(t_ns % 1_000_000_000))
 
 
@@ -113,12 +122,12 @@ def pose_message(t_ns: int, frame_id: str, position: typing.Sequence[float],
                  quaternion: typing.Sequence[float]) -> typing.Any:
     """A rosbags geometry_msgs/PoseStamped (quaternion x, y, z, w)."""
     types = TYPESTORE.types
-    header = types["std_msgs/msg/Header"](stamp=_time(t_ns), frame_id=frame_id)
-    pos = types["geometry_msgs/msg/Point"](x=float(position[0]), y=float(position[1]),
+    header = types['std_msgs/msg/Header'](stamp=_time(t_ns), frame_id=frame_id)
+    pos = types['geometry_msgs/msg/Point'](x=float(position[0]), y=float(position[1]),
                                            z=float(position[2]))
-    ori = types["geometry_msgs/msg/Quaternion"](x=float(quaternion[0]), y=float(quaternion[1]),
+    ori = types['geometry_msgs/msg/Quaternion'](x=float(quaternion[0]), y=float(quaternion[1]),
                                                 z=float(quaternion[2]), w=float(quaternion[3]))
-    return types[POSE_TYPE](header=header, pose=types["geometry_msgs/msg/Pose"](position=pos,
+    return types[POSE_TYPE](header=header, pose=types['geometry_msgs/msg/Pose'](position=pos,
                                                                                 orientation=ori))
 
 
@@ -126,7 +135,7 @@ def joint_state_message(t_ns: int, names: typing.Sequence[str],
                         positions: typing.Sequence[float]) -> typing.Any:
     """A rosbags sensor_msgs/JointState with positions only."""
     types = TYPESTORE.types
-    header = types["std_msgs/msg/Header"](stamp=_time(t_ns), frame_id="")
+    header = types['std_msgs/msg/Header'](stamp=_time(t_ns), frame_id='')
     return types[JOINT_STATE_TYPE](header=header, name=list(names),
                                    position=np.asarray(positions, dtype=np.float64),
                                    velocity=np.zeros(0), effort=np.zeros(0))
@@ -135,9 +144,11 @@ def joint_state_message(t_ns: int, names: typing.Sequence[str],
 def write_bag(path: str | pathlib.Path,
               messages: typing.Iterable[tuple[int, str, str, typing.Any]],
               custom_data: dict[str, str] | None = None) -> None:
-    """Write (timestamp_ns, topic, msgtype, rosbags message) tuples to a new MCAP bag; the
+    """
+    Write (timestamp_ns, topic, msgtype, rosbags message) tuples to a new MCAP bag; the
     messages may be a generator (written as they come, constant memory). custom_data goes into
-    metadata.yaml (rosbag2's custom_data)."""
+    metadata.yaml (rosbag2's custom_data).
+    """
     path = pathlib.Path(path)
     try:
         with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
@@ -149,4 +160,4 @@ def write_bag(path: str | pathlib.Path,
                     conns[topic] = writer.add_connection(topic, msgtype, typestore=TYPESTORE)
                 writer.write(conns[topic], int(t_ns), TYPESTORE.serialize_cdr(msg, msgtype))
     except WriterError as err:
-        raise BagError(f"cannot write bag {path}: {err}") from err
+        raise BagError(f'cannot write bag {path}: {err}') from err

@@ -1,4 +1,7 @@
-"""One command-line entry with sub-commands; each sub-command lives in commands/<name>.py.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+One command-line entry with sub-commands; each sub-command lives in commands/<name>.py.
 
 `python -m pr_singularity_monitor <command> ...` and the console script that `ros2 run
 pr_singularity_monitor singularity_tools <command> ...` finds both end here.
@@ -32,32 +35,32 @@ from .commands.common import CliError
 from .errors import ConfigError
 from .kinematics import GeometryError
 
-PROG = "pr_singularity_monitor"
+PROG = 'pr_singularity_monitor'
 
 COMMANDS: dict[str, typing.Any] = {
-    "indices": indices,
-    "demo": demo,
-    "make-bags": make_bags,
-    "analyze": analyze,
-    "calibrate": calibrate,
-    "verify": verify,
-    "check-trajectory": check_trajectory,
-    "plot": plot,
-    "report": report,
-    "fk": fk,
-    "bench": bench,
-    "import-motive": import_motive,
-    "import-pr4dof": import_pr4dof,
-    "import-geometry": import_geometry,
-    "design-check": design_check,
+    'indices': indices,
+    'demo': demo,
+    'make-bags': make_bags,
+    'analyze': analyze,
+    'calibrate': calibrate,
+    'verify': verify,
+    'check-trajectory': check_trajectory,
+    'plot': plot,
+    'report': report,
+    'fk': fk,
+    'bench': bench,
+    'import-motive': import_motive,
+    'import-pr4dof': import_pr4dof,
+    'import-geometry': import_geometry,
+    'design-check': design_check,
 }
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog=PROG, description=__doc__.strip().splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sub = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
     for name, module in COMMANDS.items():
-        doc = (module.__doc__ or "").strip()
+        doc = (module.__doc__ or '').strip()
         cmd = sub.add_parser(name, help=doc.splitlines()[0] if doc else None, description=doc)
         module.add_arguments(cmd)
         cmd.set_defaults(run=module.run)
@@ -71,7 +74,7 @@ def main(argv: typing.Sequence[str] | None = None) -> int:
     try:
         return int(args.run(args) or 0)
     except (CliError, GeometryError, BagError, ConfigError) as err:
-        print(f"{PROG} {args.command}: error: {err}", file=sys.stderr)
+        print(f'{PROG} {args.command}: error: {err}', file=sys.stderr)
         return 2
     except BrokenPipeError:
         return 0

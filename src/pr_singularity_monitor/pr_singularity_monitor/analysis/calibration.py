@@ -1,4 +1,7 @@
-"""The experimental benchmark of paper sec. 4.2 (Fig. 15): limits from test trajectories,
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The experimental benchmark of paper sec. 4.2 (Fig. 15): limits from test trajectories,
 checked on verification trajectories. Pure functions over per-trajectory minima.
 """
 
@@ -46,11 +49,11 @@ def round_limits(det_mean: float, omega_mean: float) -> tuple[float, float]:
 def calibrate(minima: typing.Sequence[TrajectoryMinima]) -> Calibration:
     """Limit per index = mean of the minima reached in the test trajectories, rounded."""
     if not minima:
-        raise ValueError("calibration needs at least one test trajectory")
+        raise ValueError('calibration needs at least one test trajectory')
     det = [m.det_jd_min for m in minima]
     om = [m.omega_min_deg for m in minima]
     if not all(math.isfinite(v) for v in det + om):
-        raise ValueError("a test trajectory has non-finite minima")
+        raise ValueError('a test trajectory has non-finite minima')
     det_mean, om_mean = sum(det) / len(det), sum(om) / len(om)
     det_lim, om_lim = round_limits(det_mean, om_mean)
     return Calibration(det_lim, om_lim, det_mean, om_mean, len(minima), [m.name for m in minima])
@@ -78,15 +81,16 @@ class Verification(typing.NamedTuple):
 
 def verify(minima: typing.Sequence[TrajectoryMinima], det_jd_limit: float, omega_limit_deg: float,
            n_test: int, near_factor: float = NEAR_FACTOR) -> Verification:
-    """Check the protocol: >= 30% of n_test trajectories, end points near the limits, and no
+    """
+    Check the protocol: >= 30% of n_test trajectories, end points near the limits, and no
     trajectory whose minimum stayed at or above a limit lost control (that limit then failed).
     """
     required = math.ceil(VERIFY_FRACTION * n_test)
     problems = []
     enough = len(minima) >= required
     if not enough:
-        problems.append(f"{len(minima)} verification trajectories given, the protocol needs "
-                        f"at least {required} (30% of {n_test} test trajectories)")
+        problems.append(f'{len(minima)} verification trajectories given, the protocol needs '
+                        f'at least {required} (30% of {n_test} test trajectories)')
     verdicts = []
     for m in minima:
         det_above = m.det_jd_min >= det_jd_limit
@@ -97,15 +101,15 @@ def verify(minima: typing.Sequence[TrajectoryMinima], det_jd_limit: float, omega
         verdicts.append(Verdict(m.name, det_above, om_above, lost, near,
                                 not (det_above and lost), not (om_above and lost)))
         if not near:
-            problems.append(f"{m.name}: end point not near the limits "
-                            f"(|det_jd| {m.det_jd_end:.4f}, Omega {m.omega_end_deg:.2f} deg)")
+            problems.append(f'{m.name}: end point not near the limits '
+                            f'(|det_jd| {m.det_jd_end:.4f}, Omega {m.omega_end_deg:.2f} deg)')
     det_ok = all(v.det_rule_ok for v in verdicts)
     om_ok = all(v.omega_rule_ok for v in verdicts)
     for v in verdicts:
         if not v.det_rule_ok:
-            problems.append(f"{v.name}: lost control with |det_jd| never below the limit")
+            problems.append(f'{v.name}: lost control with |det_jd| never below the limit')
         if not v.omega_rule_ok:
-            problems.append(f"{v.name}: lost control with Omega never below the limit")
+            problems.append(f'{v.name}: lost control with Omega never below the limit')
     passed = enough and all(v.end_near_limit for v in verdicts) and det_ok and om_ok
     return Verification(verdicts, enough, required, det_ok, om_ok, passed, problems)
 
@@ -114,32 +118,34 @@ PARAMS_NODE = '/**'                      # any node name and namespace (-r __ns:
 LEGACY_PARAMS_NODES = ('singularity_monitor',)  # files written before: bare node name keys
 
 
-PAIRS_ORDER = ("12", "13", "14", "23", "24", "34")
+PAIRS_ORDER = ('12', '13', '14', '23', '24', '34')
 
 
 def write_limits_yaml(path: str | pathlib.Path, cal: Calibration,
                       unjudged_pairs: typing.Sequence[str] = ()) -> None:
-    """Write the monitor's params file with the calibrated limits and their provenance.
+    """
+    Write the monitor's params file with the calibrated limits and their provenance.
 
     With unjudged_pairs, the calibrated Omega limit applies to the other pairs only and the
-    file carries omega_limits_deg (0.0 for each pair not judged)."""
-    provenance = {"method": "paper sec. 4.2: mean of test-trajectory minima",
-                  "n_test_trajectories": cal.n_test, "trajectories": cal.trajectories,
-                  "det_jd_mean": round(cal.det_jd_mean, 6),
-                  "omega_mean_deg": round(cal.omega_mean_deg, 6)}
+    file carries omega_limits_deg (0.0 for each pair not judged).
+    """
+    provenance = {'method': 'paper sec. 4.2: mean of test-trajectory minima',
+                  'n_test_trajectories': cal.n_test, 'trajectories': cal.trajectories,
+                  'det_jd_mean': round(cal.det_jd_mean, 6),
+                  'omega_mean_deg': round(cal.omega_mean_deg, 6)}
     params: dict[str, typing.Any] = {
-        "det_jd_limit": float(cal.det_jd_limit),
-        "omega_limit_deg": float(cal.omega_limit_deg),
+        'det_jd_limit': float(cal.det_jd_limit),
+        'omega_limit_deg': float(cal.omega_limit_deg),
     }
     if unjudged_pairs:
-        provenance["omega_over_pairs"] = [lab for lab in PAIRS_ORDER if lab not in unjudged_pairs]
-        params["omega_limits_deg"] = [0.0 if lab in unjudged_pairs else float(cal.omega_limit_deg)
+        provenance['omega_over_pairs'] = [lab for lab in PAIRS_ORDER if lab not in unjudged_pairs]
+        params['omega_limits_deg'] = [0.0 if lab in unjudged_pairs else float(cal.omega_limit_deg)
                                       for lab in PAIRS_ORDER]
-    params["calibration_source"] = json.dumps(provenance, sort_keys=True)
-    data = {PARAMS_NODE: {"ros__parameters": params}}
-    header = ("# Written by `python -m pr_singularity_monitor calibrate`: stop limits from the\n"
+    params['calibration_source'] = json.dumps(provenance, sort_keys=True)
+    data = {PARAMS_NODE: {'ros__parameters': params}}
+    header = ('# Written by `python -m pr_singularity_monitor calibrate`: stop limits from the\n'
               f"# minima of {cal.n_test} test trajectories ({', '.join(cal.trajectories)}).\n"
-              "# Load with: monitor --ros-args --params-file THIS_FILE\n")
+              '# Load with: monitor --ros-args --params-file THIS_FILE\n')
     pathlib.Path(path).write_text(header + yaml.safe_dump(data, sort_keys=True))
 
 
@@ -156,26 +162,26 @@ def read_limits_yaml(path: str | pathlib.Path) -> LimitsFile:
         data = yaml.safe_load(pathlib.Path(path).read_text())
         key = next((k for k in (PARAMS_NODE, *LEGACY_PARAMS_NODES) if k in data), PARAMS_NODE)
         params = data[key]['ros__parameters']
-        det, om = float(params["det_jd_limit"]), float(params["omega_limit_deg"])
+        det, om = float(params['det_jd_limit']), float(params['omega_limit_deg'])
     except OSError as err:
-        raise ValueError(f"cannot read limits file {path}: {err.strerror}") from err
+        raise ValueError(f'cannot read limits file {path}: {err.strerror}') from err
     except (yaml.YAMLError, KeyError, TypeError, ValueError) as err:
-        raise ValueError(f"{path} is not a monitor params file with det_jd_limit and "
+        raise ValueError(f'{path} is not a monitor params file with det_jd_limit and '
                          f"omega_limit_deg under '{PARAMS_NODE}': ros__parameters") from err
     n_test = None
-    source = params.get("calibration_source")
+    source = params.get('calibration_source')
     if source:
         try:
-            n_test = int(json.loads(source)["n_test_trajectories"])
+            n_test = int(json.loads(source)['n_test_trajectories'])
         except (ValueError, KeyError, TypeError):
             n_test = None
     if not (math.isfinite(det) and math.isfinite(om) and det > 0 and om > 0):
-        raise ValueError(f"{path}: limits must be finite and > 0")
-    per_pair = params.get("omega_limits_deg") or ()
+        raise ValueError(f'{path}: limits must be finite and > 0')
+    per_pair = params.get('omega_limits_deg') or ()
     try:
         per_pair = tuple(float(v) for v in per_pair)
     except (TypeError, ValueError) as err:
-        raise ValueError(f"{path}: omega_limits_deg must be six numbers") from err
+        raise ValueError(f'{path}: omega_limits_deg must be six numbers') from err
     if per_pair and len(per_pair) != 6:
-        raise ValueError(f"{path}: omega_limits_deg must be six numbers, got {len(per_pair)}")
+        raise ValueError(f'{path}: omega_limits_deg must be six numbers, got {len(per_pair)}')
     return LimitsFile(det, om, n_test, per_pair)

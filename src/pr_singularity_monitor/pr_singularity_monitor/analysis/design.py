@@ -1,4 +1,7 @@
-"""Design check of one build: index fractions and the Omega pairs a design keeps aligned.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Design check of one build: index fractions and the Omega pairs a design keeps aligned.
 
 How much of its reachable workspace each index judges unsafe, and the pairs whose Omega_ij is
 identically 0 over a coordinate slice.
@@ -45,7 +48,8 @@ class Grid(typing.NamedTuple):
 
 
 def default_grid(robot: Robot, points: tuple[int, int, int, int] = (25, 25, 13, 13)) -> Grid:
-    """Make the scan grid of a build.
+    """
+    Make the scan grid of a build.
 
     x within ds +- the longest q42 (clipped to +-0.6 m), z from z_min to the longest q42,
     theta and psi over their bounds (odd counts, so 0 is on the grid).

@@ -1,3 +1,5 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Per-trajectory minima for the calibration protocol, from an Analysis."""
 
 from __future__ import annotations
@@ -15,10 +17,10 @@ def trajectory_minima(a: Analysis) -> TrajectoryMinima:
     om = a.measured.omega_min_deg[:n]
     k = int(np.argmin(om))
     execution = a.recording.execution or {}
-    completed = execution.get("result", "complete") != "stopped"
+    completed = execution.get('result', 'complete') != 'stopped'
     return TrajectoryMinima(
         name=a.recording.name, det_jd_min=float(det.min()), omega_min_deg=float(om[k]),
         dominant_pair=(int(a.measured.dominant_pair[k, 0]), int(a.measured.dominant_pair[k, 1])),
-        completed=completed, stopped_at_sample=execution.get("stopped_at_sample"),
+        completed=completed, stopped_at_sample=execution.get('stopped_at_sample'),
         det_jd_end=float(det[-1]), omega_end_deg=float(om[-1]),
     )

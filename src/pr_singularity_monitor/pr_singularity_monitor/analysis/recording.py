@@ -1,3 +1,5 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """A recorded trajectory (rosbag2 MCAP) as arrays in robot coordinates."""
 
 from __future__ import annotations
@@ -8,15 +10,15 @@ import typing
 
 import numpy as np
 
-from ..bagio import JOINT_STATE_TYPE, POSE_TYPE, PROTS_TYPE, BagError, deserialize, read_bag
-from ..monitoring.pose_input import InputError, Transform, joint_lengths, platform_pose
+from ..bagio import BagError, deserialize, JOINT_STATE_TYPE, POSE_TYPE, PROTS_TYPE, read_bag
+from ..monitoring.pose_input import InputError, joint_lengths, platform_pose, Transform
 
-POSE_TOPIC = "/mocap/platform/pose"
-JOINT_STATES_TOPIC = "/joint_states"
-REFERENCE_TOPIC = "/reference/pose"
-EXECUTION_TOPIC = "/trajectory/execution"
-CONTROLLER_OTS_TOPIC = "/controller/ang_ots"
-JOINT_NAMES = ("q13", "q23", "q33", "q42")
+POSE_TOPIC = '/mocap/platform/pose'
+JOINT_STATES_TOPIC = '/joint_states'
+REFERENCE_TOPIC = '/reference/pose'
+EXECUTION_TOPIC = '/trajectory/execution'
+CONTROLLER_OTS_TOPIC = '/controller/ang_ots'
+JOINT_NAMES = ('q13', 'q23', 'q33', 'q42')
 
 
 class Recording(typing.NamedTuple):
@@ -67,7 +69,7 @@ def load_recording(path: str | pathlib.Path, *, pose_topic: str = POSE_TOPIC,
         by_topic.setdefault(m.topic, []).append(m)
     poses = [m for m in by_topic.get(pose_topic, []) if m.msgtype == POSE_TYPE]
     if not poses:
-        raise BagError(f"bag {bag.path} has no {POSE_TYPE} messages on {pose_topic}")
+        raise BagError(f'bag {bag.path} has no {POSE_TYPE} messages on {pose_topic}')
     t0 = bag.messages[0].timestamp_ns
     tp, xp, yp, offp, rejected = _poses(poses, mocap_to_base or Transform.identity())
     refs = [m for m in by_topic.get(REFERENCE_TOPIC, []) if m.msgtype == POSE_TYPE]

@@ -1,4 +1,7 @@
-"""Loess (Cleveland 1979) local regression, used as the paper does (sec. 4.1) to smooth the
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Loess (Cleveland 1979) local regression, used as the paper does (sec. 4.1) to smooth the
 8.3 ms OptiTrack samples and resample them to 0.1 s.
 
 Local linear fit with tricube weights over a fixed time window, no robustness iterations. It is
@@ -17,7 +20,8 @@ DEFAULT_SPAN_S = 0.25
 
 def loess(t: np.ndarray, y: np.ndarray, t_out: np.ndarray, span_s: float = DEFAULT_SPAN_S,
           degree: int = 1) -> np.ndarray:
-    """Loess estimate of y(t) at t_out. y may be (M,) or (M, K); t must be increasing.
+    """
+    Loess estimate of y(t) at t_out. y may be (M,) or (M, K); t must be increasing.
 
     Each output uses the samples within span_s / 2 of it, weighted by the tricube kernel
     (1 - |d/h|^3)^3, and a weighted polynomial fit of the given degree (1 or 2). Outputs with
@@ -29,15 +33,15 @@ def loess(t: np.ndarray, y: np.ndarray, t_out: np.ndarray, span_s: float = DEFAU
     if squeeze:
         y2 = y2[:, None]
     if degree not in (1, 2):
-        raise ValueError("degree must be 1 or 2")
+        raise ValueError('degree must be 1 or 2')
     if t.ndim != 1 or len(t) != len(y2):
-        raise ValueError("t and y must have the same length")
+        raise ValueError('t and y must have the same length')
     if np.any(np.diff(t) <= 0):
-        raise ValueError("t must be strictly increasing")
+        raise ValueError('t must be strictly increasing')
     t_out = np.atleast_1d(np.asarray(t_out, dtype=float))
     h = span_s / 2.0
-    lo = np.searchsorted(t, t_out - h, side="left")
-    hi = np.searchsorted(t, t_out + h, side="right")
+    lo = np.searchsorted(t, t_out - h, side='left')
+    hi = np.searchsorted(t, t_out + h, side='right')
     width = int(np.max(hi - lo)) if len(t_out) else 0
     idx = lo[:, None] + np.arange(max(width, 1))[None, :]
     valid = idx < hi[:, None]
@@ -46,8 +50,8 @@ def loess(t: np.ndarray, y: np.ndarray, t_out: np.ndarray, span_s: float = DEFAU
     w = np.where(valid, np.clip(1.0 - np.abs(d) ** 3, 0.0, None) ** 3, 0.0)
     basis = np.stack([d ** p for p in range(degree + 1)], axis=-1)        # (n_out, width, p)
     wb = basis * w[..., None]
-    gram = np.einsum("nwp,nwq->npq", wb, basis)
-    rhs = np.einsum("nwp,nwk->npk", wb, y2[idx])
+    gram = np.einsum('nwp,nwq->npq', wb, basis)
+    rhs = np.einsum('nwp,nwk->npk', wb, y2[idx])
     enough = np.sum(w > 0, axis=1) >= degree + 2
     gram[~enough] = np.eye(degree + 1)
     coef = np.linalg.solve(gram, rhs)                                      # (n_out, p, k)

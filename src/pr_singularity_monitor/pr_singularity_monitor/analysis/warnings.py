@@ -1,6 +1,10 @@
-"""speed_scale and PREDICTED warnings along a trajectory, as the live monitor computes them
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+speed_scale and PREDICTED warnings along a trajectory, as the live monitor computes them
 (monitoring.approach over the samples in order, latched after the first stop), and the lead
-time they give before a stop."""
+time they give before a stop.
+"""
 
 from __future__ import annotations
 
@@ -27,7 +31,7 @@ def approach_along(t: np.ndarray, ind: Indices, levels: typing.Sequence[Level], 
     r_om = ind.omega_min_deg / limits.omega_limit_deg
     if limits.omega_limits_deg:            # per-pair limits: the judged pairs' worst ratio
         lim = np.array(limits.pair_limits)
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide='ignore', invalid='ignore'):
             ratios = np.where(lim > 0.0, ind.omega_deg / np.where(lim > 0.0, lim, 1.0), np.inf)
         r_om = np.min(ratios, axis=1)
     approach = Approach(config, limits.warn_margin)
@@ -43,8 +47,10 @@ def approach_along(t: np.ndarray, ind: Indices, levels: typing.Sequence[Level], 
 
 
 def lead_time(t: np.ndarray, along: Along, bridge_s: float) -> float | None:
-    """Seconds from the start of the PREDICTED warning in force at the stop (gaps shorter than
-    bridge_s bridged) to the stop; None without a stop, 0 when no warning preceded it."""
+    """
+    Seconds from the start of the PREDICTED warning in force at the stop (gaps shorter than
+    bridge_s bridged) to the stop; None without a stop, 0 when no warning preceded it.
+    """
     stop = along.stop_sample
     if stop is None:
         return None

@@ -1,4 +1,7 @@
-"""The robot builders' method, reimplemented for the benchmark: each OTS from the paper's
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The robot builders' method, reimplemented for the benchmark: each OTS from the paper's
 nonlinear system (eqs. 6, 18, 20 with v_y = 0; 5 unknowns per actuator) solved by
 Newton-Raphson warm-started from the previous sample in plain floats (FloatNewton, at the
 builders' tolerance), or cold by scipy.optimize.root.
@@ -45,7 +48,7 @@ def root_ots(robot: Robot, pose: np.ndarray) -> np.ndarray:
     out = np.empty((4, 5))
     for i in range(4):
         f, jac = _system(tws, i, float(pose[2]))
-        out[i] = root(f, np.array([0.3, 0.9, 0.3, 0.1, 0.1]), jac=jac, method="hybr",
+        out[i] = root(f, np.array([0.3, 0.9, 0.3, 0.1, 0.1]), jac=jac, method='hybr',
                       tol=1e-13).x
     return out
 
@@ -82,11 +85,13 @@ def solve_dense(a: list[list[float]], b: list[float]) -> list[float] | None:
 
 
 class FloatNewton:
-    """The builders' method written as we would write our own: per OTS, Newton-Raphson on the
+    """
+    The builders' method written as we would write our own: per OTS, Newton-Raphson on the
     5-equation system (three reciprocity equations with the locked actuators' TWS, |w| = 1 and
     the RPU constraint cos(theta) w_x = sin(theta) w_z), warm-started from the previous sample,
     at their tolerance (max |F| < 1e-7) and iteration cap (30), in plain floats; det_jd as the
-    determinant of dq/dX by the same closed form as ours, Omega from acos of the axis dots."""
+    determinant of dq/dX by the same closed form as ours, Omega from acos of the axis dots.
+    """
 
     def __init__(self, robot: Robot, tol: float = 1e-7, max_iter: int = 30) -> None:
         self.base = [tuple(float(v) for v in row) for row in robot.geometry.base_points]

@@ -1,4 +1,7 @@
-"""Benchmarks (`bench`): the project's figure next to a baseline measured in the same run.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Benchmarks (`bench`): the project's figure next to a baseline measured in the same run.
 
 Never run by the tests for timing; a smoke test only checks that `bench --quick` writes every
 field. `python -m pr_singularity_monitor.bench.benchmarks publish RATE DURATION` is the
@@ -28,27 +31,27 @@ JOINT_STATES_TOPIC = 'joint_states'
 
 
 def machine() -> dict[str, typing.Any]:
-    model = "unknown"
+    model = 'unknown'
     try:
-        for line in pathlib.Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
+        for line in pathlib.Path('/proc/cpuinfo').read_text().splitlines():
+            if line.startswith('model name'):
+                model = line.split(':', 1)[1].strip()
                 break
     except OSError:
         pass
-    return {"cores": os.cpu_count(), "cpu": model, "python": platform.python_version(),
-            "numpy": np.__version__, "platform": platform.platform()}
+    return {'cores': os.cpu_count(), 'cpu': model, 'python': platform.python_version(),
+            'numpy': np.__version__, 'platform': platform.platform()}
 
 
 def _percentiles(samples: typing.Sequence[float]) -> dict[str, float]:
     arr = np.asarray(samples, dtype=float)
-    return {"p50": float(np.percentile(arr, 50)), "p99": float(np.percentile(arr, 99)),
-            "max": float(np.max(arr))}
+    return {'p50': float(np.percentile(arr, 50)), 'p99': float(np.percentile(arr, 99)),
+            'max': float(np.max(arr))}
 
 
 def moving_path(n: int) -> np.ndarray:
     """n poses of the TT6 reference at 120 Hz: a moving platform (branch tracking iterates)."""
-    ref = BY_NAME["TT6"].poses()
+    ref = BY_NAME['TT6'].poses()
     t = np.arange(len(ref)) * 0.1
     fine_t = np.arange(0, t[-1], 1 / 120)
     fine_t = np.resize(fine_t, n)                      # cycles for long runs
@@ -56,9 +59,11 @@ def moving_path(n: int) -> np.ndarray:
 
 
 def bench_single_pose(robot: Robot, quick: bool) -> dict[str, typing.Any]:
-    """1. Indices of one pose: our closed form vs the builders' method written fairly (plain-float
+    """
+    1. Indices of one pose: our closed form vs the builders' method written fairly (plain-float
     Newton per OTS at their tolerance 1e-7 and 30 iterations, warm-started), and scipy's root
-    from a cold start, over the same moving poses (TT6 at 120 Hz)."""
+    from a cold start, over the same moving poses (TT6 at 120 Hz).
+    """
     poses = moving_path(300 if quick else 1800).tolist()
     newton = FloatNewton(robot)
     ours, fair, cold, diff = [], [], [], 0.0
@@ -77,22 +82,24 @@ def bench_single_pose(robot: Robot, quick: bool) -> dict[str, typing.Any]:
         diff = max(diff, max(abs(a - b) for a, b in zip(one.omega_deg, omega)),
                    abs(one.det_jd - det))
     o, w, c = _percentiles(ours), _percentiles(fair), _percentiles(cold)
-    out = {"poses": len(poses), "ours_us_p50": o["p50"] * 1e6, "ours_us_p99": o["p99"] * 1e6,
-            "newton_us_p50": w["p50"] * 1e6, "newton_us_p99": w["p99"] * 1e6,
-            "newton_tol": newton.tol, "newton_max_iterations": newton.max_iter,
-            "newton_iterations_mean": float(np.mean(newton.iterations)),
-            "ratio": w["p50"] / o["p50"], "scipy_root_cold_us_p50": c["p50"] * 1e6,
-            "ratio_vs_scipy_cold": c["p50"] / o["p50"], "max_abs_difference": diff,
-            "targets": {"ratio": 10.0, "difference": 1e-9, "ratio_compiled": 10.0}}
+    out = {'poses': len(poses), 'ours_us_p50': o['p50'] * 1e6, 'ours_us_p99': o['p99'] * 1e6,
+            'newton_us_p50': w['p50'] * 1e6, 'newton_us_p99': w['p99'] * 1e6,
+            'newton_tol': newton.tol, 'newton_max_iterations': newton.max_iter,
+            'newton_iterations_mean': float(np.mean(newton.iterations)),
+            'ratio': w['p50'] / o['p50'], 'scipy_root_cold_us_p50': c['p50'] * 1e6,
+            'ratio_vs_scipy_cold': c['p50'] / o['p50'], 'max_abs_difference': diff,
+            'targets': {'ratio': 10.0, 'difference': 1e-9, 'ratio_compiled': 10.0}}
     out.update(_single_pose_compiled(robot, np.asarray(poses)))
     return out
 
 
 def _single_pose_compiled(robot: Robot, poses: np.ndarray) -> dict[str, typing.Any]:
-    """The compiled core on the same poses: each call timed inside C++ (the library as a C++
+    """
+    The compiled core on the same poses: each call timed inside C++ (the library as a C++
     node calls it) and through the Python binding (what the monitor pays), next to the builders'
     Newton compiled the same way (per OTS, tolerance 1e-7, at most 30 iterations, warm-started
-    along the path; det_jd from the same closed form)."""
+    along the path; det_jd from the same closed form).
+    """
     from ..monitoring.arithmetic import load_compiled
 
     module = load_compiled()
@@ -110,8 +117,8 @@ def _single_pose_compiled(robot: Robot, poses: np.ndarray) -> dict[str, typing.A
     newton.reset()
     secs, det, omega, steps = newton.run(poses)
     ref = core.indices_batch(poses)
-    diff = max(float(np.max(np.abs(omega - ref["omega_deg"]))),
-               float(np.max(np.abs(det - ref["det_jd"]))))
+    diff = max(float(np.max(np.abs(omega - ref['omega_deg']))),
+               float(np.max(np.abs(det - ref['det_jd']))))
     # a straight path from a safe pose through the unsafe one of the tests and on to
     # |det_jd| 8.4e-4 and Omega_34 0.02 deg: how both methods fare near a singularity
     safe = np.array([0.1, 0.7, 0.0, 0.0])
@@ -121,23 +128,25 @@ def _single_pose_compiled(robot: Robot, poses: np.ndarray) -> dict[str, typing.A
     _, near_det, near_omega, near_steps = newton.run(near)
     near_ref = core.indices_batch(near)
     o, n, v = _percentiles(ours), _percentiles(secs), _percentiles(via_python)
-    return {"near_singular_poses": len(near),
-            "near_singular_omega_min_deg": float(np.min(near_ref["omega_min_deg"])),
-            "near_singular_max_abs_difference_deg": float(np.max(np.abs(
-                near_omega - near_ref["omega_deg"]))),
-            "near_singular_newton_steps_max": int(np.max(near_steps)),
-            "compiled_us_p50": o["p50"] * 1e6, "compiled_us_p99": o["p99"] * 1e6,
-            "compiled_python_call_us_p50": v["p50"] * 1e6,
-            "newton_cpp_us_p50": n["p50"] * 1e6, "newton_cpp_us_p99": n["p99"] * 1e6,
-            "newton_cpp_iterations_mean": float(np.mean(steps)) / 4.0,
-            "ratio_compiled": n["p50"] / o["p50"],
-            "compiled_max_abs_difference_vs_newton": diff}
+    return {'near_singular_poses': len(near),
+            'near_singular_omega_min_deg': float(np.min(near_ref['omega_min_deg'])),
+            'near_singular_max_abs_difference_deg': float(np.max(np.abs(
+                near_omega - near_ref['omega_deg']))),
+            'near_singular_newton_steps_max': int(np.max(near_steps)),
+            'compiled_us_p50': o['p50'] * 1e6, 'compiled_us_p99': o['p99'] * 1e6,
+            'compiled_python_call_us_p50': v['p50'] * 1e6,
+            'newton_cpp_us_p50': n['p50'] * 1e6, 'newton_cpp_us_p99': n['p99'] * 1e6,
+            'newton_cpp_iterations_mean': float(np.mean(steps)) / 4.0,
+            'ratio_compiled': n['p50'] / o['p50'],
+            'compiled_max_abs_difference_vs_newton': diff}
 
 
 def bench_callback(robot: Robot, quick: bool) -> dict[str, typing.Any]:
-    """The monitor node's own two subscription callbacks (one joint state + one pose) called
+    """
+    The monitor node's own two subscription callbacks (one joint state + one pose) called
     directly on a moving path with live stamps, defaults (pose_source both), real publishers;
-    and the bare single-pose indices call in the same run."""
+    and the bare single-pose indices call in the same run.
+    """
     import tempfile
 
     import rclpy
@@ -155,12 +164,12 @@ def bench_callback(robot: Robot, quick: bool) -> dict[str, typing.Any]:
     pose_msgs, joint_msgs = [], []
     for x, q in zip(poses, qs):
         p = PoseStamped()
-        p.header.frame_id = "mocap"
+        p.header.frame_id = 'mocap'
         p.pose.position.x, p.pose.position.z = float(x[0]), float(x[1])
         (p.pose.orientation.x, p.pose.orientation.y, p.pose.orientation.z,
          p.pose.orientation.w) = (float(v) for v in quaternion_from_angles(x[2], x[3]))
         j = JointState()
-        j.name = ["q13", "q23", "q33", "q42"]
+        j.name = ['q13', 'q23', 'q33', 'q42']
         j.position = [float(v) for v in q]
         pose_msgs.append(p)
         joint_msgs.append(j)
@@ -168,13 +177,13 @@ def bench_callback(robot: Robot, quick: bool) -> dict[str, typing.Any]:
 
     context = Context()
     rclpy.init(context=context)
-    state = tempfile.TemporaryDirectory(prefix="pr-monitor-bench-")
+    state = tempfile.TemporaryDirectory(prefix='pr-monitor-bench-')
     per_core, stopped = {}, {}
     try:
-        for core in ("compiled", "python"):
+        for core in ('compiled', 'python'):
             node = MonitorNode(context=context, parameter_overrides=[
-                Parameter("state_file", value=f"{state.name}/state-{core}.json"),
-                Parameter("core", value=core)])
+                Parameter('state_file', value=f'{state.name}/state-{core}.json'),
+                Parameter('core', value=core)])
             pair = per_core[core] = []
             try:
                 for pm, jm in zip(pose_msgs, joint_msgs):
@@ -200,24 +209,24 @@ def bench_callback(robot: Robot, quick: bool) -> dict[str, typing.Any]:
     finally:
         context.try_shutdown()
         state.cleanup()
-    pair = per_core["compiled"]
+    pair = per_core['compiled']
     single = []
     for x in poses[: min(n, 2000)].tolist():
         t0 = time.perf_counter()
         robot.single.indices(*x)
         single.append(time.perf_counter() - t0)
     p, s1 = _percentiles(pair), _percentiles(single)
-    py, e = _percentiles(per_core["python"]), _percentiles(echo_pair)
-    return {"pairs": n, "core": "compiled", "us_per_pair_p50": p["p50"] * 1e6,
-            "us_per_pair_p99": p["p99"] * 1e6,
-            "python_core_us_per_pair_p50": py["p50"] * 1e6,
-            "python_core_us_per_pair_p99": py["p99"] * 1e6,
-            "echo_us_per_pair_p50": e["p50"] * 1e6, "echo_us_per_pair_p99": e["p99"] * 1e6,
-            "ratio_vs_echo_p50": p["p50"] / e["p50"],
-            "python_core_ratio_vs_echo_p50": py["p50"] / e["p50"],
-            "single_pose_us_p50": s1["p50"] * 1e6, "ratio_p50": p["p50"] / s1["p50"],
-            "stopped_at_end": stopped["compiled"], "python_core_stopped_at_end": stopped["python"],
-            "targets": {"ratio_p50": 5.0, "ratio_vs_echo_p50": 2.0}}
+    py, e = _percentiles(per_core['python']), _percentiles(echo_pair)
+    return {'pairs': n, 'core': 'compiled', 'us_per_pair_p50': p['p50'] * 1e6,
+            'us_per_pair_p99': p['p99'] * 1e6,
+            'python_core_us_per_pair_p50': py['p50'] * 1e6,
+            'python_core_us_per_pair_p99': py['p99'] * 1e6,
+            'echo_us_per_pair_p50': e['p50'] * 1e6, 'echo_us_per_pair_p99': e['p99'] * 1e6,
+            'ratio_vs_echo_p50': p['p50'] / e['p50'],
+            'python_core_ratio_vs_echo_p50': py['p50'] / e['p50'],
+            'single_pose_us_p50': s1['p50'] * 1e6, 'ratio_p50': p['p50'] / s1['p50'],
+            'stopped_at_end': stopped['compiled'], 'python_core_stopped_at_end': stopped['python'],
+            'targets': {'ratio_p50': 5.0, 'ratio_vs_echo_p50': 2.0}}
 
 
 def bench_batch(robot: Robot, quick: bool) -> dict[str, typing.Any]:
@@ -241,10 +250,10 @@ def bench_batch(robot: Robot, quick: bool) -> dict[str, typing.Any]:
     t0 = time.perf_counter()
     core.indices_batch(poses)
     compiled = time.perf_counter() - t0
-    return {"poses": n, "vectorised_poses_per_s": n / vec, "loop_poses_per_s": m / loop,
-            "ratio": (n / vec) / (m / loop), "compiled_poses_per_s": n / compiled,
-            "compiled_threads": core.batch_threads(n),
-            "targets": {"poses_per_s": 1_000_000, "compiled_poses_per_s": 5_000_000}}
+    return {'poses': n, 'vectorised_poses_per_s': n / vec, 'loop_poses_per_s': m / loop,
+            'ratio': (n / vec) / (m / loop), 'compiled_poses_per_s': n / compiled,
+            'compiled_threads': core.batch_threads(n),
+            'targets': {'poses_per_s': 1_000_000, 'compiled_poses_per_s': 5_000_000}}
 
 
 def bench_forward(robot: Robot, quick: bool) -> dict[str, typing.Any]:
@@ -263,19 +272,21 @@ def bench_forward(robot: Robot, quick: bool) -> dict[str, typing.Any]:
         oracle_found += len(multistart_forward(robot, q, 300))
         oracle.append(time.perf_counter() - t0)
     o, r = _percentiles(ours), _percentiles(oracle)
-    return {"calls": count, "ours_ms": {k: v * 1e3 for k, v in o.items()},
-            "multistart_ms": {k: v * 1e3 for k, v in r.items()},
-            "ratio_p50": r["p50"] / o["p50"], "solutions_ours": found,
-            "solutions_multistart": oracle_found, "targets": {"median_ms": 5.0}}
+    return {'calls': count, 'ours_ms': {k: v * 1e3 for k, v in o.items()},
+            'multistart_ms': {k: v * 1e3 for k, v in r.items()},
+            'ratio_p50': r['p50'] / o['p50'], 'solutions_ours': found,
+            'solutions_multistart': oracle_found, 'targets': {'median_ms': 5.0}}
 
 
 def multistart_forward(robot: Robot, q: np.ndarray, starts: int, seed: int = 2) -> list[np.ndarray]:
-    """Slow oracle: Newton from many random starts over the whole configuration space (the
-    completeness test and the forward benchmark's baseline)."""
+    """
+    Slow oracle: Newton from many random starts over the whole configuration space (the
+    completeness test and the forward benchmark's baseline).
+    """
     rng = np.random.default_rng(seed)
     x = np.column_stack([rng.uniform(-0.7, 0.7, starts), rng.uniform(-1.3, 1.3, starts),
                          rng.uniform(-math.pi, math.pi, starts), rng.uniform(-math.pi, math.pi, starts)])
-    with np.errstate(all="ignore"):
+    with np.errstate(all='ignore'):
         for _ in range(40):
             a = robot.dq_dx(x)
             ok = np.isfinite(a).all(axis=(1, 2)) & (np.abs(np.linalg.det(a)) > 1e-12)
@@ -303,31 +314,33 @@ def bench_offline(bags: pathlib.Path) -> dict[str, typing.Any]:
 
     robot = Robot.default()
     t0 = time.perf_counter()
-    every = sorted(p for p in bags.iterdir() if (p / "metadata.yaml").is_file())
+    every = sorted(p for p in bags.iterdir() if (p / 'metadata.yaml').is_file())
     analyses = {p.name: analyze(load_recording(p), robot, Limits()) for p in every}
-    tt = [trajectory_minima(a) for n, a in analyses.items() if n.startswith("TT")]
+    tt = [trajectory_minima(a) for n, a in analyses.items() if n.startswith('TT')]
     cal = calibrate(tt)
-    vt = [trajectory_minima(a) for n, a in analyses.items() if n.startswith("VT")]
+    vt = [trajectory_minima(a) for n, a in analyses.items() if n.startswith('VT')]
     verify(vt, cal.det_jd_limit, cal.omega_limit_deg, cal.n_test)
     wall = time.perf_counter() - t0
-    return {"bags": len(every), "wall_s": wall, "targets": {"wall_s": 10.0}}
+    return {'bags': len(every), 'wall_s': wall, 'targets': {'wall_s': 10.0}}
 
 
 def _cpu_seconds(pid: int) -> float:
-    fields = pathlib.Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    fields = pathlib.Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
 def _rss_mb(pid: int) -> float:
-    for line in pathlib.Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
+    for line in pathlib.Path(f'/proc/{pid}/status').read_text().splitlines():
+        if line.startswith('VmRSS:'):
             return int(line.split()[1]) / 1024
     return math.nan
 
 
 def stop_process(proc: subprocess.Popen, timeout_s: float = 10.0) -> None:
-    """SIGTERM a node process, SIGKILL it if it does not exit in time (one that ignores SIGTERM
-    must not outlive the run)."""
+    """
+    SIGTERM a node process, SIGKILL it if it does not exit in time (one that ignores SIGTERM
+    must not outlive the run).
+    """
     if proc.poll() is None:
         proc.terminate()
         try:
@@ -338,31 +351,35 @@ def stop_process(proc: subprocess.Popen, timeout_s: float = 10.0) -> None:
 
 
 def _start_node(node: str, lib: pathlib.Path, state_file: str) -> subprocess.Popen:
-    """The node under test as its own process: the monitor with its defaults (a private state
+    """
+    The node under test as its own process: the monitor with its defaults (a private state
     file; /diagnostics every 0.2 s so that its input count can be read right after the window),
-    or the echo node."""
-    if node.startswith("monitor"):
-        cmd = [str(lib / "monitor"), "--ros-args", "-p", f"state_file:={state_file}",
-               "-p", "diagnostics_period_s:=0.2", "--log-level", "error"]
-        if node == "monitor_every":          # the lossless policy: every sample is judged
-            cmd[2:2] = ["-p", "sensor_qos_reliable:=true", "-p", "sensor_qos_depth:=10000"]
-        if node == "monitor_python":         # the same defaults on the Python reference core
-            cmd[2:2] = ["-p", "core:=python"]
+    or the echo node.
+    """
+    if node.startswith('monitor'):
+        cmd = [str(lib / 'monitor'), '--ros-args', '-p', f'state_file:={state_file}',
+               '-p', 'diagnostics_period_s:=0.2', '--log-level', 'error']
+        if node == 'monitor_every':          # the lossless policy: every sample is judged
+            cmd[2:2] = ['-p', 'sensor_qos_reliable:=true', '-p', 'sensor_qos_depth:=10000']
+        if node == 'monitor_python':         # the same defaults on the Python reference core
+            cmd[2:2] = ['-p', 'core:=python']
     else:
-        cmd = [sys.executable, "-m", "pr_singularity_monitor.bench.echo", "--ros-args",
-               "--log-level", "error"]
+        cmd = [sys.executable, '-m', 'pr_singularity_monitor.bench.echo', '--ros-args',
+               '--log-level', 'error']
     return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
 def bench_live(rates: typing.Sequence[float], duration_s: float,
-               nodes: typing.Sequence[str] = ("echo", "monitor")) -> list[dict[str, typing.Any]]:
-    """3. Each node as a process, fed by a publisher process over DDS on loopback with a moving
+               nodes: typing.Sequence[str] = ('echo', 'monitor')) -> list[dict[str, typing.Any]]:
+    """
+    3. Each node as a process, fed by a publisher process over DDS on loopback with a moving
     path (poses + joint states, live stamps); a probe here records every status. Nodes: "echo"
     (the baseline), "monitor" (its defaults: the newest sample), "monitor_every" (judging every
     sample: reliable, deep input queues, the replay/CI policy). Latency = probe
     receipt - pose stamp. CPU of the node over the publisher's window only. Drops split into
     samples the node never received (its own input count, from /diagnostics) and statuses that
-    did not reach the probe."""
+    did not reach the probe.
+    """
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.context import Context
@@ -377,27 +394,27 @@ def bench_live(rates: typing.Sequence[float], duration_s: float,
     results = []
     for rate in rates:
         for node in nodes:
-            state = tempfile.TemporaryDirectory(prefix="pr-monitor-bench-")
-            proc = _start_node(node, lib, f"{state.name}/state.json")
+            state = tempfile.TemporaryDirectory(prefix='pr-monitor-bench-')
+            proc = _start_node(node, lib, f'{state.name}/state.json')
             context = Context()
             rclpy.init(context=context)
-            probe = rclpy.create_node("bench_probe", context=context)
+            probe = rclpy.create_node('bench_probe', context=context)
             got: list[float] = []
             got_at: list[float] = []
-            received = {"poses": None}
-            window = {"open": False}
+            received = {'poses': None}
+            window = {'open': False}
 
             def on_status(m: typing.Any) -> None:
                 now = time.time()
-                if window["open"]:
+                if window['open']:
                     got.append(now - (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9))
                     got_at.append(now)
 
             def on_diag(m: typing.Any) -> None:
                 for st in m.status:
                     for kv in st.values:
-                        if kv.key == "poses_received_total":
-                            received["poses"] = int(kv.value)
+                        if kv.key == 'poses_received_total':
+                            received['poses'] = int(kv.value)
 
             probe.create_subscription(SingularityStatus, STATUS_TOPIC, on_status,
                                       STATUS_QOS)
@@ -405,73 +422,75 @@ def bench_live(rates: typing.Sequence[float], duration_s: float,
             executor = SingleThreadedExecutor(context=context)
             executor.add_node(probe)
             deadline = time.monotonic() + 20
-            while received["poses"] is None and time.monotonic() < deadline:
+            while received['poses'] is None and time.monotonic() < deadline:
                 executor.spin_once(timeout_sec=0.05)
-            before = received["poses"] or 0
+            before = received['poses'] or 0
             publisher = subprocess.Popen(
-                [sys.executable, "-m", "pr_singularity_monitor.bench.benchmarks", "publish",
+                [sys.executable, '-m', 'pr_singularity_monitor.bench.benchmarks', 'publish',
                  str(rate), str(duration_s)], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
                 text=True)
-            while publisher.stdout and not publisher.stdout.readline().startswith("start"):
+            while publisher.stdout and not publisher.stdout.readline().startswith('start'):
                 if publisher.poll() is not None:
                     break
-            window["open"] = True
+            window['open'] = True
             cpu0, t0 = _cpu_seconds(proc.pid), time.monotonic()
             rss = [(0.0, _rss_mb(proc.pid))]
             next_rss = t0 + max(duration_s / 20, 1.0)
-            line = ""
+            line = ''
             while publisher.poll() is None and time.monotonic() - t0 < duration_s + 30:
                 executor.spin_once(timeout_sec=0.005)
                 if time.monotonic() >= next_rss:
                     rss.append((round(time.monotonic() - t0, 1), _rss_mb(proc.pid)))
                     next_rss += max(duration_s / 20, 1.0)
             cpu, elapsed = _cpu_seconds(proc.pid) - cpu0, time.monotonic() - t0
-            line = (publisher.stdout.read() or "") if publisher.stdout else ""
+            line = (publisher.stdout.read() or '') if publisher.stdout else ''
             sent = next((int(w) for w in reversed(line.split()) if w.isdigit()), 0)
             # Late statuses and the node's final input count: wait until both stop growing
             # (a node judging every sample may still work through its backlog), at most 15 s.
             drain_end, settled, last = time.monotonic() + 15.0, time.monotonic(), None
             while time.monotonic() < drain_end and time.monotonic() - settled < 0.6:
                 executor.spin_once(timeout_sec=0.01)
-                if (len(got), received["poses"]) != last:
-                    last, settled = (len(got), received["poses"]), time.monotonic()
-            window["open"] = False
-            node_rx = (received["poses"] or 0) - before
+                if (len(got), received['poses']) != last:
+                    last, settled = (len(got), received['poses']), time.monotonic()
+            window['open'] = False
+            node_rx = (received['poses'] or 0) - before
             stop_process(proc)
             executor.shutdown()
             probe.destroy_node()
             context.try_shutdown()
             state.cleanup()
-            lat = _percentiles(got) if got else {"p50": math.nan, "p99": math.nan, "max": math.nan}
+            lat = _percentiles(got) if got else {'p50': math.nan, 'p99': math.nan, 'max': math.nan}
             results.append({
-                "node": node, "rate_hz": rate, "sent": sent, "received": len(got),
-                "dropped": sent - len(got),
-                "dropped_not_received_by_node": sent - node_rx,
-                "dropped_status_not_delivered": node_rx - len(got),
-                "achieved_hz": sent / max(duration_s, 1e-9),
-                "latency_ms": {k: v * 1e3 for k, v in lat.items()},
-                "cpu_percent": 100.0 * cpu / max(elapsed, 1e-9), "rss_mb_over_time": rss,
-                "latency_p99_ms_by_window": _windows(got_at, got, duration_s)})
+                'node': node, 'rate_hz': rate, 'sent': sent, 'received': len(got),
+                'dropped': sent - len(got),
+                'dropped_not_received_by_node': sent - node_rx,
+                'dropped_status_not_delivered': node_rx - len(got),
+                'achieved_hz': sent / max(duration_s, 1e-9),
+                'latency_ms': {k: v * 1e3 for k, v in lat.items()},
+                'cpu_percent': 100.0 * cpu / max(elapsed, 1e-9), 'rss_mb_over_time': rss,
+                'latency_p99_ms_by_window': _windows(got_at, got, duration_s)})
     return results
 
 
-def versus_echo(live: list[dict[str, typing.Any]], node: str = "monitor") -> dict[str, typing.Any]:
-    """The issue's live targets as ratios of one run: full speed, the monitor's received
+def versus_echo(live: list[dict[str, typing.Any]], node: str = 'monitor') -> dict[str, typing.Any]:
+    """
+    The issue's live targets as ratios of one run: full speed, the monitor's received
     statuses >= 0.9 x the echo's; at 1 kHz, drops <= the echo's + 1 % of sent and p99 latency
-    <= the echo's + 1 ms."""
-    by = {(r["node"], r["rate_hz"]): r for r in live}
+    <= the echo's + 1 ms.
+    """
+    by = {(r['node'], r['rate_hz']): r for r in live}
     out: dict[str, typing.Any] = {}
-    full_m, full_e = by.get((node, 0.0)), by.get(("echo", 0.0))
+    full_m, full_e = by.get((node, 0.0)), by.get(('echo', 0.0))
     if full_m and full_e:
-        out["full_speed_received_ratio"] = full_m["received"] / max(full_e["received"], 1)
-        out["full_speed_met"] = out["full_speed_received_ratio"] >= 0.9
-    k_m, k_e = by.get((node, 1000.0)), by.get(("echo", 1000.0))
+        out['full_speed_received_ratio'] = full_m['received'] / max(full_e['received'], 1)
+        out['full_speed_met'] = out['full_speed_received_ratio'] >= 0.9
+    k_m, k_e = by.get((node, 1000.0)), by.get(('echo', 1000.0))
     if k_m and k_e:
-        out["khz_extra_drops_percent_of_sent"] = 100.0 * (
-            k_m["dropped"] / max(k_m["sent"], 1) - k_e["dropped"] / max(k_e["sent"], 1))
-        out["khz_drops_met"] = out["khz_extra_drops_percent_of_sent"] <= 1.0
-        out["khz_extra_p99_ms"] = k_m["latency_ms"]["p99"] - k_e["latency_ms"]["p99"]
-        out["khz_p99_met"] = out["khz_extra_p99_ms"] <= 1.0
+        out['khz_extra_drops_percent_of_sent'] = 100.0 * (
+            k_m['dropped'] / max(k_m['sent'], 1) - k_e['dropped'] / max(k_e['sent'], 1))
+        out['khz_drops_met'] = out['khz_extra_drops_percent_of_sent'] <= 1.0
+        out['khz_extra_p99_ms'] = k_m['latency_ms']['p99'] - k_e['latency_ms']['p99']
+        out['khz_p99_met'] = out['khz_extra_p99_ms'] <= 1.0
     return out
 
 
@@ -490,17 +509,19 @@ def _windows(at: list[float], latency: list[float], duration_s: float) -> list[f
 
 
 def _tool_dir() -> pathlib.Path:
-    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-        path = pathlib.Path(prefix) / "lib" / "pr_singularity_monitor"
-        if (path / "monitor").is_file():
+    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
+        path = pathlib.Path(prefix) / 'lib' / 'pr_singularity_monitor'
+        if (path / 'monitor').is_file():
             return path
-    raise RuntimeError("monitor entry point not found: source install/setup.bash")
+    raise RuntimeError('monitor entry point not found: source install/setup.bash')
 
 
 def publish(rate: float, duration_s: float) -> int:
-    """The live benchmark's publisher: a moving path (TT6, cycled) as poses + joint states
+    """
+    The live benchmark's publisher: a moving path (TT6, cycled) as poses + joint states
     stamped now, at `rate` pairs per second (0 = as fast as it can). Prints 'start' when the
-    window opens and the number of pairs sent at the end."""
+    window opens and the number of pairs sent at the end.
+    """
     import rclpy
     from geometry_msgs.msg import PoseStamped
     from sensor_msgs.msg import JointState
@@ -509,7 +530,7 @@ def publish(rate: float, duration_s: float) -> int:
     from ..nodes.qos import REPLAY_QOS
 
     rclpy.init()
-    node = rclpy.create_node("bench_publisher")
+    node = rclpy.create_node('bench_publisher')
     pose_pub = node.create_publisher(PoseStamped, POSE_TOPIC, REPLAY_QOS)
     joint_pub = node.create_publisher(JointState, JOINT_STATES_TOPIC, REPLAY_QOS)
     robot = Robot.default()
@@ -523,9 +544,9 @@ def publish(rate: float, duration_s: float) -> int:
         time.sleep(0.01)
     time.sleep(0.5)
     js, msg = JointState(), PoseStamped()
-    js.name = ["q13", "q23", "q33", "q42"]
-    msg.header.frame_id = "mocap"
-    print("start", flush=True)
+    js.name = ['q13', 'q23', 'q33', 'q42']
+    msg.header.frame_id = 'mocap'
+    print('start', flush=True)
     sent = 0
     start = time.monotonic()
     period = 1.0 / rate if rate > 0 else 0.0
@@ -552,5 +573,5 @@ def publish(rate: float, duration_s: float) -> int:
     return 0
 
 
-if __name__ == "__main__" and len(sys.argv) == 4 and sys.argv[1] == "publish":
+if __name__ == '__main__' and len(sys.argv) == 4 and sys.argv[1] == 'publish':
     sys.exit(publish(float(sys.argv[2]), float(sys.argv[3])))

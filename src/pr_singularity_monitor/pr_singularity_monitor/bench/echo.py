@@ -1,4 +1,7 @@
-"""The echo node: the live benchmark's baseline for what rclpy and the middleware allow.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The echo node: the live benchmark's baseline for what rclpy and the middleware allow.
 
 The same executor (SingleThreadedExecutor), input QoS and output type as the monitor, and no
 computation: it subscribes to both inputs, publishes one constant SingularityStatus per pose
@@ -11,27 +14,26 @@ from __future__ import annotations
 import sys
 import typing
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
+from pr_msgs.msg import SingularityStatus
+import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from pr_msgs.msg import SingularityStatus
-
 from ..nodes.monitor import DIAGNOSTICS_TOPIC, PARAMETERS, STATUS_TOPIC
-from ..nodes.qos import DIAGNOSTICS_QOS, STATUS_QOS, sensor_qos
+from ..nodes.qos import DIAGNOSTICS_QOS, sensor_qos, STATUS_QOS
 
 POSE_TOPIC = next(p.default for p in PARAMETERS if p.name == 'pose_topic')
 JOINT_STATES_TOPIC = next(p.default for p in PARAMETERS if p.name == 'joint_states_topic')
-DEFAULT_DEPTH = next(p.default for p in PARAMETERS if p.name == "sensor_qos_depth")
+DEFAULT_DEPTH = next(p.default for p in PARAMETERS if p.name == 'sensor_qos_depth')
 
 
 class EchoNode(Node):
     def __init__(self, **kwargs: typing.Any) -> None:
-        super().__init__("echo_monitor", **kwargs)
-        depth = self.declare_parameter("sensor_qos_depth", DEFAULT_DEPTH).value
+        super().__init__('echo_monitor', **kwargs)
+        depth = self.declare_parameter('sensor_qos_depth', DEFAULT_DEPTH).value
         qos = sensor_qos(depth)
         self.poses = self.joint_states = 0
         self.status = SingularityStatus()
@@ -51,9 +53,9 @@ class EchoNode(Node):
         self.joint_states += 1
 
     def publish_counts(self) -> None:
-        status = DiagnosticStatus(name="echo_monitor", values=[
-            KeyValue(key="poses_received_total", value=str(self.poses)),
-            KeyValue(key="joint_states_received_total", value=str(self.joint_states))])
+        status = DiagnosticStatus(name='echo_monitor', values=[
+            KeyValue(key='poses_received_total', value=str(self.poses)),
+            KeyValue(key='joint_states_received_total', value=str(self.joint_states))])
         self.diag.publish(DiagnosticArray(status=[status]))
 
 
@@ -72,5 +74,5 @@ def main() -> int:
     return 0
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(main())

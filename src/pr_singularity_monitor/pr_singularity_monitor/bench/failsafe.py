@@ -1,4 +1,7 @@
-"""Fail-safety measurements: fault-detection latency per injected fault (with the default and
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Fail-safety measurements: fault-detection latency per injected fault (with the default and
 with relaxed timeouts) and the false-stop rate of a monitor on a safe live stream.
 
 Both run real nodes; the numbers depend on this machine's scheduling and are reported, never
@@ -17,7 +20,7 @@ from ..faults.cases import CASES, PROFILES, run_case
 from ..monitoring.decision import Reason, reason_text
 
 
-def fault_table(bag: str, profiles: typing.Sequence[str] = ("default", "relaxed")) -> list[dict]:
+def fault_table(bag: str, profiles: typing.Sequence[str] = ('default', 'relaxed')) -> list[dict]:
     """One row per (fault case, monitor parameter profile)."""
     rows = []
     for profile in profiles:
@@ -26,20 +29,22 @@ def fault_table(bag: str, profiles: typing.Sequence[str] = ("default", "relaxed"
             before = [s for s, t in zip(result.run.statuses, result.run.status_rx)
                       if result.first_fault_sent is not None and t < result.first_fault_sent]
             rows.append({
-                "profile": profile, "fault": case.name, "spec": case.spec,
-                "stopped_before_fault": bool(before and before[-1].stop),
-                "latency_ms": None if result.latency_s is None else 1e3 * result.latency_s,
-                "bound_ms": 1e3 * case.bound_s, "reason": reason_text(result.stop_reason),
-                "statuses": len(result.run.statuses), "poses_sent": result.poses_sent})
+                'profile': profile, 'fault': case.name, 'spec': case.spec,
+                'stopped_before_fault': bool(before and before[-1].stop),
+                'latency_ms': None if result.latency_s is None else 1e3 * result.latency_s,
+                'bound_ms': 1e3 * case.bound_s, 'reason': reason_text(result.stop_reason),
+                'statuses': len(result.run.statuses), 'poses_sent': result.poses_sent})
     return rows
 
 
 def false_stop_rate(duration_s: float, monitor_args: typing.Sequence[str] = (),
                     rate_hz: float = 120.0, log: str | None = None) -> dict[str, typing.Any]:
-    """A safe live stream (poses + joint states at rate_hz, stamped now) into a monitor process
+    """
+    A safe live stream (poses + joint states at rate_hz, stamped now) into a monitor process
     with its defaults (plus monitor_args). Every stop is a false stop: it is counted with its
     reasons, then cleared with /singularity/reset as soon as the monitor accepts it. log: a
-    file for the monitor's warnings (what each stop was)."""
+    file for the monitor's warnings (what each stop was).
+    """
     import rclpy
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
@@ -52,27 +57,27 @@ def false_stop_rate(duration_s: float, monitor_args: typing.Sequence[str] = (),
     from ..nodes.qos import STATUS_QOS, STOP_QOS
     from .benchmarks import _tool_dir, stop_process
 
-    sink = open(log, "w") if log else subprocess.DEVNULL   # noqa: SIM115 (closed below)
-    state_dir = tempfile.TemporaryDirectory(prefix="pr-monitor-bench-")
-    monitor = subprocess.Popen([str(_tool_dir() / "monitor"), "--ros-args", *monitor_args,
-                                "-p", f"state_file:={state_dir.name}/state.json",
-                                "--log-level", "warn" if log else "error"],
+    sink = open(log, 'w') if log else subprocess.DEVNULL   # noqa: SIM115 (closed below)
+    state_dir = tempfile.TemporaryDirectory(prefix='pr-monitor-bench-')
+    monitor = subprocess.Popen([str(_tool_dir() / 'monitor'), '--ros-args', *monitor_args,
+                                '-p', f'state_file:={state_dir.name}/state.json',
+                                '--log-level', 'warn' if log else 'error'],
                                stdout=sink, stderr=sink)
     context = Context()
     rclpy.init(context=context)
-    probe = rclpy.create_node("false_stop_probe", context=context)
-    state = {"stop": None, "latched": 0}
+    probe = rclpy.create_node('false_stop_probe', context=context)
+    state = {'stop': None, 'latched': 0}
     stops: list[dict] = []
 
     def on_stop(msg: typing.Any) -> None:
-        if msg.data and state["stop"] is False:
-            stops.append({"t_s": time.monotonic() - start, "reason": ""})
-        state["stop"] = msg.data
+        if msg.data and state['stop'] is False:
+            stops.append({'t_s': time.monotonic() - start, 'reason': ''})
+        state['stop'] = msg.data
 
     def on_status(msg: typing.Any) -> None:
-        if msg.stop and stops and not stops[-1]["reason"]:
-            stops[-1]["reason"] = reason_text(Reason(msg.latched_reason))
-            stops[-1]["text"] = msg.reason_text
+        if msg.stop and stops and not stops[-1]['reason']:
+            stops[-1]['reason'] = reason_text(Reason(msg.latched_reason))
+            stops[-1]['text'] = msg.reason_text
 
     probe.create_subscription(Bool, STOP_TOPIC, on_stop, STOP_QOS)
     probe.create_subscription(SingularityStatus, STATUS_TOPIC, on_status, STATUS_QOS)
@@ -80,8 +85,8 @@ def false_stop_rate(duration_s: float, monitor_args: typing.Sequence[str] = (),
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(probe)
     start = time.monotonic()
-    publisher = subprocess.Popen([sys.executable, "-m", "pr_singularity_monitor.bench.benchmarks",
-                                  "publish", str(rate_hz), str(duration_s)],
+    publisher = subprocess.Popen([sys.executable, '-m', 'pr_singularity_monitor.bench.benchmarks',
+                                  'publish', str(rate_hz), str(duration_s)],
                                  stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     resets = 0
     pending = None
@@ -90,7 +95,7 @@ def false_stop_rate(duration_s: float, monitor_args: typing.Sequence[str] = (),
         while publisher.poll() is None and time.monotonic() - start < duration_s + 30:
             executor.spin_once(timeout_sec=0.01)
             now = time.monotonic()
-            if state["stop"] and pending is None and now >= next_try and client.service_is_ready():
+            if state['stop'] and pending is None and now >= next_try and client.service_is_ready():
                 pending = client.call_async(Trigger.Request())
                 next_try = now + 0.25
             if pending is not None and pending.done():
@@ -105,7 +110,7 @@ def false_stop_rate(duration_s: float, monitor_args: typing.Sequence[str] = (),
             sink.close()
         state_dir.cleanup()
     # Stops after the stream ended (the publisher's exit) are not false stops.
-    false = [s for s in stops if s["t_s"] < duration_s]
-    return {"duration_s": duration_s, "rate_hz": rate_hz, "monitor_args": list(monitor_args),
-            "false_stops": len(false), "per_minute": len(false) / (duration_s / 60.0),
-            "resets_accepted": resets, "stops": false}
+    false = [s for s in stops if s['t_s'] < duration_s]
+    return {'duration_s': duration_s, 'rate_hz': rate_hz, 'monitor_args': list(monitor_args),
+            'false_stops': len(false), 'per_minute': len(false) / (duration_s / 60.0),
+            'resets_accepted': resets, 'stops': false}

@@ -1,4 +1,7 @@
-"""Pre-flight check of a planned trajectory (CSV t,x,z,theta_deg,psi_deg) against the limits:
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Pre-flight check of a planned trajectory (CSV t,x,z,theta_deg,psi_deg) against the limits:
 the samples below them, the first one, the dominant pair and the time left before it; the
 lowest speed_scale and the first PREDICTED warning the live monitor would give along it.
 
@@ -15,43 +18,36 @@ import typing
 
 import numpy as np
 
+from .common import (add_geometry_argument, add_pair_limits_argument, CliError, fmt, format_table,
+                     load_robot, read_csv_columns)
+from .indices import checked_poses
 from ..analysis.analyze import judged_indices, levels_along, limits_summary
 from ..analysis.calibration import read_limits_yaml
 from ..analysis.warnings import approach_along
 from ..importers import pr4dof_refs
 from ..monitoring.decision import Level, Limits, LimitsError
-from .common import (
-    CliError,
-    add_geometry_argument,
-    add_pair_limits_argument,
-    fmt,
-    format_table,
-    load_robot,
-    read_csv_columns,
-)
-from .indices import checked_poses
 
-COLUMNS = ("t", "x", "z", "theta_deg", "psi_deg")
+COLUMNS = ('t', 'x', 'z', 'theta_deg', 'psi_deg')
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     src = parser.add_mutually_exclusive_group(required=True)
-    src.add_argument("plan", nargs="?",
-                     help="CSV with columns t,x,z,theta_deg,psi_deg (s, m, deg)")
-    src.add_argument("--pr4dof-ref", metavar="FILE",
-                     help="their ref_cart_* file: x z theta psi (m, rad) per row, no header")
-    src.add_argument("--pr4dof-qinde", metavar="FILE",
-                     help="their ref_qinde_* file: q13 q23 q33 q42 (m) per row, no header; poses "
-                     "by forward kinematics")
-    parser.add_argument("--period", type=float, default=0.01,
-                        help="row period of a pr4dof file (s, default 0.01: their controller)")
-    parser.add_argument("--initial-pose", type=float, nargs=4, metavar=("X", "Z", "THETA_DEG",
-                                                                        "PSI_DEG"),
-                        help="--pr4dof-qinde: start on the assembly mode nearest this pose "
-                        "(default: the feasible one with the smallest |theta| + |psi|)")
-    parser.add_argument("--limits", help="limits YAML (default: the paper's 0.015 / 1.80 deg)")
+    src.add_argument('plan', nargs='?',
+                     help='CSV with columns t,x,z,theta_deg,psi_deg (s, m, deg)')
+    src.add_argument('--pr4dof-ref', metavar='FILE',
+                     help='their ref_cart_* file: x z theta psi (m, rad) per row, no header')
+    src.add_argument('--pr4dof-qinde', metavar='FILE',
+                     help='their ref_qinde_* file: q13 q23 q33 q42 (m) per row, no header; poses '
+                     'by forward kinematics')
+    parser.add_argument('--period', type=float, default=0.01,
+                        help='row period of a pr4dof file (s, default 0.01: their controller)')
+    parser.add_argument('--initial-pose', type=float, nargs=4, metavar=('X', 'Z', 'THETA_DEG',
+                                                                        'PSI_DEG'),
+                        help='--pr4dof-qinde: start on the assembly mode nearest this pose '
+                        '(default: the feasible one with the smallest |theta| + |psi|)')
+    parser.add_argument('--limits', help="limits YAML (default: the paper's 0.015 / 1.80 deg)")
     add_pair_limits_argument(parser)
-    parser.add_argument("--json", action="store_true")
+    parser.add_argument('--json', action='store_true')
     add_geometry_argument(parser)
 
 
@@ -59,9 +55,9 @@ def read_plan(path: str) -> tuple[np.ndarray, np.ndarray]:
     """Times (N,) and poses (N, 4, m and rad) of a plan; CliError for bad content."""
     arr = read_csv_columns(path, COLUMNS)
     if not np.all(np.isfinite(arr)):
-        raise CliError(f"{path}: non-finite values")
+        raise CliError(f'{path}: non-finite values')
     if np.any(np.diff(arr[:, 0]) <= 0):
-        raise CliError(f"{path}: t must increase")
+        raise CliError(f'{path}: t must increase')
     x = arr[:, 1:].copy()
     x[:, 2:] = np.radians(x[:, 2:])
     return arr[:, 0], x
@@ -70,7 +66,7 @@ def read_plan(path: str) -> tuple[np.ndarray, np.ndarray]:
 def read_pr4dof(args: argparse.Namespace, robot: typing.Any) -> tuple[np.ndarray, np.ndarray]:
     """Times and poses of a pr4dof reference file (ref_cart or ref_qinde)."""
     if not (np.isfinite(args.period) and args.period > 0):
-        raise CliError("--period must be > 0")
+        raise CliError('--period must be > 0')
     try:
         if args.pr4dof_ref:
             x = pr4dof_refs.read_rows(args.pr4dof_ref)
@@ -117,37 +113,37 @@ def run(args: argparse.Namespace) -> int:
     k_om = int(np.nanargmin(ind.omega_min_deg)) if np.any(np.isfinite(ind.omega_min_deg)) else 0
     k_det = int(np.argmin(np.abs(ind.det_jd)))
     result = {
-        "samples": len(t),
-        "first_sample": first,
-        "first_time_s": None if first is None else float(t[first]),
-        "time_left_s": None if first is None else float(t[first] - t[0]),
-        "samples_below": len(below),
-        "dominant_pair": [int(v) for v in ind.dominant_pair[first if first is not None else k_om]],
-        "det_jd_min": float(ind.det_jd[k_det]),
-        "det_jd_min_sample": k_det,
-        "omega_min_deg": float(ind.omega_min_deg[k_om]),
-        "omega_min_sample": k_om,
-        "limits": limits_summary(limits),
-        "speed_scale_min": float(np.min(along.speed_scale)),
-        "first_predicted_sample": first_predicted,
-        "first_predicted_time_s": None if first_predicted is None else float(t[first_predicted]),
+        'samples': len(t),
+        'first_sample': first,
+        'first_time_s': None if first is None else float(t[first]),
+        'time_left_s': None if first is None else float(t[first] - t[0]),
+        'samples_below': len(below),
+        'dominant_pair': [int(v) for v in ind.dominant_pair[first if first is not None else k_om]],
+        'det_jd_min': float(ind.det_jd[k_det]),
+        'det_jd_min_sample': k_det,
+        'omega_min_deg': float(ind.omega_min_deg[k_om]),
+        'omega_min_sample': k_om,
+        'limits': limits_summary(limits),
+        'speed_scale_min': float(np.min(along.speed_scale)),
+        'first_predicted_sample': first_predicted,
+        'first_predicted_time_s': None if first_predicted is None else float(t[first_predicted]),
     }
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
-    print(format_table(["samples", "below limits", "first", "t_first_s", "pair", "det_min",
-                        "Omega_min_deg", "speed_min", "first_predicted"],
-                       [[str(len(t)), str(len(below)), "-" if first is None else str(first),
-                         "-" if first is None else f"{t[first]:.2f}",
-                         "{}{}".format(*result["dominant_pair"]), fmt(result["det_jd_min"], 4),
-                         fmt(result["omega_min_deg"], 3), fmt(result["speed_scale_min"], 3),
-                         "-" if first_predicted is None else str(first_predicted)]]))
+    print(format_table(['samples', 'below limits', 'first', 't_first_s', 'pair', 'det_min',
+                        'Omega_min_deg', 'speed_min', 'first_predicted'],
+                       [[str(len(t)), str(len(below)), '-' if first is None else str(first),
+                         '-' if first is None else f'{t[first]:.2f}',
+                         '{}{}'.format(*result['dominant_pair']), fmt(result['det_jd_min'], 4),
+                         fmt(result['omega_min_deg'], 3), fmt(result['speed_scale_min'], 3),
+                         '-' if first_predicted is None else str(first_predicted)]]))
     unjudged = (f"; pair(s) {', '.join(limits.unjudged_pairs)} not judged"
-                if limits.unjudged_pairs else "")
+                if limits.unjudged_pairs else '')
     if first is None:
-        print(f"the plan stays above the limits (|det_jd| {limits.det_jd_limit}, "
+        print(f'the plan stays above the limits (|det_jd| {limits.det_jd_limit}, '
               f"Omega {' '.join(f'{v:g}' for v in limits.pair_limits)} deg{unjudged})")
     else:
-        print(f"the plan crosses the limits at sample {first}, {t[first] - t[0]:.2f} s after its "
+        print(f'the plan crosses the limits at sample {first}, {t[first] - t[0]:.2f} s after its '
               f"start (pair {result['dominant_pair'][0]},{result['dominant_pair'][1]})")
     return 0

@@ -1,3 +1,5 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Helpers shared by the sub-commands: errors, robot loading, JSON-safe records, tables."""
 
 from __future__ import annotations
@@ -10,14 +12,8 @@ import typing
 
 import numpy as np
 
-from ..kinematics import (
-    PAIR_LABELS,
-    PAPER_DET_JD_LIMIT,
-    PAPER_OMEGA_LIMIT_DEG,
-    Classification,
-    Indices,
-    Robot,
-)
+from ..kinematics import (Classification, Indices, PAIR_LABELS, PAPER_DET_JD_LIMIT,
+                          PAPER_OMEGA_LIMIT_DEG, Robot)
 
 
 class CliError(Exception):
@@ -25,27 +21,27 @@ class CliError(Exception):
 
 
 def add_geometry_argument(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--geometry", metavar="FILE",
-                        help="robot geometry YAML (default: the shipped Table 1 geometry)")
+    parser.add_argument('--geometry', metavar='FILE',
+                        help='robot geometry YAML (default: the shipped Table 1 geometry)')
 
 
 def add_limits_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--det-jd-limit", type=float, default=PAPER_DET_JD_LIMIT,
+    parser.add_argument('--det-jd-limit', type=float, default=PAPER_DET_JD_LIMIT,
                         help=f"|det_jd| stop limit (default {PAPER_DET_JD_LIMIT}, the paper's)")
-    parser.add_argument("--omega-limit-deg", type=float, default=PAPER_OMEGA_LIMIT_DEG,
-                        help=f"Omega stop limit, deg (default {PAPER_OMEGA_LIMIT_DEG})")
+    parser.add_argument('--omega-limit-deg', type=float, default=PAPER_OMEGA_LIMIT_DEG,
+                        help=f'Omega stop limit, deg (default {PAPER_OMEGA_LIMIT_DEG})')
     add_pair_limits_argument(parser)
 
 
 def add_pair_limits_argument(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--omega-limits-deg", type=float, nargs=6, default=None,
-                        metavar=("L12", "L13", "L14", "L23", "L24", "L34"),
-                        help="per-pair Omega limits (deg), 0 = that pair is not judged; "
-                        "default: --omega-limit-deg for all six")
+    parser.add_argument('--omega-limits-deg', type=float, nargs=6, default=None,
+                        metavar=('L12', 'L13', 'L14', 'L23', 'L24', 'L34'),
+                        help='per-pair Omega limits (deg), 0 = that pair is not judged; '
+                        'default: --omega-limit-deg for all six')
 
 
 def load_robot(args: argparse.Namespace) -> Robot:
-    return Robot.from_yaml(args.geometry) if getattr(args, "geometry", None) else Robot.default()
+    return Robot.from_yaml(args.geometry) if getattr(args, 'geometry', None) else Robot.default()
 
 
 def json_number(value: float) -> float | None:
@@ -60,18 +56,18 @@ def index_records(ind: Indices, classes: typing.Sequence[Classification]) -> lis
     for k, cls in enumerate(classes):
         x, z, theta, psi = ind.pose[k]
         records.append({
-            "x": json_number(x),
-            "z": json_number(z),
-            "theta_deg": json_number(math.degrees(theta)),
-            "psi_deg": json_number(math.degrees(psi)),
-            "det_jd": json_number(ind.det_jd[k]),
-            "det_jd_raw": json_number(ind.det_jd_raw[k]),
-            "omega_deg": {lab: json_number(v) for lab, v in zip(PAIR_LABELS, ind.omega_deg[k])},
-            "dominant_pair": [int(v) for v in ind.dominant_pair[k]],
-            "omega_min_deg": json_number(ind.omega_min_deg[k]),
-            "linear_gap": json_number(ind.linear_gap[k]),
-            "q": [json_number(v) for v in ind.q[k]],
-            "class": cls.value,
+            'x': json_number(x),
+            'z': json_number(z),
+            'theta_deg': json_number(math.degrees(theta)),
+            'psi_deg': json_number(math.degrees(psi)),
+            'det_jd': json_number(ind.det_jd[k]),
+            'det_jd_raw': json_number(ind.det_jd_raw[k]),
+            'omega_deg': {lab: json_number(v) for lab, v in zip(PAIR_LABELS, ind.omega_deg[k])},
+            'dominant_pair': [int(v) for v in ind.dominant_pair[k]],
+            'omega_min_deg': json_number(ind.omega_min_deg[k]),
+            'linear_gap': json_number(ind.linear_gap[k]),
+            'q': [json_number(v) for v in ind.q[k]],
+            'class': cls.value,
         })
     return records
 
@@ -81,22 +77,24 @@ def format_table(header: typing.Sequence[str], rows: typing.Iterable[typing.Sequ
     body = [list(map(str, r)) for r in rows]
     widths = [max(len(h), *(len(r[c]) for r in body)) if body else len(h)
               for c, h in enumerate(header)]
-    lines = ["  ".join(h.rjust(w) for h, w in zip(header, widths)),
-             "  ".join("-" * w for w in widths)]
-    lines += ["  ".join(v.rjust(w) for v, w in zip(r, widths)) for r in body]
-    return "\n".join(lines)
+    lines = ['  '.join(h.rjust(w) for h, w in zip(header, widths)),
+             '  '.join('-' * w for w in widths)]
+    lines += ['  '.join(v.rjust(w) for v, w in zip(r, widths)) for r in body]
+    return '\n'.join(lines)
 
 
 def fmt(value: float, digits: int) -> str:
-    return "nan" if not np.isfinite(value) else f"{value:.{digits}f}"
+    return 'nan' if not np.isfinite(value) else f'{value:.{digits}f}'
 
 
 def read_csv_columns(path: str | pathlib.Path, columns: typing.Sequence[str]) -> np.ndarray:
-    """The named numeric columns of a CSV file with a header, (rows, len(columns)); CliError
-    naming the file (and line) for a missing file, missing columns, text, or no rows."""
+    """
+    The named numeric columns of a CSV file with a header, (rows, len(columns)); CliError
+    naming the file (and line) for a missing file, missing columns, text, or no rows.
+    """
     path = pathlib.Path(path)
     try:
-        with path.open(newline="") as fh:
+        with path.open(newline='') as fh:
             reader = csv.DictReader(fh)
             missing = [c for c in columns if c not in (reader.fieldnames or [])]
             if missing:
@@ -107,12 +105,12 @@ def read_csv_columns(path: str | pathlib.Path, columns: typing.Sequence[str]) ->
                 try:
                     rows.append([float(row[c]) for c in columns])
                 except (TypeError, ValueError) as err:
-                    raise CliError(f"{path}:{reader.line_num}: not a number in "
+                    raise CliError(f'{path}:{reader.line_num}: not a number in '
                                    f"{','.join(columns)}") from err
     except OSError as err:
-        raise CliError(f"cannot read {path}: {err.strerror}") from err
+        raise CliError(f'cannot read {path}: {err.strerror}') from err
     except (csv.Error, UnicodeDecodeError) as err:
-        raise CliError(f"{path}: not a readable CSV file ({err})") from err
+        raise CliError(f'{path}: not a readable CSV file ({err})') from err
     if not rows:
-        raise CliError(f"{path}: no poses")
+        raise CliError(f'{path}: no poses')
     return np.array(rows)

@@ -1,4 +1,7 @@
-"""Scan a build's reachable workspace for Omega pairs below the limit or aligned by design.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Scan a build's reachable workspace for Omega pairs below the limit or aligned by design.
 
 Per Omega pair the fraction below the limit, and the pairs the design keeps aligned
 (Omega_ij < 1e-6 deg over a whole coordinate slice, e.g. psi = 0) with |det_jd| on them
@@ -14,9 +17,9 @@ from __future__ import annotations
 import argparse
 import json
 
+from .common import add_geometry_argument, CliError, fmt, format_table, load_robot
 from ..analysis.design import design_check
 from ..kinematics import PAIR_LABELS, PAPER_DET_JD_LIMIT, PAPER_OMEGA_LIMIT_DEG
-from .common import CliError, add_geometry_argument, fmt, format_table, load_robot
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

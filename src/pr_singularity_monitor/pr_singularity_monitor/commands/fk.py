@@ -1,4 +1,7 @@
-"""Forward kinematics: every real assembly mode for given actuator lengths (paper sec. 3.3),
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Forward kinematics: every real assembly mode for given actuator lengths (paper sec. 3.3),
 with det_jd, Omega_min and feasibility. --pose takes q from the inverse kinematics first.
 """
 
@@ -10,16 +13,16 @@ import math
 
 import numpy as np
 
-from .common import CliError, add_geometry_argument, fmt, format_table, json_number, load_robot
+from .common import add_geometry_argument, CliError, fmt, format_table, json_number, load_robot
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     src = parser.add_mutually_exclusive_group(required=True)
-    src.add_argument("--q", nargs=4, type=float, metavar=("Q13", "Q23", "Q33", "Q42"),
-                     help="actuator lengths (m)")
-    src.add_argument("--pose", nargs=4, type=float, metavar=("X", "Z", "THETA_DEG", "PSI_DEG"),
-                     help="a pose whose IK lengths are used")
-    parser.add_argument("--json", action="store_true")
+    src.add_argument('--q', nargs=4, type=float, metavar=('Q13', 'Q23', 'Q33', 'Q42'),
+                     help='actuator lengths (m)')
+    src.add_argument('--pose', nargs=4, type=float, metavar=('X', 'Z', 'THETA_DEG', 'PSI_DEG'),
+                     help='a pose whose IK lengths are used')
+    parser.add_argument('--json', action='store_true')
     add_geometry_argument(parser)
 
 
@@ -33,18 +36,18 @@ def run(args: argparse.Namespace) -> int:
     sol = robot.forward(q)
     if sol.reason:
         raise CliError(sol.reason)
-    records = [{"x": json_number(p[0]), "z": json_number(p[1]),
-                "theta_deg": json_number(math.degrees(p[2])),
-                "psi_deg": json_number(math.degrees(p[3])), "det_jd": json_number(d),
-                "omega_min_deg": json_number(o), "feasible": bool(f)}
+    records = [{'x': json_number(p[0]), 'z': json_number(p[1]),
+                'theta_deg': json_number(math.degrees(p[2])),
+                'psi_deg': json_number(math.degrees(p[3])), 'det_jd': json_number(d),
+                'omega_min_deg': json_number(o), 'feasible': bool(f)}
                for p, d, o, f in zip(sol.poses, sol.det_jd, sol.omega_min_deg, sol.feasible)]
     if args.json:
         print(json.dumps(records, indent=2))
         return 0
-    rows = [[fmt(r["x"], 4), fmt(r["z"], 4), fmt(r["theta_deg"], 2), fmt(r["psi_deg"], 2),
-             fmt(r["det_jd"], 4), fmt(r["omega_min_deg"], 3), "yes" if r["feasible"] else "no"]
+    rows = [[fmt(r['x'], 4), fmt(r['z'], 4), fmt(r['theta_deg'], 2), fmt(r['psi_deg'], 2),
+             fmt(r['det_jd'], 4), fmt(r['omega_min_deg'], 3), 'yes' if r['feasible'] else 'no']
             for r in records]
-    print(format_table(["x_m", "z_m", "theta_deg", "psi_deg", "det_jd", "Omin_deg", "feasible"],
+    print(format_table(['x_m', 'z_m', 'theta_deg', 'psi_deg', 'det_jd', 'Omin_deg', 'feasible'],
                        rows))
     print(f"q = {', '.join(f'{v:.4f}' for v in q)} m: {len(records)} real solutions, "
           f"{int(sol.feasible.sum())} feasible, {sum(1 for r in records if r['z'] > 0)} with z > 0")

@@ -1,4 +1,7 @@
-"""Write our geometry YAML from the builders' config_params.yaml (one robot, one config).
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Write our geometry YAML from the builders' config_params.yaml (one robot, one config).
 
 Their 11-vector (R1 R2 R3 ds beta_FB beta_FC Rm1 Rm2 Rm3 beta_MB beta_MC, m and rad) becomes
 the base and platform of our file, their q_lim the actuator strokes. The result is usable by
@@ -11,8 +14,8 @@ from __future__ import annotations
 import argparse
 import pathlib
 
-from ..importers import pr4dof_config
 from .common import CliError
+from ..importers import pr4dof_config
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

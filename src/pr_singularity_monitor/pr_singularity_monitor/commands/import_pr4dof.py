@@ -1,4 +1,7 @@
-"""Import the builders' controller logs (one text file per signal, one row per period) into an
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Import the builders' controller logs (one text file per signal, one row per period) into an
 MCAP bag: /mocap/platform/pose, /joint_states, /reference/pose, /controller/ang_ots.
 
 The controller's measured poses come from forward kinematics of its encoders, not from motion
@@ -12,33 +15,33 @@ import argparse
 import datetime
 import pathlib
 
+from .common import CliError
 from ..importers import pr4dof_logs
 from ..importers.common import ImportInputError, Summary, write_whole
-from .common import CliError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--pose", required=True, type=pathlib.Path, metavar="FILE",
-                        help="measured poses (med_cart_*: x z theta psi, m and rad)")
-    parser.add_argument("--joints", required=True, type=pathlib.Path, metavar="FILE",
-                        help="encoder actuator lengths (med_qind_*: q13 q23 q33 q42, m)")
-    parser.add_argument("--reference", type=pathlib.Path, metavar="FILE",
-                        help="reference poses (ref_cart_*) -> /reference/pose")
-    parser.add_argument("--ots", type=pathlib.Path, metavar="FILE",
+    parser.add_argument('--pose', required=True, type=pathlib.Path, metavar='FILE',
+                        help='measured poses (med_cart_*: x z theta psi, m and rad)')
+    parser.add_argument('--joints', required=True, type=pathlib.Path, metavar='FILE',
+                        help='encoder actuator lengths (med_qind_*: q13 q23 q33 q42, m)')
+    parser.add_argument('--reference', type=pathlib.Path, metavar='FILE',
+                        help='reference poses (ref_cart_*) -> /reference/pose')
+    parser.add_argument('--ots', type=pathlib.Path, metavar='FILE',
                         help="the controller's online six Omega (med_angOTS_*, deg, pairs 12 13 "
-                        "14 23 24 34) -> /controller/ang_ots (pr_msgs/PROTS)")
-    parser.add_argument("--period", type=float, default=0.01, help="row period (s, default 0.01)")
-    parser.add_argument("--start-time", metavar="ISO",
-                        help="time of row 0, e.g. 2024-03-01T10:15:00+01:00 (no zone: UTC); "
+                        '14 23 24 34) -> /controller/ang_ots (pr_msgs/PROTS)')
+    parser.add_argument('--period', type=float, default=0.01, help='row period (s, default 0.01)')
+    parser.add_argument('--start-time', metavar='ISO',
+                        help='time of row 0, e.g. 2024-03-01T10:15:00+01:00 (no zone: UTC); '
                         "default: the pose file's modification time minus its duration")
-    parser.add_argument("--out", required=True, type=pathlib.Path, help="new bag folder")
+    parser.add_argument('--out', required=True, type=pathlib.Path, help='new bag folder')
 
 
 def start_ns(text: str) -> int:
     try:
         when = datetime.datetime.fromisoformat(text)
     except ValueError:
-        raise CliError(f"--start-time {text!r} is not an ISO 8601 time") from None
+        raise CliError(f'--start-time {text!r} is not an ISO 8601 time') from None
     if when.tzinfo is None:
         when = when.replace(tzinfo=datetime.timezone.utc)
     return int(when.timestamp()) * 1_000_000_000 + when.microsecond * 1000
@@ -46,20 +49,20 @@ def start_ns(text: str) -> int:
 
 def run(args: argparse.Namespace) -> int:
     if not args.period > 0:
-        raise CliError("--period must be > 0")
-    files = {name: path for name, path in (("pose", args.pose), ("joints", args.joints),
-                                           ("reference", args.reference), ("ots", args.ots))
+        raise CliError('--period must be > 0')
+    files = {name: path for name, path in (('pose', args.pose), ('joints', args.joints),
+                                           ('reference', args.reference), ('ots', args.ots))
              if path is not None}
     for path in files.values():
         if not path.is_file():
-            raise CliError(f"{path}: no such file")
+            raise CliError(f'{path}: no such file')
     start = (start_ns(args.start_time) if args.start_time
              else pr4dof_logs.default_start_ns(args.pose, args.period))
     summary = Summary()
-    custom = {"source": "pr_4dof controller logs: " + ", ".join(
-                  f"{name} {path.name}" for name, path in files.items()),
-              "pose_note": pr4dof_logs.POSE_NOTE,
-              "period_s": str(args.period)}
+    custom = {'source': 'pr_4dof controller logs: ' + ', '.join(
+                  f'{name} {path.name}' for name, path in files.items()),
+              'pose_note': pr4dof_logs.POSE_NOTE,
+              'period_s': str(args.period)}
     try:
         write_whole(args.out, pr4dof_logs.messages(files, start, args.period, summary), custom)
     except ImportInputError as err:

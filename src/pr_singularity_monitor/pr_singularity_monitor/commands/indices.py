@@ -1,4 +1,7 @@
-"""Singularity indices (det_jd, the six Omega_ij, dominant pair, class) for given poses.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Singularity indices (det_jd, the six Omega_ij, dominant pair, class) for given poses.
 
 Poses come from --pose X Z THETA_DEG PSI_DEG (metres, degrees) or from a CSV file with the
 columns x,z,theta_deg,psi_deg. Unreachable poses (outside the geometry's strokes and bounds)
@@ -14,26 +17,19 @@ import pathlib
 
 import numpy as np
 
+from .common import (add_geometry_argument, CliError, fmt, format_table, index_records, load_robot,
+                     read_csv_columns)
 from ..kinematics import PAIR_LABELS, Robot
-from .common import (
-    CliError,
-    add_geometry_argument,
-    fmt,
-    format_table,
-    index_records,
-    load_robot,
-    read_csv_columns,
-)
 
-CSV_COLUMNS = ("x", "z", "theta_deg", "psi_deg")
+CSV_COLUMNS = ('x', 'z', 'theta_deg', 'psi_deg')
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     src = parser.add_mutually_exclusive_group(required=True)
-    src.add_argument("--pose", nargs=4, type=float, metavar=("X", "Z", "THETA_DEG", "PSI_DEG"),
-                     help="one pose: x_m (m), z_m (m), theta (deg), psi (deg)")
-    src.add_argument("--csv", metavar="FILE", help="CSV with columns x,z,theta_deg,psi_deg")
-    parser.add_argument("--json", action="store_true", help="print a JSON list instead of a table")
+    src.add_argument('--pose', nargs=4, type=float, metavar=('X', 'Z', 'THETA_DEG', 'PSI_DEG'),
+                     help='one pose: x_m (m), z_m (m), theta (deg), psi (deg)')
+    src.add_argument('--csv', metavar='FILE', help='CSV with columns x,z,theta_deg,psi_deg')
+    parser.add_argument('--json', action='store_true', help='print a JSON list instead of a table')
     add_geometry_argument(parser)
 
 
@@ -56,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     robot = load_robot(args)
     if args.pose is not None:
         if not all(math.isfinite(v) for v in args.pose):
-            raise CliError("--pose values must be finite numbers")
+            raise CliError('--pose values must be finite numbers')
         x, z, th, ps = args.pose
         poses = np.array([[x, z, math.radians(th), math.radians(ps)]])
     else:
@@ -67,8 +63,8 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(records, indent=2))
         return 0
-    header = ["x_m", "z_m", "theta_deg", "psi_deg", "det_jd", "det_jd_raw",
-              *(f"O{lab}_deg" for lab in PAIR_LABELS), "pair", "gap", "class"]
+    header = ['x_m', 'z_m', 'theta_deg', 'psi_deg', 'det_jd', 'det_jd_raw',
+              *(f'O{lab}_deg' for lab in PAIR_LABELS), 'pair', 'gap', 'class']
     rows = []
     for k, rec in enumerate(records):
         rows.append([
@@ -76,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
             fmt(math.degrees(ind.pose[k, 2]), 2), fmt(math.degrees(ind.pose[k, 3]), 2),
             fmt(ind.det_jd[k], 5), fmt(ind.det_jd_raw[k], 5),
             *(fmt(v, 3) for v in ind.omega_deg[k]),
-            "{}{}".format(*rec["dominant_pair"]), fmt(ind.linear_gap[k], 4), rec["class"],
+            '{}{}'.format(*rec['dominant_pair']), fmt(ind.linear_gap[k], 4), rec['class'],
         ])
     print(format_table(header, rows))
     return 0

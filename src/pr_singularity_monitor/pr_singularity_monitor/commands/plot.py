@@ -1,5 +1,10 @@
-"""PNG figures of recorded trajectories: indices along each one (Figs. 6/7, 13/14), the family
-overview, the normalised rate of change (eq. 23, Figs. 10/17) for VT and ACT bags.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+PNG figures of recorded trajectories: indices along each one (Figs.
+
+6/7, 13/14), the family overview, the normalised rate of change (eq. 23, Figs. 10/17) for VT and
+ACT bags.
 """
 
 from __future__ import annotations
@@ -7,22 +12,22 @@ from __future__ import annotations
 import argparse
 import pathlib
 
+from .analyze import limits_from
+from .common import add_geometry_argument, add_limits_arguments, load_robot
 from ..analysis.analyze import analyze
 from ..analysis.recording import load_recording
 from ..sim.bags import is_synthetic
-from .analyze import limits_from
-from .common import add_geometry_argument, add_limits_arguments, load_robot
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("bags", nargs="+", help="bag folders")
-    parser.add_argument("--out", required=True, help="output folder for the PNG files")
+    parser.add_argument('bags', nargs='+', help='bag folders')
+    parser.add_argument('--out', required=True, help='output folder for the PNG files')
     add_limits_arguments(parser)
     add_geometry_argument(parser)
 
 
 def family(name: str) -> str:
-    return "".join(c for c in name if c.isalpha()).upper() or "OTHER"
+    return ''.join(c for c in name if c.isalpha()).upper() or 'OTHER'
 
 
 def make_figures(bags: list[str], out: pathlib.Path, robot, limits) -> list[pathlib.Path]:
@@ -34,15 +39,15 @@ def make_figures(bags: list[str], out: pathlib.Path, robot, limits) -> list[path
     written = []
     groups: dict[str, list] = {}
     for bag, a in zip(bags, analyses):
-        note = "(SYNTHETIC)" if is_synthetic(pathlib.Path(bag)) else ""
-        written.append(trajectory_figure(a, limits, out / f"{a.recording.name}_indices.png", note))
+        note = '(SYNTHETIC)' if is_synthetic(pathlib.Path(bag)) else ''
+        written.append(trajectory_figure(a, limits, out / f'{a.recording.name}_indices.png', note))
         groups.setdefault(family(a.recording.name), []).append(a)
-        if family(a.recording.name) in ("VT", "ACT"):
-            written.append(rate_figure(a, out / f"{a.recording.name}_rate.png"))
+        if family(a.recording.name) in ('VT', 'ACT'):
+            written.append(rate_figure(a, out / f'{a.recording.name}_rate.png'))
     for fam, members in groups.items():
-        note = " (SYNTHETIC)" if all(is_synthetic(pathlib.Path(b)) for b in bags) else ""
-        written.append(family_figure(members, limits, f"{fam} trajectories, measured{note}",
-                                     out / f"{fam}_family.png"))
+        note = ' (SYNTHETIC)' if all(is_synthetic(pathlib.Path(b)) for b in bags) else ''
+        written.append(family_figure(members, limits, f'{fam} trajectories, measured{note}',
+                                     out / f'{fam}_family.png'))
     return written
 
 

@@ -1,4 +1,7 @@
-"""The reset token: created at first start (random, mode 0600), compared in constant time.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The reset token: created at first start (random, mode 0600), compared in constant time.
 
 The token file is trusted only when nobody but the running user could have written or swapped
 it: a regular file (no symlink, no FIFO or device), owned by the running user, mode 0600 or
@@ -17,8 +20,10 @@ MAX_TOKEN_BYTES = 4096
 
 
 def ensure_private_dir(path: pathlib.Path) -> None:
-    """Create path (and missing parents) mode 0700 whatever the umask; refuse an existing one
-    that group or others can write (PermissionError): they could swap the token file."""
+    """
+    Create path (and missing parents) mode 0700 whatever the umask; refuse an existing one
+    that group or others can write (PermissionError): they could swap the token file.
+    """
     missing = []
     probe = path
     while not probe.exists():
@@ -36,7 +41,8 @@ def ensure_private_dir(path: pathlib.Path) -> None:
 
 
 def load_or_create(path: pathlib.Path) -> str:
-    """The token in path; a new random one (mode 0600) when the file does not exist.
+    """
+    The token in path; a new random one (mode 0600) when the file does not exist.
 
     Refused (OSError or ValueError, with the reason): a symlink, anything but a regular file,
     a file owned by another user, readable or writable by group or others, or in a directory

@@ -1,4 +1,7 @@
-"""The dashboard's HTTP server, on the standard library (http.server, threads): one page with
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The dashboard's HTTP server, on the standard library (http.server, threads): one page with
 its assets, JSON status, server-sent events, the guarded reset, incident downloads. No ROS.
 
 Why the standard library: the page needs one GET per asset, one JSON endpoint, one event
@@ -257,8 +260,10 @@ class _Handler(http.server.BaseHTTPRequestHandler):
         super().handle_one_request()
 
     def _begin(self) -> bool:
-        """Every request: Host allowed, body read whole, then busy (no longer evictable: a
-        request still trickling in can be closed to make room); False = answered or gone."""
+        """
+        Every request: Host allowed, body read whole, then busy (no longer evictable: a
+        request still trickling in can be closed to make room); False = answered or gone.
+        """
         if not self.server.host_allowed(self.headers.get('Host')):
             self._json(421, {'error': 'this server does not answer for that Host'}, close=True)
             return False
@@ -340,9 +345,11 @@ class _Handler(http.server.BaseHTTPRequestHandler):
         self.wfile.write(body)
 
     def _events(self) -> None:
-        """Server-sent events: at most MAX_PUSH_HZ a second whatever the state does (a change
+        """
+        Server-sent events: at most MAX_PUSH_HZ a second whatever the state does (a change
         arriving between two slots goes out at the next one, with the newest snapshot), and at
-        least every HEARTBEAT_S (so that silence shows as NO DATA within that)."""
+        least every HEARTBEAT_S (so that silence shows as NO DATA within that).
+        """
         if not self.server.event_slots.acquire(blocking=False):
             self._json(503, {'error': 'too many event-stream clients'}, close=True, retry_after=1)
             return
@@ -440,9 +447,11 @@ class _Handler(http.server.BaseHTTPRequestHandler):
 
 
 def regular_files(folder: pathlib.Path) -> typing.Iterator[tuple[str, int, os.stat_result]]:
-    """(name, open fd, stat) of each regular file directly in folder, sorted; never follows a
+    """
+    (name, open fd, stat) of each regular file directly in folder, sorted; never follows a
     symlink (lstat, then O_NOFOLLOW and an fstat that must agree): a link planted in an
-    incident folder cannot pull another file into a download."""
+    incident folder cannot pull another file into a download.
+    """
     with os.scandir(folder) as it:
         names = sorted(e.name for e in it)
     for entry_name in names:

@@ -1,7 +1,11 @@
-"""What the dashboard shows, pure (no ROS, no HTTP): the newest status as JSON, the last 30 s
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+What the dashboard shows, pure (no ROS, no HTTP): the newest status as JSON, the last 30 s
 of |det_jd| and Omega_min, the input rates and ages from /diagnostics, and NO DATA whenever
 the statuses stop, are stamped long ago, or the stop topic falls silent (never a stale OK).
-Thread-safe: the ROS thread writes, HTTP threads read."""
+Thread-safe: the ROS thread writes, HTTP threads read.
+"""
 
 from __future__ import annotations
 
@@ -14,8 +18,8 @@ import typing
 from ..monitoring.pose_input import stamp_seconds
 
 HISTORY_S = 30.0
-LEVELS = {0: "OK", 1: "WARN", 2: "STOP"}
-ACTUATORS = ("1 (q13)", "2 (q23)", "3 (q33)", "4 (q42)")
+LEVELS = {0: 'OK', 1: 'WARN', 2: 'STOP'}
+ACTUATORS = ('1 (q13)', '2 (q23)', '3 (q33)', '4 (q42)')
 INPUT_SUFFIXES = ('_rate_hz', '_age_s', '_accepted_s')
 MAX_INPUTS = 32
 MAX_TEXT = 80
@@ -41,17 +45,18 @@ def number(value: float) -> float | None:
 def way_out(escape_q: typing.Sequence[float | None], stop: bool) -> str:
     """The escape direction in words: which actuators to lengthen or shorten, largest first."""
     if not all(v is not None and math.isfinite(v) for v in escape_q):
-        return ("no way out can be computed at this pose (singular Jacobian or no data): "
-                "move the actuators by hand, slowly, and watch |det_jd|") if stop else ""
+        return ('no way out can be computed at this pose (singular Jacobian or no data): '
+                'move the actuators by hand, slowly, and watch |det_jd|') if stop else ''
     order = sorted(range(4), key=lambda k: -abs(escape_q[k]))
     parts = [f"{'lengthen' if escape_q[k] > 0 else 'shorten'} actuator {ACTUATORS[k]}"
              for k in order if abs(escape_q[k]) >= 0.2]
-    text = ", ".join(parts) if parts else "any small actuator motion"
+    text = ', '.join(parts) if parts else 'any small actuator motion'
     return f"way out: {text} (unit direction {', '.join(f'{v:+.2f}' for v in escape_q)})"
 
 
 class DashboardState:
-    """Newest status, history, diagnostics; `version` rises with every change (push trigger).
+    """
+    Newest status, history, diagnostics; `version` rises with every change (push trigger).
 
     clock is the receipt clock (monotonic, s); node_clock the clock status stamps are judged
     against (the node clock: system time, or /clock under use_sim_time).
@@ -107,18 +112,22 @@ class DashboardState:
                 self._changed()
 
     def on_publishers(self, why: str) -> None:
-        """More than one publisher of the monitor's status or stop flag ('' = one again).
+        """
+        More than one publisher of the monitor's status or stop flag ('' = one again).
 
         A second publisher may be forged (the graph is unauthenticated): the page cannot tell
-        which is the monitor, so it shows NO DATA, never either one's state."""
+        which is the monitor, so it shows NO DATA, never either one's state.
+        """
         with self.lock:
             if why != self.conflict:
                 self.conflict = why
                 self._changed()
 
     def on_interleaved(self, why: str, hold_s: float = CONFLICT_HOLD_S) -> None:
-        """Samples of one topic from two writers (a sequence number not rising): NO DATA for
-        hold_s after the last one (a restarted monitor costs that once)."""
+        """
+        Samples of one topic from two writers (a sequence number not rising): NO DATA for
+        hold_s after the last one (a restarted monitor costs that once).
+        """
         with self.lock:
             self.interleaved, self.interleaved_until = why, self.clock() + hold_s
             self._changed()
@@ -182,7 +191,8 @@ class DashboardState:
         return self.status['level']
 
     def snapshot(self, history: bool = False) -> dict[str, typing.Any]:
-        """GET /api/status (and the pushed events): the newest status, with `state`.
+        """
+        GET /api/status (and the pushed events): the newest status, with `state`.
 
         Under NO DATA every number is null and the inputs are empty: no value outlives its
         data. `reason_text` then says why there is no data.
@@ -221,21 +231,21 @@ def status_fields(msg: typing.Any) -> dict[str, typing.Any]:
     """pr_msgs/SingularityStatus -> the JSON fields of /api/status."""
     pair = [int(v) for v in msg.dominant_pair]
     return {
-        "stop": bool(msg.stop),
-        "level": LEVELS.get(int(msg.level), "STOP"),
-        "det_jd": number(msg.det_jd),
-        "omega_deg": [number(v) for v in msg.omega_deg],
-        "omega_min_deg": number(msg.omega_min_deg),
-        "dominant_pair": f"{pair[0]}-{pair[1]}" if all(pair) else "",
-        "reason": int(msg.reason),
-        "reason_text": msg.reason_text,
-        "stamp": stamp_seconds(msg.header.stamp),
-        "det_jd_limit": number(msg.limits.det_jd_limit),
-        "omega_limit_deg": number(msg.limits.omega_limit_deg),
-        "omega_limits_deg": [number(v) for v in msg.limits.omega_limits_deg],
-        "warn_margin": number(msg.limits.warn_margin),
-        "speed_scale": number(msg.speed_scale),
-        "time_to_limit_s": (None if math.isnan(msg.time_to_limit_s) else
-                            ("inf" if math.isinf(msg.time_to_limit_s) else msg.time_to_limit_s)),
-        "escape_q": [number(v) for v in msg.escape_q],
+        'stop': bool(msg.stop),
+        'level': LEVELS.get(int(msg.level), 'STOP'),
+        'det_jd': number(msg.det_jd),
+        'omega_deg': [number(v) for v in msg.omega_deg],
+        'omega_min_deg': number(msg.omega_min_deg),
+        'dominant_pair': f'{pair[0]}-{pair[1]}' if all(pair) else '',
+        'reason': int(msg.reason),
+        'reason_text': msg.reason_text,
+        'stamp': stamp_seconds(msg.header.stamp),
+        'det_jd_limit': number(msg.limits.det_jd_limit),
+        'omega_limit_deg': number(msg.limits.omega_limit_deg),
+        'omega_limits_deg': [number(v) for v in msg.limits.omega_limits_deg],
+        'warn_margin': number(msg.limits.warn_margin),
+        'speed_scale': number(msg.speed_scale),
+        'time_to_limit_s': (None if math.isnan(msg.time_to_limit_s) else
+                            ('inf' if math.isinf(msg.time_to_limit_s) else msg.time_to_limit_s)),
+        'escape_q': [number(v) for v in msg.escape_q],
     }

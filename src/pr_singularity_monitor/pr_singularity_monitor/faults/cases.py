@@ -1,4 +1,7 @@
-"""The fault-injection scenarios: what is injected into a replay, what the monitor must do and
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The fault-injection scenarios: what is injected into a replay, what the monitor must do and
 within what time. Shared by the tests (which assert them) and the benchmark (which reports the
 measured detection latency).
 """
@@ -10,16 +13,16 @@ import typing
 from ..monitoring.decision import Reason
 from ..nodes.pipeline import PipelineRun, replay_through_monitor
 
-POSE = "/mocap/platform/pose"
-JOINTS = "/joint_states"
+POSE = '/mocap/platform/pose'
+JOINTS = '/joint_states'
 FAULT_START_S = 2.0
 PLAY_S = 3.5
 TIMEOUT_S = 0.25
-MONITOR_PARAMS = {"pose_timeout_s": TIMEOUT_S, "joint_state_timeout_s": TIMEOUT_S,
-                  "max_sample_age_s": TIMEOUT_S, "max_stamp_skew_s": TIMEOUT_S}
+MONITOR_PARAMS = {'pose_timeout_s': TIMEOUT_S, 'joint_state_timeout_s': TIMEOUT_S,
+                  'max_sample_age_s': TIMEOUT_S, 'max_stamp_skew_s': TIMEOUT_S}
 """Timeouts well above this machine's measured scheduling stalls (up to ~60 ms idle, more under
 load), below the 0.5 s cuts injected. The tests assert the bounds with these."""
-PROFILES = {"default": {}, "relaxed": MONITOR_PARAMS}
+PROFILES = {'default': {}, 'relaxed': MONITOR_PARAMS}
 """Monitor parameters of the fault table: the node's defaults (50 ms timeouts, 0.1 s sample
 age) and the relaxed ones above."""
 SLACK_S = 0.1
@@ -35,24 +38,24 @@ class FaultCase(typing.NamedTuple):
 
 
 CASES: tuple[FaultCase, ...] = (
-    FaultCase("mocap cut 0.5 s", f"drop:{POSE}:{FAULT_START_S}:0.5", Reason.STALE_INPUT,
-              TIMEOUT_S + 0.01 + SLACK_S, "stale input: stop within pose_timeout + watchdog period"),
-    FaultCase("encoder cut 0.5 s", f"drop:{JOINTS}:{FAULT_START_S}:0.5",
+    FaultCase('mocap cut 0.5 s', f'drop:{POSE}:{FAULT_START_S}:0.5', Reason.STALE_INPUT,
+              TIMEOUT_S + 0.01 + SLACK_S, 'stale input: stop within pose_timeout + watchdog period'),
+    FaultCase('encoder cut 0.5 s', f'drop:{JOINTS}:{FAULT_START_S}:0.5',
               Reason.STALE_INPUT | Reason.BAD_INPUT, TIMEOUT_S + 0.01 + SLACK_S,
-              "stale joint states (or pose/joint stamps too far apart)"),
-    FaultCase("mocap delayed 0.4 s", f"delay:{POSE}:{FAULT_START_S}:0.4",
+              'stale joint states (or pose/joint stamps too far apart)'),
+    FaultCase('mocap delayed 0.4 s', f'delay:{POSE}:{FAULT_START_S}:0.4',
               Reason.STALE_INPUT | Reason.BAD_INPUT, TIMEOUT_S + 0.01 + SLACK_S,
-              "silence then late poses: stale, then stamps too far from the encoders"),
-    FaultCase("mocap duplicated", f"duplicate:{POSE}:{FAULT_START_S}:0.05", Reason.BAD_INPUT,
-              SLACK_S, "a repeated stamp is frozen input"),
-    FaultCase("mocap reordered", f"reorder:{POSE}:{FAULT_START_S}:0.05", Reason.BAD_INPUT,
-              SLACK_S, "a stamp going backwards"),
-    FaultCase("mocap frozen", f"freeze:{POSE}:{FAULT_START_S}:0.1", Reason.BAD_INPUT,
-              SLACK_S, "the same message repeated"),
-    FaultCase("mocap NaN", f"nan:{POSE}:{FAULT_START_S}:0.02", Reason.BAD_INPUT, SLACK_S,
-              "NaN in the pose"),
-    FaultCase("encoder NaN", f"nan:{JOINTS}:{FAULT_START_S}:0.02", Reason.BAD_INPUT, SLACK_S,
-              "NaN in the joint state"),
+              'silence then late poses: stale, then stamps too far from the encoders'),
+    FaultCase('mocap duplicated', f'duplicate:{POSE}:{FAULT_START_S}:0.05', Reason.BAD_INPUT,
+              SLACK_S, 'a repeated stamp is frozen input'),
+    FaultCase('mocap reordered', f'reorder:{POSE}:{FAULT_START_S}:0.05', Reason.BAD_INPUT,
+              SLACK_S, 'a stamp going backwards'),
+    FaultCase('mocap frozen', f'freeze:{POSE}:{FAULT_START_S}:0.1', Reason.BAD_INPUT,
+              SLACK_S, 'the same message repeated'),
+    FaultCase('mocap NaN', f'nan:{POSE}:{FAULT_START_S}:0.02', Reason.BAD_INPUT, SLACK_S,
+              'NaN in the pose'),
+    FaultCase('encoder NaN', f'nan:{JOINTS}:{FAULT_START_S}:0.02', Reason.BAD_INPUT, SLACK_S,
+              'NaN in the joint state'),
 )
 
 
@@ -72,10 +75,10 @@ def run_case(bag: str, case: FaultCase,
     run = replay_through_monitor(bag, monitor_params=MONITOR_PARAMS if params is None else params,
                                  topics=(POSE, JOINTS), faults=case.spec, duration_s=PLAY_S)
     t0 = run.sent[0][1].timestamp_ns if run.sent else 0
-    topic = case.spec.split(":")[1]
+    topic = case.spec.split(':')[1]
     fault_ns = t0 + int(FAULT_START_S * 1e9)
     window = [t for t, m in run.sent if m.timestamp_ns >= fault_ns]
-    if case.spec.startswith("drop"):
+    if case.spec.startswith('drop'):
         before = [t for t, m in run.sent if m.topic == topic and m.timestamp_ns < fault_ns]
         first_fault = before[-1] if before else None
     else:

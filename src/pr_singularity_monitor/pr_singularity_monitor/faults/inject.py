@@ -1,4 +1,7 @@
-"""Fault injection for replays: drop, delay, duplicate, reorder, freeze, NaN-corrupt messages.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Fault injection for replays: drop, delay, duplicate, reorder, freeze, NaN-corrupt messages.
 
 Pure transformation of a bag's message list (used by the replay node's `faults` parameter and
 by the fault-injection tests). Spec: "KIND:TOPIC:START_S:DURATION_S", ';'-separated, times from
@@ -18,9 +21,9 @@ import typing
 
 import numpy as np
 
-from ..bagio import JOINT_STATE_TYPE, POSE_TYPE, TYPESTORE, BagMessage, deserialize
+from ..bagio import BagMessage, deserialize, JOINT_STATE_TYPE, POSE_TYPE, TYPESTORE
 
-KINDS = ("drop", "delay", "duplicate", "reorder", "freeze", "nan")
+KINDS = ('drop', 'delay', 'duplicate', 'reorder', 'freeze', 'nan')
 
 
 class Fault(typing.NamedTuple):
@@ -37,8 +40,8 @@ class FaultSpecError(ValueError):
 def parse_faults(text: str) -> list[Fault]:
     """'nan:/mocap/platform/pose:2.0:0.1;drop:/joint_states:5:0.3' -> [Fault, Fault]."""
     out = []
-    for item in filter(None, (s.strip() for s in text.split(";"))):
-        parts = item.split(":")
+    for item in filter(None, (s.strip() for s in text.split(';'))):
+        parts = item.split(':')
         if len(parts) != 4 or parts[0] not in KINDS:
             raise FaultSpecError(f"fault '{item}' is not KIND:TOPIC:START_S:DURATION_S with KIND "
                                  f"in {', '.join(KINDS)}")
@@ -55,13 +58,13 @@ def parse_faults(text: str) -> list[Fault]:
 def _corrupt(message: BagMessage) -> BagMessage:
     msg = deserialize(message)
     if message.msgtype == POSE_TYPE:
-        msg.pose.position.x = float("nan")
+        msg.pose.position.x = float('nan')
     elif message.msgtype == JOINT_STATE_TYPE and len(msg.position):
         position = np.array(msg.position, dtype=np.float64)
         position[0] = np.nan
         msg.position = position
     else:
-        raise FaultSpecError(f"nan fault does not know how to corrupt {message.msgtype}")
+        raise FaultSpecError(f'nan fault does not know how to corrupt {message.msgtype}')
     raw = bytes(TYPESTORE.serialize_cdr(msg, message.msgtype))
     return message._replace(rawdata=raw)
 
@@ -79,25 +82,25 @@ def apply_faults(messages: typing.Sequence[BagMessage],
         inside = [k for k, m in enumerate(out)
                   if m.topic == fault.topic and lo <= m.timestamp_ns < hi]
         if not inside:
-            raise FaultSpecError(f"fault {fault.kind} on {fault.topic} at {fault.start_s} s "
-                                 "matches no message")
-        if fault.kind == "drop":
+            raise FaultSpecError(f'fault {fault.kind} on {fault.topic} at {fault.start_s} s '
+                                 'matches no message')
+        if fault.kind == 'drop':
             drop = set(inside)
             out = [m for k, m in enumerate(out) if k not in drop]
-        elif fault.kind == "delay":
+        elif fault.kind == 'delay':
             for k in inside:
                 out[k] = out[k]._replace(timestamp_ns=hi)
-        elif fault.kind == "duplicate":
+        elif fault.kind == 'duplicate':
             out += [out[k]._replace(timestamp_ns=out[k].timestamp_ns + 1) for k in inside]
-        elif fault.kind == "reorder":
+        elif fault.kind == 'reorder':
             for a, b in zip(inside[0::2], inside[1::2]):
                 out[a], out[b] = (out[b]._replace(timestamp_ns=out[a].timestamp_ns),
                                   out[a]._replace(timestamp_ns=out[b].timestamp_ns))
-        elif fault.kind == "freeze":
+        elif fault.kind == 'freeze':
             first = out[inside[0]]
             for k in inside[1:]:
                 out[k] = first._replace(timestamp_ns=out[k].timestamp_ns)
-        elif fault.kind == "nan":
+        elif fault.kind == 'nan':
             for k in inside:
                 out[k] = _corrupt(out[k])
         out.sort(key=lambda m: m.timestamp_ns)

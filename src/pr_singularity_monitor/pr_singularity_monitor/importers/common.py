@@ -1,5 +1,9 @@
-"""What both importers share: their error, the summary, a terminal progress bar, and a bag
-written whole or not at all. No ROS imports."""
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+What both importers share: their error, the summary, a terminal progress bar, and a bag
+written whole or not at all. No ROS imports.
+"""
 
 from __future__ import annotations
 
@@ -32,16 +36,16 @@ class Summary:
 
     def warn(self, text: str) -> None:
         self.warnings.append(text)
-        print(f"warning: {text}", file=sys.stderr)
+        print(f'warning: {text}', file=sys.stderr)
 
     def text(self, out: pathlib.Path) -> str:
-        lines = [f"wrote {out}"]
-        lines += [f"  {topic}: {n} messages" for topic, n in sorted(self.messages.items())]
-        lines.append(f"  gaps (untracked frames, no message): {self.gaps}")
-        lines.append(f"  dropped lines: {self.dropped_lines}")
+        lines = [f'wrote {out}']
+        lines += [f'  {topic}: {n} messages' for topic, n in sorted(self.messages.items())]
+        lines.append(f'  gaps (untracked frames, no message): {self.gaps}')
+        lines.append(f'  dropped lines: {self.dropped_lines}')
         if self.warnings:
-            lines.append(f"  warnings: {len(self.warnings)}")
-        return "\n".join(lines)
+            lines.append(f'  warnings: {len(self.warnings)}')
+        return '\n'.join(lines)
 
 
 class Progress:
@@ -60,8 +64,8 @@ class Progress:
             return
         self._shown = now
         frac = min(done_bytes / self.total, 1.0)
-        bar = "#" * int(frac * 30)
-        self.stream.write(f"\r{self.label} [{bar:<30}] {frac * 100:5.1f}%")
+        bar = '#' * int(frac * 30)
+        self.stream.write(f'\r{self.label} [{bar:<30}] {frac * 100:5.1f}%')
         self.stream.flush()
 
     def close(self) -> None:
@@ -72,16 +76,18 @@ class Progress:
 
 def check_out(out: pathlib.Path) -> None:
     if out.exists():
-        raise ImportInputError(f"{out} exists already; choose a new --out")
+        raise ImportInputError(f'{out} exists already; choose a new --out')
 
 
 def write_whole(out: pathlib.Path, messages: typing.Iterable[tuple[int, str, str, typing.Any]],
                 custom_data: dict[str, str]) -> None:
-    """Write the bag into a hidden folder beside `out` and move it into place at the end, so
-    that an error midway (a bad row, Ctrl-C) leaves no bag behind."""
+    """
+    Write the bag into a hidden folder beside `out` and move it into place at the end, so
+    that an error midway (a bad row, Ctrl-C) leaves no bag behind.
+    """
     check_out(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    scratch = pathlib.Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    scratch = pathlib.Path(tempfile.mkdtemp(prefix=f'.{out.name}.', dir=out.parent))
     try:
         write_bag(scratch / out.name, messages, custom_data)
         (scratch / out.name).rename(out)

@@ -1,4 +1,7 @@
-"""The builders' robot configurations (their config_params.yaml) as our geometry.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The builders' robot configurations (their config_params.yaml) as our geometry.
 
 Their file holds, per robot (e.g. robot_3ups_rpu, robot_5p), `geometry: {N: [11 values]}` in
 the order R1 R2 R3 ds beta_FB beta_FC Rm1 Rm2 Rm3 beta_MB beta_MC (m, rad) and one

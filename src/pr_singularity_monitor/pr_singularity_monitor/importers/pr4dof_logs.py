@@ -1,4 +1,7 @@
-"""The builders' controller logs -> bag messages, streamed row by row.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The builders' controller logs -> bag messages, streamed row by row.
 
 One plain-text file per signal, whitespace-separated, one row per control period (10 ms), no
 time column, CRLF line endings (LF accepted too); a file cut while it was written ends in a
@@ -16,8 +19,7 @@ import typing
 
 import numpy as np
 
-from ..bagio import JOINT_STATE_TYPE, POSE_TYPE, PROTS_TYPE, TYPESTORE, joint_state_message, \
-    pose_message
+from .common import ImportInputError, Progress, Summary
 from ..analysis.recording import (
     CONTROLLER_OTS_TOPIC,
     JOINT_NAMES,
@@ -25,12 +27,13 @@ from ..analysis.recording import (
     POSE_TOPIC,
     REFERENCE_TOPIC,
 )
+from ..bagio import (joint_state_message, JOINT_STATE_TYPE, pose_message, POSE_TYPE, PROTS_TYPE,
+                     TYPESTORE)
 from ..kinematics import quaternion_from_angles
-from .common import ImportInputError, Progress, Summary
 
-BASE_FRAME = "base_link"
+BASE_FRAME = 'base_link'
 POSE_NOTE = ("the poses on /mocap/platform/pose are the controller's measured poses, computed by "
-             "forward kinematics of its encoders (not motion capture)")
+             'forward kinematics of its encoders (not motion capture)')
 
 
 class LogFile:
@@ -39,12 +42,12 @@ class LogFile:
     def __init__(self, path: pathlib.Path, columns: int, summary: Summary) -> None:
         self.path, self.columns, self.summary = path, columns, summary
         if not path.is_file():
-            raise ImportInputError(f"{path}: no such file")
+            raise ImportInputError(f'{path}: no such file')
         self.rows_read = 0
 
     def rows(self, progress: typing.Callable[[int], None] = lambda n: None
              ) -> typing.Iterator[list[float]]:
-        with open(self.path, newline="", encoding="ascii", errors="replace") as fh:
+        with open(self.path, newline='', encoding='ascii', errors='replace') as fh:
             line_no, previous = 0, None
             for text in fh:
                 if previous is not None:
@@ -56,35 +59,37 @@ class LogFile:
                 yield from self._row(previous, line_no, last=True)
 
     def _row(self, text: str, line_no: int, last: bool) -> typing.Iterator[list[float]]:
-        if last and not text.endswith("\n"):
+        if last and not text.endswith('\n'):
             self.summary.dropped_lines += 1
-            self.summary.warn(f"{self.path}:{line_no}: last line has no line ending (a truncated "
-                              "file): dropped")
+            self.summary.warn(f'{self.path}:{line_no}: last line has no line ending (a truncated '
+                              'file): dropped')
             return
         cells = text.split()
         if not cells:
             return
         if len(cells) != self.columns:
-            raise ImportInputError(f"{self.path}:{line_no}: {len(cells)} columns, expected "
-                                   f"{self.columns}")
+            raise ImportInputError(f'{self.path}:{line_no}: {len(cells)} columns, expected '
+                                   f'{self.columns}')
         try:
             values = [float(c) for c in cells]
         except ValueError:
-            raise ImportInputError(f"{self.path}:{line_no}: a non-numeric cell") from None
+            raise ImportInputError(f'{self.path}:{line_no}: a non-numeric cell') from None
         if not all(map(math.isfinite, values)):
-            raise ImportInputError(f"{self.path}:{line_no}: a non-finite value")
+            raise ImportInputError(f'{self.path}:{line_no}: a non-finite value')
         self.rows_read += 1
         yield values
 
 
 def count_rows(path: pathlib.Path) -> int:
-    with open(path, "rb") as fh:
+    with open(path, 'rb') as fh:
         return sum(1 for line in fh if line.strip())
 
 
 def default_start_ns(pose: pathlib.Path, period_s: float) -> int:
-    """Without --start-time: the pose file was last written at its last row, so its
-    modification time minus the rows' duration."""
+    """
+    Without --start-time: the pose file was last written at its last row, so its
+    modification time minus the rows' duration.
+    """
     return int(os.stat(pose).st_mtime_ns - max(count_rows(pose) - 1, 0) * period_s * 1e9)
 
 
@@ -95,30 +100,32 @@ def _pose(t_ns: int, row: list[float]) -> typing.Any:
 
 def _ots(t_ns: int, row: list[float]) -> typing.Any:
     types = TYPESTORE.types
-    stamp = types["builtin_interfaces/msg/Time"](sec=t_ns // 1_000_000_000,
+    stamp = types['builtin_interfaces/msg/Time'](sec=t_ns // 1_000_000_000,
                                                  nanosec=t_ns % 1_000_000_000)
     return types[PROTS_TYPE](
-        header=types["std_msgs/msg/Header"](stamp=stamp, frame_id=""),
+        header=types['std_msgs/msg/Header'](stamp=stamp, frame_id=''),
         init_time=stamp, current_time=stamp, ots_ang=np.asarray(row, dtype=np.float64),
-        ots=types["pr_msgs/msg/PRMat"](rows=0, cols=0, data=np.zeros(0)))
+        ots=types['pr_msgs/msg/PRMat'](rows=0, cols=0, data=np.zeros(0)))
 
 
 SIGNALS = {    # option: (columns, topic, msgtype, message builder)
-    "pose": (4, POSE_TOPIC, POSE_TYPE, _pose),
-    "joints": (4, JOINT_STATES_TOPIC, JOINT_STATE_TYPE,
+    'pose': (4, POSE_TOPIC, POSE_TYPE, _pose),
+    'joints': (4, JOINT_STATES_TOPIC, JOINT_STATE_TYPE,
                lambda t, row: joint_state_message(t, JOINT_NAMES, row)),
-    "reference": (4, REFERENCE_TOPIC, POSE_TYPE, _pose),
-    "ots": (6, CONTROLLER_OTS_TOPIC, PROTS_TYPE, _ots),
+    'reference': (4, REFERENCE_TOPIC, POSE_TYPE, _pose),
+    'ots': (6, CONTROLLER_OTS_TOPIC, PROTS_TYPE, _ots),
 }
 
 
 def messages(files: dict[str, pathlib.Path], start_ns: int, period_s: float,
              summary: Summary) -> typing.Iterator[tuple[int, str, str, typing.Any]]:
-    """(t_ns, topic, type, message) for row k of every file at start + k * period, in time
-    order; files of different lengths each keep their rows (with a warning)."""
+    """
+    (t_ns, topic, type, message) for row k of every file at start + k * period, in time
+    order; files of different lengths each keep their rows (with a warning).
+    """
     logs = {name: LogFile(path, SIGNALS[name][0], summary) for name, path in files.items()}
     total = sum(p.stat().st_size for p in files.values())
-    progress = Progress(total, "import-pr4dof")
+    progress = Progress(total, 'import-pr4dof')
     done = [0]
 
     def advance(n: int) -> None:
@@ -141,6 +148,6 @@ def messages(files: dict[str, pathlib.Path], start_ns: int, period_s: float,
     progress.close()
     lengths = {name: log.rows_read for name, log in logs.items()}
     if len(set(lengths.values())) > 1:
-        summary.warn("the files have different lengths (rows: "
-                     + ", ".join(f"{files[n].name} {c}" for n, c in lengths.items())
-                     + "); each keeps its own rows")
+        summary.warn('the files have different lengths (rows: '
+                     + ', '.join(f'{files[n].name} {c}' for n, c in lengths.items())
+                     + '); each keeps its own rows')

@@ -1,4 +1,7 @@
-"""The builders' planned references: ref_cart_* and ref_qinde_* files.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The builders' planned references: ref_cart_* and ref_qinde_* files.
 
 ref_cart_*: x z theta psi (m and rad); ref_qinde_*: actuator lengths q13 q23 q33 q42 (m).
 Headerless, whitespace-separated, one row per control period, CRLF line ends as their
@@ -58,7 +61,8 @@ class JointPath(typing.NamedTuple):
 
 def poses_from_lengths(robot: Robot, q: np.ndarray,
                        near: typing.Sequence[float] | None = None) -> JointPath:
-    """Get the poses of each row by forward kinematics along one assembly branch.
+    """
+    Get the poses of each row by forward kinematics along one assembly branch.
 
     Row 0: the feasible solution nearest to `near` (default: the one with the smallest
     |theta| + |psi|); then Newton from the previous pose so that the path stays on that branch.
@@ -81,7 +85,8 @@ def poses_from_lengths(robot: Robot, q: np.ndarray,
 
 def _start_pose(robot: Robot, q0: np.ndarray,
                 near: typing.Sequence[float] | None) -> tuple[np.ndarray, int]:
-    """Row 0's pose and how many feasible solutions it had (0: found by Newton only).
+    """
+    Row 0's pose and how many feasible solutions it had (0: found by Newton only).
 
     The resultant solver returns nothing for some symmetric builds at psi = 0 (R2 = R3,
     beta_FB = beta_FC, beta_MB = beta_MC: limbs 2 and 3 mirror each other there); then Newton

@@ -1,2 +1,6 @@
-"""The incident recorder's pure parts: the ring buffer, the window around a stop, the bag and
-its name, the disk bound. No ROS imports (the node is nodes/incident_recorder.py)."""
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The incident recorder's pure parts: the ring buffer, the window around a stop, the bag and
+its name, the disk bound. No ROS imports (the node is nodes/incident_recorder.py).
+"""

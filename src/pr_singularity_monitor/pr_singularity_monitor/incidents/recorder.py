@@ -1,6 +1,10 @@
-"""Keep every stop: a ring buffer of serialized messages, and on each rising edge of the stop
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Keep every stop: a ring buffer of serialized messages, and on each rising edge of the stop
 flag (after it was clear) an MCAP bag of the window incident_pre_s before to incident_post_s
-after, with the disk use of all incidents bounded (oldest removed first)."""
+after, with the disk use of all incidents bounded (oldest removed first).
+"""
 
 from __future__ import annotations
 
@@ -16,7 +20,7 @@ import typing
 
 from rosbags.rosbag2 import StoragePlugin, Writer
 
-from ..bagio import TYPESTORE, BagError
+from ..bagio import BagError, TYPESTORE
 
 
 class Sample(typing.NamedTuple):
@@ -32,8 +36,10 @@ class Incident(typing.NamedTuple):
 
 
 class Recorder:
-    """Pure: feed samples and stop flags with their times; `due(now)` says which incidents are
-    ready; `window(incident)` the samples to write."""
+    """
+    Pure: feed samples and stop flags with their times; `due(now)` says which incidents are
+    ready; `window(incident)` the samples to write.
+    """
 
     def __init__(self, pre_s: float, post_s: float) -> None:
         self.pre_ns, self.post_ns = int(pre_s * 1e9), int(post_s * 1e9)
@@ -76,20 +82,22 @@ and a page)."""
 
 
 def incident_name(stop_ns: int, reason: str) -> str:
-    """incident_20261212T221530.123Z_DET_BELOW_LIMIT-OMEGA_BELOW_LIMIT (UTC, filesystem-safe).
+    """
+    incident_20261212T221530.123Z_DET_BELOW_LIMIT-OMEGA_BELOW_LIMIT (UTC, filesystem-safe).
 
-    The reason is cut to the safe alphabet [A-Za-z0-9_-] (SAFE_NAME)."""
+    The reason is cut to the safe alphabet [A-Za-z0-9_-] (SAFE_NAME).
+    """
     when = datetime.datetime.fromtimestamp(stop_ns / 1e9, tz=datetime.timezone.utc)
-    stamp = when.strftime("%Y%m%dT%H%M%S.") + f"{when.microsecond // 1000:03d}Z"
-    safe = re.sub(r"[^A-Za-z0-9_]+", "-", reason).strip("-")[:80].strip("-") or "UNKNOWN"
-    return f"incident_{stamp}_{safe}"
+    stamp = when.strftime('%Y%m%dT%H%M%S.') + f'{when.microsecond // 1000:03d}Z'
+    safe = re.sub(r'[^A-Za-z0-9_]+', '-', reason).strip('-')[:80].strip('-') or 'UNKNOWN'
+    return f'incident_{stamp}_{safe}'
 
 
 def write_incident(folder: pathlib.Path, samples: typing.Sequence[Sample],
                    custom: dict[str, str]) -> pathlib.Path:
     """The samples as a rosbag2 MCAP bag (raw CDR as received, types from the typestore)."""
     if folder.exists():
-        raise BagError(f"{folder} exists")
+        raise BagError(f'{folder} exists')
     try:
         with Writer(folder, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
             for key, value in custom.items():
@@ -102,7 +110,7 @@ def write_incident(folder: pathlib.Path, samples: typing.Sequence[Sample],
                 writer.write(conns[key], s.t_ns, s.cdr)
     except Exception as err:  # noqa: BLE001 - report any writer failure as one error
         shutil.rmtree(folder, ignore_errors=True)
-        raise BagError(f"cannot write incident {folder}: {err}") from err
+        raise BagError(f'cannot write incident {folder}: {err}') from err
     return folder
 
 
@@ -121,8 +129,10 @@ def folder_size(folder: pathlib.Path) -> int:
 
 
 def incident_folders(root: pathlib.Path) -> list[pathlib.Path]:
-    """The incident folders in root, oldest first: real directories (no symlinks) named
-    incident_* with a metadata file."""
+    """
+    The incident folders in root, oldest first: real directories (no symlinks) named
+    incident_* with a metadata file.
+    """
     out = []
     try:
         entries = list(os.scandir(root))
@@ -137,8 +147,10 @@ def incident_folders(root: pathlib.Path) -> list[pathlib.Path]:
 
 
 def listing(root: pathlib.Path) -> list[dict[str, typing.Any]]:
-    """The incidents in root, newest first: name, time (UTC), reason, size (all as found on
-    disk: the page shows them as text)."""
+    """
+    The incidents in root, newest first: name, time (UTC), reason, size (all as found on
+    disk: the page shows them as text).
+    """
     out = []
     for folder in reversed(incident_folders(root)):
         if not SAFE_NAME.match(folder.name):          # not written by the recorder
@@ -178,9 +190,11 @@ def enforce_limit(root: pathlib.Path, max_bytes: int,
 def make_room(root: pathlib.Path, need_bytes: int, log: typing.Callable[[str], None],
               free: typing.Callable[[pathlib.Path], int] = lambda p: shutil.disk_usage(p).free
               ) -> list[str]:
-    """A full disk: remove the oldest incidents until need_bytes are free (or none is left);
+    """
+    A full disk: remove the oldest incidents until need_bytes are free (or none is left);
     the names removed. A new incident is worth more than the oldest one; none is removed when
-    removing all of them would still not make room."""
+    removing all of them would still not make room.
+    """
     removed: list[str] = []
     folders = incident_folders(root)
     if free(root) + sum(folder_size(f) for f in folders) < need_bytes:

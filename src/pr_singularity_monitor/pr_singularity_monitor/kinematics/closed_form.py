@@ -1,4 +1,7 @@
-"""The singularity indices in closed form, written once for two number types.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The singularity indices in closed form, written once for two number types.
 
 `indices_core` takes a math-like module: `math` for one pose in plain floats (the monitor's hot
 path, no numpy call overhead) or `numpy` for N poses elementwise (no per-pose loop, no (N, 4, 4)
@@ -28,7 +31,8 @@ class Core(typing.NamedTuple):
 def leg_rows(m: typing.Any, base: typing.Sequence[typing.Sequence[float]],
              plat: typing.Sequence[typing.Sequence[float]], x: typing.Any, z: typing.Any,
              theta: typing.Any, psi: typing.Any) -> tuple[list, list]:
-    """Rows of dq/dX (eq. 14: d q_i / d(x, z, theta, psi)) and the leg lengths q_i.
+    """
+    Rows of dq/dX (eq. 14: d q_i / d(x, z, theta, psi)) and the leg lengths q_i.
 
     Shared by the indices and by Newton branch tracking (q(X) = q_measured).
     """
@@ -51,7 +55,8 @@ def leg_rows(m: typing.Any, base: typing.Sequence[typing.Sequence[float]],
 
 
 def adjugate(rows: typing.Sequence[typing.Sequence[typing.Any]]) -> tuple[typing.Any, tuple]:
-    """det(A) and the columns of adj(A) of a 4x4 matrix by Laplace expansion in 2x2 minors.
+    """
+    det(A) and the columns of adj(A) of a 4x4 matrix by Laplace expansion in 2x2 minors.
 
     For A = dq/dX, column i of adj(A) is X_dot_i (the platform twist that moves actuator i
     alone), and A^-1 b = sum_i b_i * column_i / det(A): the Newton step of branch tracking.
@@ -80,7 +85,8 @@ def indices_core(m: typing.Any, base: typing.Sequence[typing.Sequence[float]],
                  theta: typing.Any, psi: typing.Any,
                  inverse_norm: typing.Callable[[typing.Any, typing.Any], typing.Any],
                  legs: tuple[list, list] | None = None) -> Core:
-    """Indices for pose(s) (x, z, theta, psi); m is `math` or `numpy`.
+    """
+    Indices for pose(s) (x, z, theta, psi); m is `math` or `numpy`.
 
     inverse_norm(n, scale) returns 1 / n, or NaN where the OTS has no screw axis (n ~ 0).
     legs: leg_rows() of this very pose when the caller has them already (branch tracking).

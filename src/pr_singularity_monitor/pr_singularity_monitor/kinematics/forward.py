@@ -1,4 +1,7 @@
-"""Forward kinematics: every real assembly mode X for given actuator lengths q (paper sec. 3.3).
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Forward kinematics: every real assembly mode X for given actuator lengths q (paper sec. 3.3).
 
 Method (no random search):
 1. Subtracting limb 4's equation from limbs 1-3 leaves a_i x + c_i z = d_i, linear in (x, z)
@@ -43,8 +46,10 @@ _H = np.array([1.0, 0.0, 1.0])    # 1 + t^2
 
 
 def _pmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Product of two bivariate polynomials given as coefficient arrays [deg_t, deg_u]: their
-    full 2-D convolution (scipy's compiled loop, no Python loop over terms)."""
+    """
+    Product of two bivariate polynomials given as coefficient arrays [deg_t, deg_u]: their
+    full 2-D convolution (scipy's compiled loop, no Python loop over terms).
+    """
     return convolve2d(a, b)
 
 
@@ -111,8 +116,10 @@ def _sylvester_pencil(e1: np.ndarray, e2: np.ndarray) -> list[np.ndarray]:
 
 
 def _balance_rows(mats: list[np.ndarray]) -> list[np.ndarray]:
-    """Multiply each row by t^(d - its degree), so that the leading coefficient matrix holds
-    every row's leading coefficients (generically invertible). Adds roots at t = 0 only."""
+    """
+    Multiply each row by t^(d - its degree), so that the leading coefficient matrix holds
+    every row's leading coefficients (generically invertible). Adds roots at t = 0 only.
+    """
     stack = np.array(mats)                                   # (d + 1, n, n)
     d = stack.shape[0] - 1
     nonzero = np.any(stack != 0.0, axis=2)                   # (d + 1, n)
@@ -165,13 +172,13 @@ def solve(robot: typing.Any, q: np.ndarray) -> ForwardResult:
     empty = np.zeros((0, 4))
     q = np.asarray(q, dtype=float)
     if q.shape != (4,) or not np.all(np.isfinite(q)):
-        return ForwardResult(empty, np.zeros(0, bool), np.zeros(0), 0, "q must be 4 finite lengths")
+        return ForwardResult(empty, np.zeros(0, bool), np.zeros(0), 0, 'q must be 4 finite lengths')
     if np.any(q <= 0):
-        return ForwardResult(empty, np.zeros(0, bool), np.zeros(0), 0, "lengths must be > 0")
+        return ForwardResult(empty, np.zeros(0, bool), np.zeros(0), 0, 'lengths must be > 0')
     g = robot.geometry
     if np.any(q < np.asarray(g.q_min)) or np.any(q > np.asarray(g.q_max)):
         return ForwardResult(empty, np.zeros(0, bool), np.zeros(0), 0,
-                             "q is outside the actuator strokes")
+                             'q is outside the actuator strokes')
     poly = _system(g.base_points, g.platform_points, g.ds, q)
     scale = max(np.max(np.abs(poly.e1)), 1e-300), max(np.max(np.abs(poly.e2)), 1e-300)
     e1, e2 = poly.e1 / scale[0], poly.e2 / scale[1]
@@ -184,11 +191,12 @@ def solve(robot: typing.Any, q: np.ndarray) -> ForwardResult:
     candidates = _xz(robot, theta, psi, q)
     poses, res = _polish(robot, candidates, q)
     feasible = _feasible(robot, poses)
-    return ForwardResult(poses, feasible, res, n_complex, "")
+    return ForwardResult(poses, feasible, res, n_complex, '')
 
 
 def _angle_candidates(e1: np.ndarray, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(theta, psi) seeds: for every t, the near-real roots u of E1(t, .), all at once.
+    """
+    (theta, psi) seeds: for every t, the near-real roots u of E1(t, .), all at once.
 
     Near-real roots count too: a multiple root (symmetric poses, e.g. psi = 0) splits into a
     small complex cluster numerically; Newton afterwards decides what is a solution.
@@ -210,7 +218,8 @@ def _angle_candidates(e1: np.ndarray, ts: np.ndarray) -> tuple[np.ndarray, np.nd
 
 
 def _xz(robot: typing.Any, theta: np.ndarray, psi: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Candidate poses (K, 4) for the given angles: (x, z) of the three linear equations by
+    """
+    Candidate poses (K, 4) for the given angles: (x, z) of the three linear equations by
     least squares. Where those cannot fix z (theta = 0 makes every c_i vanish: the platform
     points stay in the plane z_M = 0), z comes from limb 4's circle instead, both signs.
     """
@@ -219,7 +228,7 @@ def _xz(robot: typing.Any, theta: np.ndarray, psi: np.ndarray, q: np.ndarray) ->
     g = robot.geometry
     if len(theta) == 0:
         return np.zeros((0, 4))
-    w = np.einsum("nab,lb->nla", rotation(theta, psi), g.platform_points[:3]) - g.base_points[:3]
+    w = np.einsum('nab,lb->nla', rotation(theta, psi), g.platform_points[:3]) - g.base_points[:3]
     a = 2 * g.ds + 2 * w[..., 0]                                         # (K, 3)
     c = 2 * w[..., 2]
     d = q[:3] ** 2 - q[3] ** 2 + g.ds ** 2 - np.sum(w ** 2, axis=-1)
@@ -227,7 +236,7 @@ def _xz(robot: typing.Any, theta: np.ndarray, psi: np.ndarray, q: np.ndarray) ->
     sad, scd = np.sum(a * d, 1), np.sum(c * d, 1)
     det = saa * scc - sac ** 2
     degenerate = det <= 1e-12 * np.maximum((saa + scc) ** 2, 1e-300)   # sigma_min / sigma_max <= 1e-6
-    with np.errstate(all="ignore"):
+    with np.errstate(all='ignore'):
         x = np.where(degenerate, sad / saa, (scc * sad - sac * scd) / det)
         z = np.where(degenerate, 0.0, (saa * scd - sac * sad) / det)
     out = [np.column_stack([x, z, theta, psi])[~degenerate]]
@@ -250,7 +259,7 @@ def _polish(robot: typing.Any, candidates: np.ndarray,
     x[:, 2:] = _wrap(x[:, 2:])
     x = np.unique(np.round(x, 4), axis=0)          # seeds from clustered roots coincide
     base, plat = robot.single.base, robot.single.plat
-    with np.errstate(all="ignore"):
+    with np.errstate(all='ignore'):
         for _ in range(NEWTON_ITERATIONS + 1):
             # closed form, elementwise over the candidates: dq/dX rows, and the step
             # (dq/dX)^-1 dq from the adjugate (kinematics/closed_form.py)
@@ -277,8 +286,10 @@ def _polish(robot: typing.Any, candidates: np.ndarray,
 
 
 def _feasible(robot: typing.Any, poses: np.ndarray) -> np.ndarray:
-    """Inside the workspace bounds (z_min, |theta|, |psi|); q itself was checked against the
-    strokes before solving, and every solution reproduces it to ACCEPT_RESIDUAL_M."""
+    """
+    Inside the workspace bounds (z_min, |theta|, |psi|); q itself was checked against the
+    strokes before solving, and every solution reproduces it to ACCEPT_RESIDUAL_M.
+    """
     g = robot.geometry
     return ((poses[:, 1] >= g.z_min) & (np.abs(poses[:, 2]) <= g.theta_max)
             & (np.abs(poses[:, 3]) <= g.psi_max))

@@ -1,4 +1,7 @@
-"""Geometry of a 3UPS+RPU robot: Table 1 parameters, attachment points and workspace bounds.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Geometry of a 3UPS+RPU robot: Table 1 parameters, attachment points and workspace bounds.
 
 Attachment points follow from expanding eq. (15) (see the README's conventions): base frame
 O_f with z up, mobile frame O_m on the platform plane z_M = 0.
@@ -16,7 +19,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-GEOMETRY_RESOURCE = "geometry.yaml"
+GEOMETRY_RESOURCE = 'geometry.yaml'
 
 
 class GeometryError(ValueError):
@@ -43,25 +46,25 @@ class Geometry:
     z_min: float = 0.05
     theta_max: float = math.radians(60.0)
     psi_max: float = math.radians(90.0)
-    name: str = "custom"
+    name: str = 'custom'
 
     def __post_init__(self) -> None:
         scalars = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
-                   if f.name not in ("q_min", "q_max", "name")}
+                   if f.name not in ('q_min', 'q_max', 'name')}
         for key, value in scalars.items():
             if not math.isfinite(value):
-                raise GeometryError(f"geometry parameter {key} is not finite: {value}")
-        for key in ("R1", "R2", "R3", "Rm1", "Rm2", "Rm3", "theta_max", "psi_max"):
+                raise GeometryError(f'geometry parameter {key} is not finite: {value}')
+        for key in ('R1', 'R2', 'R3', 'Rm1', 'Rm2', 'Rm3', 'theta_max', 'psi_max'):
             if scalars[key] <= 0.0:
-                raise GeometryError(f"geometry parameter {key} must be > 0, got {scalars[key]}")
-        if scalars["ds"] < 0.0:
+                raise GeometryError(f'geometry parameter {key} must be > 0, got {scalars[key]}')
+        if scalars['ds'] < 0.0:
             # ds = 0 (limb 4's R joint at O_f) is a real build: the builders' configs 0 and 3.
             raise GeometryError(f"geometry parameter ds must be >= 0, got {scalars['ds']}")
         if len(self.q_min) != 4 or len(self.q_max) != 4:
-            raise GeometryError("q_min and q_max need 4 values (q13, q23, q33, q42)")
+            raise GeometryError('q_min and q_max need 4 values (q13, q23, q33, q42)')
         for lo, hi in zip(self.q_min, self.q_max):
             if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo < hi):
-                raise GeometryError(f"actuator stroke [{lo}, {hi}] must satisfy 0 < q_min < q_max")
+                raise GeometryError(f'actuator stroke [{lo}, {hi}] must satisfy 0 < q_min < q_max')
 
     @property
     def base_points(self) -> np.ndarray:
@@ -87,34 +90,34 @@ class Geometry:
     def from_mapping(cls, data: Any) -> Geometry:
         """Build from the parsed YAML layout of config/geometry.yaml."""
         if not isinstance(data, dict):
-            raise GeometryError("geometry file must hold a mapping")
+            raise GeometryError('geometry file must hold a mapping')
         try:
-            base, plat = data["base"], data["platform"]
-            limits = data.get("limits", {}) or {}
+            base, plat = data['base'], data['platform']
+            limits = data.get('limits', {}) or {}
             kwargs: dict[str, Any] = {
-                "R1": float(base["R1"]), "R2": float(base["R2"]), "R3": float(base["R3"]),
-                "beta_FB": math.radians(float(base["beta_FB_deg"])),
-                "beta_FC": math.radians(float(base["beta_FC_deg"])),
-                "ds": float(base["ds"]),
-                "Rm1": float(plat["Rm1"]), "Rm2": float(plat["Rm2"]), "Rm3": float(plat["Rm3"]),
-                "beta_MB": math.radians(float(plat["beta_MB_deg"])),
-                "beta_MC": math.radians(float(plat["beta_MC_deg"])),
-                "name": str(data.get("name", "custom")),
+                'R1': float(base['R1']), 'R2': float(base['R2']), 'R3': float(base['R3']),
+                'beta_FB': math.radians(float(base['beta_FB_deg'])),
+                'beta_FC': math.radians(float(base['beta_FC_deg'])),
+                'ds': float(base['ds']),
+                'Rm1': float(plat['Rm1']), 'Rm2': float(plat['Rm2']), 'Rm3': float(plat['Rm3']),
+                'beta_MB': math.radians(float(plat['beta_MB_deg'])),
+                'beta_MC': math.radians(float(plat['beta_MC_deg'])),
+                'name': str(data.get('name', 'custom')),
             }
-            if "q_min" in limits:
-                kwargs["q_min"] = tuple(float(v) for v in limits["q_min"])
-            if "q_max" in limits:
-                kwargs["q_max"] = tuple(float(v) for v in limits["q_max"])
-            if "z_min" in limits:
-                kwargs["z_min"] = float(limits["z_min"])
-            if "theta_max_deg" in limits:
-                kwargs["theta_max"] = math.radians(float(limits["theta_max_deg"]))
-            if "psi_max_deg" in limits:
-                kwargs["psi_max"] = math.radians(float(limits["psi_max_deg"]))
+            if 'q_min' in limits:
+                kwargs['q_min'] = tuple(float(v) for v in limits['q_min'])
+            if 'q_max' in limits:
+                kwargs['q_max'] = tuple(float(v) for v in limits['q_max'])
+            if 'z_min' in limits:
+                kwargs['z_min'] = float(limits['z_min'])
+            if 'theta_max_deg' in limits:
+                kwargs['theta_max'] = math.radians(float(limits['theta_max_deg']))
+            if 'psi_max_deg' in limits:
+                kwargs['psi_max'] = math.radians(float(limits['psi_max_deg']))
         except (KeyError, TypeError) as err:
-            raise GeometryError(f"geometry file lacks or mistypes {err}") from err
+            raise GeometryError(f'geometry file lacks or mistypes {err}') from err
         except ValueError as err:
-            raise GeometryError(f"geometry file has a non-numeric value: {err}") from err
+            raise GeometryError(f'geometry file has a non-numeric value: {err}') from err
         return cls(**kwargs)
 
     @classmethod
@@ -124,13 +127,13 @@ class Geometry:
         try:
             data = yaml.safe_load(path.read_text())
         except OSError as err:
-            raise GeometryError(f"cannot read geometry file {path}: {err.strerror}") from err
+            raise GeometryError(f'cannot read geometry file {path}: {err.strerror}') from err
         except yaml.YAMLError as err:
-            raise GeometryError(f"geometry file {path} is not valid YAML: {err}") from err
+            raise GeometryError(f'geometry file {path} is not valid YAML: {err}') from err
         try:
             return cls.from_mapping(data)
         except GeometryError as err:
-            raise GeometryError(f"{path}: {err}") from err
+            raise GeometryError(f'{path}: {err}') from err
 
     @classmethod
     def default(cls) -> Geometry:

@@ -1,4 +1,7 @@
-"""Closed-form gradient of the binding singularity index, in plain floats (the monitor's hot
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Closed-form gradient of the binding singularity index, in plain floats (the monitor's hot
 path): the direction out of a singularity, in actuator space.
 
 With A = dq/dX (row i = grad of leg length q_i, eq. 14) and l_i(X) = (x, 0, z) + R p_i - b_i:
@@ -74,11 +77,13 @@ def _mat_vec(h: typing.Sequence[float], v: typing.Sequence[float]) -> tuple:
 
 def escape(base: typing.Sequence, plat: typing.Sequence, pose: typing.Sequence[float],
            det_jd_limit: float, omega_limit_deg: float, known: typing.Any = None) -> Escape:
-    """The binding relative index r at pose and the unit actuator direction along which it
+    """
+    The binding relative index r at pose and the unit actuator direction along which it
     grows fastest (NaN where dq/dX is singular or the binding Omega is 0).
 
     known: the SingleIndices of this very pose (det_jd, omega_deg, x_dots), when the caller has
-    them: their adjugate and angles are then not computed again."""
+    them: their adjugate and angles are then not computed again.
+    """
     x, z, theta, psi = pose
     rows, hess = _legs(base, plat, x, z, theta, psi)
     ct, st = math.cos(theta), math.sin(theta)
@@ -98,13 +103,13 @@ def escape(base: typing.Sequence, plat: typing.Sequence, pose: typing.Sequence[f
     omega = angles[best]
     r_det, r_om = abs(det) / det_jd_limit, omega / omega_limit_deg
     if not (math.isfinite(det) and abs(det) >= SINGULAR_DET):
-        return Escape("det_jd", r_det, NAN4, NAN4)
+        return Escape('det_jd', r_det, NAN4, NAN4)
     own = [_mat_vec(hess[m], cols[m]) for m in range(4)]
     d_det = [own[0][k] + own[1][k] + own[2][k] + own[3][k] for k in range(4)]
     if r_det <= r_om:
         sign = 1.0 if det > 0 else -1.0
         dr_dx = tuple(sign * v / det_jd_limit for v in d_det)
-        return Escape("det_jd", r_det, dr_dx, _to_q(dr_dx, cols, det))
+        return Escape('det_jd', r_det, dr_dx, _to_q(dr_dx, cols, det))
     i, j = PAIRS[best]
     du = {n: _d_column(n, cols, hess, d_det, det) for n in (i, j)}   # du[n][k] = (dth, dps)
     dw = {n: [(st * du[n][k][1] + (ct * cols[n][3] if k == 2 else 0.0), du[n][k][0],
@@ -116,7 +121,7 @@ def escape(base: typing.Sequence, plat: typing.Sequence, pose: typing.Sequence[f
     d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
     nc = math.sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2])
     if nc == 0.0:
-        return Escape("omega", r_om, NAN4, NAN4)
+        return Escape('omega', r_om, NAN4, NAN4)
     s = -1.0 if d < 0 else 1.0
     dr = []
     for k in range(4):
@@ -129,12 +134,14 @@ def escape(base: typing.Sequence, plat: typing.Sequence, pose: typing.Sequence[f
         d_nc = (dc[0] * c[0] + dc[1] * c[1] + dc[2] * c[2]) / nc
         d_omega = math.degrees((abs(d) * d_nc - nc * s * dd) / (nc * nc + d * d))
         dr.append(d_omega / omega_limit_deg)
-    return Escape("omega", r_om, tuple(dr), _to_q(dr, cols, det))
+    return Escape('omega', r_om, tuple(dr), _to_q(dr, cols, det))
 
 
 def _d_column(n: int, cols: typing.Sequence, hess: list, d_det: list, det: float) -> list:
-    """d(theta_dot, psi_dot of u_n) / dX_k for k = 0..3, all that the OTS axis w_n needs:
-    du_n / dX_k = (d_det_k u_n - sum_m u_m (H_m u_n)_k) / det."""
+    """
+    d(theta_dot, psi_dot of u_n) / dX_k for k = 0..3, all that the OTS axis w_n needs:
+    du_n / dX_k = (d_det_k u_n - sum_m u_m (H_m u_n)_k) / det.
+    """
     h0, h1, h2, h3 = (_mat_vec(hess[m], cols[n]) for m in range(4))   # h_m[k] = (dA_k u_n)_m
     c0, c1, c2, c3 = cols
     t, p = cols[n][2], cols[n][3]

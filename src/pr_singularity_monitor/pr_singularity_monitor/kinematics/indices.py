@@ -1,3 +1,5 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The record of singularity indices and the pose classification with its tolerances."""
 
 from __future__ import annotations
@@ -26,10 +28,10 @@ PAPER_OMEGA_LIMIT_DEG = 1.80
 class Classification(str, enum.Enum):
     """Where a pose stands with respect to Type II singularities."""
 
-    REGULAR = "regular"
-    NEAR_TYPE2 = "near_type2"
-    TYPE2 = "type2"
-    AC_POINT = "ac_point"
+    REGULAR = 'regular'
+    NEAR_TYPE2 = 'near_type2'
+    TYPE2 = 'type2'
+    AC_POINT = 'ac_point'
 
 
 class Indices(typing.NamedTuple):
@@ -53,7 +55,8 @@ def classify(
     det_jd_limit: float = PAPER_DET_JD_LIMIT,
     omega_limit_deg: float = PAPER_OMEGA_LIMIT_DEG,
 ) -> list[Classification]:
-    """Classify each pose, first match wins.
+    """
+    Classify each pose, first match wins.
 
     - type2: |det_jd| <= TYPE2_DET_TOL (then Omega -> 0 and the linear parts agree).
     - ac_point: Omega_min <= AC_OMEGA_TOL_DEG, |det_jd| above TYPE2_DET_TOL and the dominant

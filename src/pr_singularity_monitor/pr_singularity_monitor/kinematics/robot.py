@@ -1,4 +1,7 @@
-"""The 3UPS+RPU robot: inverse kinematics, constraint residual, Jacobians and singularity indices.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The 3UPS+RPU robot: inverse kinematics, constraint residual, Jacobians and singularity indices.
 
 Pose X = (x_m, z_m, theta, psi) in metres and radians (y_m = 0); actuator lengths
 q = (q13, q23, q33, q42) in metres. Every method accepts X of shape (4,) or (N, 4) and is
@@ -16,12 +19,12 @@ import numpy as np
 from .closed_form import indices_core
 from .forward import solve as forward_solve
 from .geometry import Geometry
-from .indices import Classification, Indices, classify
+from .indices import Classification, classify, Indices
 from .rotation import rotation, rotation_derivatives
 from .screws import PAIRS
 from .single import SinglePose
 
-ACTUATORS: tuple[str, ...] = ("q13", "q23", "q33", "q42")
+ACTUATORS: tuple[str, ...] = ('q13', 'q23', 'q33', 'q42')
 """Names of the active joints, limbs 1..4 (paper notation)."""
 
 _PAIR_I = np.array([i for i, _ in PAIRS])
@@ -43,7 +46,7 @@ def as_poses(x: np.ndarray | typing.Sequence[float]) -> np.ndarray:
     if arr.ndim == 1:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != 4:
-        raise ValueError(f"pose array must have shape (4,) or (N, 4), got {np.shape(x)}")
+        raise ValueError(f'pose array must have shape (4,) or (N, 4), got {np.shape(x)}')
     return arr
 
 
@@ -86,7 +89,7 @@ class Robot:
         poses = as_poses(x)
         rot = rotation(poses[:, 2], poses[:, 3])
         origin = np.stack([poses[:, 0], np.zeros(len(poses)), poses[:, 1]], axis=-1)
-        attached = np.einsum("nab,lb->nla", rot, self._platform)
+        attached = np.einsum('nab,lb->nla', rot, self._platform)
         return origin[:, None, :] + attached - self._base[None, :, :]
 
     def inverse(self, x: np.ndarray) -> np.ndarray:
@@ -106,15 +109,15 @@ class Robot:
         d_legs = np.zeros((n, 4, 4, 3))
         d_legs[:, :, 0, 0] = 1.0
         d_legs[:, :, 1, 2] = 1.0
-        d_legs[:, :, 2, :] = np.einsum("nab,lb->nla", d_theta, self._platform)
-        d_legs[:, :, 3, :] = np.einsum("nab,lb->nla", d_psi, self._platform)
+        d_legs[:, :, 2, :] = np.einsum('nab,lb->nla', d_theta, self._platform)
+        d_legs[:, :, 3, :] = np.einsum('nab,lb->nla', d_psi, self._platform)
         return legs, d_legs
 
     def jacobians(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """J_D = dPhi/dX (N, 4, 4) and J_I = dPhi/dq = diag(2 q_i) (N, 4, 4), at q = q(X)."""
         poses = as_poses(x)
         legs, d_legs = self._leg_derivatives(poses)
-        j_d = -2.0 * np.einsum("nla,nlka->nlk", legs, d_legs)
+        j_d = -2.0 * np.einsum('nla,nlka->nlk', legs, d_legs)
         q = np.linalg.norm(legs, axis=-1)
         j_i = np.zeros_like(j_d)
         j_i[:, range(4), range(4)] = 2.0 * q
@@ -125,22 +128,23 @@ class Robot:
         poses = as_poses(x)
         legs, d_legs = self._leg_derivatives(poses)
         q = np.linalg.norm(legs, axis=-1)
-        return np.einsum("nla,nlka->nlk", legs, d_legs) / q[:, :, None]
+        return np.einsum('nla,nlka->nlk', legs, d_legs) / q[:, :, None]
 
     def indices(self, x: np.ndarray, *, screws: bool = True) -> Indices:
-        """det_jd, det_jd_raw, the six Omega_ij, dominant pair, linear gap and q for N poses.
+        """
+        det_jd, det_jd_raw, the six Omega_ij, dominant pair, linear gap and q for N poses.
 
         screws=False leaves ots_w and ots_v as None, which saves a third of the time on large
         batches that only need the indices.
         """
         poses = as_poses(x)
         n = len(poses)
-        out = {"pose": poses, "q": np.empty((n, 4)), "det_jd": np.empty(n),
-               "det_jd_raw": np.empty(n), "omega_deg": np.empty((n, 6)),
-               "dominant_pair": np.empty((n, 2), dtype=np.int64), "omega_min_deg": np.empty(n),
-               "linear_gap": np.empty(n),
-               "ots_w": np.empty((n, 4, 3)) if screws else None,
-               "ots_v": np.empty((n, 4, 3)) if screws else None}
+        out = {'pose': poses, 'q': np.empty((n, 4)), 'det_jd': np.empty(n),
+               'det_jd_raw': np.empty(n), 'omega_deg': np.empty((n, 6)),
+               'dominant_pair': np.empty((n, 2), dtype=np.int64), 'omega_min_deg': np.empty(n),
+               'linear_gap': np.empty(n),
+               'ots_w': np.empty((n, 4, 3)) if screws else None,
+               'ots_v': np.empty((n, 4, 3)) if screws else None}
         for start in range(0, n, CHUNK):
             part = slice(start, min(start + CHUNK, n))
             for key, value in self._indices_block(poses[part], screws).items():
@@ -149,7 +153,7 @@ class Robot:
 
     def _indices_block(self, poses: np.ndarray, screws: bool) -> dict[str, np.ndarray]:
         x, z, theta, psi = poses.T
-        with np.errstate(invalid="ignore", divide="ignore"):
+        with np.errstate(invalid='ignore', divide='ignore'):
             core = indices_core(np, self.single.base, self.single.plat, x, z, theta, psi,
                                 _inverse_norm)
         omega = np.column_stack(core.omega_deg)
@@ -162,24 +166,25 @@ class Robot:
         vz = np.column_stack([v[1] for v in core.v])
         gap = np.hypot(vx[rows, pair_i] - sign * vx[rows, pair_j],
                        vz[rows, pair_i] - sign * vz[rows, pair_j])
-        block = {"q": np.column_stack(core.q), "det_jd": core.det_jd,
-                 "det_jd_raw": core.det_jd_raw, "omega_deg": omega,
-                 "dominant_pair": np.stack([pair_i + 1, pair_j + 1], axis=-1),
-                 "omega_min_deg": omega[rows, dominant], "linear_gap": gap}
+        block = {'q': np.column_stack(core.q), 'det_jd': core.det_jd,
+                 'det_jd_raw': core.det_jd_raw, 'omega_deg': omega,
+                 'dominant_pair': np.stack([pair_i + 1, pair_j + 1], axis=-1),
+                 'omega_min_deg': omega[rows, dominant], 'linear_gap': gap}
         if screws:
-            block["ots_w"] = np.stack([np.column_stack(wi) for wi in core.w], axis=1)
-            block["ots_v"] = np.stack([vx, np.zeros_like(vx), vz], axis=-1)
+            block['ots_w'] = np.stack([np.column_stack(wi) for wi in core.w], axis=1)
+            block['ots_v'] = np.stack([vx, np.zeros_like(vx), vz], axis=-1)
         return block
 
     def forward(self, q: np.ndarray | typing.Sequence[float]) -> ForwardSolutions:
-        """Every real assembly mode for actuator lengths q (see forward.py), with its indices.
+        """
+        Every real assembly mode for actuator lengths q (see forward.py), with its indices.
 
         Bad q (NaN, non-positive, unreachable) gives an empty result with a reason, never an
         exception.
         """
         res = forward_solve(self, np.asarray(q, dtype=float).reshape(-1)
                             if np.size(q) == 4 else np.full(4, np.nan))
-        reason = res.reason or ("" if len(res.poses) else "no real solution: q is unreachable")
+        reason = res.reason or ('' if len(res.poses) else 'no real solution: q is unreachable')
         if len(res.poses) == 0:
             return ForwardSolutions(res.poses, np.zeros(0), np.zeros((0, 6)), np.zeros(0),
                                     np.zeros((0, 2), dtype=int), res.feasible, res.residual_m,
@@ -215,19 +220,19 @@ class Robot:
         """The bounds one pose (4,) with actuator lengths q (4,) breaks; empty when reachable."""
         g = self.geometry
         if not all(math.isfinite(v) for v in pose):
-            return ["pose is not finite"]
+            return ['pose is not finite']
         broken: list[str] = []
         if pose[1] < g.z_min:
-            broken.append(f"z_m {pose[1]:.4f} m below {g.z_min:.4f} m")
+            broken.append(f'z_m {pose[1]:.4f} m below {g.z_min:.4f} m')
         if abs(pose[2]) > g.theta_max:
-            broken.append(f"|theta| {math.degrees(abs(pose[2])):.2f} deg above "
-                          f"{math.degrees(g.theta_max):.2f} deg")
+            broken.append(f'|theta| {math.degrees(abs(pose[2])):.2f} deg above '
+                          f'{math.degrees(g.theta_max):.2f} deg')
         if abs(pose[3]) > g.psi_max:
-            broken.append(f"|psi| {math.degrees(abs(pose[3])):.2f} deg above "
-                          f"{math.degrees(g.psi_max):.2f} deg")
+            broken.append(f'|psi| {math.degrees(abs(pose[3])):.2f} deg above '
+                          f'{math.degrees(g.psi_max):.2f} deg')
         for name, qi, lo, hi in zip(ACTUATORS, q, g.q_min, g.q_max):
             if not lo <= qi <= hi:
-                broken.append(f"{name} {qi:.4f} m outside stroke [{lo:.3f}, {hi:.3f}] m")
+                broken.append(f'{name} {qi:.4f} m outside stroke [{lo:.3f}, {hi:.3f}] m')
         return broken
 
     def reachable(self, x: np.ndarray) -> np.ndarray:

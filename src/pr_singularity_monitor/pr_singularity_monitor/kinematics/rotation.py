@@ -1,4 +1,7 @@
-"""Platform orientation of eq. (14), R = Ry(theta) Rz(psi), and quaternion conversions.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Platform orientation of eq. (14), R = Ry(theta) Rz(psi), and quaternion conversions.
 
 Quaternions are scalar-last (x, y, z, w), the order of geometry_msgs/Quaternion. All functions
 take arrays with any leading shape and broadcast.
@@ -71,7 +74,8 @@ class AnglesFromRotation(typing.NamedTuple):
 
 
 def angles_from_matrix(matrix: np.ndarray) -> AnglesFromRotation:
-    """Project a rotation onto Ry(theta) Rz(psi) and report the part the robot cannot produce.
+    """
+    Project a rotation onto Ry(theta) Rz(psi) and report the part the robot cannot produce.
 
     psi comes from row 2 (R[1,0] = sin psi, R[1,1] = cos psi) and theta from column 3
     (R[0,2] = sin theta, R[2,2] = cos theta); for a rotation of the robot's set these are exact.
@@ -82,7 +86,7 @@ def angles_from_matrix(matrix: np.ndarray) -> AnglesFromRotation:
     psi = np.arctan2(m[..., 1, 0], m[..., 1, 1])
     theta = np.arctan2(m[..., 0, 2], m[..., 2, 2])
     model = rotation(theta, psi)
-    rel = np.einsum("...ji,...jk->...ik", model, m)
+    rel = np.einsum('...ji,...jk->...ik', model, m)
     trace = np.trace(rel, axis1=-2, axis2=-1)
     skew = np.stack([rel[..., 2, 1] - rel[..., 1, 2], rel[..., 0, 2] - rel[..., 2, 0],
                      rel[..., 1, 0] - rel[..., 0, 1]], axis=-1)
@@ -91,12 +95,13 @@ def angles_from_matrix(matrix: np.ndarray) -> AnglesFromRotation:
 
 
 def angles_from_quaternion(quat: np.ndarray) -> AnglesFromRotation:
-    """(theta, psi) and off-model angle of a quaternion (x, y, z, w); it is normalised first.
+    """
+    (theta, psi) and off-model angle of a quaternion (x, y, z, w); it is normalised first.
 
     Raises ValueError for a non-finite or zero-norm quaternion.
     """
     q = np.asarray(quat, dtype=float)
     norm = np.linalg.norm(q, axis=-1, keepdims=True)
     if not np.all(np.isfinite(q)) or np.any(norm < 1e-9):
-        raise ValueError("quaternion must be finite with non-zero norm")
+        raise ValueError('quaternion must be finite with non-zero norm')
     return angles_from_matrix(matrix_from_quaternion(q / norm))

@@ -1,4 +1,7 @@
-"""Limb pairs of the Omega_ij indices (paper secs. 2.3, 3.2).
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Limb pairs of the Omega_ij indices (paper secs. 2.3, 3.2).
 
 The Output Twist Screws themselves are computed in closed_form.py: with every actuator but i
 locked, eq. (6) (zero reciprocal product with the locked actuators' TWS, eq. (17)) together with
@@ -13,4 +16,4 @@ from __future__ import annotations
 PAIRS: tuple[tuple[int, int], ...] = ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))
 """Limb pairs (0-based) in the order (1,2), (1,3), (1,4), (2,3), (2,4), (3,4)."""
 
-PAIR_LABELS: tuple[str, ...] = tuple(f"{i + 1}{j + 1}" for i, j in PAIRS)
+PAIR_LABELS: tuple[str, ...] = tuple(f'{i + 1}{j + 1}' for i, j in PAIRS)

@@ -1,4 +1,7 @@
-"""Singularity indices of ONE pose in plain Python floats: the monitor's per-sample hot path.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Singularity indices of ONE pose in plain Python floats: the monitor's per-sample hot path.
 
 Same closed form as Robot.indices (closed_form.indices_core with the math module), without
 numpy's per-call overhead, which dominates for a single 4x4 problem. Tests hold it to

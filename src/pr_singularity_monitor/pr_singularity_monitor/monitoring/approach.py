@@ -1,4 +1,8 @@
-"""Approaching a singularity: a speed scale before the stop and the time left to the limit.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Approaching a singularity: a speed scale before the stop and the time left to the limit.
+
 Pure, per sample; the monitor and the offline tools use the same class.
 
 - The binding relative index r = min(|det_jd| / det_jd_limit, Omega_min / omega_limit_deg):
@@ -37,13 +41,13 @@ class ApproachConfig:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.leaving_multiplier) and self.leaving_multiplier >= 1.0):
-            raise ValueError(f"speed_scale_leaving_multiplier must be >= 1, got "
-                             f"{self.leaving_multiplier}")
+            raise ValueError(f'speed_scale_leaving_multiplier must be >= 1, got '
+                             f'{self.leaving_multiplier}')
         if not (math.isfinite(self.velocity_window_s) and self.velocity_window_s > 0):
-            raise ValueError(f"velocity_window_s must be > 0, got {self.velocity_window_s}")
+            raise ValueError(f'velocity_window_s must be > 0, got {self.velocity_window_s}')
         if not (math.isfinite(self.prediction_horizon_s) and self.prediction_horizon_s >= 0):
-            raise ValueError(f"prediction_horizon_s must be >= 0, got "
-                             f"{self.prediction_horizon_s}")
+            raise ValueError(f'prediction_horizon_s must be >= 0, got '
+                             f'{self.prediction_horizon_s}')
 
 
 def relative_indices(det_jd: float, omega_min_deg: float, det_jd_limit: float,
@@ -97,8 +101,10 @@ class Approach:
 
     def update(self, stamp: float, r_det: float, r_om: float,
                stopped: bool) -> tuple[float, float]:
-        """(speed_scale, time_to_limit_s) after one judged sample at stamp; a NaN index (a
-        rejected sample) gives (0, NaN) and is not part of the slope."""
+        """
+        (speed_scale, time_to_limit_s) after one judged sample at stamp; a NaN index (a
+        rejected sample) gives (0, NaN) and is not part of the slope.
+        """
         r = min(r_det, r_om)
         if not math.isfinite(r):
             self.scale = 0.0
@@ -126,8 +132,10 @@ class Approach:
         return self.scale, ttl
 
     def _time_to_limit(self, index: int) -> float:
-        """Time until window column `index` (1: r_det, 2: r_omega) reaches 1, from its newest
-        value and its least-squares slope (running sums: O(1) per sample at any rate)."""
+        """
+        Time until window column `index` (1: r_det, 2: r_omega) reaches 1, from its newest
+        value and its least-squares slope (running sums: O(1) per sample at any rate).
+        """
         w = self.window
         n = len(w)
         if n < MIN_SAMPLES:

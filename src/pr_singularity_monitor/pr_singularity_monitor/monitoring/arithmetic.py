@@ -1,4 +1,7 @@
-"""The seam between the monitor's rules and its per-sample arithmetic.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The seam between the monitor's rules and its per-sample arithmetic.
 
 One object with the calls MonitorCore makes per sample (pose conversion, indices, branch
 tracking, escape_q, the approach sums; inverse kinematics for seeding), in plain Python floats
@@ -14,7 +17,7 @@ import math
 import typing
 
 from .approach import Approach, ApproachConfig
-from .floats import MeasuredPose, Pose, PoseConverter, Tracked, track
+from .floats import MeasuredPose, Pose, PoseConverter, track, Tracked
 from .pose_input import InputError, Transform
 from ..kinematics.closed_form import leg_rows
 from ..kinematics.gradients import escape
@@ -120,7 +123,8 @@ class CompiledArithmetic:
         self._escape = self._core.escape
 
     def convert(self, *values: float) -> MeasuredPose:
-        """Convert a mocap position + quaternion to a robot pose; InputError if bad.
+        """
+        Convert a mocap position + quaternion to a robot pose; InputError if bad.
 
         The messages are the reference's.
         """
@@ -147,7 +151,8 @@ class CompiledArithmetic:
 
     def escape_q(self, pose: Pose, det_jd_limit: float, omega_limit_deg: float,
                  known: SingleIndices) -> tuple:
-        """Return the unit actuator direction out of the binding index.
+        """
+        Return the unit actuator direction out of the binding index.
 
         The C++ side recomputes the indices of pose, which are `known`'s numbers (the same
         closed form).

@@ -1,4 +1,7 @@
-"""When the stop may reach the builders' stack: the arming of singularity_external_stop.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+When the stop may reach the builders' stack: the arming of singularity_external_stop.
 
 Their reference generators latch external_stop on the first true and never clear it (ref_pose,
 dmp_ref_gen, ...), so a stop that is true at start-up (our NO_DATA stop) would end every run
@@ -31,7 +34,8 @@ class Arming:
         self._was_stopped = True
 
     def sample(self, clean: bool, now: float) -> bool:
-        """Feed one judged sample; return True when this sample arms the monitor.
+        """
+        Feed one judged sample; return True when this sample arms the monitor.
 
         clean = fresh, valid, level not STOP and no stop held.
         """

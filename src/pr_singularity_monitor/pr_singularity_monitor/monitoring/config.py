@@ -1,6 +1,10 @@
-"""Configuration of the per-sample monitor: limits, input tolerances, stamp policy, timeouts and
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Configuration of the per-sample monitor: limits, input tolerances, stamp policy, timeouts and
 the pose source. Checked on construction, so that a node refuses bad parameters before it
-publishes anything."""
+publishes anything.
+"""
 
 from __future__ import annotations
 
@@ -14,7 +18,7 @@ from .floats import Pose
 from .pose_input import Transform
 from .stamps import StampPolicy
 
-POSE_SOURCES = ("both", "mocap", "encoders")
+POSE_SOURCES = ('both', 'mocap', 'encoders')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -29,7 +33,7 @@ class InputTolerances:
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise LimitsError(f"{field.name} must be a finite number > 0, got {value!r}")
+                raise LimitsError(f'{field.name} must be a finite number > 0, got {value!r}')
 
 
 
@@ -41,9 +45,9 @@ class CoreConfig:
     pose_timeout_s: float = 0.05
     joint_timeout_s: float = 0.05
     reset_window_s: float = 0.2
-    pose_source: str = "both"
-    joint_names: tuple[str, ...] = ("q13", "q23", "q33", "q42")
-    mocap_frame_id: str = ""
+    pose_source: str = 'both'
+    joint_names: tuple[str, ...] = ('q13', 'q23', 'q33', 'q42')
+    mocap_frame_id: str = ''
     mocap_to_base: Transform = Transform.identity()
     body_to_platform: Transform = Transform.identity()
     branch_tolerance_m: float = 0.02
@@ -58,18 +62,18 @@ class CoreConfig:
     def __post_init__(self) -> None:
         if self.pose_source not in POSE_SOURCES:
             raise ValueError(f"pose_source must be one of {', '.join(POSE_SOURCES)}, "
-                             f"got {self.pose_source!r}")
+                             f'got {self.pose_source!r}')
         names = list(self.joint_names)
         if len(names) != 4 or len(set(names)) != 4 or not all(names):
-            raise ValueError(f"joint_names needs 4 distinct non-empty names, got {names}")
+            raise ValueError(f'joint_names needs 4 distinct non-empty names, got {names}')
         if len(self.initial_pose) != 4 or not all(map(math.isfinite, self.initial_pose)):
-            raise ValueError(f"initial_pose needs 4 finite numbers, got {list(self.initial_pose)}")
+            raise ValueError(f'initial_pose needs 4 finite numbers, got {list(self.initial_pose)}')
         if not 0 <= self.max_repeated_poses:
-            raise ValueError(f"max_repeated_poses must be >= 0, got {self.max_repeated_poses}")
+            raise ValueError(f'max_repeated_poses must be >= 0, got {self.max_repeated_poses}')
         if not (math.isfinite(self.max_actuator_speed_m_s) and self.max_actuator_speed_m_s > 0):
-            raise ValueError(f"max_actuator_speed_m_s must be > 0, got "
-                             f"{self.max_actuator_speed_m_s}")
+            raise ValueError(f'max_actuator_speed_m_s must be > 0, got '
+                             f'{self.max_actuator_speed_m_s}')
         if self.core not in CORES:
             raise ValueError(f"core must be one of {', '.join(CORES)}, got {self.core!r}")
         if self.assembly_mode not in (-1, 0, 1):
-            raise ValueError(f"assembly_mode must be -1, 0 or 1, got {self.assembly_mode}")
+            raise ValueError(f'assembly_mode must be -1, 0 or 1, got {self.assembly_mode}')

@@ -1,4 +1,7 @@
-"""The monitor's per-sample state machine, pure: one call per joint state, pose, watchdog tick,
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The monitor's per-sample state machine, pure: one call per joint state, pose, watchdog tick,
 reset or accept_assembly_mode, with the two clocks passed in. The ROS node only converts
 messages and publishes what this returns; the rules are written out in docs/fail-safety.md.
 
@@ -12,15 +15,15 @@ from __future__ import annotations
 import math
 import typing
 
-from ..kinematics import Robot
 from .approach import relative_indices
 from .arithmetic import arithmetic
 from .config import CoreConfig
-from .decision import Level, Reason, StopLatch, judge, judged_omega, judged_view, reason_text
+from .decision import judge, judged_omega, judged_view, Level, Reason, reason_text, StopLatch
 from .floats import Pose, robot_pose
 from .persist import LatchState
 from .pose_input import InputError, joint_lengths
-from .stamps import JointHistory, StampTracker, skew_problem
+from .stamps import JointHistory, skew_problem, StampTracker
+from ..kinematics import Robot
 
 SOURCE_MOCAP, SOURCE_ENCODERS = 1, 2      # pr_msgs/SingularityStatus SOURCE_*
 TRACK_TOL_M = 1e-6
@@ -132,23 +135,23 @@ class MonitorCore:
         # the per-sample arithmetic, Python or compiled (config.core); the rules stay here
         self.arith = arithmetic(config.core, robot.single.base, robot.single.plat,
                                 config.mocap_to_base, config.body_to_platform)
-        self.pose = _Stream("pose")
-        self.joints = _Stream("joint state")
+        self.pose = _Stream('pose')
+        self.joints = _Stream('joint state')
         timeouts = {self.pose: config.pose_timeout_s, self.joints: config.joint_timeout_s}
-        self.required = {"both": (self.pose, self.joints), "mocap": (self.pose, self.joints),
-                         "encoders": (self.joints,)}[config.pose_source]
+        self.required = {'both': (self.pose, self.joints), 'mocap': (self.pose, self.joints),
+                         'encoders': (self.joints,)}[config.pose_source]
         self._watched = [(stream, timeouts[stream]) for stream in self.required]
         self.history = JointHistory()
         self.latch = StopLatch()
-        self.latch_note = ""                    # why a restored latch holds, e.g. corrupt file
+        self.latch_note = ''                    # why a restored latch holds, e.g. corrupt file
         self.mode_sign = config.assembly_mode
         self.branch: Pose | None = None
         self._branch_far = False               # restored from a state file: Newton from far
-        self._encoders = config.pose_source == "encoders"
+        self._encoders = config.pose_source == 'encoders'
         # encoders: the branch's identity is known only from an unambiguous seed (initial_pose
         # or a restored branch) and is lost near a singularity or at a jump
         self._verified = not self._encoders
-        self._unverified_why = ""
+        self._unverified_why = ''
         # encoders: once the branch's identity was lost after start (near a singularity, a
         # jump, a move unobserved) only accept_assembly_mode seeds it again: an operator's
         # word that the robot is at initial_pose in its assembly mode, which the encoders
@@ -167,7 +170,7 @@ class MonitorCore:
         r_max = max(math.hypot(*p) for p in g.platform_points.tolist())
         self._seed_q_bound = 1.1 * (config.branch_tolerance_m
                                     + 2.0 * r_max * math.radians(config.branch_tolerance_deg))
-        self.persist_error = ""                 # set by the node while the state file fails
+        self.persist_error = ''                 # set by the node while the state file fails
         self.last_pose_reason: Reason | None = None
         self.last_pose: Pose | None = None
         self.last_joint_reason: Reason | None = None
@@ -189,12 +192,16 @@ class MonitorCore:
         return LatchState(self.latch.stopped, int(self.latch.latched), self.mode_sign, branch,
                           self.latch.armed, self.identity_lost)
 
-    def restore(self, saved: LatchState | None, error: str = "") -> None:
-        """Start from the previous run's state file. A latched state keeps the stop until a
-        reset; an unreadable file (error) counts as latched; None and no error: clean start."""
+    def restore(self, saved: LatchState | None, error: str = '') -> None:
+        """
+        Start from the previous run's state file.
+
+        A latched state keeps the stop until a reset; an unreadable file (error) counts as latched;
+        None and no error: clean start.
+        """
         if error:
             self.latch.restore(Reason.NONE)
-            self.latch_note = f"state file unreadable, treated as latched: {error}"
+            self.latch_note = f'state file unreadable, treated as latched: {error}'
             return
         if saved is None:
             return
@@ -203,7 +210,7 @@ class MonitorCore:
         if saved.stopped and saved.armed:
             # any latched stop, NO_DATA included (the start-up stop is the one not armed)
             self.latch.restore(Reason(saved.latched_reason))
-            self.latch_note = "stop latched before this start"
+            self.latch_note = 'stop latched before this start'
             self.identity_lost = self._encoders and saved.identity_lost
             if saved.branch_pose is not None and self._encoders:
                 self._restored_seed = tuple(saved.branch_pose)   # a seed candidate only
@@ -245,10 +252,10 @@ class MonitorCore:
         stream.rejected += 1
         if reason & Reason.STALE_INPUT:
             stream.rejected_age += 1
-        self._problem(f"{stream.name}_input", True, f"{stream.name} rejected: {text}")
+        self._problem(f'{stream.name}_input', True, f'{stream.name} rejected: {text}')
         self._verdict(stream, reason, now_steady)
 
-    def _problem(self, key: str, active: bool, text: str = "") -> None:
+    def _problem(self, key: str, active: bool, text: str = '') -> None:
         if self.on_problem is not None:
             self.on_problem(key, active, text)
 
@@ -258,16 +265,16 @@ class MonitorCore:
             # Under use_sim_time the node clock reads 0 until the first /clock message, which
             # can reach the node after the first samples: they cannot be judged (no data yet,
             # not a fault of the input), and their stamps are not remembered.
-            return Reason.NO_DATA, (f"{stream.name} not judged: node clock not started "
-                                    "(no /clock yet)")
+            return Reason.NO_DATA, (f'{stream.name} not judged: node clock not started '
+                                    '(no /clock yet)')
         problem = stream.stamps.check(stamp, now_node, policy)
         if problem:
             return Reason.BAD_INPUT, problem
         stream.last_age = age = now_node - stamp
         if policy.max_age_s > 0 and age > policy.max_age_s:
-            return Reason.STALE_INPUT, (f"{stream.name} is {age:.3f} s old "
-                                        f"(max_sample_age_s {policy.max_age_s})")
-        return Reason.NONE, ""
+            return Reason.STALE_INPUT, (f'{stream.name} is {age:.3f} s old '
+                                        f'(max_sample_age_s {policy.max_age_s})')
+        return Reason.NONE, ''
 
     # --- joint states -------------------------------------------------------------------
 
@@ -293,21 +300,21 @@ class MonitorCore:
             self._reject(s, reason, text, now_steady)
             return self._rejected_status(stamp, SOURCE_ENCODERS, reason, text,
                                          now_node=now_node) \
-                if self.config.pose_source == "encoders" else None
-        self._problem(f"{s.name}_input", False)
+                if self.config.pose_source == 'encoders' else None
+        self._problem(f'{s.name}_input', False)
         s.last_rx = now_steady
         self._last_joint, self._joint_rebased, self._unseen = (stamp, q, now_steady), False, None
-        judged = self.config.pose_source != "mocap"
+        judged = self.config.pose_source != 'mocap'
         level, reason, detail, entry, ind = self._track_and_judge(q, judged)
         self.history.add(stamp, entry)
         self.last_joint_reason = reason
         if judged:
             self._verdict(s, reason, now_steady)
-            self._problem("encoder_unsafe", bool(reason) and reason != Reason.NO_DATA,
-                          f"STOP (encoder pose): {reason_text(reason)} {detail}".strip())
+            self._problem('encoder_unsafe', bool(reason) and reason != Reason.NO_DATA,
+                          f'STOP (encoder pose): {reason_text(reason)} {detail}'.strip())
         else:
             self._verdict(s, Reason.NONE, now_steady)      # accepted: all mocap mode asks
-        if self.config.pose_source != "encoders":
+        if self.config.pose_source != 'encoders':
             return None
         if ind is None:
             return self._rejected_status(stamp, SOURCE_ENCODERS, reason, detail, q)
@@ -318,26 +325,28 @@ class MonitorCore:
 
     def _joint_step_problem(self, q: tuple, stamp: float,
                             now_steady: float) -> tuple[Reason, str]:
-        """BAD_INPUT for lengths no actuator can have (below half the shortest or above 1.5
+        """
+        BAD_INPUT for lengths no actuator can have (below half the shortest or above 1.5
         times the longest stroke end: overflow, a unit error) and for a step from the last
         accepted joint state faster than max_actuator_speed_m_s: a glitch, which must not move
-        the tracked branch."""
+        the tracked branch.
+        """
         lo, hi = self._q_range
         if not all(lo <= v <= hi for v in q):
-            shown = ", ".join(f"{v:.6g}" for v in q)
-            return Reason.BAD_INPUT, (f"actuator lengths [{shown}] m outside the physically "
-                                      f"possible [{lo:.3f}, {hi:.3f}] m")
+            shown = ', '.join(f'{v:.6g}' for v in q)
+            return Reason.BAD_INPUT, (f'actuator lengths [{shown}] m outside the physically '
+                                      f'possible [{lo:.3f}, {hi:.3f}] m')
         if self._last_joint is None:
-            return Reason.NONE, ""
+            return Reason.NONE, ''
         last_stamp, last_q, last_rx = self._last_joint
         # after a re-base the stamps are not comparable: our own receipt times instead
         dt = max(now_steady - last_rx if self._joint_rebased else stamp - last_stamp, 0.0)
         step = max(abs(a - b) for a, b in zip(q, last_q))
         if step <= self._allowed_step(dt):
-            return Reason.NONE, ""
-        text = (f"joint step of {step * 1000:.1f} mm in {dt * 1000:.1f} ms is faster than "
-                f"max_actuator_speed_m_s {self.config.max_actuator_speed_m_s} (+1 mm, at most "
-                f"{MAX_UNSEEN_STEP_M * 1000:.0f} mm): a glitch")
+            return Reason.NONE, ''
+        text = (f'joint step of {step * 1000:.1f} mm in {dt * 1000:.1f} ms is faster than '
+                f'max_actuator_speed_m_s {self.config.max_actuator_speed_m_s} (+1 mm, at most '
+                f'{MAX_UNSEEN_STEP_M * 1000:.0f} mm): a glitch')
         run = self._unseen
         if run is not None and (max(abs(a - b) for a, b in zip(q, run[1]))
                                 <= self._allowed_step(max(now_steady - run[0], 0.0))):
@@ -348,13 +357,15 @@ class MonitorCore:
             return Reason.BAD_INPUT, text
         # the robot moved while unobserved: whatever branch was tracked is unknown now
         self._last_joint, self._joint_rebased, self._unseen = (stamp, q, now_steady), False, None
-        self._lose_branch("the encoders moved with no sample in between")
+        self._lose_branch('the encoders moved with no sample in between')
         return Reason.BAD_INPUT | Reason.ASSEMBLY_MODE, (
-            f"the encoders moved {step * 1000:.1f} mm with no sample in between: branch unknown")
+            f'the encoders moved {step * 1000:.1f} mm with no sample in between: branch unknown')
 
     def _lose_branch(self, why: str) -> None:
-        """The tracked branch is gone: re-learned from the next valid mocap pose, or with
-        encoders seeded again only by accept_assembly_mode."""
+        """
+        The tracked branch is gone: re-learned from the next valid mocap pose, or with
+        encoders seeded again only by accept_assembly_mode.
+        """
         self.branch, self._verified = None, not self._encoders
         if self._encoders:
             self.identity_lost, self._unverified_why = True, why
@@ -372,42 +383,44 @@ class MonitorCore:
 
     def _seed(self, q: tuple, candidates: typing.Sequence[tuple[str, Pose]]
               ) -> tuple[Pose | None, str]:
-        """The forward-kinematics solution of q at a candidate pose, if it is unambiguous: within
+        """
+        The forward-kinematics solution of q at a candidate pose, if it is unambiguous: within
         one branch tolerance of the candidate, no other real solution of q (complete FK) within
         SEED_MARGIN tolerances of it, and, while an unverified branch is still tracked, the
         same solution as that branch (else the robot may have changed assembly mode through the
-        singularity it came near). (None, why) otherwise."""
-        why = "no seed"
+        singularity it came near). (None, why) otherwise.
+        """
+        why = 'no seed'
         for name, seed in candidates:
             seed_q = self.arith.inverse(seed)
             if not max(abs(a - b) for a, b in zip(q, seed_q)) <= self._seed_q_bound:
-                why = (f"the encoders do not match {name} (lengths "
-                       f"{max(abs(a - b) for a, b in zip(q, seed_q)) * 1000:.0f} mm off)")
+                why = (f'the encoders do not match {name} (lengths '
+                       f'{max(abs(a - b) for a, b in zip(q, seed_q)) * 1000:.0f} mm off)')
                 continue
             tracked = self.arith.track(seed, q, FIRST_TRACK_ITERATIONS)
             if not tracked.residual_m <= TRACK_TOL_M:
-                why = f"no forward-kinematics solution of the encoders near {name}"
+                why = f'no forward-kinematics solution of the encoders near {name}'
                 continue
             off = self._apart(tracked.pose, seed)
             if off > 1.0:
-                why = (f"the encoders do not match {name}: the nearest solution is {off:.1f} "
-                       "branch tolerances away")
+                why = (f'the encoders do not match {name}: the nearest solution is {off:.1f} '
+                       'branch tolerances away')
                 continue
             if (self._refused_seed is not None
                     and max(abs(a - b) for a, b in zip(q, self._refused_seed[0])) < 1e-4):
                 return None, self._refused_seed[1]          # the complete FK costs ~10 ms
             apart = sorted(self._apart(tuple(p), tracked.pose) for p in self.robot.forward(q).poses)
             if not apart or apart[0] > SAME_SOLUTION:
-                why = f"the complete forward kinematics does not confirm the pose at {name}"
+                why = f'the complete forward kinematics does not confirm the pose at {name}'
             elif len(apart) > 1 and apart[1] < SEED_MARGIN:
-                why = (f"ambiguous at {name}: another forward-kinematics solution lies "
-                       f"{apart[1]:.2f} branch tolerances away (< {SEED_MARGIN})")
+                why = (f'ambiguous at {name}: another forward-kinematics solution lies '
+                       f'{apart[1]:.2f} branch tolerances away (< {SEED_MARGIN})')
             else:
                 disagree = self._disagrees(q, tracked.pose)
                 if not disagree:
                     self._refused_seed = None
-                    return tracked.pose, ""
-                return None, f"at {name}: {disagree}"
+                    return tracked.pose, ''
+                return None, f'at {name}: {disagree}'
             self._refused_seed = (q, why)
             return None, why
         return None, why
@@ -415,20 +428,20 @@ class MonitorCore:
     def _disagrees(self, q: tuple, seeded: Pose) -> str:
         """Why a seed contradicts the branch still tracked (unverified), '' if it does not."""
         if self.branch is None or self._verified:
-            return ""
+            return ''
         here = self.arith.track(self.branch, q, 8)
         if not here.residual_m <= TRACK_TOL_M:
-            return ""
+            return ''
         off = self._apart(here.pose, seeded)
         if off <= 1.0:
-            return ""
-        return (f"the tracked branch is on another solution of these lengths ({off:.1f} branch "
-                "tolerances away): the assembly mode may have changed; with encoders alone this "
-                "cannot be told apart (see docs/fail-safety.md)")
+            return ''
+        return (f'the tracked branch is on another solution of these lengths ({off:.1f} branch '
+                'tolerances away): the assembly mode may have changed; with encoders alone this '
+                'cannot be told apart (see docs/fail-safety.md)')
 
     def _seed_candidates(self) -> list[tuple[str, Pose]]:
-        out = [("the restored branch", self._restored_seed)] if self._restored_seed else []
-        return out + [("initial_pose", tuple(self.config.initial_pose))]
+        out = [('the restored branch', self._restored_seed)] if self._restored_seed else []
+        return out + [('initial_pose', tuple(self.config.initial_pose))]
 
     def _jumped(self, start: Pose, tracked: typing.Any) -> bool:
         """The tracked step left its first-order prediction: another branch (a jump)."""
@@ -442,37 +455,37 @@ class MonitorCore:
                                                                    typing.Any]:
         """Follow the branch to q; with judged, the encoder pose's own indices and decision."""
         if self._encoders and (self.branch is None or not self._verified):
-            seeded, why = ((None, f"{self._unverified_why}: only accept_assembly_mode at "
-                                  "initial_pose seeds it again") if self.identity_lost
+            seeded, why = ((None, f'{self._unverified_why}: only accept_assembly_mode at '
+                                  'initial_pose seeds it again') if self.identity_lost
                            else self._seed(q, self._seed_candidates()))
             if seeded is not None:
                 self.branch, self._verified, self._restored_seed = seeded, True, None
                 self._changed(stop_changed=False)
             elif self.branch is None:
-                return (Level.STOP, Reason.ASSEMBLY_MODE, f"branch unknown: {why}",
+                return (Level.STOP, Reason.ASSEMBLY_MODE, f'branch unknown: {why}',
                         _Joint(q, None, math.nan, math.nan, lost=True), None)
         if self.branch is None:
             return (Level.STOP, Reason.NO_DATA if judged else Reason.NONE,
-                    "no branch pose yet (waiting for a valid mocap pose)",
+                    'no branch pose yet (waiting for a valid mocap pose)',
                     _Joint(q, None, math.nan, math.nan), None)
         iterations = FIRST_TRACK_ITERATIONS if self._branch_far else 8
         start = self.branch
         tracked = self.arith.track(start, q, iterations)
-        lost = ""
+        lost = ''
         if not tracked.residual_m <= TRACK_TOL_M:
-            lost = (f"the encoder-tracked branch is lost (leg lengths missed by "
-                    f"{tracked.residual_m * 1000:.3g} mm)")
+            lost = (f'the encoder-tracked branch is lost (leg lengths missed by '
+                    f'{tracked.residual_m * 1000:.3g} mm)')
         elif not self._branch_far and self._jumped(start, tracked):
-            lost = ("the encoder-tracked pose jumped off its first-order path (another forward-"
-                    "kinematics branch)")
-            self._lose_branch("the tracked pose jumped")
+            lost = ('the encoder-tracked pose jumped off its first-order path (another forward-'
+                    'kinematics branch)')
+            self._lose_branch('the tracked pose jumped')
         if lost:
             return (Level.STOP, Reason.ASSEMBLY_MODE if judged else Reason.NONE, lost,
                     _Joint(q, None, math.nan, math.nan, lost=True), None)
         self.branch = tracked.pose
         self._branch_far = False
         if not judged:
-            return Level.OK, Reason.NONE, "", _Joint(q, tracked.pose, math.nan, math.nan), None
+            return Level.OK, Reason.NONE, '', _Joint(q, tracked.pose, math.nan, math.nan), None
         ind = judged_view(self.arith.indices(*tracked.pose, legs=tracked.legs),
                           self.config.limits)
         level, reason = judge(ind.det_jd, ind.omega_min_deg, self.mode_sign, self.config.limits,
@@ -482,18 +495,18 @@ class MonitorCore:
             reason |= Reason.OUT_OF_WORKSPACE
         if self._encoders and not self._verified:
             reason |= Reason.ASSEMBLY_MODE
-            broken = [f"branch not verified ({self._unverified_why}): bring the robot to "
-                      "initial_pose", *broken]
+            broken = [f'branch not verified ({self._unverified_why}): bring the robot to '
+                      'initial_pose', *broken]
         elif self._encoders and reason & INDEX_STOPS:
             self._verified, self.identity_lost = False, True
-            self._unverified_why = "the tracked pose came near a singularity, where branches meet"
+            self._unverified_why = 'the tracked pose came near a singularity, where branches meet'
         if reason:
             level = Level.STOP
-        if self.config.pose_source == "encoders":
+        if self.config.pose_source == 'encoders':
             self.last_level, self.last_indices = level, ind
-        if self.config.pose_source == "encoders" and not reason:
+        if self.config.pose_source == 'encoders' and not reason:
             self._learn_mode_sign(ind.det_jd)
-        return level, reason, "; ".join(broken), _Joint(q, tracked.pose, ind.det_jd,
+        return level, reason, '; '.join(broken), _Joint(q, tracked.pose, ind.det_jd,
                                                         ind.omega_min_deg), ind
 
     # --- poses --------------------------------------------------------------------------
@@ -502,7 +515,7 @@ class MonitorCore:
                 orientation: typing.Sequence[float], now_node: float,
                 now_steady: float) -> Status | None:
         """Judge one mocap pose (x, y, z; qx, qy, qz, qw); None with pose_source 'encoders'."""
-        if self.config.pose_source == "encoders":
+        if self.config.pose_source == 'encoders':
             return None
         if self.config.mocap_frame_id and frame_id != self.config.mocap_frame_id:
             return self._pose_in(stamp, None, now_node, now_steady, Reason.BAD_INPUT,
@@ -511,14 +524,16 @@ class MonitorCore:
 
     def on_robot_pose(self, stamp: float, pose: typing.Sequence[float], now_node: float,
                       now_steady: float) -> Status | None:
-        """Judge one pose given in robot coordinates (x, z, theta, psi), as the builders' stack
-        publishes it (pr_msgs/PRArrayH, PRMocap); the same rules as on_pose, no transform."""
-        if self.config.pose_source == "encoders":
+        """
+        Judge one pose given in robot coordinates (x, z, theta, psi), as the builders' stack
+        publishes it (pr_msgs/PRArrayH, PRMocap); the same rules as on_pose, no transform.
+        """
+        if self.config.pose_source == 'encoders':
             return None
         return self._pose_in(stamp, tuple(pose), now_node, now_steady)
 
     def _pose_in(self, stamp: float, values: tuple | None, now_node: float, now_steady: float,
-                 reason: Reason = Reason.NONE, text: str = "") -> Status:
+                 reason: Reason = Reason.NONE, text: str = '') -> Status:
         """values: 7 numbers (mocap position + quaternion) or 4 (robot coordinates)."""
         s = self.pose
         s.received_at(now_steady)
@@ -540,38 +555,40 @@ class MonitorCore:
             self.last_pose_reason = reason
             self._reject(s, reason, text, now_steady)
             return self._rejected_status(stamp, SOURCE_MOCAP, reason, text, now_node=now_node)
-        self._problem(f"{s.name}_input", False)
+        self._problem(f'{s.name}_input', False)
         s.last_rx = now_steady
         return self._judge_pose(stamp, measured, paired, now_steady)
 
     def _repeat_problem(self, values: tuple) -> tuple[Reason, str]:
-        """A pose stream whose numbers repeat exactly, sample after sample, under fresh stamps
+        """
+        A pose stream whose numbers repeat exactly, sample after sample, under fresh stamps
         is a frozen source re-published (the builders' x_mocap_sync does that when the cameras
-        drop out): STALE_INPUT after max_repeated_poses repeats."""
+        drop out): STALE_INPUT after max_repeated_poses repeats.
+        """
         limit = self.config.max_repeated_poses
         if not limit:
-            return Reason.NONE, ""
+            return Reason.NONE, ''
         if values == self._last_values:
             self._repeats += 1
         else:
             self._last_values, self._repeats = values, 0
         if limit and self._repeats >= limit:
-            return Reason.STALE_INPUT, (f"pose values repeated {self._repeats} times "
-                                        f"(max_repeated_poses {limit}): the source is frozen")
-        return Reason.NONE, ""
+            return Reason.STALE_INPUT, (f'pose values repeated {self._repeats} times '
+                                        f'(max_repeated_poses {limit}): the source is frozen')
+        return Reason.NONE, ''
 
     def _pairing_problem(self, stamp: float, paired: typing.Any,
                          newest: typing.Any) -> tuple[Reason, str]:
         if paired is None:
-            return Reason.NONE, ""
+            return Reason.NONE, ''
         problem = skew_problem(stamp, paired[0], self.config.stamps)
         if problem:
             return Reason.STALE_INPUT, problem
         lag = newest[0] - stamp
         if lag > self.config.stamps.max_skew_s:
-            return Reason.STALE_INPUT, (f"pose lags the newest joint state by {lag:.3f} s "
-                                        f"(max_stamp_skew_s {self.config.stamps.max_skew_s})")
-        return Reason.NONE, ""
+            return Reason.STALE_INPUT, (f'pose lags the newest joint state by {lag:.3f} s '
+                                        f'(max_stamp_skew_s {self.config.stamps.max_skew_s})')
+        return Reason.NONE, ''
 
     def _judge_pose(self, stamp: float, measured: typing.Any, paired: typing.Any,
                     now_steady: float) -> Status:
@@ -582,12 +599,12 @@ class MonitorCore:
         details = []
         if abs(measured.y_offset) > tol.y_offset_max_m:
             reason |= Reason.BAD_INPUT
-            details.append(f"y offset {measured.y_offset:+.4f} m beyond {tol.y_offset_max_m} m")
+            details.append(f'y offset {measured.y_offset:+.4f} m beyond {tol.y_offset_max_m} m')
         off_deg = math.degrees(measured.off_model_rad)
         if off_deg > tol.off_model_max_deg:
             reason |= Reason.BAD_INPUT
-            details.append(f"rotation {off_deg:.2f} deg outside Ry*Rz "
-                           f"(tolerance {tol.off_model_max_deg} deg)")
+            details.append(f'rotation {off_deg:.2f} deg outside Ry*Rz '
+                           f'(tolerance {tol.off_model_max_deg} deg)')
         broken = self.robot.pose_violations(x, ind.q)
         if broken:
             reason |= Reason.OUT_OF_WORKSPACE
@@ -596,20 +613,20 @@ class MonitorCore:
         joint = None
         if paired is None:
             reason |= Reason.NO_DATA
-            details.append("no joint state yet")
+            details.append('no joint state yet')
         else:
             joint = paired[1]
             ik_residual = max(abs(a - b) for a, b in zip(ind.q, joint.q))
             if not ik_residual <= tol.ik_residual_max_m:
                 reason |= Reason.IK_MISMATCH
-                details.append(f"mocap and encoders disagree by {ik_residual * 1000:.1f} mm "
-                               f"(limit {tol.ik_residual_max_m * 1000:.1f} mm)")
+                details.append(f'mocap and encoders disagree by {ik_residual * 1000:.1f} mm '
+                               f'(limit {tol.ik_residual_max_m * 1000:.1f} mm)')
         level, index_reason = judge(ind.det_jd, ind.omega_min_deg, self.mode_sign,
                                     self.config.limits, ind.omega_deg)
         reason |= index_reason
         if joint is not None and not reason & (Reason.BAD_INPUT | Reason.IK_MISMATCH):
             reason |= self._branch_check(x, joint, details)
-            if (joint.branch is None and self.config.pose_source == "both"
+            if (joint.branch is None and self.config.pose_source == 'both'
                     and self.branch is not None and paired[0] == self.history.newest()[0]):
                 joint = self._judge_first_joint(joint, now_steady)
         if reason:
@@ -618,27 +635,29 @@ class MonitorCore:
             self._learn_mode_sign(ind.det_jd)
         self.last_pose_reason, self.last_pose = reason, x
         self.last_level, self.last_indices = level, ind
-        detail = "; ".join(details)
-        if self.config.pose_source == "both" and self.last_joint_reason:
+        detail = '; '.join(details)
+        if self.config.pose_source == 'both' and self.last_joint_reason:
             # The encoder side's own verdict holds the stop too (already latched at its sample).
             level = Level.STOP
         self._verdict(self.pose, reason, now_steady)
         if level != Level.STOP:
             self._latch(level, Reason.NONE)
-        self._problem("unsafe", bool(reason) and reason != Reason.NO_DATA,
-                      f"STOP: {reason_text(reason)} {detail}".strip())
+        self._problem('unsafe', bool(reason) and reason != Reason.NO_DATA,
+                      f'STOP: {reason_text(reason)} {detail}'.strip())
         enc = joint if joint is not None else NO_JOINT
         return self._make_status(stamp, SOURCE_MOCAP, x, ind, ik_residual, enc, self.pose.last_age,
                                  level, reason, detail)
 
     def _judge_first_joint(self, joint: _Joint, now_steady: float) -> _Joint:
-        """The newest joint state came before any branch was known, so it was not judged; now
-        that this pose defines the branch, judge its encoder pose (so one valid pair suffices)."""
+        """
+        The newest joint state came before any branch was known, so it was not judged; now
+        that this pose defines the branch, judge its encoder pose (so one valid pair suffices).
+        """
         _, reason, detail, entry, _ = self._track_and_judge(joint.q, judged=True)
         self.last_joint_reason = reason
         self._verdict(self.joints, reason, now_steady)
-        self._problem("encoder_unsafe", bool(reason) and reason != Reason.NO_DATA,
-                      f"STOP (encoder pose): {reason_text(reason)} {detail}".strip())
+        self._problem('encoder_unsafe', bool(reason) and reason != Reason.NO_DATA,
+                      f'STOP (encoder pose): {reason_text(reason)} {detail}'.strip())
         return entry
 
     def _branch_check(self, x: Pose, joint: _Joint, details: list) -> Reason:
@@ -646,14 +665,14 @@ class MonitorCore:
         branch = joint.branch
         if branch is None:
             if joint.lost:
-                details.append("the encoder-tracked branch is lost")
+                details.append('the encoder-tracked branch is lost')
                 return Reason.ASSEMBLY_MODE
             # That joint state came before the branch was known: follow it there now (the
             # first valid pose defines the branch).
             seed = self.branch if self.branch is not None else x
             tracked = self.arith.track(seed, joint.q, FIRST_TRACK_ITERATIONS)
             if not tracked.residual_m <= TRACK_TOL_M:
-                details.append("no forward-kinematics solution near the measured pose")
+                details.append('no forward-kinematics solution near the measured pose')
                 return Reason.ASSEMBLY_MODE
             branch = tracked.pose
             if self.branch is None:
@@ -665,8 +684,8 @@ class MonitorCore:
                     abs((x[3] - branch[3] + math.pi) % (2 * math.pi) - math.pi))
         if d_pos <= self.config.branch_tolerance_m and d_ang <= self._tol_rad:
             return Reason.NONE
-        details.append(f"pose {d_pos * 1000:.1f} mm / {math.degrees(d_ang):.1f} deg off the "
-                       "encoder-tracked assembly branch")
+        details.append(f'pose {d_pos * 1000:.1f} mm / {math.degrees(d_ang):.1f} deg off the '
+                       'encoder-tracked assembly branch')
         return Reason.ASSEMBLY_MODE
 
     # --- status -------------------------------------------------------------------------
@@ -678,11 +697,11 @@ class MonitorCore:
             reason |= Reason.LATCHED
         text = reason_text(reason)
         if reason & Reason.LATCHED:
-            text += f" (latched: {reason_text(self.latch.latched)})"
+            text += f' (latched: {reason_text(self.latch.latched)})'
             if self.latch_note:
-                text += f" [{self.latch_note}]"
+                text += f' [{self.latch_note}]'
         if detail:
-            text += f": {detail}"
+            text += f': {detail}'
         return reason, text
 
     def _make_status(self, stamp: float, source: int, x: Pose, ind: typing.Any,
@@ -725,85 +744,93 @@ class MonitorCore:
     # --- watchdog, faults, reset, assembly mode -----------------------------------------
 
     def fault(self) -> None:
-        """An exception while handling an input or a timer: whatever it was is unjudged, so a
-        latched BAD_INPUT stop, and no stream counts as clean from here."""
+        """
+        An exception while handling an input or a timer: whatever it was is unjudged, so a
+        latched BAD_INPUT stop, and no stream counts as clean from here.
+        """
         for stream in self.required:
             stream.clean_since = None
         self._latch(Level.STOP, Reason.BAD_INPUT)
 
     def tick(self, now_steady: float, lost: typing.Sequence[str] = ()) -> list[str]:
-        """Watchdog: a required stream whose last accepted sample is older than its timeout,
-        or whose publisher is gone (lost: stream names), raises STALE_INPUT. Returns why."""
+        """
+        Watchdog: a required stream whose last accepted sample is older than its timeout,
+        or whose publisher is gone (lost: stream names), raises STALE_INPUT. Returns why.
+        """
         stale = list(lost)
         for stream, timeout in self._watched:
             ref = stream.last_rx if stream.last_rx is not None else stream.first_rx
             if ref is not None and now_steady - ref > timeout:
-                stale.append(f"{stream.name} silent {now_steady - ref:.3f} s" if stream.last_rx
-                             is not None else f"no {stream.name} accepted for "
-                             f"{now_steady - ref:.3f} s")
+                stale.append(f'{stream.name} silent {now_steady - ref:.3f} s' if stream.last_rx
+                             is not None else f'no {stream.name} accepted for '
+                             f'{now_steady - ref:.3f} s')
                 stream.clean_since = None
         for stream in self.required:
             if any(item.startswith(stream.name) for item in lost):
                 stream.clean_since = None
         self.stale = stale
-        self._problem("stale", bool(stale), "STOP: stale input: " + ", ".join(stale))
+        self._problem('stale', bool(stale), 'STOP: stale input: ' + ', '.join(stale))
         if stale:
             self._latch(Level.STOP, Reason.STALE_INPUT)
         return stale
 
     def reset(self, now_steady: float) -> tuple[bool, str]:
-        """Clear the stop, only if every required stream was accepted, fresh and safe without
-        a break for the last reset_window_s. Never commands motion."""
+        """
+        Clear the stop, only if every required stream was accepted, fresh and safe without
+        a break for the last reset_window_s. Never commands motion.
+        """
         if self.persist_error:
-            return False, (f"reset refused: the latch cannot be persisted ({self.persist_error});"
-                           " a restart would then clear the stop")
+            return False, (f'reset refused: the latch cannot be persisted ({self.persist_error});'
+                           ' a restart would then clear the stop')
         window = self.config.reset_window_s
         for stream, timeout in self._watched:
             if stream.last_rx is None or now_steady - stream.last_rx > timeout:
-                return False, f"reset refused: no fresh accepted {stream.name}"
+                return False, f'reset refused: no fresh accepted {stream.name}'
             if (stream.clean_since is None or now_steady - stream.clean_since < window
                     or stream.clean_count < MIN_CLEAN_SAMPLES):
                 last = (self.last_pose_reason if stream is self.pose else self.last_joint_reason)
-                why = reason_text(last) if last else "not yet long enough"
-                return False, (f"reset refused: {stream.name} not valid, fresh and safe for the "
-                               f"last {window} s ({why})")
+                why = reason_text(last) if last else 'not yet long enough'
+                return False, (f'reset refused: {stream.name} not valid, fresh and safe for the '
+                               f'last {window} s ({why})')
         if not self.latch.stopped:
-            return True, "not stopped; nothing to reset"
+            return True, 'not stopped; nothing to reset'
         cleared = reason_text(self.latch.latched)
         self.latch.clear()
-        self.latch_note = ""
+        self.latch_note = ''
         self._changed(stop_changed=True)
-        return True, f"stop cleared (was {cleared})"
+        return True, f'stop cleared (was {cleared})'
 
     def accept_assembly_mode(self, now_steady: float) -> tuple[bool, str]:
-        """Relearn the assembly mode and branch from the current measured pose, if that sample
-        was otherwise valid and safe. Leaves the stop as it is: a reset must follow."""
+        """
+        Relearn the assembly mode and branch from the current measured pose, if that sample
+        was otherwise valid and safe. Leaves the stop as it is: a reset must follow.
+        """
         ignore = Reason.ASSEMBLY_MODE | Reason.LATCHED
-        if self.config.pose_source == "encoders":
+        if self.config.pose_source == 'encoders':
             newest = self.history.newest()
             if (newest is None or self.joints.last_rx is None
                     or now_steady - self.joints.last_rx > self.config.joint_timeout_s):
-                return False, "refused: no fresh accepted joint state"
-            pose, why = self._seed(newest[1].q, [("initial_pose", tuple(self.config.initial_pose))])
+                return False, 'refused: no fresh accepted joint state'
+            pose, why = self._seed(newest[1].q, [('initial_pose', tuple(self.config.initial_pose))])
             if pose is None:
-                return False, f"refused: the branch cannot be disambiguated ({why})"
+                return False, f'refused: the branch cannot be disambiguated ({why})'
         else:
             if (self.last_pose is None or self.pose.last_rx is None
                     or now_steady - self.pose.last_rx > self.config.pose_timeout_s):
-                return False, "refused: no fresh accepted mocap pose"
+                return False, 'refused: no fresh accepted mocap pose'
             if self.last_pose_reason is None or self.last_pose_reason & ~ignore:
                 why = reason_text(self.last_pose_reason or Reason.NO_DATA)
-                return False, f"refused: the current pose is not otherwise valid and safe ({why})"
+                return False, f'refused: the current pose is not otherwise valid and safe ({why})'
             pose = self.last_pose
         ind = self.arith.indices(*pose)
         level, reason = judge(ind.det_jd, ind.omega_min_deg, 0, self.config.limits, ind.omega_deg)
         if reason or self.robot.pose_violations(pose, ind.q) or ind.det_jd == 0.0:
-            return False, f"refused: the current pose is not safe ({reason_text(reason)})"
+            return False, f'refused: the current pose is not safe ({reason_text(reason)})'
         self.mode_sign = 1 if ind.det_jd > 0 else -1
         self.branch = tuple(pose)
         self._branch_far = not self._encoders     # encoders: an exact solution of the newest q
         self._verified, self._restored_seed, self.identity_lost = True, None, False
         self._changed(stop_changed=False)
-        return True, (f"assembly mode relearned: det_jd sign {self.mode_sign:+d}, branch at x "
-                      f"{pose[0]:.4f} m, z {pose[1]:.4f} m, theta {math.degrees(pose[2]):.2f} deg, "
-                      f"psi {math.degrees(pose[3]):.2f} deg; the stop stays until a reset")
+        return True, (f'assembly mode relearned: det_jd sign {self.mode_sign:+d}, branch at x '
+                      f'{pose[0]:.4f} m, z {pose[1]:.4f} m, theta {math.degrees(pose[2]):.2f} deg, '
+                      f'psi {math.degrees(pose[3]):.2f} deg; the stop stays until a reset')

@@ -1,5 +1,10 @@
-"""The stop decision: limits, levels, reasons and the latch. Pure logic, shared by the monitor
-node and the offline tools so that live and offline agree sample for sample.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The stop decision: limits, levels, reasons and the latch.
+
+Pure logic, shared by the monitor node and the offline tools so that live and offline agree sample
+for sample.
 """
 
 from __future__ import annotations
@@ -42,12 +47,13 @@ class Reason(enum.IntFlag):
 
 @functools.lru_cache(maxsize=4096)
 def reason_text(reason: Reason) -> str:
-    """Readable, stable list of the flags set, e.g. 'DET_BELOW_LIMIT|OMEGA_BELOW_LIMIT'.
+    """
+    Readable, stable list of the flags set, e.g. 'DET_BELOW_LIMIT|OMEGA_BELOW_LIMIT'.
 
     Cached per value: the monitor formats one per published status.
     """
     names = [flag.name for flag in Reason if flag and flag in reason and flag.name]
-    return "|".join(names) if names else "NONE"
+    return '|'.join(names) if names else 'NONE'
 
 
 class LimitsError(ValueError):
@@ -66,30 +72,30 @@ class Limits:
     Empty (the default): omega_limit_deg applies to all six."""
 
     def __post_init__(self) -> None:
-        for name in ("det_jd_limit", "omega_limit_deg", "warn_margin"):
+        for name in ('det_jd_limit', 'omega_limit_deg', 'warn_margin'):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise LimitsError(f"{name} must be a finite number, got {value!r}")
+                raise LimitsError(f'{name} must be a finite number, got {value!r}')
         if not 0.0 < self.det_jd_limit < 1.0:
-            raise LimitsError(f"det_jd_limit must be in (0, 1), got {self.det_jd_limit}")
+            raise LimitsError(f'det_jd_limit must be in (0, 1), got {self.det_jd_limit}')
         if not 0.0 < self.omega_limit_deg < 90.0:
-            raise LimitsError(f"omega_limit_deg must be in (0, 90) deg, got {self.omega_limit_deg}")
+            raise LimitsError(f'omega_limit_deg must be in (0, 90) deg, got {self.omega_limit_deg}')
         if not 0.0 <= self.warn_margin <= 10.0:
-            raise LimitsError(f"warn_margin must be in [0, 10], got {self.warn_margin}")
+            raise LimitsError(f'warn_margin must be in [0, 10], got {self.warn_margin}')
         per_pair = tuple(self.omega_limits_deg)
-        object.__setattr__(self, "omega_limits_deg", per_pair)
+        object.__setattr__(self, 'omega_limits_deg', per_pair)
         if per_pair:
             if len(per_pair) != 6:
-                raise LimitsError(f"omega_limits_deg needs 6 values (pairs "
+                raise LimitsError(f'omega_limits_deg needs 6 values (pairs '
                                   f"{' '.join(PAIR_LABELS)}) or none, got {len(per_pair)}")
             for lab, value in zip(PAIR_LABELS, per_pair):
                 if not (isinstance(value, (int, float)) and math.isfinite(value)
                         and 0.0 <= value < 90.0):
-                    raise LimitsError(f"omega_limits_deg pair {lab} must be in [0, 90) deg "
-                                      f"(0 = not judged), got {value!r}")
+                    raise LimitsError(f'omega_limits_deg pair {lab} must be in [0, 90) deg '
+                                      f'(0 = not judged), got {value!r}')
             if not any(per_pair):
-                raise LimitsError("omega_limits_deg judges no pair (all 0): the Omega index "
-                                  "would protect nothing; leave it empty to use omega_limit_deg")
+                raise LimitsError('omega_limits_deg judges no pair (all 0): the Omega index '
+                                  'would protect nothing; leave it empty to use omega_limit_deg')
 
     @property
     def pair_limits(self) -> tuple[float, ...]:
@@ -104,7 +110,8 @@ class Limits:
 
 def judged_omega(omega_deg: typing.Sequence[float],
                  limits: Limits) -> tuple[float, tuple[int, int], float]:
-    """(Omega_min, its pair (1-based limbs), min ratio Omega_ij / limit_ij) over judged pairs.
+    """
+    (Omega_min, its pair (1-based limbs), min ratio Omega_ij / limit_ij) over judged pairs.
 
     A NaN Omega of a judged pair makes all three NaN (never safe); pairs whose limit is 0 are
     left out. With the scalar limit this is the plain minimum over the six.
@@ -123,7 +130,8 @@ def judged_omega(omega_deg: typing.Sequence[float],
 
 def judge(det_jd: float, omega_min_deg: float, mode_sign: int, limits: Limits,
           omega_deg: typing.Sequence[float] | None = None) -> tuple[Level, Reason]:
-    """Level and reasons of one sample's indices.
+    """
+    Level and reasons of one sample's indices.
 
     STOP when |det_jd| < det_jd_limit, Omega_min < omega_limit_deg, or det_jd's sign differs
     from the assembly mode mode_sign (+1/-1; 0 = not known yet). AC_POINT is added when Omega_min
@@ -134,7 +142,7 @@ def judge(det_jd: float, omega_min_deg: float, mode_sign: int, limits: Limits,
     below = warn = False
     if limits.omega_limits_deg:
         if omega_deg is None:
-            raise ValueError("judge: per-pair Omega limits need the six omega_deg")
+            raise ValueError('judge: per-pair Omega limits need the six omega_deg')
         omega_min_deg = judged_omega(omega_deg, limits)[0]
         margin = 1.0 + limits.warn_margin
         for value, lim in zip(omega_deg, limits.pair_limits):
@@ -162,7 +170,8 @@ def judge(det_jd: float, omega_min_deg: float, mode_sign: int, limits: Limits,
 
 
 class StopLatch:
-    """The stop flag: raised at start (no data yet), latched by any STOP, cleared only by reset.
+    """
+    The stop flag: raised at start (no data yet), latched by any STOP, cleared only by reset.
 
     The start-up stop (NO_DATA) clears by itself on the first OK/WARN sample, because nothing has
     gone wrong yet; every stop after that stays until reset() is called while the inputs are
@@ -200,20 +209,21 @@ class StopLatch:
         self._armed = True
 
     def reset(self, current_level: Level | None, current_reason: Reason) -> tuple[bool, str]:
-        """Clear a latched stop if the current state is safe; return (accepted, message).
+        """
+        Clear a latched stop if the current state is safe; return (accepted, message).
 
         current_level is the level of the newest sample, None when there is no fresh sample.
         A reset only clears the flag; it never commands motion.
         """
         if current_level is None:
-            return False, "reset refused: no fresh input (stale or missing pose/joint states)"
+            return False, 'reset refused: no fresh input (stale or missing pose/joint states)'
         if current_level == Level.STOP:
-            return False, f"reset refused: current values unsafe ({reason_text(current_reason)})"
+            return False, f'reset refused: current values unsafe ({reason_text(current_reason)})'
         if not self.stopped:
-            return True, "not stopped; nothing to reset"
+            return True, 'not stopped; nothing to reset'
         cleared = reason_text(self.latched)
         self.clear()
-        return True, f"stop cleared (was {cleared})"
+        return True, f'stop cleared (was {cleared})'
 
     def clear(self) -> None:
         """Clear the stop unconditionally: for a caller that has checked the reset conditions."""
@@ -223,8 +233,10 @@ class StopLatch:
 
 
 def judged_view(ind: typing.Any, limits: Limits) -> typing.Any:
-    """The index record (a NamedTuple with omega_deg) with omega_min_deg and dominant_pair taken
-    over the judged pairs only; unchanged with the scalar limit. All six Omega stay."""
+    """
+    The index record (a NamedTuple with omega_deg) with omega_min_deg and dominant_pair taken
+    over the judged pairs only; unchanged with the scalar limit. All six Omega stay.
+    """
     if not limits.omega_limits_deg:
         return ind
     omega_min, pair, _ = judged_omega(ind.omega_deg, limits)

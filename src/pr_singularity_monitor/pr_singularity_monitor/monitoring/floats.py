@@ -1,4 +1,7 @@
-"""The per-sample arithmetic in plain Python floats: mocap pose -> (x, z, theta, psi) and Newton
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The per-sample arithmetic in plain Python floats: mocap pose -> (x, z, theta, psi) and Newton
 branch tracking q -> X. The monitor judges one sample at a time, where numpy's per-call overhead
 (~1 us per tiny array operation) costs more than the arithmetic itself. The array versions
 (pose_input.platform_pose, Robot.track) stay for offline work; tests hold the two together.
@@ -9,8 +12,8 @@ from __future__ import annotations
 import math
 import typing
 
-from ..kinematics.closed_form import adjugate, leg_rows
 from .pose_input import InputError, Transform
+from ..kinematics.closed_form import adjugate, leg_rows
 
 Matrix3 = tuple[float, float, float, float, float, float, float, float, float]  # row-major
 Vector3 = tuple[float, float, float]
@@ -58,8 +61,10 @@ class MeasuredPose(typing.NamedTuple):
 
 
 class PoseConverter:
-    """T_base_platform = T_base_mocap * T_mocap_body * T_body_platform, projected on the
-    robot's pose set; the same result as pose_input.platform_pose, in floats."""
+    """
+    T_base_platform = T_base_mocap * T_mocap_body * T_body_platform, projected on the
+    robot's pose set; the same result as pose_input.platform_pose, in floats.
+    """
 
     def __init__(self, mocap_to_base: Transform, body_to_platform: Transform,
                  quat_norm_tol: float = 1e-2) -> None:
@@ -71,11 +76,11 @@ class PoseConverter:
                 qx: float, qy: float, qz: float, qw: float) -> MeasuredPose:
         """Raises InputError for non-finite values or a quaternion whose norm is off 1."""
         if not all(map(math.isfinite, (px, py, pz, qx, qy, qz, qw))):
-            raise InputError("pose has a NaN or infinite value")
+            raise InputError('pose has a NaN or infinite value')
         norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
         if abs(norm - 1.0) > self.quat_norm_tol:
-            raise InputError(f"pose quaternion norm {norm:.4f} is not 1 "
-                             f"(tolerance {self.quat_norm_tol})")
+            raise InputError(f'pose quaternion norm {norm:.4f} is not 1 '
+                             f'(tolerance {self.quat_norm_tol})')
         body = quaternion_matrix(qx / norm, qy / norm, qz / norm, qw / norm)
         (rb, tb), (rp, tp) = self.base, self.body
         r_body = mat_mul(body, rp)
@@ -90,13 +95,15 @@ class PoseConverter:
 
 
 def robot_pose(values: typing.Sequence[float]) -> MeasuredPose:
-    """A pose already in robot coordinates (x m, z m, theta rad, psi rad); InputError unless it
-    is four finite numbers. It lies on the model by construction (y = 0, rotation Ry*Rz)."""
+    """
+    A pose already in robot coordinates (x m, z m, theta rad, psi rad); InputError unless it
+    is four finite numbers. It lies on the model by construction (y = 0, rotation Ry*Rz).
+    """
     if len(values) != 4:
-        raise InputError(f"a robot pose needs 4 values (x, z, theta, psi), got {len(values)}")
+        raise InputError(f'a robot pose needs 4 values (x, z, theta, psi), got {len(values)}')
     x, z, theta, psi = (float(v) for v in values)
     if not all(map(math.isfinite, (x, z, theta, psi))):
-        raise InputError("pose has a NaN or infinite value")
+        raise InputError('pose has a NaN or infinite value')
     return MeasuredPose((x, z, theta, psi), 0.0, 0.0)
 
 
@@ -129,7 +136,8 @@ overflow or garbage, refused before it reaches a trigonometric function."""
 
 def track(base: typing.Sequence, plat: typing.Sequence, start: Pose, q: typing.Sequence[float],
           iterations: int = 8, tol_m: float = 1e-11) -> Tracked:
-    """Newton on q(X) = q from start: the forward-kinematics solution on start's branch.
+    """
+    Newton on q(X) = q from start: the forward-kinematics solution on start's branch.
 
     Warm-started from the last branch pose, one or two iterations suffice at sensor rates. The
     step A^-1 dq comes from the adjugate in closed form (no elimination loop).
@@ -158,4 +166,4 @@ def track(base: typing.Sequence, plat: typing.Sequence, start: Pose, q: typing.S
         if first is None:
             first = (-step[0], -step[1], -step[2], -step[3])
         x, z, th, ps = x - step[0], z - step[1], th - step[2], ps - step[3]
-    raise AssertionError("unreachable")
+    raise AssertionError('unreachable')

@@ -1,4 +1,7 @@
-"""The latch state on disk, so that a restart (or a crash and respawn) never clears a stop.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The latch state on disk, so that a restart (or a crash and respawn) never clears a stop.
 
 Written atomically (temporary file in the same folder, fsync, rename, fsync of the folder): a
 reader sees the old state or the new one, never half a file. Pure file I/O, no ROS.
@@ -14,7 +17,7 @@ import tempfile
 import time
 import typing
 
-FORMAT = "pr_singularity_monitor/latch-state"
+FORMAT = 'pr_singularity_monitor/latch-state'
 VERSION = 2
 """Version 2 adds `armed`; version-1 files are still read (a NO_DATA-only stop counts there as
 the start-up stop, as version 1 wrote it)."""
@@ -31,64 +34,70 @@ class LatchState(typing.NamedTuple):
 
 def state_dir(ros_home: str | None = None) -> pathlib.Path:
     """$ROS_HOME/pr_singularity_monitor, ROS_HOME defaulting to ~/.ros: this project's state."""
-    home = ros_home or os.environ.get("ROS_HOME") or os.path.join(os.path.expanduser("~"), ".ros")
-    return pathlib.Path(home) / "pr_singularity_monitor"
+    home = ros_home or os.environ.get('ROS_HOME') or os.path.join(os.path.expanduser('~'), '.ros')
+    return pathlib.Path(home) / 'pr_singularity_monitor'
 
 
 def default_path(node_name: str, ros_home: str | None = None) -> pathlib.Path:
-    """$ROS_HOME/pr_singularity_monitor/<namespace>/<node name>.json for a fully qualified node
+    """
+    $ROS_HOME/pr_singularity_monitor/<namespace>/<node name>.json for a fully qualified node
     name (/robot1/singularity_monitor -> robot1/singularity_monitor.json): two monitors in
-    different namespaces never share a latch. A bare name stays at the top of the folder."""
-    parts = [part for part in node_name.split("/") if part]
-    if not parts or any(part in (".", "..") for part in parts):
-        raise ValueError(f"not a node name: {node_name!r}")
-    return state_dir(ros_home).joinpath(*parts[:-1], f"{parts[-1]}.json")
+    different namespaces never share a latch. A bare name stays at the top of the folder.
+    """
+    parts = [part for part in node_name.split('/') if part]
+    if not parts or any(part in ('.', '..') for part in parts):
+        raise ValueError(f'not a node name: {node_name!r}')
+    return state_dir(ros_home).joinpath(*parts[:-1], f'{parts[-1]}.json')
 
 
 def load(path: pathlib.Path) -> tuple[LatchState | None, str]:
-    """(state, '') from the file, (None, '') when it does not exist, (None, why) when it cannot
-    be read or makes no sense: the caller treats the last case as latched."""
+    """
+    (state, '') from the file, (None, '') when it does not exist, (None, why) when it cannot
+    be read or makes no sense: the caller treats the last case as latched.
+    """
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding='utf-8')
     except FileNotFoundError:
-        return None, ""
+        return None, ''
     except OSError as err:
-        return None, f"cannot read {path}: {err}"
+        return None, f'cannot read {path}: {err}'
     try:
         data = json.loads(text)
-        if data.get("format") != FORMAT or data.get("version") not in (1, VERSION):
-            raise ValueError(f"not a version-1 or -{VERSION} {FORMAT} file")
-        stopped, reason, sign = data["stopped"], data["latched_reason"], data["assembly_mode_sign"]
-        branch = data["branch_pose"]
+        if data.get('format') != FORMAT or data.get('version') not in (1, VERSION):
+            raise ValueError(f'not a version-1 or -{VERSION} {FORMAT} file')
+        stopped, reason, sign = data['stopped'], data['latched_reason'], data['assembly_mode_sign']
+        branch = data['branch_pose']
         if not isinstance(stopped, bool) or not isinstance(reason, int) or reason < 0:
-            raise ValueError("stopped / latched_reason have wrong types")
+            raise ValueError('stopped / latched_reason have wrong types')
         if reason >= 1 << 16:
-            raise ValueError(f"latched_reason {reason} has bits no reason has")
+            raise ValueError(f'latched_reason {reason} has bits no reason has')
         if sign not in (-1, 0, 1):
-            raise ValueError(f"assembly_mode_sign {sign!r} is not -1, 0 or 1")
+            raise ValueError(f'assembly_mode_sign {sign!r} is not -1, 0 or 1')
         if branch is not None:
             if (not isinstance(branch, list) or len(branch) != 4
                     or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in branch)):
-                raise ValueError("branch_pose is not 4 finite numbers")
+                raise ValueError('branch_pose is not 4 finite numbers')
             branch = tuple(float(v) for v in branch)
-        if data["version"] == 1:
+        if data['version'] == 1:
             armed = not (stopped and reason == 64)     # version 1: NO_DATA alone = start-up
         else:
-            armed = data["armed"]
+            armed = data['armed']
             if not isinstance(armed, bool):
-                raise ValueError("armed is not true or false")
-        lost = data.get("identity_lost", False)
+                raise ValueError('armed is not true or false')
+        lost = data.get('identity_lost', False)
         if not isinstance(lost, bool):
-            raise ValueError("identity_lost is not true or false")
-        return LatchState(stopped, reason, sign, branch, armed, lost), ""
+            raise ValueError('identity_lost is not true or false')
+        return LatchState(stopped, reason, sign, branch, armed, lost), ''
     except (ValueError, KeyError, TypeError, AttributeError) as err:
-        return None, f"{path} is corrupt: {err}"
+        return None, f'{path} is corrupt: {err}'
 
 
 def make_dirs(folder: pathlib.Path) -> None:
-    """Create folder and its missing parents as 0755 whatever the umask allows beyond that:
+    """
+    Create folder and its missing parents as 0755 whatever the umask allows beyond that:
     never group- or other-writable (the dashboard refuses a token in such a folder, and a
-    latch that others can rewrite is no latch)."""
+    latch that others can rewrite is no latch).
+    """
     missing = []
     while not folder.exists():
         missing.append(folder)
@@ -104,16 +113,16 @@ def make_dirs(folder: pathlib.Path) -> None:
 def save(path: pathlib.Path, state: LatchState) -> None:
     """Replace the file atomically; raises OSError when it cannot be written."""
     make_dirs(path.parent)
-    payload = {"format": FORMAT, "version": VERSION, "stopped": state.stopped,
-               "latched_reason": int(state.latched_reason),
-               "assembly_mode_sign": int(state.assembly_mode_sign),
-               "branch_pose": None if state.branch_pose is None else list(state.branch_pose),
-               "armed": bool(state.armed),
-               "identity_lost": bool(state.identity_lost),
-               "written_unix_s": time.time()}
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    payload = {'format': FORMAT, 'version': VERSION, 'stopped': state.stopped,
+               'latched_reason': int(state.latched_reason),
+               'assembly_mode_sign': int(state.assembly_mode_sign),
+               'branch_pose': None if state.branch_pose is None else list(state.branch_pose),
+               'armed': bool(state.armed),
+               'identity_lost': bool(state.identity_lost),
+               'written_unix_s': time.time()}
+    fd, tmp = tempfile.mkstemp(prefix=f'.{path.name}.', dir=path.parent)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
+        with os.fdopen(fd, 'w', encoding='utf-8') as f:
             json.dump(payload, f)
             f.flush()
             os.fsync(f.fileno())

@@ -1,4 +1,7 @@
-"""Measured inputs to robot coordinates: mocap pose -> X = (x, z, theta, psi), joint states -> q.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Measured inputs to robot coordinates: mocap pose -> X = (x, z, theta, psi), joint states -> q.
 
 Pure numpy; the monitor node hands message fields straight to these functions. Every part of a
 measurement that the robot's model cannot represent (y offset, rotation outside Ry*Rz) is
@@ -34,11 +37,11 @@ class Transform(typing.NamedTuple):
         """From [x, y, z, qx, qy, qz, qw] (m; unit quaternion, normalised here)."""
         arr = np.asarray(values, dtype=float)
         if arr.shape != (7,) or not np.all(np.isfinite(arr)):
-            raise InputError("a transform needs 7 finite numbers [x, y, z, qx, qy, qz, qw], "
-                             f"got {list(values)}")
+            raise InputError('a transform needs 7 finite numbers [x, y, z, qx, qy, qz, qw], '
+                             f'got {list(values)}')
         norm = np.linalg.norm(arr[3:])
         if abs(norm - 1.0) > 1e-3:
-            raise InputError(f"transform quaternion must be unit length, norm is {norm:.6f}")
+            raise InputError(f'transform quaternion must be unit length, norm is {norm:.6f}')
         return cls(matrix_from_quaternion(arr[3:] / norm), arr[:3].copy())
 
     def compose(self, other: Transform) -> Transform:
@@ -58,7 +61,8 @@ class PlatformPose(typing.NamedTuple):
 def platform_pose(position: typing.Sequence[float], quaternion: typing.Sequence[float],
                   mocap_to_base: Transform, body_to_platform: Transform,
                   quat_norm_tol: float = 1e-2) -> PlatformPose:
-    """Pose of O_m in O_f from the tracked rigid body's pose in the mocap frame.
+    """
+    Pose of O_m in O_f from the tracked rigid body's pose in the mocap frame.
 
     T_base_platform = T_base_mocap * T_mocap_body * T_body_platform. Raises InputError for a
     non-finite value or a quaternion whose norm is off 1 by more than quat_norm_tol.
@@ -66,12 +70,12 @@ def platform_pose(position: typing.Sequence[float], quaternion: typing.Sequence[
     pos = np.asarray(position, dtype=float)
     quat = np.asarray(quaternion, dtype=float)
     if pos.shape != (3,) or quat.shape != (4,):
-        raise InputError("pose needs a 3-vector position and a 4-vector quaternion")
+        raise InputError('pose needs a 3-vector position and a 4-vector quaternion')
     if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(quat))):
-        raise InputError("pose has a NaN or infinite value")
+        raise InputError('pose has a NaN or infinite value')
     norm = float(np.linalg.norm(quat))
     if abs(norm - 1.0) > quat_norm_tol:
-        raise InputError(f"pose quaternion norm {norm:.4f} is not 1 (tolerance {quat_norm_tol})")
+        raise InputError(f'pose quaternion norm {norm:.4f} is not 1 (tolerance {quat_norm_tol})')
     body = Transform(matrix_from_quaternion(quat / norm), pos)
     platform = mocap_to_base.compose(body).compose(body_to_platform)
     from_rotation = angles_from_matrix(platform.rotation)
@@ -82,25 +86,27 @@ def platform_pose(position: typing.Sequence[float], quaternion: typing.Sequence[
 
 def joint_lengths(names: typing.Sequence[str], positions: typing.Sequence[float],
                   wanted: typing.Sequence[str]) -> tuple[float, ...]:
-    """Actuator lengths picked from a JointState by name (other joints are ignored, as the ROS
+    """
+    Actuator lengths picked from a JointState by name (other joints are ignored, as the ROS
     convention has every joint of a robot in one message); InputError on any mismatch.
 
-    Plain floats: the monitor calls it for every joint state."""
+    Plain floats: the monitor calls it for every joint state.
+    """
     if len(names) != len(positions):
-        raise InputError(f"joint state has {len(names)} names but {len(positions)} positions")
+        raise InputError(f'joint state has {len(names)} names but {len(positions)} positions')
     index: dict[str, int] = {}
     for k, name in enumerate(names):
         if name in index:
-            raise InputError(f"joint state repeats joint name(s) {name}")
+            raise InputError(f'joint state repeats joint name(s) {name}')
         index[name] = k
     missing = [w for w in wanted if w not in index]
     if missing:
         raise InputError(f"joint state lacks joint(s) {', '.join(missing)}")
     q = tuple(float(positions[index[w]]) for w in wanted)
     if not all(map(math.isfinite, q)):
-        raise InputError("joint state has a NaN or infinite position")
+        raise InputError('joint state has a NaN or infinite position')
     if min(q) <= 0.0:
-        raise InputError(f"actuator length must be > 0 m, got {list(q)}")
+        raise InputError(f'actuator length must be > 0 m, got {list(q)}')
     return q
 
 

@@ -1,4 +1,7 @@
-"""The builders' (Lab-Robotica-UPV/pr_4dof) conventions for their singularity topics, pure.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The builders' (Lab-Robotica-UPV/pr_4dof) conventions for their singularity topics, pure.
 
 Interface facts read from their code (no code taken from it):
 - `PROTS.ots_ang`: the six Omega in degrees, pairs 12 13 14 23 24 34, the acute angle between
@@ -22,7 +25,8 @@ OTS_ROWS, OTS_COLS = 6, 4
 
 def ots_row_major(w: typing.Sequence[typing.Sequence[float]],
                   v: typing.Sequence[typing.Sequence[float]], det_jd: float) -> list[float]:
-    """The four OTS as the builders lay them out: 24 floats, 6 x 4 row-major.
+    """
+    The four OTS as the builders lay them out: 24 floats, 6 x 4 row-major.
 
     w, v: SingleIndices.w / .v (the adjugate's columns normalised by |w|); dividing the
     adjugate by det_jd gives (dq/dX)^-1, whose column i is the twist of q_i_dot = 1, so the sign
@@ -34,9 +38,11 @@ def ots_row_major(w: typing.Sequence[typing.Sequence[float]],
 
 
 def mocap_stamp(header_s: float, current_time_s: float) -> float:
-    """The time of a PRMocap sample: header.stamp when set; the builders' mocap node leaves it
+    """
+    The time of a PRMocap sample: header.stamp when set; the builders' mocap node leaves it
     zero and fills only current_time (its publish time), so that one then. 0 when neither is
-    set (the monitor rejects a zero stamp)."""
+    set (the monitor rejects a zero stamp).
+    """
     if header_s > 0.0:
         return header_s
     return current_time_s if current_time_s > 0.0 else 0.0
@@ -46,7 +52,8 @@ def mocap_stamp(header_s: float, current_time_s: float) -> float:
 def forward_jacobian(base: typing.Sequence[typing.Sequence[float]],
                      plat: typing.Sequence[typing.Sequence[float]],
                      pose: typing.Sequence[float]) -> list[list[float]]:
-    """Return dq/dX (4 x 4, row i = d q_i / d(x, z, theta, psi)) at one pose, plain floats.
+    """
+    Return dq/dX (4 x 4, row i = d q_i / d(x, z, theta, psi)) at one pose, plain floats.
 
     What the builders' for_jac node publishes as `for_jac`; base and plat are the attachment
     points (Geometry.base_points / platform_points, platform z = 0).

@@ -1,3 +1,5 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Time-stamp checks: frozen, backwards, future and mismatched input stamps. Pure logic."""
 
 from __future__ import annotations
@@ -26,36 +28,38 @@ class StampTracker:
     def check(self, stamp_s: float, now_s: float, policy: StampPolicy) -> str:
         """'' when the stamp is acceptable (and then remembered), else why it is not."""
         if not math.isfinite(stamp_s) or stamp_s <= 0.0:
-            return f"{self.name} has no time stamp"
+            return f'{self.name} has no time stamp'
         if self.last is not None and stamp_s == self.last:
-            return f"{self.name} stamp repeated ({stamp_s:.6f} s): frozen input"
+            return f'{self.name} stamp repeated ({stamp_s:.6f} s): frozen input'
         if self.last is not None and stamp_s < self.last:
             # Rejected, but the stream is re-based on it: a restarted publisher whose clock
             # starts earlier is accepted again from its next sample on (the stop stays latched).
             back = self.last - stamp_s
             self.last = stamp_s
-            return f"{self.name} stamp went backwards by {back:.6f} s"
+            return f'{self.name} stamp went backwards by {back:.6f} s'
         if stamp_s > now_s + policy.max_future_s:
-            return f"{self.name} stamp {stamp_s - now_s:.3f} s in the future"
+            return f'{self.name} stamp {stamp_s - now_s:.3f} s in the future'
         self.last = stamp_s
-        return ""
+        return ''
 
 
 def skew_problem(pose_s: float, joint_s: float | None, policy: StampPolicy) -> str:
     """'' when the pose and the joint state it is paired with are close enough in time."""
     if joint_s is None:
-        return ""
+        return ''
     skew = abs(pose_s - joint_s)
     if skew > policy.max_skew_s:
-        return (f"pose and joint-state stamps {skew:.3f} s apart "
-                f"(limit {policy.max_skew_s} s)")
-    return ""
+        return (f'pose and joint-state stamps {skew:.3f} s apart '
+                f'(limit {policy.max_skew_s} s)')
+    return ''
 
 
 class JointHistory:
-    """The last accepted joint states (stamps strictly increasing, as StampTracker enforces), so
+    """
+    The last accepted joint states (stamps strictly increasing, as StampTracker enforces), so
     that each pose is paired with the one nearest to it in time, whatever order the executor
-    delivered the two streams in. 512 entries hold 0.25 s of a 2 kHz stream."""
+    delivered the two streams in. 512 entries hold 0.25 s of a 2 kHz stream.
+    """
 
     def __init__(self, size: int = 512) -> None:
         self._stamps: collections.deque[float] = collections.deque(maxlen=size)

@@ -1,5 +1,9 @@
-"""The dashboard node: subscribes to the monitor's status, stop and /diagnostics, serves the
-operator's page on 127.0.0.1:8080 (dashboard/), and relays a reset only with the token."""
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The dashboard node: subscribes to the monitor's status, stop and /diagnostics, serves the
+operator's page on 127.0.0.1:8080 (dashboard/), and relays a reset only with the token.
+"""
 
 from __future__ import annotations
 
@@ -11,52 +15,51 @@ import threading
 import typing
 
 from diagnostic_msgs.msg import DiagnosticArray
+from pr_msgs.msg import SingularityStatus
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from pr_msgs.msg import SingularityStatus
-
+from .monitor import (DIAGNOSTIC_SUFFIX, DIAGNOSTICS_TOPIC, RESET_SERVICE, STATUS_TOPIC,
+                      STOP_TOPIC)
+from .parameters import declare_all, ParameterSpec
+from .qos import DEFAULT_STOP_RATE_HZ, DIAGNOSTICS_QOS, STATUS_QOS, stop_deadline_s, stop_qos
+from .runner import run_node
 from ..dashboard import auth, server
 from ..dashboard.state import DashboardState, status_fields
 from ..errors import ConfigError
 from ..incidents import recorder
 from ..monitoring import persist
-from .monitor import (DIAGNOSTIC_SUFFIX, DIAGNOSTICS_TOPIC, RESET_SERVICE, STATUS_TOPIC,
-                      STOP_TOPIC)
-from .parameters import ParameterSpec, declare_all
-from .qos import DEFAULT_STOP_RATE_HZ, DIAGNOSTICS_QOS, STATUS_QOS, stop_deadline_s, stop_qos
-from .runner import run_node
 
-NODE_NAME = "singularity_dashboard"
+NODE_NAME = 'singularity_dashboard'
 RESET_TIMEOUT_S = 5.0
 RECORDER_DIAGNOSTICS = 'incident_recorder'
 DIAGNOSTIC_LEVELS = {0: 'OK', 1: 'WARN', 2: 'ERROR', 3: 'STALE'}
 PUBLISHERS_CHECK_S = 0.1
 
 PARAMETERS = (
-    ParameterSpec("host", "127.0.0.1",
-                  "IP address to serve on; 127.0.0.1 = this computer only; any other address "
-                  "exposes the page (a WARN at start; put TLS and a reverse proxy in front)"),
-    ParameterSpec("allowed_hosts", "",
-                  "comma-separated extra names accepted in the Host header (e.g. the reverse "
+    ParameterSpec('host', '127.0.0.1',
+                  'IP address to serve on; 127.0.0.1 = this computer only; any other address '
+                  'exposes the page (a WARN at start; put TLS and a reverse proxy in front)'),
+    ParameterSpec('allowed_hosts', '',
+                  'comma-separated extra names accepted in the Host header (e.g. the reverse '
                   "proxy's); loopback names and the bound address always are"),
-    ParameterSpec("port", 8080, "TCP port (0 = any free port, logged)", 0, 65535),
-    ParameterSpec("allow_reset", False,
+    ParameterSpec('port', 8080, 'TCP port (0 = any free port, logged)', 0, 65535),
+    ParameterSpec('allow_reset', False,
                   "let the page's reset button call /singularity/reset (with the token)"),
-    ParameterSpec("token_file", "",
-                  "reset token file, created at first start (random, mode 0600); empty = "
-                  "$ROS_HOME/pr_singularity_monitor/dashboard_token"),
-    ParameterSpec("stale_after_s", 0.5,
-                  "show NO DATA when no status came for this long, or the newest is stamped "
-                  "longer ago on the node clock (s)", 0.01, 60.0),
-    ParameterSpec("stop_publish_rate_hz", DEFAULT_STOP_RATE_HZ,
+    ParameterSpec('token_file', '',
+                  'reset token file, created at first start (random, mode 0600); empty = '
+                  '$ROS_HOME/pr_singularity_monitor/dashboard_token'),
+    ParameterSpec('stale_after_s', 0.5,
+                  'show NO DATA when no status came for this long, or the newest is stamped '
+                  'longer ago on the node clock (s)', 0.01, 60.0),
+    ParameterSpec('stop_publish_rate_hz', DEFAULT_STOP_RATE_HZ,
                   "the monitor's stop_publish_rate_hz: the stop subscription requests its "
-                  "deadline (twice the period) and shows NO DATA when it is missed", 0.1, 1000.0),
-    ParameterSpec("incident_dir", "",
-                  "incident bags to list; empty = $ROS_HOME/pr_singularity_monitor/incidents"),
+                  'deadline (twice the period) and shows NO DATA when it is missed', 0.1, 1000.0),
+    ParameterSpec('incident_dir', '',
+                  'incident bags to list; empty = $ROS_HOME/pr_singularity_monitor/incidents'),
 )
 
 
@@ -192,7 +195,7 @@ class DashboardNode(Node):
         future.add_done_callback(lambda _f: done.set())
         if not done.wait(RESET_TIMEOUT_S):
             future.cancel()
-            return False, f"the monitor did not answer within {RESET_TIMEOUT_S} s"
+            return False, f'the monitor did not answer within {RESET_TIMEOUT_S} s'
         result = future.result()
         return bool(result.success), str(result.message)
 

@@ -1,3 +1,5 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Log a problem once when it starts and once when it ends, never once per message."""
 
 from __future__ import annotations
@@ -12,9 +14,11 @@ class EpisodeLog:
         self._logger = logger
         self._active: dict[str, bool] = {}
 
-    def set(self, key: str, active: bool, message: str = "", error: bool = False) -> None:
-        """Mark key active or not; message is logged when it becomes active (at ERROR with
-        error, else WARN)."""
+    def set(self, key: str, active: bool, message: str = '', error: bool = False) -> None:
+        """
+        Mark key active or not; message is logged when it becomes active (at ERROR with
+        error, else WARN).
+        """
         was = self._active.get(key, False)
         if active and not was:
             # one call site per severity: rclpy refuses a call site whose severity changes
@@ -23,7 +27,7 @@ class EpisodeLog:
             else:
                 self._logger.warning(message)
         elif was and not active:
-            self._logger.info(f"{key}: cleared")
+            self._logger.info(f'{key}: cleared')
         self._active[key] = active
 
     def active(self, key: str) -> bool:

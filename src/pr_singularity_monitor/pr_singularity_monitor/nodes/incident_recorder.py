@@ -1,6 +1,10 @@
-"""The incident recorder node: keeps the last seconds of the monitor's inputs and outputs and,
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The incident recorder node: keeps the last seconds of the monitor's inputs and outputs and,
 on every stop (a rising edge of /singularity/stop after it was clear), writes them to an MCAP
-bag in incident_dir. Pure logic in incidents/recorder.py."""
+bag in incident_dir. Pure logic in incidents/recorder.py.
+"""
 
 from __future__ import annotations
 
@@ -8,25 +12,24 @@ import pathlib
 import typing
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from pr_msgs.msg import SingularityStatus
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Bool
 
-from pr_msgs.msg import SingularityStatus
-
+from .monitor import DIAGNOSTIC_SUFFIX
+from .parameters import declare_all, ParameterSpec
+from .qos import DEFAULT_STOP_RATE_HZ, DIAGNOSTICS_QOS, sensor_qos, stop_deadline_s, stop_qos
+from .replay import message_class
+from .runner import run_node
 from ..bagio import BagError
 from ..errors import ConfigError
 from ..incidents import recorder
 from ..monitoring import persist
 from ..monitoring.decision import Reason, reason_text
-from .monitor import DIAGNOSTIC_SUFFIX
-from .parameters import ParameterSpec, declare_all
-from .qos import DEFAULT_STOP_RATE_HZ, DIAGNOSTICS_QOS, sensor_qos, stop_deadline_s, stop_qos
-from .replay import message_class
-from .runner import run_node
 
-NODE_NAME = "incident_recorder"
+NODE_NAME = 'incident_recorder'
 STOP_TOPIC = 'singularity/stop'         # relative: a namespace moves the recorder with its monitor
 STATUS_TOPIC = 'singularity/status'
 DIAGNOSTICS_TOPIC = 'diagnostics'
@@ -40,19 +43,19 @@ DEFAULT_RECORD = [
 ]
 
 PARAMETERS = (
-    ParameterSpec("incident_dir", "",
-                  "where incident bags go; empty = $ROS_HOME/pr_singularity_monitor/incidents"),
-    ParameterSpec("incident_pre_s", 5.0, "seconds kept before the stop (s)", 0.0, 600.0),
-    ParameterSpec("incident_post_s", 2.0, "seconds kept after the stop (s)", 0.0, 600.0),
-    ParameterSpec("incident_max_mb", 500.0,
-                  "disk bound of all incidents (MB); the oldest are removed first (the newest "
-                  "is always kept)", 0.1, 1e6),
-    ParameterSpec("record", DEFAULT_RECORD,
-                  "topics recorded, as TOPIC=package/msg/Type; singularity/stop must be one"),
-    ParameterSpec("stop_publish_rate_hz", DEFAULT_STOP_RATE_HZ,
+    ParameterSpec('incident_dir', '',
+                  'where incident bags go; empty = $ROS_HOME/pr_singularity_monitor/incidents'),
+    ParameterSpec('incident_pre_s', 5.0, 'seconds kept before the stop (s)', 0.0, 600.0),
+    ParameterSpec('incident_post_s', 2.0, 'seconds kept after the stop (s)', 0.0, 600.0),
+    ParameterSpec('incident_max_mb', 500.0,
+                  'disk bound of all incidents (MB); the oldest are removed first (the newest '
+                  'is always kept)', 0.1, 1e6),
+    ParameterSpec('record', DEFAULT_RECORD,
+                  'topics recorded, as TOPIC=package/msg/Type; singularity/stop must be one'),
+    ParameterSpec('stop_publish_rate_hz', DEFAULT_STOP_RATE_HZ,
                   "the monitor's stop_publish_rate_hz: the stop subscription requests its "
-                  "deadline (twice the period) and notes when it is missed", 0.1, 1000.0),
-    ParameterSpec("diagnostics_period_s", 1.0,
+                  'deadline (twice the period) and notes when it is missed', 0.1, 1000.0),
+    ParameterSpec('diagnostics_period_s', 1.0,
                   "period of the recorder's /diagnostics (incidents written, lost) (s)",
                   0.01, 60.0),
 )
@@ -66,22 +69,24 @@ BEST_EFFORT = sensor_qos(200)
 def parse_record(items: typing.Sequence[str]) -> list[tuple[str, str]]:
     out = []
     for item in items:
-        topic, sep, msgtype = item.partition("=")
-        if not sep or not topic.strip('/') or msgtype.count("/") != 2:
-            raise ConfigError(f"record entry {item!r} is not TOPIC=package/msg/Type")
+        topic, sep, msgtype = item.partition('=')
+        if not sep or not topic.strip('/') or msgtype.count('/') != 2:
+            raise ConfigError(f'record entry {item!r} is not TOPIC=package/msg/Type')
         out.append((topic, msgtype))
     if STOP_TOPIC not in {t.lstrip('/') for t, _ in out}:
-        raise ConfigError(f"record must include {STOP_TOPIC}")
+        raise ConfigError(f'record must include {STOP_TOPIC}')
     return out
 
 
 def incident_reason(samples: typing.Iterable[recorder.Sample], stop_ns: int,
                     status_topic: str = '/' + STATUS_TOPIC,
                     diagnostics_topic: str = '/' + DIAGNOSTICS_TOPIC) -> str:
-    """Why the monitor stopped: the latched reasons of its first stopped status at or after the
+    """
+    Why the monitor stopped: the latched reasons of its first stopped status at or after the
     stop, else (a stale-input stop: the monitor publishes no status while its inputs are
     silent) those of its first /diagnostics after the stop that report it stopped. Topics as
-    the samples hold them (resolved names)."""
+    the samples hold them (resolved names).
+    """
     from_diagnostics = ''
     for s in samples:
         if s.t_ns < stop_ns - 50_000_000:
@@ -243,7 +248,10 @@ class IncidentRecorderNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    """`ros2 run pr_singularity_monitor incident_recorder`; exit 1 on bad configuration.
-    Incidents still pending at the end are written (what was recorded is not lost)."""
+    """
+    `ros2 run pr_singularity_monitor incident_recorder`; exit 1 on bad configuration.
+
+    Incidents still pending at the end are written (what was recorded is not lost).
+    """
     return run_node(NODE_NAME, IncidentRecorderNode, args,
                     before_destroy=lambda node: node.on_timer(flush=True))

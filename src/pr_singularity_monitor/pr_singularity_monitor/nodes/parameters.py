@@ -1,3 +1,5 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Declaring parameters with descriptors (units, ranges) and reading them back typed."""
 
 from __future__ import annotations
@@ -20,7 +22,8 @@ class ParameterSpec(typing.NamedTuple):
 
 
 def declare_all(node: Node, specs: typing.Iterable[ParameterSpec]) -> dict[str, typing.Any]:
-    """Declare every parameter read-only with its descriptor; return name -> value.
+    """
+    Declare every parameter read-only with its descriptor; return name -> value.
 
     A value outside its range or of the wrong type raises ConfigError naming the parameter.
     """
@@ -37,7 +40,7 @@ def declare_all(node: Node, specs: typing.Iterable[ParameterSpec]) -> dict[str, 
         declared.append((spec.name, spec.default, descriptor))
     try:
         # One call for all: rclpy validates and sets them in one atomic step.
-        params = node.declare_parameters("", declared)
+        params = node.declare_parameters('', declared)
     except (InvalidParameterValueException, InvalidParameterTypeException) as err:
-        raise ConfigError(f"parameter {err}") from err
+        raise ConfigError(f'parameter {err}') from err
     return {param.name: param.value for param in params}

@@ -1,4 +1,7 @@
-"""Replay a bag through the monitor node in one process and record what comes out.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Replay a bag through the monitor node in one process and record what comes out.
 
 Real nodes with their own Context, the same graph a user builds with `ros2 run ... replay` and
 `ros2 run ... monitor`; the replay runs in its own thread (a sleep loop), the monitor and a
@@ -14,6 +17,7 @@ import threading
 import time
 import typing
 
+from pr_msgs.msg import SingularityStatus
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
@@ -21,22 +25,22 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Bool
 
-from pr_msgs.msg import SingularityStatus
-
-from ..bagio import BagMessage
-from .monitor import STATUS_TOPIC, STOP_TOPIC, MonitorNode
+from .monitor import MonitorNode, STATUS_TOPIC, STOP_TOPIC
 from .qos import STATUS_QOS, STOP_QOS
 from .replay import ReplayNode
+from ..bagio import BagMessage
 
 
 DISCOVERY_RANGE = 'ROS_AUTOMATIC_DISCOVERY_RANGE'
 
 
 def default_local_discovery() -> None:
-    """Keep this process's graph on this computer unless the user chose otherwise.
+    """
+    Keep this process's graph on this computer unless the user chose otherwise.
 
     The ROS graph is unauthenticated (docs/fail-safety.md): a demo or replay has no business
-    being reachable from, or reaching, other hosts on the network."""
+    being reachable from, or reaching, other hosts on the network.
+    """
     os.environ.setdefault(DISCOVERY_RANGE, 'LOCALHOST')
 
 
@@ -49,13 +53,14 @@ class PipelineRun(typing.NamedTuple):
 
 def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
                            monitor_params: dict[str, typing.Any] | None = None,
-                           topics: typing.Sequence[str] = (), faults: str = "",
+                           topics: typing.Sequence[str] = (), faults: str = '',
                            duration_s: float = 0.0, timeout_s: float = 120.0,
                            extra_nodes: typing.Callable[[Context], typing.Sequence[Node]]
                            | None = None,
                            drain_s: float = 0.5,
                            on_end: typing.Callable[[], None] | None = None) -> PipelineRun:
-    """Everything the monitor published while the bag (or its topics) played.
+    """
+    Everything the monitor published while the bag (or its topics) played.
 
     The monitor subscribes with reliable, 1000-deep input QoS here (unless monitor_params say
     otherwise): a replay is judged sample by sample, so none may be dropped on the way, even
@@ -69,15 +74,15 @@ def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
     context = Context()
     rclpy.init(context=context)
     nodes: list[Node] = []
-    state_dir = tempfile.TemporaryDirectory(prefix="pr-monitor-replay-")
+    state_dir = tempfile.TemporaryDirectory(prefix='pr-monitor-replay-')
     try:
-        settings = {"sensor_qos_reliable": True, "sensor_qos_depth": 1000,
-                    "state_file": str(pathlib.Path(state_dir.name) / "state.json"),
+        settings = {'sensor_qos_reliable': True, 'sensor_qos_depth': 1000,
+                    'state_file': str(pathlib.Path(state_dir.name) / 'state.json'),
                     **(monitor_params or {})}
         params = [Parameter(k, value=v) for k, v in settings.items()]
         monitor = MonitorNode(context=context, parameter_overrides=params)
         nodes.append(monitor)
-        collector = Node("status_collector", context=context)
+        collector = Node('status_collector', context=context)
         nodes.append(collector)
         run = PipelineRun([], [], [], [])
 
@@ -99,10 +104,10 @@ def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
         while monitor.status_pub.get_subscription_count() == 0 and time.monotonic() < matched:
             executor.spin_once(timeout_sec=0.01)
         replay = ReplayNode(context=context, parameter_overrides=[
-            Parameter("bag", value=str(bag)), Parameter("rate", value=float(rate)),
-            Parameter("wait_for_subscribers_s", value=5.0),
-            Parameter("topics", value=",".join(topics)), Parameter("faults", value=faults),
-            Parameter("duration_s", value=float(duration_s)), Parameter("restamp", value=True)])
+            Parameter('bag', value=str(bag)), Parameter('rate', value=float(rate)),
+            Parameter('wait_for_subscribers_s', value=5.0),
+            Parameter('topics', value=','.join(topics)), Parameter('faults', value=faults),
+            Parameter('duration_s', value=float(duration_s)), Parameter('restamp', value=True)])
         nodes.append(replay)
         replay.on_sent = lambda msg: run.sent.append((time.monotonic(), msg))
         stop = threading.Event()
@@ -120,7 +125,7 @@ def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
             on_end()
         executor.shutdown()
         if not replay.done:
-            raise TimeoutError(f"replay of {bag} did not finish within {timeout_s} s")
+            raise TimeoutError(f'replay of {bag} did not finish within {timeout_s} s')
         return run
     finally:
         for node in nodes:

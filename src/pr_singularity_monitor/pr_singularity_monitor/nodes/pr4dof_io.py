@@ -1,4 +1,7 @@
-"""The monitor's pr4dof input/output profile: the builders' own topics and types (pr_4dof).
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The monitor's pr4dof input/output profile: the builders' own topics and types (pr_4dof).
 
 Inputs: the pose as pr_msgs/PRArrayH on x_mocap_sync (data = x, z, theta, psi), PRMocap on
 x_coord_mocap, or PRArrayH on x_coord (forward kinematics of the encoders), actuator lengths as
@@ -15,15 +18,16 @@ from __future__ import annotations
 
 import typing
 
-import numpy as np
 from builtin_interfaces.msg import Time
+import numpy as np
+from pr_msgs.msg import PRArrayH, PRBoolH, PRFloatH, PRMatH, PRMocap, PROTS
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Bool
 
-from pr_msgs.msg import PRArrayH, PRBoolH, PRFloatH, PRMatH, PRMocap, PROTS
-
+from .parameters import ParameterSpec
+from .qos import RCLCPP_DEFAULT_QOS, stop_deadline_s, with_deadline
 from ..errors import ConfigError
 from ..importers.pr4dof_config import geometry_from_vector
 from ..kinematics import Robot
@@ -31,12 +35,9 @@ from ..monitoring.arming import Arming
 from ..monitoring.core import MonitorCore, Status
 from ..monitoring.decision import Level, Reason
 from ..monitoring.pose_input import stamp_seconds
-from ..monitoring.pr4dof import (OTS_COLS, OTS_ROWS, forward_jacobian, mocap_stamp,
-                                 ots_row_major)
-from .parameters import ParameterSpec
-from .qos import RCLCPP_DEFAULT_QOS, stop_deadline_s, with_deadline
+from ..monitoring.pr4dof import forward_jacobian, mocap_stamp, OTS_COLS, ots_row_major, OTS_ROWS
 
-POSE_INPUTS = ("sync", "mocap", "coord")
+POSE_INPUTS = ('sync', 'mocap', 'coord')
 
 ARMED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        reliability=ReliabilityPolicy.RELIABLE,
@@ -44,64 +45,64 @@ ARMED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 """Latched: a late subscriber (a launch file waiting for the monitor) sees the armed state."""
 
 PARAMETERS = (
-    ParameterSpec("robot_config_params", Parameter.Type.DOUBLE_ARRAY,
+    ParameterSpec('robot_config_params', Parameter.Type.DOUBLE_ARRAY,
                   "pr4dof: the builders' own geometry parameter, their 11-vector R1 R2 R3 ds "
-                  "beta_FB beta_FC Rm1 Rm2 Rm3 beta_MB beta_MC (m, rad); when set it replaces "
+                  'beta_FB beta_FC Rm1 Rm2 Rm3 beta_MB beta_MC (m, rad); when set it replaces '
                   "geometry_file's base and platform (strokes and bounds stay geometry_file's)"),
-    ParameterSpec("pr4dof_pose_input", "sync",
-                  "input_profile pr4dof: sync = PRArrayH on x_mocap_sync_topic (the pose "
-                  "re-stamped at each controller sample), mocap = PRMocap on x_coord_mocap_topic, "
-                  "coord = PRArrayH on x_coord_topic (forward kinematics of the encoders: its "
-                  "values repeat at standstill, so no repeated-pose check)"),
-    ParameterSpec("x_mocap_sync_topic", "x_mocap_sync", "pr4dof: synchronised mocap pose topic"),
-    ParameterSpec("x_coord_mocap_topic", "x_coord_mocap", "pr4dof: raw mocap pose topic"),
-    ParameterSpec("x_coord_topic", "x_coord",
-                  "pr4dof coord input: their forward-kinematics pose (PRArrayH x z theta psi)"),
-    ParameterSpec("for_jac_topic", "for_jac_med",
-                  "pr4dof: PRMatH output, dq/dX 4 x 4 row-major as their for_jac fills it"),
-    ParameterSpec("for_jac_invT_topic", "for_jac_invT_med",
-                  "pr4dof: PRMatH output, (dq/dX)^-T 4 x 4 row-major (their for_jac_invT)"),
-    ParameterSpec("external_stop_topic", "singularity_external_stop",
+    ParameterSpec('pr4dof_pose_input', 'sync',
+                  'input_profile pr4dof: sync = PRArrayH on x_mocap_sync_topic (the pose '
+                  're-stamped at each controller sample), mocap = PRMocap on x_coord_mocap_topic, '
+                  'coord = PRArrayH on x_coord_topic (forward kinematics of the encoders: its '
+                  'values repeat at standstill, so no repeated-pose check)'),
+    ParameterSpec('x_mocap_sync_topic', 'x_mocap_sync', 'pr4dof: synchronised mocap pose topic'),
+    ParameterSpec('x_coord_mocap_topic', 'x_coord_mocap', 'pr4dof: raw mocap pose topic'),
+    ParameterSpec('x_coord_topic', 'x_coord',
+                  'pr4dof coord input: their forward-kinematics pose (PRArrayH x z theta psi)'),
+    ParameterSpec('for_jac_topic', 'for_jac_med',
+                  'pr4dof: PRMatH output, dq/dX 4 x 4 row-major as their for_jac fills it'),
+    ParameterSpec('for_jac_invT_topic', 'for_jac_invT_med',
+                  'pr4dof: PRMatH output, (dq/dX)^-T 4 x 4 row-major (their for_jac_invT)'),
+    ParameterSpec('external_stop_topic', 'singularity_external_stop',
                   "pr4dof: std_msgs/Bool for their reference generators' external_stop (latched "
-                  "by them on the first true): false until armed, then the latched stop"),
-    ParameterSpec("ok_topic", "singularity_ok",
-                  "pr4dof: PRBoolH, true = OK (armed and not stopped), their sing_pin sense, "
+                  'by them on the first true): false until armed, then the latched stop'),
+    ParameterSpec('ok_topic', 'singularity_ok',
+                  'pr4dof: PRBoolH, true = OK (armed and not stopped), their sing_pin sense, '
                   "for their admittance nodes' activation_pin"),
-    ParameterSpec("armed_topic", "singularity/armed",
-                  "pr4dof: latched std_msgs/Bool, true once armed (start a trajectory only then)"),
-    ParameterSpec("arm_window_s", 0.2,
-                  "pr4dof: clean, fresh, safe input needed since start or reset before the "
-                  "external stop can go true (s)", 0.0, 60.0),
-    ParameterSpec("joint_position_topic", "joint_position",
-                  "pr4dof: actuator lengths (PRArrayH, data = q13 q23 q33 q42, m)"),
-    ParameterSpec("ang_ots_topic", "ang_ots_med", "pr4dof: PROTS output (six Omega, four OTS)"),
-    ParameterSpec("for_jac_det_topic", "for_jac_det_med", "pr4dof: PRFloatH output (det_jd)"),
-    ParameterSpec("pr4dof_stop_topic", "singularity_stop", "pr4dof: the stop flag as PRBoolH"),
-    ParameterSpec("max_repeated_poses", 10,
-                  "pr4dof sync input: STALE_INPUT after this many exactly repeated poses (the "
-                  "synchroniser re-publishes the last mocap pose under fresh stamps when the "
-                  "cameras drop out); 0 disables", 0, 100000),
+    ParameterSpec('armed_topic', 'singularity/armed',
+                  'pr4dof: latched std_msgs/Bool, true once armed (start a trajectory only then)'),
+    ParameterSpec('arm_window_s', 0.2,
+                  'pr4dof: clean, fresh, safe input needed since start or reset before the '
+                  'external stop can go true (s)', 0.0, 60.0),
+    ParameterSpec('joint_position_topic', 'joint_position',
+                  'pr4dof: actuator lengths (PRArrayH, data = q13 q23 q33 q42, m)'),
+    ParameterSpec('ang_ots_topic', 'ang_ots_med', 'pr4dof: PROTS output (six Omega, four OTS)'),
+    ParameterSpec('for_jac_det_topic', 'for_jac_det_med', 'pr4dof: PRFloatH output (det_jd)'),
+    ParameterSpec('pr4dof_stop_topic', 'singularity_stop', 'pr4dof: the stop flag as PRBoolH'),
+    ParameterSpec('max_repeated_poses', 10,
+                  'pr4dof sync input: STALE_INPUT after this many exactly repeated poses (the '
+                  'synchroniser re-publishes the last mocap pose under fresh stamps when the '
+                  'cameras drop out); 0 disables', 0, 100000),
 )
 
 
 def check(p: dict[str, typing.Any]) -> None:
-    if p["pr4dof_pose_input"] not in POSE_INPUTS:
+    if p['pr4dof_pose_input'] not in POSE_INPUTS:
         raise ConfigError(f"pr4dof_pose_input must be one of {', '.join(POSE_INPUTS)}, got "
                           f"{p['pr4dof_pose_input']!r}")
 
 
 def robot_from_params(robot: Robot, p: dict[str, typing.Any], logger: typing.Any) -> Robot:
     """The robot to monitor: robot_config_params, when set, wins over geometry_file (logged)."""
-    vector = p.get("robot_config_params")
+    vector = p.get('robot_config_params')
     if not vector:
         return robot
-    if p["input_profile"] != "pr4dof":
-        raise ConfigError("robot_config_params is read in input_profile pr4dof only; use "
-                          "geometry_file (e.g. from import-geometry) in the ros profile")
-    geometry = geometry_from_vector(vector, base=robot.geometry, name="robot_config_params")
-    logger.info(f"geometry from robot_config_params {list(vector)} (wins over geometry_file "
+    if p['input_profile'] != 'pr4dof':
+        raise ConfigError('robot_config_params is read in input_profile pr4dof only; use '
+                          'geometry_file (e.g. from import-geometry) in the ros profile')
+    geometry = geometry_from_vector(vector, base=robot.geometry, name='robot_config_params')
+    logger.info(f'geometry from robot_config_params {list(vector)} (wins over geometry_file '
                 f"{p['geometry_file'] or '(Table 1)'}; strokes {list(geometry.q_min)}.."
-                f"{list(geometry.q_max)} m from it)")
+                f'{list(geometry.q_max)} m from it)')
     return Robot(geometry)
 
 
@@ -111,11 +112,13 @@ def _time(seconds: float) -> Time:
 
 
 class Pr4dofIo:
-    """Subscriptions and publishers of the pr4dof profile, owned by the monitor node.
+    """
+    Subscriptions and publishers of the pr4dof profile, owned by the monitor node.
 
     publish_status(status, stamp) is the monitor's own; it is called first, then the lab's
     outputs follow for every sample whose indices were computed (a rejected sample has none:
-    no number that could read safe is sent for it; the stop goes out on both stop topics)."""
+    no number that could read safe is sent for it; the stop goes out on both stop topics).
+    """
 
     def __init__(self, node: Node, core: MonitorCore, p: dict[str, typing.Any],
                  publish_status: typing.Callable[[Status, typing.Any], None],
@@ -125,41 +128,41 @@ class Pr4dofIo:
         self.node_now, self.steady_now = node_now, steady_now
         qos = RCLCPP_DEFAULT_QOS
         self.names = core.config.joint_names
-        kind = p["pr4dof_pose_input"]
-        mocap = kind == "mocap"
-        pose_topic = {"sync": p["x_mocap_sync_topic"], "mocap": p["x_coord_mocap_topic"],
-                      "coord": p["x_coord_topic"]}[kind]
+        kind = p['pr4dof_pose_input']
+        mocap = kind == 'mocap'
+        pose_topic = {'sync': p['x_mocap_sync_topic'], 'mocap': p['x_coord_mocap_topic'],
+                      'coord': p['x_coord_topic']}[kind]
         self.pose_sub = None
-        if core.config.pose_source != "encoders":
+        if core.config.pose_source != 'encoders':
             self.pose_sub = node.create_subscription(
                 PRMocap if mocap else PRArrayH, pose_topic,
                 self.on_mocap_pose if mocap else self.on_sync_pose, qos,
                 event_callbacks=pose_events)
-        self.joint_sub = node.create_subscription(PRArrayH, p["joint_position_topic"],
+        self.joint_sub = node.create_subscription(PRArrayH, p['joint_position_topic'],
                                                   self.on_joint_position, qos,
                                                   event_callbacks=joint_events)
-        self.ots_pub = node.create_publisher(PROTS, p["ang_ots_topic"], qos)
-        self.det_pub = node.create_publisher(PRFloatH, p["for_jac_det_topic"], qos)
+        self.ots_pub = node.create_publisher(PROTS, p['ang_ots_topic'], qos)
+        self.det_pub = node.create_publisher(PRFloatH, p['for_jac_det_topic'], qos)
         # the stop-like outputs offer the stop topic's deadline (docs/nodes.md): a subscriber
         # asking for it is told when the monitor dies; their rclcpp defaults still match
-        stop_like = with_deadline(qos, stop_deadline_s(p["stop_publish_rate_hz"]))
-        self.stop_pub = node.create_publisher(PRBoolH, p["pr4dof_stop_topic"], stop_like)
-        self.jac_pub = node.create_publisher(PRMatH, p["for_jac_topic"], qos)
-        self.jac_inv_t_pub = node.create_publisher(PRMatH, p["for_jac_invT_topic"], qos)
-        self.external_pub = node.create_publisher(Bool, p["external_stop_topic"], stop_like)
-        self.ok_pub = node.create_publisher(PRBoolH, p["ok_topic"], stop_like)
-        self.armed_pub = node.create_publisher(Bool, p["armed_topic"], ARMED_QOS)
+        stop_like = with_deadline(qos, stop_deadline_s(p['stop_publish_rate_hz']))
+        self.stop_pub = node.create_publisher(PRBoolH, p['pr4dof_stop_topic'], stop_like)
+        self.jac_pub = node.create_publisher(PRMatH, p['for_jac_topic'], qos)
+        self.jac_inv_t_pub = node.create_publisher(PRMatH, p['for_jac_invT_topic'], qos)
+        self.external_pub = node.create_publisher(Bool, p['external_stop_topic'], stop_like)
+        self.ok_pub = node.create_publisher(PRBoolH, p['ok_topic'], stop_like)
+        self.armed_pub = node.create_publisher(Bool, p['armed_topic'], ARMED_QOS)
         self.logger = node.get_logger()
         self._base = core.robot.geometry.base_points.tolist()
         self._plat = core.robot.geometry.platform_points.tolist()
-        self.arming = Arming(p["arm_window_s"])
+        self.arming = Arming(p['arm_window_s'])
         if core.latch.stopped and core.latch.latched & Reason.LATCHED:
             self.arming.restore_latched()
-            self.logger.warning("armed at start: a stop latched by a previous run goes out on "
+            self.logger.warning('armed at start: a stop latched by a previous run goes out on '
                                 f"{p['external_stop_topic']} at once")
         self._armed_sent: bool | None = None
         self._publish_armed()
-        self.inputs = (p["joint_position_topic"] if self.pose_sub is None
+        self.inputs = (p['joint_position_topic'] if self.pose_sub is None
                        else f"{pose_topic} + {p['joint_position_topic']}")
         self._ots = PROTS()
         self._ots.ots.rows, self._ots.ots.cols = OTS_ROWS, OTS_COLS
@@ -196,13 +199,15 @@ class Pr4dofIo:
     # --- outputs ------------------------------------------------------------------------
 
     def _out(self, status: Status, stamp: Time, frame_id: str, received: float) -> None:
-        """Our status first; then, as the builders' ang_ots and for_jac nodes fill them (header
-        stamp and frame_id of the input, init_time = receipt, current_time = publish)."""
+        """
+        Our status first; then, as the builders' ang_ots and for_jac nodes fill them (header
+        stamp and frame_id of the input, init_time = receipt, current_time = publish).
+        """
         self.publish_status(status, stamp)
         clean = bool(status.w) and status.level != Level.STOP and not status.stop
         if self.arming.sample(clean, self.steady_now()):
-            self.logger.info(f"armed after {self.arming.window_s:g} s of clean input: from now "
-                             "on a stop reaches the external stop topic (before this, none could)")
+            self.logger.info(f'armed after {self.arming.window_s:g} s of clean input: from now '
+                             'on a stop reaches the external stop topic (before this, none could)')
             self._publish_armed()
             self.publish_stop(self.core.latch.stopped)
         if not status.w:
@@ -224,7 +229,7 @@ class Pr4dofIo:
                           init_time: Time) -> None:
         """dq/dX at the judged pose and its inverse transpose, 4 x 4 row-major (for_jac.cpp)."""
         jac = np.array(forward_jacobian(self._base, self._plat, status.pose))
-        with np.errstate(all="ignore"):
+        with np.errstate(all='ignore'):
             try:
                 inv_t = np.linalg.inv(jac).T
             except np.linalg.LinAlgError:
@@ -246,8 +251,8 @@ class Pr4dofIo:
         was_armed = self.arming.armed
         self.arming.stop_state(stopped)
         if was_armed and not self.arming.armed:
-            self.logger.info("stop cleared by a reset: disarmed until "
-                             f"{self.arming.window_s:g} s of clean input again")
+            self.logger.info('stop cleared by a reset: disarmed until '
+                             f'{self.arming.window_s:g} s of clean input again')
             self._publish_armed()
         now = _time(self.node_now())
         msg = PRBoolH(data=stopped)

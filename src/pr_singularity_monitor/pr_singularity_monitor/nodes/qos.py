@@ -1,3 +1,5 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 """QoS profiles, each chosen on purpose and written out policy by policy."""
 
 from __future__ import annotations
@@ -7,9 +9,12 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 
 def sensor_qos(depth: int, reliable: bool = False) -> QoSProfile:
-    """Mocap poses and joint states: best effort, volatile, keep last. A late sample is worth
-    less than the next one; a best-effort subscriber matches reliable and best-effort publishers.
-    reliable=True is for lossless replays (CI), where every recorded sample must be judged.
+    """
+    Mocap poses and joint states: best effort, volatile, keep last.
+
+    A late sample is worth less than the next one; a best-effort subscriber matches reliable and
+    best-effort publishers. reliable=True is for lossless replays (CI), where every recorded sample
+    must be judged.
     """
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=(ReliabilityPolicy.RELIABLE if reliable
@@ -27,12 +32,14 @@ def stop_deadline_s(rate_hz: float = DEFAULT_STOP_RATE_HZ) -> float:
 
 
 def stop_qos(deadline_s: float = stop_deadline_s()) -> QoSProfile:
-    """The stop flag: reliable and latched (a controller that starts late gets the state at
+    """
+    The stop flag: reliable and latched (a controller that starts late gets the state at
     once), with a DDS deadline. The monitor offers twice its republish period; a subscriber
     that requests a deadline at least that long is told (a deadline-missed event) when the
     monitor falls silent, and must then treat the flag as a stop: a dead monitor's last
     transient-local False is otherwise indistinguishable from a healthy one's. A subscriber
-    requesting a shorter deadline than offered is incompatible and receives nothing."""
+    requesting a shorter deadline than offered is incompatible and receives nothing.
+    """
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL,
@@ -72,8 +79,10 @@ every publisher and subscription; matches them both ways and keeps only the newe
 
 
 def with_deadline(profile: QoSProfile, deadline_s: float) -> QoSProfile:
-    """The same profile offering a DDS deadline (s): subscribers that request none still match;
-    those that request one at least this long are told when the publisher falls silent."""
+    """
+    The same profile offering a DDS deadline (s): subscribers that request none still match;
+    those that request one at least this long are told when the publisher falls silent.
+    """
     return QoSProfile(history=profile.history, depth=profile.depth,
                       reliability=profile.reliability, durability=profile.durability,
                       deadline=Duration(seconds=deadline_s))

@@ -1,4 +1,7 @@
-"""The replay node: streams a rosbag2 MCAP bag with its recorded timing.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The replay node: streams a rosbag2 MCAP bag with its recorded timing.
 
 `ros2 run pr_singularity_monitor replay --ros-args -p bag:=PATH [-p rate:=2.0] ...`
 Exits 0 at the end of the bag (unless loop), 1 with a clear message for a bad bag or parameter.
@@ -16,43 +19,43 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from ..bagio import Bag, BagError, read_bag
-from ..errors import ConfigError
-from ..faults.inject import FaultSpecError, apply_faults, parse_faults
-from .parameters import ParameterSpec, declare_all
+from .parameters import declare_all, ParameterSpec
 from .qos import REPLAY_QOS
 from .runner import run_node
+from ..bagio import Bag, BagError, read_bag
+from ..errors import ConfigError
+from ..faults.inject import apply_faults, FaultSpecError, parse_faults
 
-NODE_NAME = "bag_replay"
+NODE_NAME = 'bag_replay'
 PARAMETERS = (
-    ParameterSpec("bag", "", "path of the rosbag2 bag folder (metadata.yaml + .mcap); required"),
-    ParameterSpec("rate", 1.0, "playback rate factor (2.0 = twice as fast)", 1e-3, 1000.0),
-    ParameterSpec("start_offset_s", 0.0, "skip this much of the bag's start (s)", 0.0, 1e9),
-    ParameterSpec("duration_s", 0.0, "play only this much of the bag after the offset (s); 0 = all",
+    ParameterSpec('bag', '', 'path of the rosbag2 bag folder (metadata.yaml + .mcap); required'),
+    ParameterSpec('rate', 1.0, 'playback rate factor (2.0 = twice as fast)', 1e-3, 1000.0),
+    ParameterSpec('start_offset_s', 0.0, "skip this much of the bag's start (s)", 0.0, 1e9),
+    ParameterSpec('duration_s', 0.0, 'play only this much of the bag after the offset (s); 0 = all',
                   0.0, 1e9),
-    ParameterSpec("loop", False, "start over at the end instead of exiting"),
-    ParameterSpec("topics", "", "comma-separated topics to play; empty plays every topic"),
-    ParameterSpec("remap", "", "comma-separated FROM:=TO topic renames, e.g. /a:=/b"),
-    ParameterSpec("publish_clock", False, "publish /clock with the bag's recording time"),
-    ParameterSpec("restamp", False,
-                  "shift every header.stamp to the present (now at start + recorded offset / "
-                  "rate), so that a monitor judging sample age on the system clock accepts the "
-                  "recording; stamp faults (freeze, reorder, delay) keep their effect"),
-    ParameterSpec("wait_for_subscribers_s", 0.0,
-                  "wait up to this long for a subscriber on every played topic before starting (s)",
+    ParameterSpec('loop', False, 'start over at the end instead of exiting'),
+    ParameterSpec('topics', '', 'comma-separated topics to play; empty plays every topic'),
+    ParameterSpec('remap', '', 'comma-separated FROM:=TO topic renames, e.g. /a:=/b'),
+    ParameterSpec('publish_clock', False, "publish /clock with the bag's recording time"),
+    ParameterSpec('restamp', False,
+                  'shift every header.stamp to the present (now at start + recorded offset / '
+                  'rate), so that a monitor judging sample age on the system clock accepts the '
+                  'recording; stamp faults (freeze, reorder, delay) keep their effect'),
+    ParameterSpec('wait_for_subscribers_s', 0.0,
+                  'wait up to this long for a subscriber on every played topic before starting (s)',
                   0.0, 600.0),
-    ParameterSpec("progress_period_s", 5.0, "log progress this often (s)", 0.1, 3600.0),
-    ParameterSpec("faults", "",
+    ParameterSpec('progress_period_s', 5.0, 'log progress this often (s)', 0.1, 3600.0),
+    ParameterSpec('faults', '',
                   "fault injection, ';'-separated KIND:TOPIC:START_S:DURATION_S "
-                  "(drop, delay, duplicate, reorder, freeze, nan); empty = none"),
+                  '(drop, delay, duplicate, reorder, freeze, nan); empty = none'),
 )
 
 
 def parse_remap(text: str) -> dict[str, str]:
     """'/a:=/b,/c:=/d' -> {'/a': '/b', '/c': '/d'}; ConfigError for a malformed item."""
     out = {}
-    for item in filter(None, (s.strip() for s in text.split(","))):
-        src, sep, dst = item.partition(":=")
+    for item in filter(None, (s.strip() for s in text.split(','))):
+        src, sep, dst = item.partition(':=')
         if not sep or not src or not dst:
             raise ConfigError(f"remap item '{item}' is not FROM:=TO")
         out[src] = dst
@@ -61,11 +64,11 @@ def parse_remap(text: str) -> dict[str, str]:
 
 def message_class(msgtype: str) -> typing.Any:
     """The rclpy message class of 'pkg/msg/Name'."""
-    pkg, _, name = msgtype.split("/")
+    pkg, _, name = msgtype.split('/')
     try:
-        return getattr(importlib.import_module(f"{pkg}.msg"), name)
+        return getattr(importlib.import_module(f'{pkg}.msg'), name)
     except (ImportError, AttributeError) as err:
-        raise BagError(f"message type {msgtype} is not available in this environment") from err
+        raise BagError(f'message type {msgtype} is not available in this environment') from err
 
 
 class ReplayNode(Node):
@@ -74,26 +77,26 @@ class ReplayNode(Node):
     def __init__(self, **kwargs: typing.Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
         p = declare_all(self, PARAMETERS)
-        if not p["bag"]:
+        if not p['bag']:
             raise ConfigError("parameter 'bag' is required (-p bag:=PATH)")
-        selected = [t.strip() for t in p["topics"].split(",") if t.strip()]
-        remap = parse_remap(p["remap"])
-        self.bag: Bag = read_bag(p["bag"], selected)
+        selected = [t.strip() for t in p['topics'].split(',') if t.strip()]
+        remap = parse_remap(p['remap'])
+        self.bag: Bag = read_bag(p['bag'], selected)
         if not self.bag.messages:
-            raise BagError(f"bag {self.bag.path} holds no message on the selected topics")
-        self.rate = p["rate"]
-        self.loop = p["loop"]
-        self.progress_period = p["progress_period_s"]
-        t0 = self.bag.messages[0].timestamp_ns + int(p["start_offset_s"] * 1e9)
+            raise BagError(f'bag {self.bag.path} holds no message on the selected topics')
+        self.rate = p['rate']
+        self.loop = p['loop']
+        self.progress_period = p['progress_period_s']
+        t0 = self.bag.messages[0].timestamp_ns + int(p['start_offset_s'] * 1e9)
         try:
-            faults = parse_faults(p["faults"])
+            faults = parse_faults(p['faults'])
             messages = apply_faults(self.bag.messages, faults)
         except FaultSpecError as err:
             raise ConfigError(str(err)) from err
         for fault in faults:
-            self.get_logger().warning(f"injecting fault {fault.kind} on {fault.topic} at "
-                                      f"{fault.start_s} s for {fault.duration_s} s")
-        t1 = t0 + int(p["duration_s"] * 1e9) if p["duration_s"] > 0 else None
+            self.get_logger().warning(f'injecting fault {fault.kind} on {fault.topic} at '
+                                      f'{fault.start_s} s for {fault.duration_s} s')
+        t1 = t0 + int(p['duration_s'] * 1e9) if p['duration_s'] > 0 else None
         self.messages = [m for m in messages
                          if m.timestamp_ns >= t0 and (t1 is None or m.timestamp_ns < t1)]
         if not self.messages:
@@ -108,14 +111,14 @@ class ReplayNode(Node):
             cls = message_class(info.msgtype)
             self.publishers_by_topic[info.name] = self.create_publisher(cls, out, REPLAY_QOS)
             out = self.publishers_by_topic[info.name].topic_name
-            if p["restamp"] and cls.get_fields_and_field_types().get("header") == "std_msgs/Header":
+            if p['restamp'] and cls.get_fields_and_field_types().get('header') == 'std_msgs/Header':
                 self.restamped[info.name] = cls
-            self.get_logger().info(f"playing {info.name} -> {out} [{info.msgtype}], "
-                                   f"{info.count} messages")
+            self.get_logger().info(f'playing {info.name} -> {out} [{info.msgtype}], '
+                                   f'{info.count} messages')
         # /clock stays absolute: rclpy's time source of every node listens on /clock.
-        self.clock_pub = (self.create_publisher(ClockMsg, "/clock", REPLAY_QOS)
-                          if p["publish_clock"] else None)
-        self.wait_s = p["wait_for_subscribers_s"]
+        self.clock_pub = (self.create_publisher(ClockMsg, '/clock', REPLAY_QOS)
+                          if p['publish_clock'] else None)
+        self.wait_s = p['wait_for_subscribers_s']
         self.played = 0
         self.done = False
         self.on_sent: typing.Callable[[typing.Any], None] | None = None
@@ -148,7 +151,8 @@ class ReplayNode(Node):
         return out
 
     def play(self, stop: threading.Event | None = None) -> None:
-        """Publish every message at its recorded offset (scaled by rate) on the steady clock.
+        """
+        Publish every message at its recorded offset (scaled by rate) on the steady clock.
 
         A plain sleep loop, not an executor timer: publishing needs no spinning, and a timer
         that wakes every few milliseconds would cost more than the messages themselves. Safe to
@@ -178,12 +182,12 @@ class ReplayNode(Node):
                 now = time.monotonic()
                 if now - last_progress >= self.progress_period:
                     last_progress = now
-                    self.get_logger().info(f"played {index + 1}/{len(self.messages)} messages "
-                                           f"({100.0 * (index + 1) / len(self.messages):.0f}%)")
+                    self.get_logger().info(f'played {index + 1}/{len(self.messages)} messages '
+                                           f'({100.0 * (index + 1) / len(self.messages):.0f}%)')
             if not self.loop:
                 break
         self.done = True
-        self.get_logger().info(f"end of bag: played {self.played} messages")
+        self.get_logger().info(f'end of bag: played {self.played} messages')
 
 
 DISCOVERY_SETTLE_S = 0.3
@@ -209,6 +213,8 @@ def _play(node: ReplayNode, executor: typing.Any) -> None:
 
 
 def main(args: list[str] | None = None) -> int:
-    """Entry point of `ros2 run pr_singularity_monitor replay`; exit 1 on a bad bag or
-    configuration."""
+    """
+    Entry point of `ros2 run pr_singularity_monitor replay`; exit 1 on a bad bag or
+    configuration.
+    """
     return run_node(NODE_NAME, ReplayNode, args, spin=_play, errors=(ConfigError, BagError))

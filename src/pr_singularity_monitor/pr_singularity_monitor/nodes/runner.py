@@ -1,4 +1,7 @@
-"""The one `main()` of every node: init, spin, one-line error and exit 1 on bad configuration,
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The one `main()` of every node: init, spin, one-line error and exit 1 on bad configuration,
 clean shutdown on Ctrl-C or an external shutdown.
 
 A node that carries a safety flag (the monitor) passes `guard`: then no exception from a
@@ -17,8 +20,8 @@ import sys
 import typing
 
 import rclpy
-import rclpy.logging
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+import rclpy.logging
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
@@ -37,8 +40,10 @@ class _Stop:
 
 def guarded_spin(node: Node, executor: Executor, on_error: typing.Callable[[BaseException], None],
                  stop: _Stop, period_s: float = 0.05) -> None:
-    """Spin until a signal or shutdown; an exception out of a callback goes to on_error and the
-    loop goes on (rclpy raises a callback's exception out of spin_once)."""
+    """
+    Spin until a signal or shutdown; an exception out of a callback goes to on_error and the
+    loop goes on (rclpy raises a callback's exception out of spin_once).
+    """
     while stop.signal is None and executor.context.ok():
         try:
             executor.spin_once(timeout_sec=period_s)
@@ -55,9 +60,11 @@ def run_node(name: str, make: typing.Callable[[], Node], args: list[str] | None,
              before_destroy: typing.Callable[[Node], None] | None = None,
              guard: typing.Callable[[Node, BaseException], None] | None = None,
              last_word: typing.Callable[[Node], None] | None = None) -> int:
-    """0 on a normal end (a signal included); 1 (one line on stderr) when the node refuses its
+    """
+    0 on a normal end (a signal included); 1 (one line on stderr) when the node refuses its
     configuration. With guard, callback exceptions go to guard(node, err) instead of ending
-    the process; last_word(node) runs before the node is destroyed on every way out."""
+    the process; last_word(node) runs before the node is destroyed on every way out.
+    """
     stop = _Stop()
     if guard is not None:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -76,8 +83,8 @@ def run_node(name: str, make: typing.Callable[[], Node], args: list[str] | None,
         else:
             spin(node, ex)
     except errors as err:
-        print(f"{name}: configuration error: {err}", file=sys.stderr)
-        _log_error(err, name, f"configuration error: {err}")
+        print(f'{name}: configuration error: {err}', file=sys.stderr)
+        _log_error(err, name, f'configuration error: {err}')
         return 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -87,7 +94,7 @@ def run_node(name: str, make: typing.Callable[[], Node], args: list[str] | None,
                 try:
                     last_word(node)
                 except Exception as err:  # noqa: BLE001 -- best effort on the way out
-                    print(f"{name}: last word failed: {err}", file=sys.stderr)
+                    print(f'{name}: last word failed: {err}', file=sys.stderr)
             if before_destroy is not None:
                 before_destroy(node)
             node.destroy_node()
@@ -96,7 +103,8 @@ def run_node(name: str, make: typing.Callable[[], Node], args: list[str] | None,
 
 
 def failed_node(err: BaseException) -> Node | None:
-    """The Node whose constructor raised err (still alive in the traceback's frames), if any.
+    """
+    The Node whose constructor raised err (still alive in the traceback's frames), if any.
 
     A node refusing its parameters raises from its own __init__, so make() returned nothing;
     its rcl node (and /rosout publisher) exists until the exception is dropped.

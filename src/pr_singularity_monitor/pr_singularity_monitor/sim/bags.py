@@ -1,4 +1,7 @@
-"""Write the simulated executions as rosbag2 MCAP bags plus a manifest (`make-bags`).
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Write the simulated executions as rosbag2 MCAP bags plus a manifest (`make-bags`).
 
 Each bag holds the mocap pose, the encoder joint states, the reference trajectory and one
 execution message; the manifest records how each was made and its ground truth (where control
@@ -15,41 +18,35 @@ import pathlib
 import shutil
 import typing
 
-from ..bagio import (
-    JOINT_STATE_TYPE,
-    POSE_TYPE,
-    TYPESTORE,
-    joint_state_message,
-    pose_message,
-    write_bag,
-)
-from ..kinematics import Robot, quaternion_from_angles
-from .physical import PhysicalModel, Simulated, simulate
+from .physical import PhysicalModel, simulate, Simulated
 from .trajectories import TRAJECTORIES, TrajectorySpec
+from ..bagio import (joint_state_message, JOINT_STATE_TYPE, pose_message, POSE_TYPE, TYPESTORE,
+                     write_bag)
+from ..kinematics import quaternion_from_angles, Robot
 
-POSE_TOPIC = "/mocap/platform/pose"
-JOINT_STATES_TOPIC = "/joint_states"
-REFERENCE_TOPIC = "/reference/pose"
-EXECUTION_TOPIC = "/trajectory/execution"
-STRING_TYPE = "std_msgs/msg/String"
-JOINT_NAMES = ("q13", "q23", "q33", "q42")
-MOCAP_FRAME = "mocap"
-BASE_FRAME = "base_link"
+POSE_TOPIC = '/mocap/platform/pose'
+JOINT_STATES_TOPIC = '/joint_states'
+REFERENCE_TOPIC = '/reference/pose'
+EXECUTION_TOPIC = '/trajectory/execution'
+STRING_TYPE = 'std_msgs/msg/String'
+JOINT_NAMES = ('q13', 'q23', 'q33', 'q42')
+MOCAP_FRAME = 'mocap'
+BASE_FRAME = 'base_link'
 T0_NS = 1_767_225_600 * 1_000_000_000        # 2026-01-01T00:00:00Z, fixed for reproducibility
 BASE_SEED = 20_260_101
-MANIFEST = "manifest.json"
-NOTICE = ("SYNTHETIC: produced by pr_singularity_monitor.sim (a model of the robot), "
-          "not recorded on the real 3UPS+RPU robot")
+MANIFEST = 'manifest.json'
+NOTICE = ('SYNTHETIC: produced by pr_singularity_monitor.sim (a model of the robot), '
+          'not recorded on the real 3UPS+RPU robot')
 
 
 def execution_record(spec: TrajectorySpec, sim: Simulated) -> dict[str, typing.Any]:
     """What the robot's controller reports at the end of a trajectory (JSON in the bag)."""
     ex = sim.execution
     return {
-        "trajectory": spec.name,
-        "result": "complete" if ex.completed else "stopped",
-        "stopped_at_sample": ex.loss_sample,
-        "reference_samples": spec.samples(),
+        'trajectory': spec.name,
+        'result': 'complete' if ex.completed else 'stopped',
+        'stopped_at_sample': ex.loss_sample,
+        'reference_samples': spec.samples(),
     }
 
 
@@ -89,22 +86,22 @@ def make_bag(out_dir: pathlib.Path, spec: TrajectorySpec, robot: Robot, model: P
     write_bag(path, bag_messages(spec, sim))
     ex = sim.execution
     return {
-        "name": spec.name,
-        "family": spec.family,
-        "paper": spec.paper,
-        "reference": {"start": list(spec.start), "end": list(spec.end),
-                      "duration_s": spec.duration_s, "ellipse_height_m": spec.ellipse_height_m,
-                      "sequential": spec.sequential, "samples": spec.samples(),
-                      "units": "x, z in m; theta, psi in deg"},
-        "seed": seed,
-        "ground_truth": {"completed": ex.completed,
-                         "loss_time_s": (None if ex.loss_time_s is None
+        'name': spec.name,
+        'family': spec.family,
+        'paper': spec.paper,
+        'reference': {'start': list(spec.start), 'end': list(spec.end),
+                      'duration_s': spec.duration_s, 'ellipse_height_m': spec.ellipse_height_m,
+                      'sequential': spec.sequential, 'samples': spec.samples(),
+                      'units': 'x, z in m; theta, psi in deg'},
+        'seed': seed,
+        'ground_truth': {'completed': ex.completed,
+                         'loss_time_s': (None if ex.loss_time_s is None
                                          else round(float(ex.loss_time_s), 6)),
-                         "loss_sample": ex.loss_sample, "loss_cause": ex.loss_cause,
-                         "recording_s": round(float(ex.stop_time_s), 6)},
-        "messages": {POSE_TOPIC: len(sim.t_mocap), JOINT_STATES_TOPIC: len(sim.t_encoder),
+                         'loss_sample': ex.loss_sample, 'loss_cause': ex.loss_cause,
+                         'recording_s': round(float(ex.stop_time_s), 6)},
+        'messages': {POSE_TOPIC: len(sim.t_mocap), JOINT_STATES_TOPIC: len(sim.t_encoder),
                      REFERENCE_TOPIC: len(sim.t_ref), EXECUTION_TOPIC: 1},
-        "files": {p.name: sha256(p) for p in sorted(path.glob("*.mcap"))},
+        'files': {p.name: sha256(p) for p in sorted(path.glob('*.mcap'))},
     }
 
 
@@ -122,18 +119,18 @@ def make_bags(out_dir: str | pathlib.Path, robot: Robot | None = None,
             continue
         entries.append(make_bag(out, spec, robot, model, BASE_SEED + index))
     manifest = {
-        "notice": NOTICE,
-        "generator": "python -m pr_singularity_monitor make-bags",
-        "geometry": robot.geometry.name,
-        "physical_model": dataclasses.asdict(model),
-        "topics": {POSE_TOPIC: f"{POSE_TYPE}, 120 Hz, frame '{MOCAP_FRAME}' = base frame",
-                   JOINT_STATES_TOPIC: f"{JOINT_STATE_TYPE}, 100 Hz, names {list(JOINT_NAMES)}",
+        'notice': NOTICE,
+        'generator': 'python -m pr_singularity_monitor make-bags',
+        'geometry': robot.geometry.name,
+        'physical_model': dataclasses.asdict(model),
+        'topics': {POSE_TOPIC: f"{POSE_TYPE}, 120 Hz, frame '{MOCAP_FRAME}' = base frame",
+                   JOINT_STATES_TOPIC: f'{JOINT_STATE_TYPE}, 100 Hz, names {list(JOINT_NAMES)}',
                    REFERENCE_TOPIC: f"{POSE_TYPE}, 10 Hz, frame '{BASE_FRAME}'",
-                   EXECUTION_TOPIC: f"{STRING_TYPE}, one JSON message at the end"},
-        "bags": entries,
+                   EXECUTION_TOPIC: f'{STRING_TYPE}, one JSON message at the end'},
+        'bags': entries,
     }
     if not names:
-        (out / MANIFEST).write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+        (out / MANIFEST).write_text(json.dumps(manifest, indent=2, sort_keys=True) + '\n')
     return manifest
 
 
@@ -148,4 +145,4 @@ def is_synthetic(bag: pathlib.Path) -> bool:
         data = json.loads(manifest.read_text())
     except (OSError, ValueError):
         return False
-    return data.get("notice") == NOTICE and any(b.get("name") == bag.name for b in data.get("bags", []))
+    return data.get('notice') == NOTICE and any(b.get('name') == bag.name for b in data.get('bags', []))

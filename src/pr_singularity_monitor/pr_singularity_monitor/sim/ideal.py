@@ -1,4 +1,7 @@
-"""An ideal robot's recording: exact poses and encoder lengths, no noise, no clearance.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+An ideal robot's recording: exact poses and encoder lengths, no noise, no clearance.
 
 Used by the tests where exact values must be known (the shipped bags come from sim.physical).
 SYNTHETIC data.
@@ -10,14 +13,8 @@ import pathlib
 
 import numpy as np
 
-from ..bagio import (
-    JOINT_STATE_TYPE,
-    POSE_TYPE,
-    joint_state_message,
-    pose_message,
-    write_bag,
-)
-from ..kinematics import Robot, quaternion_from_angles
+from ..bagio import joint_state_message, JOINT_STATE_TYPE, pose_message, POSE_TYPE, write_bag
+from ..kinematics import quaternion_from_angles, Robot
 
 POSE_PERIOD_NS = 8_333_333       # 120 Hz mocap
 JOINT_PERIOD_NS = 10_000_000     # 100 Hz encoders
@@ -38,12 +35,12 @@ def trajectory_bag(path: pathlib.Path, robot: Robot, poses: np.ndarray) -> pathl
     messages = []
     for t, x in zip(t_pose, poses):
         quat = quaternion_from_angles(x[2], x[3])
-        messages.append((int(t), "/mocap/platform/pose", POSE_TYPE,
-                         pose_message(int(t), "mocap", (x[0], 0.0, x[1]), quat)))
+        messages.append((int(t), '/mocap/platform/pose', POSE_TYPE,
+                         pose_message(int(t), 'mocap', (x[0], 0.0, x[1]), quat)))
     for t in t_joint:
         k = int(np.clip(np.searchsorted(t_pose, t), 0, len(poses) - 1))
-        messages.append((int(t), "/joint_states", JOINT_STATE_TYPE,
-                         joint_state_message(int(t), ["q13", "q23", "q33", "q42"], q[k])))
+        messages.append((int(t), '/joint_states', JOINT_STATE_TYPE,
+                         joint_state_message(int(t), ['q13', 'q23', 'q33', 'q42'], q[k])))
     messages.sort(key=lambda m: m[0])
     write_bag(path, messages)
     return path

@@ -1,4 +1,7 @@
-"""A model of the physical robot that turns a reference trajectory into "measured" data.
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+A model of the physical robot that turns a reference trajectory into "measured" data.
 
 SYNTHETIC: this is our model, not the real robot. What it models (paper secs. 4.1-4.4):
 - the controller: reference poses (0.1 s) -> IK -> actuator references interpolated to the
@@ -23,8 +26,8 @@ import typing
 
 import numpy as np
 
-from ..kinematics import Robot
 from .trajectories import SAMPLE_PERIOD_S
+from ..kinematics import Robot
 
 CONTROL_PERIOD_S = 0.01
 MOCAP_PERIOD_S = 1.0 / 120.0
@@ -123,7 +126,7 @@ def simulate(robot: Robot, x_ref: np.ndarray, model: PhysicalModel, seed: int) -
             det, omega = abs(ind.det_jd[0]), ind.omega_min_deg[0]
             if det < model.loss_det_jd or omega < model.loss_omega_deg:
                 loss_time = t
-                cause = "det_jd" if det < model.loss_det_jd else "omega"
+                cause = 'det_jd' if det < model.loss_det_jd else 'omega'
                 stop_time = min(t + model.stop_delay_s, t_ctl[-1])
                 _, _, vt = np.linalg.svd(robot.dq_dx(x_phys)[0])
                 drift_dir = vt[-1] * (1 if vt[-1][1] <= 0 else -1)   # the platform sags
@@ -163,7 +166,7 @@ def _noisy_quaternions(theta: np.ndarray, psi: np.ndarray, sigma_deg: float,
     base = quaternion_from_angles(theta, psi)
     rot = rng.normal(size=(len(theta), 3)) * math.radians(sigma_deg)
     half = np.linalg.norm(rot, axis=1, keepdims=True) / 2
-    with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid='ignore', divide='ignore'):
         axis = np.where(half > 0, rot / (2 * half), 0.0)
     dq = np.column_stack([axis * np.sin(half), np.cos(half)])
     return _quat_multiply(base, dq)
