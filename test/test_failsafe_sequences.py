@@ -1,8 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Input sequences through the monitor node's own callbacks on a fake clock: the four sequences
-an outside review found reading "safe", and the rules of docs/fail-safety.md around them.
+Input sequences through the monitor node's own callbacks on a fake clock.
+
+The four sequences an outside review found reading "safe", and the rules of
+docs/fail-safety.md around them.
 """
 
 from __future__ import annotations
@@ -150,6 +152,8 @@ def test_a_missing_state_file_is_a_clean_start(driven, robot: Robot) -> None:
 
 def test_a_backlog_judged_late_is_rejected_for_age(driven, robot: Robot) -> None:
     """
+    Reject for age a backlog of samples judged late.
+
     Samples queued while the node was busy: their stamps are older than max_sample_age_s
     when their callbacks finally run, although they arrive back to back now.
     """
@@ -252,13 +256,15 @@ def test_det_sign_flip_stops_with_assembly_mode(driven, robot: Robot) -> None:
     m = driven()
     clean_run(m, robot)
     assert m.node.core.mode_sign == 1
-    m.node.core.mode_sign = -1                   # as if the robot had been started in the other mode
+    m.node.core.mode_sign = -1  # as if the robot had been started in the other mode
     pair(m, robot, SAFE)
     assert m.stop and m.status[-1].reason & Reason.ASSEMBLY_MODE
 
 
 def test_reset_after_an_assembly_change(driven, robot: Robot) -> None:
     """
+    Stop, relearn and reset after an assembly-mode change.
+
     The platform shows up in another assembly mode of the same actuator lengths (a real
     forward-kinematics solution of q(SAFE), det_jd of the other sign): stop, relearn, reset.
     """
@@ -272,7 +278,8 @@ def test_reset_after_an_assembly_change(driven, robot: Robot) -> None:
     m.joints(q)
     m.pose(other)
     status = m.status[-1]
-    assert m.stop and status.reason & Reason.ASSEMBLY_MODE and not status.reason & Reason.IK_MISMATCH
+    assert (m.stop and status.reason & Reason.ASSEMBLY_MODE
+            and not status.reason & Reason.IK_MISMATCH)
     assert not m.reset().success
     response = m.accept_assembly_mode()
     assert response.success, response.message
@@ -341,6 +348,8 @@ def _quat(r: np.ndarray) -> list[float]:
 
 def test_both_frame_transforms_through_the_node(driven, robot: Robot) -> None:
     """
+    Recover the platform pose through both frame transforms in the node.
+
     Body pose in a Y-up mocap frame with the marker body offset from O_m: the node must
     recover the platform pose exactly (inverse transforms computed here with 4x4 matrices).
     """
@@ -383,6 +392,8 @@ def test_out_of_workspace_stops(driven, robot: Robot) -> None:
 
 def test_a_publisher_restart_whose_stamps_start_earlier(driven, robot: Robot) -> None:
     """
+    Follow a publisher restart whose stamps start earlier; only a reset clears the stop.
+
     A simulation (or a replay with /clock) restarts: the node clock and both streams' stamps
     start 5 s earlier. The first samples go backwards (rejected, the stop latches), the streams
     are followed from their new stamps on, and a reset after reset_window_s of clean input
@@ -404,6 +415,8 @@ def test_a_publisher_restart_whose_stamps_start_earlier(driven, robot: Robot) ->
 
 def test_samples_before_the_first_clock_message_are_not_judged(driven, robot: Robot) -> None:
     """
+    Judge no sample before the first /clock message.
+
     use_sim_time: the node clock reads 0 until /clock arrives, which may be after the first
     samples. Those are NO_DATA (stop held, nothing latched); once /clock runs, the first clean
     pair clears the start-up stop. After that, a clock back at 0 is a latched stop.
@@ -434,6 +447,8 @@ def test_samples_before_the_first_clock_message_are_not_judged(driven, robot: Ro
 def test_poses_before_the_first_joint_state_hold_the_start_up_stop_only(
         driven, robot: Robot) -> None:
     """
+    Hold only the start-up stop for poses before the first joint state.
+
     The mocap stream starts 0.2 s (four pose timeouts) before the joint states: its poses
     are judged NO_DATA and keep the pose stream fresh, nothing latches, and the first clean
     pairs clear the start-up stop. Once that is over, poses without joint states latch.

@@ -105,7 +105,7 @@ def test_replay_entry_point_errors(tmp_path: pathlib.Path) -> None:
 
 
 def test_two_processes_over_dds(ros_context, bag: pathlib.Path, robot: Robot) -> None:
-    """replay process -> monitor process -> probe in this process, over DDS on loopback."""
+    """Run replay process -> monitor process -> probe in this process, over DDS on loopback."""
     env = dict(os.environ)
     monitor = subprocess.Popen(
         [str(installed_tool('monitor')), '--ros-args', *ros_params(STALL_PROOF),
@@ -121,7 +121,8 @@ def test_two_processes_over_dds(ros_context, bag: pathlib.Path, robot: Robot) ->
             'the monitor process did not publish its start-up stop'
         replay = subprocess.Popen(
             [str(installed_tool('replay')), '--ros-args', '-p', f'bag:={bag}',
-             '-p', 'wait_for_subscribers_s:=10.0', '-p', 'restamp:=true'], env=env, stdout=subprocess.PIPE,
+             '-p', 'wait_for_subscribers_s:=10.0', '-p', 'restamp:=true'], env=env,
+            stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT, text=True)
         assert spin_until(executor, lambda: len(probe.status) >= N_POSES, 30.0)
         assert replay.wait(timeout=20) == 0
@@ -141,8 +142,10 @@ def test_two_processes_over_dds(ros_context, bag: pathlib.Path, robot: Robot) ->
 
 def test_shipped_bag_through_the_monitor(robot: Robot) -> None:
     """
-    A shipped (SYNTHETIC) bag: one status per pose, values of the core on the same pose,
-    and the stop at the first pose whose values cross the limits.
+    Run a shipped (SYNTHETIC) bag through the monitor.
+
+    One status per pose, values of the core on the same pose, and the stop at the first pose
+    whose values cross the limits.
     """
     from pr_singularity_monitor.analysis.recording import load_recording
     from pr_singularity_monitor.sim.bags import JOINT_STATES_TOPIC, POSE_TOPIC
@@ -167,7 +170,7 @@ def test_shipped_bag_through_the_monitor(robot: Robot) -> None:
 
 
 def _collector(context, topics: dict) -> tuple:
-    """A node recording every message of the given {topic: type} with reliable, deep QoS."""
+    """Make a node recording every message of the given {topic: type}, reliable, deep QoS."""
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
@@ -226,6 +229,8 @@ def test_replay_parameters_at_run_time(ros_context, bag: pathlib.Path) -> None:
 def test_a_looped_replay_with_sim_time_stops_the_monitor_at_the_loop(
         ros_context, robot: Robot, tmp_path: pathlib.Path) -> None:
     """
+    Stop the monitor at the loop of a looped replay with sim time.
+
     loop + publish_clock into a monitor on use_sim_time: at the loop the recording's
     stamps (and /clock) go back to the start, which the monitor must not take as new data.
     """
@@ -275,6 +280,8 @@ def test_a_looped_replay_with_sim_time_stops_the_monitor_at_the_loop(
 def test_restamped_messages_are_never_stamped_after_they_are_sent(
         ros_context, bag: pathlib.Path) -> None:
     """
+    Never stamp a restamped message after it is sent.
+
     restamp: each header.stamp <= the wall time at which it was published, even when the
     replay thread is held up (here: a clock read taking 50 ms) while the pass starts.
     """

@@ -1,8 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The stop as the builders' stack obeys it (pr4dof profile), tested against stand-in nodes
-with their semantics, written from their code (Lab-Robotica-UPV/pr_4dof, commit ccc09bb):
+The stop as the builders' stack obeys it (pr4dof profile).
+
+Tested against stand-in nodes with their semantics, written from their code
+(Lab-Robotica-UPV/pr_4dof, commit ccc09bb):
 
 - a reference generator: subscribes std_msgs/Bool `external_stop` (depth 1, rclcpp default
   QoS) and latches the first true for good (src/pr_ref_gen/src/ref_pose.cpp:125-129 and
@@ -20,20 +22,20 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
-from std_msgs.msg import Bool
-
 import pr4dof_port as port
 from pr_msgs.msg import PRBoolH
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.monitoring.arming import Arming
 from pr_singularity_monitor.monitoring.decision import Reason
-from pr_singularity_monitor.nodes.qos import RCLCPP_DEFAULT_QOS
-
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
 from rosutil import spin_for, spin_until
-from test_pr4dof_profile import DT, SAFE, UNSAFE, clean, pr4dof  # noqa: F401 (fixture)
+from std_msgs.msg import Bool
+import test_pr4dof_profile
+from test_pr4dof_profile import clean, DT, SAFE, UNSAFE
+
+pr4dof = test_pr4dof_profile.pr4dof  # the fixture, shared with test_pr4dof_profile
 
 TABLE_1 = np.array([0.4, 0.4, 0.4, 0.15, math.radians(90), math.radians(45), 0.3, 0.3, 0.3,
                     math.radians(50), math.radians(90)])
@@ -81,8 +83,10 @@ def connect(m, node: TheirStack, executor) -> None:
 
 def tick(m, executor, seconds: float, robot: Robot | None = None, x=SAFE) -> None:
     """
-    Let `seconds` pass on the fake clock in controller periods, with (robot given) or
-    without input; the stop republish timer's call every 5 periods; deliver what was sent.
+    Let `seconds` pass on the fake clock in controller periods.
+
+    With (robot given) or without input; the stop republish timer's call every 5 periods;
+    deliver what was sent.
     """
     for k in range(int(round(seconds / DT))):
         if robot is not None:
@@ -190,6 +194,8 @@ def test_a_reset_disarms_until_clean_input_again(pr4dof, robot: Robot) -> None:
 
 def test_stop_before_arming_never_goes_out(pr4dof, robot: Robot) -> None:
     """
+    Check that a stop before arming never goes out.
+
     The robot starts on the limit: our stop latches, the external stop stays false (their
     generator would otherwise end the run at start-up); singularity_ok stays false.
     """
@@ -220,7 +226,7 @@ def test_for_jac_outputs_match_their_forward_jacobian(pr4dof, robot: Robot) -> N
     np.testing.assert_allclose(np.array(inv_t.data).reshape(4, 4), np.linalg.inv(theirs).T,
                                rtol=1e-9, atol=1e-10)
     assert np.linalg.det(np.array(jac.data).reshape(4, 4)) == pytest.approx(status.det_jd,
-                                                                             rel=1e-10)
+                                                                            rel=1e-10)
     assert jac.header.stamp == status.header.stamp and jac.header.frame_id == str(m.iteration)
 
 
@@ -247,7 +253,7 @@ def test_coord_frozen_while_the_joints_move_stops(pr4dof, robot: Robot) -> None:
 
 @pytest.mark.parametrize('bad', ['nan', 'old', 'future'])
 def test_coord_input_bad_samples_stop_and_send_no_numbers(pr4dof, robot: Robot,
-                                                         bad: str) -> None:
+                                                          bad: str) -> None:
     m = pr4dof(pr4dof_pose_input='coord')
     got = []
     m.node.pr4dof.jac_pub.publish = got.append

@@ -37,8 +37,10 @@ class Analysis(typing.NamedTuple):
 
 def judged_indices(ind: Indices, limits: Limits) -> Indices:
     """
-    ind with omega_min_deg and dominant_pair over the judged pairs only (per-pair limits,
-    0 = not judged), as the monitor's status gives them; unchanged with the scalar limit.
+    Return ind with omega_min_deg and dominant_pair over the judged pairs only.
+
+    Per-pair limits, 0 = not judged, as the monitor's status gives them; ind unchanged with
+    the scalar limit.
 
     A NaN Omega of a judged pair makes that sample's omega_min_deg NaN (never safe).
     """
@@ -54,7 +56,7 @@ def judged_indices(ind: Indices, limits: Limits) -> Indices:
 
 
 def levels_along(ind: Indices, limits: Limits) -> list[Level]:
-    """The monitor's rule (decision.judge) on every sample; assembly mode = sign of sample 0."""
+    """Apply the monitor's rule (decision.judge) to every sample; mode = sign of sample 0."""
     if len(ind.det_jd) == 0:
         return []
     mode = int(np.sign(ind.det_jd[0]))
@@ -63,7 +65,7 @@ def levels_along(ind: Indices, limits: Limits) -> list[Level]:
 
 
 def limits_summary(limits: Limits) -> dict[str, typing.Any]:
-    """The limits as the JSON summaries give them (per-pair limits and the unjudged pairs)."""
+    """Return the limits as the JSON summaries give them (per-pair limits, unjudged pairs)."""
     return {'det_jd_limit': limits.det_jd_limit, 'omega_limit_deg': limits.omega_limit_deg,
             'omega_limits_deg': dict(zip(PAIR_LABELS, limits.pair_limits)),
             'unjudged_pairs': list(limits.unjudged_pairs)}
@@ -159,9 +161,10 @@ def analyze(rec: Recording, robot: Robot, limits: Limits,
 
 def controller_omega_diff(rec: Recording, robot: Robot, tol_s: float = 5e-4) -> float | None:
     """
-    max |our Omega - the controller's| (deg) over the samples in both: our Omega on the
-    recorded poses as they are (not smoothed), paired with the controller's sample of the same
-    time (within tol_s). None when no sample is in both.
+    Return max |our Omega - the controller's| (deg) over the samples in both.
+
+    Our Omega on the recorded poses as they are (not smoothed), paired with the controller's
+    sample of the same time (within tol_s). None when no sample is in both.
     """
     if not len(rec.t_pose):
         return None
@@ -178,7 +181,11 @@ def controller_omega_diff(rec: Recording, robot: Robot, tol_s: float = 5e-4) -> 
 
 
 def _ik_residual(rec: Recording, robot: Robot, t: np.ndarray, x: np.ndarray) -> float | None:
-    """max |q_IK(smoothed pose) - q_encoders| over the valid samples (m), None without encoders."""
+    """
+    Return max |q_IK(smoothed pose) - q_encoders| over the valid samples (m).
+
+    None without encoders.
+    """
     if len(rec.t_joint) == 0 or len(t) == 0:
         return None
     q_enc = np.column_stack([np.interp(t, rec.t_joint, rec.q_joint[:, i]) for i in range(4)])
@@ -189,8 +196,9 @@ def _ik_residual(rec: Recording, robot: Robot, t: np.ndarray, x: np.ndarray) -> 
 def _modes(rec: Recording, robot: Robot, t: np.ndarray, x: np.ndarray,
            k: int) -> dict[str, typing.Any] | None:
     """
-    Forward-kinematics solutions at the encoder lengths of sample k, and which one the
-    measured (smoothed) pose is on: the assembly mode the robot is in there.
+    Return the forward-kinematics solutions at the encoder lengths of sample k.
+
+    And which one the measured (smoothed) pose is on: the assembly mode the robot is in there.
     """
     if len(rec.t_joint) == 0 or len(t) == 0:
         return None

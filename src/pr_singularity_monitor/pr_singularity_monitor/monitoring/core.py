@@ -1,9 +1,11 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The monitor's per-sample state machine, pure: one call per joint state, pose, watchdog tick,
-reset or accept_assembly_mode, with the two clocks passed in. The ROS node only converts
-messages and publishes what this returns; the rules are written out in docs/fail-safety.md.
+The monitor's per-sample state machine, pure.
+
+One call per joint state, pose, watchdog tick, reset or accept_assembly_mode, with the two
+clocks passed in. The ROS node only converts messages and publishes what this returns; the
+rules are written out in docs/fail-safety.md.
 
 Clocks: `now_node` (s) is the node clock (/clock under use_sim_time) that input stamps are
 judged against (future, age); `now_steady` (s) is a monotonic clock for receipt times, timeouts
@@ -48,7 +50,8 @@ it plus this much (m, rad): Newton's correction of a small step is of second ord
 another forward-kinematics branch is not."""
 SEED_MARGIN = 4.0
 """pose_source encoders: a seed is ambiguous when another real forward-kinematics solution of
-the same lengths lies within this many branch tolerances of the seeded pose (docs/fail-safety.md)."""
+the same lengths lies within this many branch tolerances of the seeded pose
+(docs/fail-safety.md)."""
 MIN_CLEAN_SAMPLES = 3
 """A reset needs at least this many clean samples of each required stream (two input periods)
 besides reset_window_s of them."""
@@ -233,7 +236,7 @@ class MonitorCore:
             self.on_stop_change(self.latch.stopped)
 
     def _learn_mode_sign(self, det_jd: float) -> None:
-        """The assembly mode, unless set, is det_jd's sign at the first safe judged pose."""
+        """Learn the assembly mode, unless set: det_jd's sign at the first safe judged pose."""
         if self.mode_sign == 0 and det_jd != 0.0:
             self.mode_sign = 1 if det_jd > 0 else -1
             self._changed(stop_changed=False)
@@ -326,6 +329,8 @@ class MonitorCore:
     def _joint_step_problem(self, q: tuple, stamp: float,
                             now_steady: float) -> tuple[Reason, str]:
         """
+        Judge a joint state's lengths and step: BAD_INPUT for an impossible one.
+
         BAD_INPUT for lengths no actuator can have (below half the shortest or above 1.5
         times the longest stroke end: overflow, a unit error) and for a step from the last
         accepted joint state faster than max_actuator_speed_m_s: a glitch, which must not move
@@ -363,6 +368,8 @@ class MonitorCore:
 
     def _lose_branch(self, why: str) -> None:
         """
+        Forget the tracked branch.
+
         The tracked branch is gone: re-learned from the next valid mocap pose, or with
         encoders seeded again only by accept_assembly_mode.
         """
@@ -384,6 +391,8 @@ class MonitorCore:
     def _seed(self, q: tuple, candidates: typing.Sequence[tuple[str, Pose]]
               ) -> tuple[Pose | None, str]:
         """
+        Return the forward-kinematics solution of q at a candidate pose, if unambiguous.
+
         The forward-kinematics solution of q at a candidate pose, if it is unambiguous: within
         one branch tolerance of the candidate, no other real solution of q (complete FK) within
         SEED_MARGIN tolerances of it, and, while an unverified branch is still tracked, the
@@ -409,7 +418,8 @@ class MonitorCore:
             if (self._refused_seed is not None
                     and max(abs(a - b) for a, b in zip(q, self._refused_seed[0])) < 1e-4):
                 return None, self._refused_seed[1]          # the complete FK costs ~10 ms
-            apart = sorted(self._apart(tuple(p), tracked.pose) for p in self.robot.forward(q).poses)
+            apart = sorted(self._apart(tuple(p), tracked.pose)
+                           for p in self.robot.forward(q).poses)
             if not apart or apart[0] > SAME_SOLUTION:
                 why = f'the complete forward kinematics does not confirm the pose at {name}'
             elif len(apart) > 1 and apart[1] < SEED_MARGIN:
@@ -444,7 +454,7 @@ class MonitorCore:
         return out + [('initial_pose', tuple(self.config.initial_pose))]
 
     def _jumped(self, start: Pose, tracked: typing.Any) -> bool:
-        """The tracked step left its first-order prediction: another branch (a jump)."""
+        """Tell if the tracked step left its first-order prediction: another branch (a jump)."""
         lin = tracked.linear_step
         if lin is None:
             return False
@@ -452,7 +462,7 @@ class MonitorCore:
         return dev > CONTINUITY_FACTOR * max(abs(v) for v in lin) + CONTINUITY_ABS
 
     def _track_and_judge(self, q: tuple, judged: bool) -> tuple[Level, Reason, str, _Joint,
-                                                                   typing.Any]:
+                                                                typing.Any]:
         """Follow the branch to q; with judged, the encoder pose's own indices and decision."""
         if self._encoders and (self.branch is None or not self._verified):
             seeded, why = ((None, f'{self._unverified_why}: only accept_assembly_mode at '
@@ -525,8 +535,10 @@ class MonitorCore:
     def on_robot_pose(self, stamp: float, pose: typing.Sequence[float], now_node: float,
                       now_steady: float) -> Status | None:
         """
-        Judge one pose given in robot coordinates (x, z, theta, psi), as the builders' stack
-        publishes it (pr_msgs/PRArrayH, PRMocap); the same rules as on_pose, no transform.
+        Judge one pose given in robot coordinates (x, z, theta, psi).
+
+        As the builders' stack publishes it (pr_msgs/PRArrayH, PRMocap); the same rules as
+        on_pose, no transform.
         """
         if self.config.pose_source == 'encoders':
             return None
@@ -561,6 +573,8 @@ class MonitorCore:
 
     def _repeat_problem(self, values: tuple) -> tuple[Reason, str]:
         """
+        Judge a pose stream for frozen repeats: STALE_INPUT after max_repeated_poses.
+
         A pose stream whose numbers repeat exactly, sample after sample, under fresh stamps
         is a frozen source re-published (the builders' x_mocap_sync does that when the cameras
         drop out): STALE_INPUT after max_repeated_poses repeats.
@@ -650,6 +664,8 @@ class MonitorCore:
 
     def _judge_first_joint(self, joint: _Joint, now_steady: float) -> _Joint:
         """
+        Judge the first joint state's encoder pose once this pose defines the branch.
+
         The newest joint state came before any branch was known, so it was not judged; now
         that this pose defines the branch, judge its encoder pose (so one valid pair suffices).
         """
@@ -745,6 +761,8 @@ class MonitorCore:
 
     def fault(self) -> None:
         """
+        Latch a BAD_INPUT stop after an exception.
+
         An exception while handling an input or a timer: whatever it was is unjudged, so a
         latched BAD_INPUT stop, and no stream counts as clean from here.
         """
@@ -754,8 +772,10 @@ class MonitorCore:
 
     def tick(self, now_steady: float, lost: typing.Sequence[str] = ()) -> list[str]:
         """
-        Watchdog: a required stream whose last accepted sample is older than its timeout,
-        or whose publisher is gone (lost: stream names), raises STALE_INPUT. Returns why.
+        Run the watchdog: raise STALE_INPUT for a silent or lost required stream.
+
+        A required stream whose last accepted sample is older than its timeout, or whose
+        publisher is gone (lost: stream names), raises STALE_INPUT. Returns why.
         """
         stale = list(lost)
         for stream, timeout in self._watched:
@@ -776,8 +796,10 @@ class MonitorCore:
 
     def reset(self, now_steady: float) -> tuple[bool, str]:
         """
-        Clear the stop, only if every required stream was accepted, fresh and safe without
-        a break for the last reset_window_s. Never commands motion.
+        Clear the stop, only if every required stream was clean for reset_window_s.
+
+        Only if every required stream was accepted, fresh and safe without a break for the last
+        reset_window_s. Never commands motion.
         """
         if self.persist_error:
             return False, (f'reset refused: the latch cannot be persisted ({self.persist_error});'
@@ -802,8 +824,10 @@ class MonitorCore:
 
     def accept_assembly_mode(self, now_steady: float) -> tuple[bool, str]:
         """
-        Relearn the assembly mode and branch from the current measured pose, if that sample
-        was otherwise valid and safe. Leaves the stop as it is: a reset must follow.
+        Relearn the assembly mode and branch from the current measured pose.
+
+        Only if that sample was otherwise valid and safe. Leaves the stop as it is: a reset must
+        follow.
         """
         ignore = Reason.ASSEMBLY_MODE | Reason.LATCHED
         if self.config.pose_source == 'encoders':
@@ -811,7 +835,8 @@ class MonitorCore:
             if (newest is None or self.joints.last_rx is None
                     or now_steady - self.joints.last_rx > self.config.joint_timeout_s):
                 return False, 'refused: no fresh accepted joint state'
-            pose, why = self._seed(newest[1].q, [('initial_pose', tuple(self.config.initial_pose))])
+            pose, why = self._seed(newest[1].q,
+                                   [('initial_pose', tuple(self.config.initial_pose))])
             if pose is None:
                 return False, f'refused: the branch cannot be disambiguated ({why})'
         else:
@@ -832,5 +857,6 @@ class MonitorCore:
         self._verified, self._restored_seed, self.identity_lost = True, None, False
         self._changed(stop_changed=False)
         return True, (f'assembly mode relearned: det_jd sign {self.mode_sign:+d}, branch at x '
-                      f'{pose[0]:.4f} m, z {pose[1]:.4f} m, theta {math.degrees(pose[2]):.2f} deg, '
+                      f'{pose[0]:.4f} m, z {pose[1]:.4f} m, '
+                      f'theta {math.degrees(pose[2]):.2f} deg, '
                       f'psi {math.degrees(pose[3]):.2f} deg; the stop stays until a reset')
