@@ -1,11 +1,13 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The dashboard's HTTP server under attack (issue 19), without ROS: a real server on loopback
-fed by a DashboardState. Security headers, a foreign Host (DNS rebinding), a cross-origin POST,
-a request hidden in an over-long body, the event rate under a flapping state, the event-stream
-cap, a connection flood under a low fd limit (in a subprocess), symlinks in incident folders,
-and freshness from the stamp with every number blanked under NO DATA.
+The dashboard's HTTP server under attack (issue 19), without ROS.
+
+A real server on loopback fed by a DashboardState. Security headers, a foreign Host (DNS
+rebinding), a cross-origin POST, a request hidden in an over-long body, the event rate under a
+flapping state, the event-stream cap, a connection flood under a low fd limit (in a
+subprocess), symlinks in incident folders, and freshness from the stamp with every number
+blanked under NO DATA.
 """
 
 from __future__ import annotations
@@ -243,6 +245,8 @@ def read_events(port: int, host: str, seconds: float) -> list[tuple[float, dict]
 
 def test_at_most_30_events_a_second_under_a_flapping_state(served) -> None:
     """
+    Carry at most 30 events a second under a flapping state.
+
     A status alternating OK/WARN at 200 Hz; then held WARN: the stream carries at most 30
     events per second (plus the first), and the held state arrives (never dropped).
     """
@@ -340,6 +344,8 @@ sys.stdin.read()                      # until the parent closes the pipe
 
 def test_a_connection_flood_under_a_low_fd_limit_leaves_the_operator_served(tmp_path) -> None:
     """
+    Keep the operator served under a connection flood with a low fd limit.
+
     A server limited to 256 descriptors (in a subprocess), flooded with up to 2,000
     connections (idle or trickling a request) over at most 8 s from loopback: an open event
     stream keeps getting events and a normal client's GET is answered every time.
@@ -522,6 +528,8 @@ def test_allowed_hosts_and_ipv6_loopback(tmp_path) -> None:
 @pytest.mark.parametrize('kind', ['line', 'headers', 'body'])
 def test_requests_trickling_in_cannot_take_every_slot(served, kind) -> None:
     """
+    Never let requests trickling in take every slot.
+
     Four slots, all held by clients that sent only part of a request (a request line, the
     headers without their end, or headers promising a body that never comes): a normal client
     is still answered, the oldest trickler being closed to make room.

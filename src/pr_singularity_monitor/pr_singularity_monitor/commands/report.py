@@ -1,8 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-One Markdown report of the whole benchmark on a folder of bags: calibration on the TT bags
-(Table 5), verification on the VT bags (Table 6), the ACT bags, figures, next to the paper.
+One Markdown report of the whole benchmark on a folder of bags.
+
+Calibration on the TT bags (Table 5), verification on the VT bags (Table 6), the ACT bags,
+figures, next to the paper.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def md_table(header: list[str], rows: list[list[str]]) -> str:
-    """A Markdown table; a '|' inside a cell (as in |J_D|) is escaped."""
+    """Build a Markdown table; a '|' inside a cell (as in |J_D|) is escaped."""
     def cells(values: list[str]) -> str:
         return '| ' + ' | '.join(v.replace('|', '\\|') for v in values) + ' |'
     lines = [cells(header), '|' + '---|' * len(header)]
@@ -60,29 +62,37 @@ def build_report(bag_dir: pathlib.Path, out: pathlib.Path, robot) -> pathlib.Pat
     for a, m in zip(tt, tt_min):
         ref = a.summary['reference'] or {}
         p = paper5.get(m.name)
-        rows5.append([m.name, fmt(ref.get('det_jd_min', float('nan')), 4), fmt(m.det_jd_min, 4),
-                      fmt(ref.get('omega_min_overall_deg', float('nan')), 4), fmt(m.omega_min_deg, 4),
+        rows5.append([m.name, fmt(ref.get('det_jd_min', float('nan')), 4),
+                      fmt(m.det_jd_min, 4),
+                      fmt(ref.get('omega_min_overall_deg', float('nan')), 4),
+                      fmt(m.omega_min_deg, 4),
                       execution_text(a.recording.execution or {}),
                       '-' if p is None else f'{p.det_theory:.4f} / {p.det_measured:.4f}',
-                      '-' if p is None else f'{p.omega_theory_deg:.4f} / {p.omega_measured_deg:.4f}',
+                      ('-' if p is None
+                       else f'{p.omega_theory_deg:.4f} / {p.omega_measured_deg:.4f}'),
                       '-' if p is None else p.execution])
     paper6 = {r.name: r for r in TABLE6}
     rows6 = []
     for a, m, v in zip(vt, vt_min, ver.verdicts if ver else []):
         ref = a.summary['reference'] or {}
         p = paper6.get(m.name)
-        rows6.append([m.name, fmt(abs(ref.get('det_jd_min', float('nan'))), 4), fmt(m.det_jd_min, 4),
-                      fmt(ref.get('omega_min_overall_deg', float('nan')), 2), fmt(m.omega_min_deg, 2),
+        rows6.append([m.name, fmt(abs(ref.get('det_jd_min', float('nan'))), 4),
+                      fmt(m.det_jd_min, 4),
+                      fmt(ref.get('omega_min_overall_deg', float('nan')), 2),
+                      fmt(m.omega_min_deg, 2),
                       'lost control' if v.lost_control else 'complete',
                       'pass' if v.det_rule_ok and v.omega_rule_ok else 'FAIL',
                       '-' if p is None else f'{p.det_theory:.4f} / {p.det_measured:.4f}',
-                      '-' if p is None else f'{p.omega_theory_deg:.2f} / {p.omega_measured_deg:.2f}'])
+                      ('-' if p is None
+                       else f'{p.omega_theory_deg:.2f} / {p.omega_measured_deg:.2f}')])
     rows_act = []
     for a in act:
         s = a.summary
         end = s['assembly_modes']['end'] or {}
-        rows_act.append([a.recording.name, fmt(s['det_jd_min'], 4), fmt(s['omega_min_overall_deg'], 3),
-                         str(s['ac_points']['count']), str(s['assembly_mode']['sign_changes'] or '-'),
+        rows_act.append([a.recording.name, fmt(s['det_jd_min'], 4),
+                         fmt(s['omega_min_overall_deg'], 3),
+                         str(s['ac_points']['count']),
+                         str(s['assembly_mode']['sign_changes'] or '-'),
                          '-' if s['stop_sample'] is None else str(s['stop_sample']),
                          execution_text(a.recording.execution or {}),
                          f"{end.get('real', '-')} / {end.get('z_positive', '-')} / "
@@ -93,18 +103,21 @@ def build_report(bag_dir: pathlib.Path, out: pathlib.Path, robot) -> pathlib.Pat
               if synthetic else '')
     text = [
         '# Type II singularity benchmark report', '',
-        f'Generated {datetime.date.today().isoformat()} by `python -m pr_singularity_monitor report` '
-        f'from `{bag_dir}`.', '', notice,
+        f'Generated {datetime.date.today().isoformat()} by '
+        f'`python -m pr_singularity_monitor report` from `{bag_dir}`.', '', notice,
         '## Calibration on the test trajectories (Table 5)', '',
         md_table(['trajectory', '|J_D|min theory', 'measured', 'Omega_min theory (deg)',
                   'measured', 'execution', 'paper |J_D| theory / measured',
                   'paper Omega theory / measured', 'paper execution'], rows5), '',
-        f'Limits (mean of the minima, rounded as the paper does): **|det_jd| {cal.det_jd_limit:.3f}**'
+        f'Limits (mean of the minima, rounded as the paper does): '
+        f'**|det_jd| {cal.det_jd_limit:.3f}**'
         f' (mean {cal.det_jd_mean:.4f}), **Omega {cal.omega_limit_deg:.2f} deg** (mean '
-        f"{cal.omega_mean_deg:.4f}). The paper's: {PAPER_LIMITS[0]} and {PAPER_LIMITS[1]:.2f} deg.",
+        f"{cal.omega_mean_deg:.4f}). The paper's: {PAPER_LIMITS[0]} and "
+        f'{PAPER_LIMITS[1]:.2f} deg.',
         '',
         'Theory = the reference trajectory (signed det_jd at its minimum |det_jd|, smallest Omega '
-        'over all pairs); measured = Loess-smoothed mocap at 0.1 s, up to the loss of control.', '',
+        'over all pairs); measured = Loess-smoothed mocap at 0.1 s, up to the loss of control.',
+        '',
         '## Verification (Table 6)', '',
         (md_table(['trajectory', '|J_D|min theory', 'measured', 'Omega_min theory (deg)',
                    'measured', 'execution', 'verdict', 'paper |J_D| theory / measured',

@@ -1,8 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Closed-form gradient of the binding singularity index, in plain floats (the monitor's hot
-path): the direction out of a singularity, in actuator space.
+Closed-form gradient of the binding singularity index, in plain floats.
+
+In plain floats because this is the monitor's hot path: the direction out of a singularity,
+in actuator space.
 
 With A = dq/dX (row i = grad of leg length q_i, eq. 14) and l_i(X) = (x, 0, z) + R p_i - b_i:
 - the Hessian of q_i: H_i[j, k] = (dl/dX_j . dl/dX_k + l . d2l/dX_j dX_k - A_ij A_ik) / q_i,
@@ -67,7 +69,7 @@ def _legs(base: typing.Sequence, plat: typing.Sequence, x: float, z: float, thet
 
 
 def _mat_vec(h: typing.Sequence[float], v: typing.Sequence[float]) -> tuple:
-    """A symmetric 4x4 (row-major) times v."""
+    """Multiply a symmetric 4x4 (row-major) by v."""
     v0, v1, v2, v3 = v
     return (h[0] * v0 + h[1] * v1 + h[2] * v2 + h[3] * v3,
             h[4] * v0 + h[5] * v1 + h[6] * v2 + h[7] * v3,
@@ -78,8 +80,10 @@ def _mat_vec(h: typing.Sequence[float], v: typing.Sequence[float]) -> tuple:
 def escape(base: typing.Sequence, plat: typing.Sequence, pose: typing.Sequence[float],
            det_jd_limit: float, omega_limit_deg: float, known: typing.Any = None) -> Escape:
     """
-    The binding relative index r at pose and the unit actuator direction along which it
-    grows fastest (NaN where dq/dX is singular or the binding Omega is 0).
+    Return the binding relative index r at pose and its steepest unit actuator direction.
+
+    The unit actuator direction is the one along which r grows fastest (NaN where dq/dX is
+    singular or the binding Omega is 0).
 
     known: the SingleIndices of this very pose (det_jd, omega_deg, x_dots), when the caller has
     them: their adjugate and angles are then not computed again.
@@ -139,8 +143,9 @@ def escape(base: typing.Sequence, plat: typing.Sequence, pose: typing.Sequence[f
 
 def _d_column(n: int, cols: typing.Sequence, hess: list, d_det: list, det: float) -> list:
     """
-    d(theta_dot, psi_dot of u_n) / dX_k for k = 0..3, all that the OTS axis w_n needs:
-    du_n / dX_k = (d_det_k u_n - sum_m u_m (H_m u_n)_k) / det.
+    Return d(theta_dot, psi_dot of u_n) / dX_k for k = 0..3.
+
+    All that the OTS axis w_n needs: du_n / dX_k = (d_det_k u_n - sum_m u_m (H_m u_n)_k) / det.
     """
     h0, h1, h2, h3 = (_mat_vec(hess[m], cols[n]) for m in range(4))   # h_m[k] = (dA_k u_n)_m
     c0, c1, c2, c3 = cols
@@ -152,7 +157,7 @@ def _d_column(n: int, cols: typing.Sequence, hess: list, d_det: list, det: float
 
 
 def _to_q(dr_dx: typing.Sequence[float], cols: typing.Sequence, det: float) -> tuple:
-    """Unit (dr/dX) A^-1 with A^-1 = adj(A) / det (column n of adj(A) is cols[n])."""
+    """Return unit (dr/dX) A^-1 with A^-1 = adj(A) / det (column n of adj(A) is cols[n])."""
     g = [(dr_dx[0] * c[0] + dr_dx[1] * c[1] + dr_dx[2] * c[2] + dr_dx[3] * c[3]) / det
          for c in cols]
     n = math.sqrt(sum(v * v for v in g))
