@@ -95,7 +95,8 @@ def test_status_values_equal_the_core(graph, robot: Robot) -> None:
     assert status.limits.det_jd_limit == 0.015 and status.limits.assembly_mode_sign == 1
 
 
-def send_for(executor, monitor, probe, robot: Robot, x: np.ndarray, seconds: float) -> SingularityStatus:
+def send_for(executor, monitor, probe, robot: Robot, x: np.ndarray,
+             seconds: float) -> SingularityStatus:
     """Pairs of x, back to back, for `seconds` (a reset needs reset_window_s of clean input)."""
     end = time.monotonic() + seconds
     status = send(executor, monitor, probe, robot, x)
@@ -108,11 +109,13 @@ def test_latch_and_reset(graph, robot: Robot) -> None:
     executor, monitor, probe = graph()
     assert not send(executor, monitor, probe, robot, SAFE).stop
     bad = send(executor, monitor, probe, robot, UNSAFE)
-    assert bad.stop and bad.reason & Reason.DET_BELOW_LIMIT and bad.reason & Reason.OMEGA_BELOW_LIMIT
+    assert (bad.stop and bad.reason & Reason.DET_BELOW_LIMIT
+            and bad.reason & Reason.OMEGA_BELOW_LIMIT)
     assert not call_reset(executor, probe).success            # values still unsafe
     back = send(executor, monitor, probe, robot, SAFE)
     # (PREDICTED may be set too: the last 0.1 s of r jumped down and back, a steep slope)
-    assert back.stop and back.reason & ~Reason.PREDICTED == Reason.LATCHED  # latched after recovery
+    # latched after recovery
+    assert back.stop and back.reason & ~Reason.PREDICTED == Reason.LATCHED
     assert 'latched: DET_BELOW_LIMIT|OMEGA_BELOW_LIMIT' in back.reason_text
     response = call_reset(executor, probe)                      # safe, but not for 0.2 s yet
     assert not response.success and '0.2 s' in response.message
@@ -191,6 +194,8 @@ def test_bad_configuration_is_refused(ros_context) -> None:
 
 def test_assembly_change_with_the_same_q_stops(graph, robot: Robot) -> None:
     """
+    Stop with ASSEMBLY_MODE on an assembly change with the same q.
+
     The platform jumps to another real solution of the same q (as under an external push at
     an AC point): ASSEMBLY_MODE, even though IK of the new pose matches the encoders.
     """
@@ -216,6 +221,8 @@ def test_branch_tracking_follows_a_smooth_trajectory(graph, robot: Robot) -> Non
 
 def test_the_shipped_parameter_file_lists_every_parameter(ros_context_factory) -> None:
     """
+    Check that the shipped parameter file lists every parameter.
+
     config/monitor.yaml (installed to share/) documents each declared parameter, with the
     declared default, and the node starts from it.
     """

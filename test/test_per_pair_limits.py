@@ -1,8 +1,9 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Per-pair Omega limits (omega_limits_deg; 0 = pair not judged) in the decision and the node,
-and the builders' robot_config_params parameter, on a symmetric five-bar-like build whose pair
+Per-pair Omega limits (omega_limits_deg; 0 = pair not judged) in the decision and the node.
+
+And the builders' robot_config_params parameter, on a symmetric five-bar-like build whose pair
 14 is aligned at psi = 0 (fixture robot_5p config 1).
 """
 
@@ -19,9 +20,11 @@ from pr_singularity_monitor.monitoring.decision import (judge, judged_omega, Lev
                                                         LimitsError, Reason)
 import pytest
 from rosutil import DrivenMonitor
-from test_pr4dof_profile import pr4dof  # noqa: F401 (fixture)
+import test_pr4dof_profile
 from test_pr4dof_profile import Pr4dofDriven
 import yaml
+
+pr4dof = test_pr4dof_profile.pr4dof  # the fixture, shared with test_pr4dof_profile
 
 FIXTURE = pathlib.Path(__file__).parent / 'data' / 'pr4dof_config_params.yaml'
 VECTOR = yaml.safe_load(FIXTURE.read_text())['robot_5p']['geometry'][1]
@@ -70,7 +73,7 @@ def test_unjudged_pairs_are_named() -> None:
 
 @pytest.fixture()
 def five_bar(tmp_path: pathlib.Path) -> tuple[Robot, str]:
-    """The fixture's robot_5p config 1 and a geometry file with its strokes."""
+    """Return the fixture's robot_5p config 1 and a geometry file with its strokes."""
     g = pr4dof_config.import_geometry(FIXTURE, 'robot_5p', 1)
     path = tmp_path / 'five_bar.yaml'
     path.write_text(pr4dof_config.geometry_yaml(g, 'fixture'))
@@ -115,6 +118,8 @@ def test_node_scalar_limit_stops_the_same_pose(pr4dof, five_bar) -> None:
 
 def test_robot_config_params_wins_over_geometry_file(pr4dof, five_bar) -> None:
     """
+    Let robot_config_params win over geometry_file.
+
     Their 11-vector on the Table 1 file: the 5P build is monitored (no IK mismatch), with
     geometry_file's strokes kept.
     """

@@ -1,8 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The experimental benchmark of paper sec. 4.2 (Fig. 15): limits from test trajectories,
-checked on verification trajectories. Pure functions over per-trajectory minima.
+The experimental benchmark of paper sec. 4.2 (Fig. 15).
+
+Limits from test trajectories, checked on verification trajectories. Pure functions over
+per-trajectory minima.
 """
 
 from __future__ import annotations
@@ -18,7 +20,8 @@ VERIFY_FRACTION = 0.3
 """Verification trajectories needed, as a fraction of the test trajectories (sec. 4.2)."""
 
 NEAR_FACTOR = 0.5
-"""An end point is "near" a limit when its index is within +-50% of the limit (project convention)."""
+"""An end point is "near" a limit when its index is within +-50% of the limit
+(project convention)."""
 
 
 class TrajectoryMinima(typing.NamedTuple):
@@ -42,7 +45,7 @@ class Calibration(typing.NamedTuple):
 
 
 def round_limits(det_mean: float, omega_mean: float) -> tuple[float, float]:
-    """The paper's rounding: thousandths for |J_D|, hundredths of a degree for Omega."""
+    """Round as the paper does: thousandths for |J_D|, hundredths of a degree for Omega."""
     return round(det_mean, 3), round(omega_mean, 2)
 
 
@@ -61,7 +64,7 @@ def calibrate(minima: typing.Sequence[TrajectoryMinima]) -> Calibration:
 
 class Verdict(typing.NamedTuple):
     name: str
-    det_above_limit: bool         # min |det_jd| >= limit: the det_jd rule would not have stopped it
+    det_above_limit: bool  # min |det_jd| >= limit: the det_jd rule would not have stopped it
     omega_above_limit: bool
     lost_control: bool
     end_near_limit: bool
@@ -82,8 +85,10 @@ class Verification(typing.NamedTuple):
 def verify(minima: typing.Sequence[TrajectoryMinima], det_jd_limit: float, omega_limit_deg: float,
            n_test: int, near_factor: float = NEAR_FACTOR) -> Verification:
     """
-    Check the protocol: >= 30% of n_test trajectories, end points near the limits, and no
-    trajectory whose minimum stayed at or above a limit lost control (that limit then failed).
+    Check the protocol of the verification trajectories.
+
+    >= 30% of n_test trajectories, end points near the limits, and no trajectory whose minimum
+    stayed at or above a limit lost control (that limit then failed).
     """
     required = math.ceil(VERIFY_FRACTION * n_test)
     problems = []

@@ -1,12 +1,15 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The main job: the paper's published poses, the benchmark report on the shipped bags, and a
-singular trajectory replayed through the monitor node.
+The main job: the paper's published poses, the report and a replayed singular trajectory.
+
+The paper's published poses, the benchmark report on the shipped bags, and a singular
+trajectory replayed through the monitor node.
 
 1. The indices at the paper's published end poses next to its numbers.
 2. The report (calibration on TT, verification on VT, ACT) on the shipped SYNTHETIC bags.
-3. A singular trajectory (default TT2) replayed through the real monitor node: where it stopped.
+3. A singular trajectory (default TT2) replayed through the real monitor node: where it
+   stopped.
 """
 
 from __future__ import annotations
@@ -35,7 +38,8 @@ and re-stamps the recording to the present: nothing is dropped, every sample is 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_geometry_argument(parser)
-    parser.add_argument('--bags', default='bags', help='folder of the shipped bags (default: bags)')
+    parser.add_argument('--bags', default='bags',
+                        help='folder of the shipped bags (default: bags)')
     parser.add_argument('--out', default='out', help='report folder (default: out)')
     parser.add_argument('--replay', default='TT2', help='bag replayed through the monitor')
     parser.add_argument('--rate', type=float, default=2.0, help='replay rate factor (default 2)')
@@ -63,8 +67,9 @@ def published_pose_table(robot: Robot) -> str:
 def replay_demo(bag: pathlib.Path, rate: float, geometry: str | None,
                 incident_dir: pathlib.Path) -> str:
     """
-    Replay one bag through the monitor node with the incident recorder beside it; say where
-    the stop rose, why, and which incident bag it left.
+    Replay one bag through the monitor node with the incident recorder beside it.
+
+    Say where the stop rose, why, and which incident bag it left.
     """
     from rclpy.parameter import Parameter
 
@@ -143,7 +148,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _report_summary(report: pathlib.Path) -> str:
-    """The limits and verification lines of the report."""
+    """Return the limits and verification lines of the report."""
     keep = [line for line in report.read_text().splitlines()
             if line.startswith(('Limits', '3 verification', 'No VT')) or 'Verification **' in line]
     return '\n'.join(keep)

@@ -27,18 +27,20 @@ DEFAULT_STOP_RATE_HZ = 20.0
 
 
 def stop_deadline_s(rate_hz: float = DEFAULT_STOP_RATE_HZ) -> float:
-    """The deadline the stop topic offers: twice its republish period (s)."""
+    """Return the deadline the stop topic offers: twice its republish period (s)."""
     return 2.0 / rate_hz
 
 
 def stop_qos(deadline_s: float = stop_deadline_s()) -> QoSProfile:
     """
-    The stop flag: reliable and latched (a controller that starts late gets the state at
-    once), with a DDS deadline. The monitor offers twice its republish period; a subscriber
-    that requests a deadline at least that long is told (a deadline-missed event) when the
-    monitor falls silent, and must then treat the flag as a stop: a dead monitor's last
-    transient-local False is otherwise indistinguishable from a healthy one's. A subscriber
-    requesting a shorter deadline than offered is incompatible and receives nothing.
+    Return the stop flag's QoS: reliable and latched, with a DDS deadline.
+
+    Reliable and latched (a controller that starts late gets the state at once), with a DDS
+    deadline. The monitor offers twice its republish period; a subscriber that requests a
+    deadline at least that long is told (a deadline-missed event) when the monitor falls
+    silent, and must then treat the flag as a stop: a dead monitor's last transient-local False
+    is otherwise indistinguishable from a healthy one's. A subscriber requesting a shorter
+    deadline than offered is incompatible and receives nothing.
     """
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                       reliability=ReliabilityPolicy.RELIABLE,
@@ -80,8 +82,10 @@ every publisher and subscription; matches them both ways and keeps only the newe
 
 def with_deadline(profile: QoSProfile, deadline_s: float) -> QoSProfile:
     """
-    The same profile offering a DDS deadline (s): subscribers that request none still match;
-    those that request one at least this long are told when the publisher falls silent.
+    Return the same profile offering a DDS deadline (s).
+
+    Subscribers that request none still match; those that request one at least this long are
+    told when the publisher falls silent.
     """
     return QoSProfile(history=profile.history, depth=profile.depth,
                       reliability=profile.reliability, durability=profile.durability,
