@@ -1,8 +1,9 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The monitor's plain-float per-sample path against the array (numpy) path, on random poses:
-pose conversion, branch tracking and the indices of a judged sample agree to 1e-9.
+The monitor's plain-float per-sample path against the array (numpy) path, on random poses.
+
+Pose conversion, branch tracking and the indices of a judged sample agree to 1e-9.
 """
 
 from __future__ import annotations
@@ -59,6 +60,8 @@ def test_branch_tracking_equals_the_array_newton(robot: Robot) -> None:
 @pytest.mark.parametrize('source', ['both', 'encoders'])
 def test_judged_samples_equal_the_array_indices(robot: Robot, source: str) -> None:
     """
+    Check that judged samples equal the array indices.
+
     Each status of a moving random walk: pose, q, det_jd, Omega, encoder pose as the array
     core computes them for the same pose.
     """

@@ -45,12 +45,13 @@ def load_robot(args: argparse.Namespace) -> Robot:
 
 
 def json_number(value: float) -> float | None:
-    """A float for JSON: NaN and infinities become null (JSON has no such numbers)."""
+    """Return a float for JSON: NaN and infinities become null (JSON has no such numbers)."""
     value = float(value)
     return value if math.isfinite(value) else None
 
 
-def index_records(ind: Indices, classes: typing.Sequence[Classification]) -> list[dict[str, typing.Any]]:
+def index_records(ind: Indices,
+                  classes: typing.Sequence[Classification]) -> list[dict[str, typing.Any]]:
     """One JSON-ready object per pose, keys as documented in the README."""
     records = []
     for k, cls in enumerate(classes):
@@ -89,8 +90,9 @@ def fmt(value: float, digits: int) -> str:
 
 def read_csv_columns(path: str | pathlib.Path, columns: typing.Sequence[str]) -> np.ndarray:
     """
-    The named numeric columns of a CSV file with a header, (rows, len(columns)); CliError
-    naming the file (and line) for a missing file, missing columns, text, or no rows.
+    Read the named numeric columns of a CSV file with a header, (rows, len(columns)).
+
+    CliError naming the file (and line) for a missing file, missing columns, text, or no rows.
     """
     path = pathlib.Path(path)
     try:

@@ -21,8 +21,10 @@ MAX_TOKEN_BYTES = 4096
 
 def ensure_private_dir(path: pathlib.Path) -> None:
     """
-    Create path (and missing parents) mode 0700 whatever the umask; refuse an existing one
-    that group or others can write (PermissionError): they could swap the token file.
+    Create path (and missing parents) mode 0700 whatever the umask.
+
+    Refuse an existing one that group or others can write (PermissionError): they could swap
+    the token file.
     """
     missing = []
     probe = path
@@ -42,7 +44,7 @@ def ensure_private_dir(path: pathlib.Path) -> None:
 
 def load_or_create(path: pathlib.Path) -> str:
     """
-    The token in path; a new random one (mode 0600) when the file does not exist.
+    Return the token in path; a new random one (mode 0600) when the file does not exist.
 
     Refused (OSError or ValueError, with the reason): a symlink, anything but a regular file,
     a file owned by another user, readable or writable by group or others, or in a directory
@@ -94,7 +96,7 @@ def _read_existing(path: pathlib.Path) -> str:
 
 
 def authorized(header: str | None, token: str) -> bool:
-    """`Authorization: Bearer <token>` (the scheme in any case, RFC 7235), constant time."""
+    """Check `Authorization: Bearer <token>` (the scheme in any case, RFC 7235), constant time."""
     scheme, _, credentials = (header or '').strip().partition(' ')
     if scheme.lower() != 'bearer' or not credentials.strip():
         return False

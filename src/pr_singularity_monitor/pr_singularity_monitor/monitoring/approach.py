@@ -102,8 +102,9 @@ class Approach:
     def update(self, stamp: float, r_det: float, r_om: float,
                stopped: bool) -> tuple[float, float]:
         """
-        (speed_scale, time_to_limit_s) after one judged sample at stamp; a NaN index (a
-        rejected sample) gives (0, NaN) and is not part of the slope.
+        Return (speed_scale, time_to_limit_s) after one judged sample at stamp.
+
+        A NaN index (a rejected sample) gives (0, NaN) and is not part of the slope.
         """
         r = min(r_det, r_om)
         if not math.isfinite(r):
@@ -133,8 +134,10 @@ class Approach:
 
     def _time_to_limit(self, index: int) -> float:
         """
-        Time until window column `index` (1: r_det, 2: r_omega) reaches 1, from its newest
-        value and its least-squares slope (running sums: O(1) per sample at any rate).
+        Return the time until window column `index` (1: r_det, 2: r_omega) reaches 1.
+
+        From its newest value and its least-squares slope (running sums: O(1) per sample at any
+        rate).
         """
         w = self.window
         n = len(w)

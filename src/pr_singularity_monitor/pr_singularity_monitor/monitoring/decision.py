@@ -79,7 +79,8 @@ class Limits:
         if not 0.0 < self.det_jd_limit < 1.0:
             raise LimitsError(f'det_jd_limit must be in (0, 1), got {self.det_jd_limit}')
         if not 0.0 < self.omega_limit_deg < 90.0:
-            raise LimitsError(f'omega_limit_deg must be in (0, 90) deg, got {self.omega_limit_deg}')
+            raise LimitsError(
+                f'omega_limit_deg must be in (0, 90) deg, got {self.omega_limit_deg}')
         if not 0.0 <= self.warn_margin <= 10.0:
             raise LimitsError(f'warn_margin must be in [0, 10], got {self.warn_margin}')
         per_pair = tuple(self.omega_limits_deg)
@@ -99,7 +100,7 @@ class Limits:
 
     @property
     def pair_limits(self) -> tuple[float, ...]:
-        """The six Omega limits in force (deg), 0 where a pair is not judged."""
+        """Return the six Omega limits in force (deg), 0 where a pair is not judged."""
         return self.omega_limits_deg or (self.omega_limit_deg,) * 6
 
     @property
@@ -199,11 +200,15 @@ class StopLatch:
 
     @property
     def armed(self) -> bool:
-        """False only during the start-up stop (nothing has gone wrong yet)."""
+        """Return False only during the start-up stop (nothing has gone wrong yet)."""
         return self._armed
 
     def restore(self, latched: Reason) -> None:
-        """Start in the stop that a previous run latched (persisted state): only reset() clears it."""
+        """
+        Start in the stop that a previous run latched (persisted state).
+
+        Only reset() clears it.
+        """
         self.stopped = True
         self.latched = latched | Reason.LATCHED
         self._armed = True
@@ -234,8 +239,10 @@ class StopLatch:
 
 def judged_view(ind: typing.Any, limits: Limits) -> typing.Any:
     """
-    The index record (a NamedTuple with omega_deg) with omega_min_deg and dominant_pair taken
-    over the judged pairs only; unchanged with the scalar limit. All six Omega stay.
+    Return the index record with omega_min_deg and dominant_pair over the judged pairs only.
+
+    The index record is a NamedTuple with omega_deg; unchanged with the scalar limit. All six
+    Omega stay.
     """
     if not limits.omega_limits_deg:
         return ind

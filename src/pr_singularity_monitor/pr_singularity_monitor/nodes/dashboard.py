@@ -1,8 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The dashboard node: subscribes to the monitor's status, stop and /diagnostics, serves the
-operator's page on 127.0.0.1:8080 (dashboard/), and relays a reset only with the token.
+The dashboard node: the operator's page over the monitor's topics.
+
+Subscribes to the monitor's status, stop and /diagnostics, serves the operator's page on
+127.0.0.1:8080 (dashboard/), and relays a reset only with the token.
 """
 
 from __future__ import annotations
@@ -152,7 +154,7 @@ class DashboardNode(Node):
         self.state.on_stop(msg.data)
 
     def on_stop_deadline(self, _event: typing.Any) -> None:
-        """The monitor missed the stop topic's deadline: NO DATA until it publishes again."""
+        """Show NO DATA until the monitor publishes again: it missed the stop topic's deadline."""
         self.state.on_stop_silent()
         if not self.stop_silent and self.state.stop_flag is not None:   # not before the first
             self.get_logger().warning('the stop topic missed its deadline (the monitor is silent '
@@ -175,7 +177,7 @@ class DashboardNode(Node):
                 self.state.on_recorder(DIAGNOSTIC_LEVELS.get(level, 'ERROR'), status.message)
 
     def incident_path(self, name: str) -> pathlib.Path | None:
-        """The folder of incident name: a real directory (no symlink) with a metadata file."""
+        """Return incident name's folder: a real directory (no symlink) with a metadata file."""
         folder = self.incident_root / name
         try:
             if not name.startswith('incident_') or '/' in name or \
