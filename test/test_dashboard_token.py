@@ -1,8 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The reset token file's edge cases (issue 19, finding 13): another owner, a symlink, a FIFO
-(refused without blocking), a directory others can write, creation under umask 000.
+The reset token file's edge cases (issue 19, finding 13).
+
+Another owner, a symlink, a FIFO (refused without blocking), a directory others can write,
+creation under umask 000.
 """
 
 from __future__ import annotations

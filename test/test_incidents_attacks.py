@@ -1,11 +1,12 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The incident recorder when things go wrong (issue 19): a stale-input stop is named
-STALE_INPUT (from the monitor's /diagnostics: it publishes no status while its inputs are
-silent), a full disk (a 1 MiB tmpfs) prunes the oldest incidents and retries once, then reports
-the loss in /diagnostics and on the dashboard, names written are of a safe alphabet, and a stop
-topic that falls silent is noted.
+The incident recorder when things go wrong (issue 19).
+
+A stale-input stop is named STALE_INPUT (from the monitor's /diagnostics: it publishes no
+status while its inputs are silent), a full disk (a 1 MiB tmpfs) prunes the oldest incidents
+and retries once, then reports the loss in /diagnostics and on the dashboard, names written are
+of a safe alphabet, and a stop topic that falls silent is noted.
 """
 
 from __future__ import annotations
@@ -97,7 +98,7 @@ def test_names_written_are_of_a_safe_alphabet() -> None:
 
 @pytest.fixture()
 def tiny_disk(tmp_path):
-    """A 1 MiB tmpfs (root only; CI runs as root), always unmounted."""
+    """Mount a 1 MiB tmpfs (root only; CI runs as root), always unmounted."""
     if os.geteuid() != 0:
         pytest.skip('mounting a tmpfs needs root')
     mount = tmp_path / 'disk'

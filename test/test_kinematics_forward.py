@@ -1,8 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Forward kinematics: complete against a dense multistart Newton oracle, exact, and checked
-against the paper's assembly-mode counts (sec. 4.4).
+Forward kinematics: complete, exact, and true to the paper's assembly-mode counts.
+
+Complete against a dense multistart Newton oracle, exact, and checked against the paper's
+assembly-mode counts (sec. 4.4).
 """
 
 from __future__ import annotations

@@ -1,8 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Per-sample indices of a recorded trajectory: smoothed measured poses next to the reference,
-minima, dominant pair, AC points, assembly mode, and where the monitor would have stopped.
+Per-sample indices of a recorded trajectory.
+
+Smoothed measured poses next to the reference, minima, dominant pair, AC points, assembly
+mode, and where the monitor would have stopped.
 """
 
 from __future__ import annotations
@@ -91,7 +93,8 @@ def run(args: argparse.Namespace) -> int:
         rows.append([
             s['bag'], str(s['samples']), fmt(s['det_jd_min'], 4), str(s['det_jd_min_sample']),
             fmt(s['omega_min_overall_deg'], 3), '{}{}'.format(*s['dominant_pair']),
-            fmt(r.get('det_jd_min', math.nan), 4), fmt(r.get('omega_min_overall_deg', math.nan), 3),
+            fmt(r.get('det_jd_min', math.nan), 4),
+            fmt(r.get('omega_min_overall_deg', math.nan), 3),
             '-' if s['stop_sample'] is None else str(s['stop_sample']),
             str(s['ac_points']['count']), str(s['assembly_mode']['sign_changes'] or '-'),
             execution_text(ex),

@@ -1,8 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Import an OptiTrack Motive CSV take (one rigid body) into an MCAP bag of PoseStamped on
-/mocap/platform/pose, in the robot base frame (Z up); optionally the controller's actuator log.
+Import an OptiTrack Motive CSV take (one rigid body) into an MCAP bag of PoseStamped.
+
+The poses go on /mocap/platform/pose, in the robot base frame (Z up); optionally the
+controller's actuator log too.
 
 Stamps: the take's Capture Start Time (taken as UTC) + each frame's Time (Seconds). Untracked
 frames (empty cells) give no message: the monitor sees the gap. See docs/rehab-stack.md.

@@ -1,9 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Configuration of the per-sample monitor: limits, input tolerances, stamp policy, timeouts and
-the pose source. Checked on construction, so that a node refuses bad parameters before it
-publishes anything.
+Configuration of the per-sample monitor.
+
+Limits, input tolerances, stamp policy, timeouts and the pose source. Checked on construction,
+so that a node refuses bad parameters before it publishes anything.
 """
 
 from __future__ import annotations
@@ -34,7 +35,6 @@ class InputTolerances:
             value = getattr(self, field.name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise LimitsError(f'{field.name} must be a finite number > 0, got {value!r}')
-
 
 
 @dataclasses.dataclass(frozen=True)

@@ -56,9 +56,11 @@ def skew_problem(pose_s: float, joint_s: float | None, policy: StampPolicy) -> s
 
 class JointHistory:
     """
-    The last accepted joint states (stamps strictly increasing, as StampTracker enforces), so
-    that each pose is paired with the one nearest to it in time, whatever order the executor
-    delivered the two streams in. 512 entries hold 0.25 s of a 2 kHz stream.
+    The last accepted joint states, to pair each pose with the one nearest to it in time.
+
+    Stamps strictly increasing, as StampTracker enforces; each pose is paired with the joint
+    state nearest to it in time, whatever order the executor delivered the two streams in. 512
+    entries hold 0.25 s of a 2 kHz stream.
     """
 
     def __init__(self, size: int = 512) -> None:
