@@ -20,7 +20,7 @@ from scipy.optimize import root
 
 
 def transmission_wrenches(robot: Robot, pose: np.ndarray) -> np.ndarray:
-    """Unit TWS of eq. (17) at O_m, rows (z_j; r_j x z_j), limb 4 (z_41; 0)."""
+    """Return the unit TWS of eq. (17) at O_m, rows (z_j; r_j x z_j), limb 4 (z_41; 0)."""
     legs = robot.legs(pose)[0]
     z = legs / np.linalg.norm(legs, axis=1, keepdims=True)
     r = (rotation(pose[2], pose[3]) @ robot.geometry.platform_points.T).T

@@ -25,7 +25,7 @@ def on_segment(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
 
 @pytest.fixture(scope='module')
 def type2_pose(robot: Robot) -> np.ndarray:
-    """A pose with det_jd = 0, on the segment from the VT2 end pose to the ACT1 end pose."""
+    """Return a pose with det_jd = 0, on the segment from the VT2 to the ACT1 end pose."""
     a, b = published('VT2'), published('ACT1')
     det = lambda s: float(robot.indices(on_segment(a, b, s)).det_jd[0])  # noqa: E731
     assert det(0.0) > 0 > det(1.0), 'the segment must cross det_jd = 0'
@@ -43,7 +43,8 @@ def test_type2_singularity_collapses_omega_and_linear_parts(robot: Robot,
     assert robot.classify(type2_pose) == [Classification.TYPE2]
 
 
-def test_omega_falls_with_det_towards_the_singularity(robot: Robot, type2_pose: np.ndarray) -> None:
+def test_omega_falls_with_det_towards_the_singularity(robot: Robot,
+                                                      type2_pose: np.ndarray) -> None:
     direction = published('VT2') - type2_pose
     dets, omegas = [], []
     for eps in (1e-1, 1e-2, 1e-3, 1e-4):

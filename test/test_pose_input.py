@@ -23,10 +23,15 @@ def test_identity_transforms_give_the_pose_back() -> None:
 
 
 def test_y_up_mocap_frame_and_body_offset() -> None:
-    """OptiTrack streams Y-up by default: the base (z up) sees the mocap frame rotated about x."""
+    """
+    Check a Y-up mocap frame and a body offset.
+
+    OptiTrack streams Y-up by default: the base (z up) sees the mocap frame rotated about x.
+    """
     x = np.array([0.05, 0.71, math.radians(10), math.radians(-20)])
     half = math.radians(90) / 2
-    mocap_to_base = Transform.from_xyz_quat([0.01, 0.0, -0.02, math.sin(half), 0, 0, math.cos(half)])
+    mocap_to_base = Transform.from_xyz_quat([0.01, 0.0, -0.02, math.sin(half), 0, 0,
+                                             math.cos(half)])
     offset = np.array([0.0, 0.0, 0.03])            # rigid body 3 cm above O_m, in O_m's frame
     body_to_platform = Transform.from_xyz_quat([*(-offset), 0, 0, 0, 1])
     # Ground truth: where the body is, expressed in the mocap frame.

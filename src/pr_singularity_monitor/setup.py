@@ -17,7 +17,8 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
         (f'share/{PACKAGE}', ['package.xml']),
-        (f'share/{PACKAGE}/config', [f'{PACKAGE}/kinematics/geometry.yaml', *glob('config/*.yaml')]),
+        (f'share/{PACKAGE}/config',
+         [f'{PACKAGE}/kinematics/geometry.yaml', *glob('config/*.yaml')]),
         (f'share/{PACKAGE}/launch', glob('launch/*.launch.py')),
         (f'share/{PACKAGE}', ['LICENSE']),
     ],

@@ -41,7 +41,7 @@ def read_pose_csv(path: str | pathlib.Path) -> np.ndarray:
 
 
 def checked_poses(robot: Robot, poses: np.ndarray) -> np.ndarray:
-    """The poses, or CliError for the first non-finite or unreachable one."""
+    """Return the poses, or CliError for the first non-finite or unreachable one."""
     for k, broken in enumerate(robot.workspace_violations(poses)):
         if broken:
             raise CliError(f"pose {k} is unreachable: {'; '.join(broken)}")

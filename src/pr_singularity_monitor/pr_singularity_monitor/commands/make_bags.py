@@ -35,6 +35,7 @@ def run(args: argparse.Namespace) -> int:
         rows.append([b['name'], str(b['reference']['samples']),
                      'complete' if gt['completed'] else f"stops at sample {gt['loss_sample']}",
                      gt['loss_cause'] or '-', str(sum(b['messages'].values()))])
-    print(format_table(['bag', 'ref samples', 'execution (ground truth)', 'cause', 'messages'], rows))
+    print(format_table(['bag', 'ref samples', 'execution (ground truth)', 'cause', 'messages'],
+                       rows))
     print(f'wrote {len(rows)} bag(s) to {args.out} (SYNTHETIC, from the simulator)')
     return 0

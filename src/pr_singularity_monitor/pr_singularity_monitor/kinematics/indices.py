@@ -13,7 +13,8 @@ TYPE2_DET_TOL = 1e-4
 """|det_jd| (m^2) at or below which a pose is called a Type II singularity."""
 
 AC_OMEGA_TOL_DEG = 0.1
-"""Omega_min (deg) at or below which two OTS axes are called parallel (AC point if det is not ~0)."""
+"""Omega_min (deg) at or below which two OTS axes are called parallel (AC point if det is
+not ~0)."""
 
 AC_LINEAR_GAP_TOL = 1e-3
 """Linear gap (m/rad) above which the parallel pair's OTS differ, as an AC point requires."""

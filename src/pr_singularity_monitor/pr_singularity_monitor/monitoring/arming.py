@@ -63,5 +63,5 @@ class Arming:
         return self.armed and stopped
 
     def ok(self, stopped: bool) -> bool:
-        """Return singularity_ok (their sing_pin sense, true = OK): armed and not stopped."""
+        """Return singularity_ok, in their sing_pin sense (true = OK): armed and not stopped."""
         return self.armed and not stopped
