@@ -1,9 +1,11 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Approaching a singularity: speed_scale at and between the thresholds (and its hysteresis),
-time_to_limit_s on constant-velocity ramps and on the simulator's noisy trajectories, escape_q
-against central finite differences and a small actuator step along it raising r.
+Approaching a singularity: speed_scale, time_to_limit_s and escape_q.
+
+speed_scale at and between the thresholds (and its hysteresis), time_to_limit_s on
+constant-velocity ramps and on the simulator's noisy trajectories, escape_q against central
+finite differences and a small actuator step along it raising r.
 """
 
 from __future__ import annotations
@@ -63,8 +65,10 @@ def test_hysteresis_off_follows_the_formula_on_an_oscillation() -> None:
 
 def test_hysteresis_on_never_speeds_up_on_a_turn() -> None:
     """
-    Leaving multiplier 2: while r oscillates around the WARN boundary the controller sees
-    the scale fall with r and then hold; it rises only along the leaving band (r - 1) / 0.4.
+    Leaving multiplier 2: while r oscillates around the WARN boundary, the scale never rises.
+
+    The controller sees the scale fall with r and then hold; it rises only along the leaving band
+    (r - 1) / 0.4.
     """
     a = Approach(ApproachConfig(leaving_multiplier=2.0), MARGIN)
     previous = None
@@ -86,8 +90,9 @@ def test_hysteresis_on_never_speeds_up_on_a_turn() -> None:
 @pytest.mark.parametrize('remaining_s', [0.3, 0.6, 1.0, 1.5])
 def test_time_to_limit_on_a_constant_velocity_ramp(robot: Robot, remaining_s: float) -> None:
     """
-    The platform moves at constant velocity from SAFE towards UNSAFE's side; r(X(t)) is
-    found where it crosses 1 (bisection on the numpy indices), and the estimate at
+    The platform moves at constant velocity from SAFE towards UNSAFE's side.
+
+    r(X(t)) is found where it crosses 1 (bisection on the numpy indices), and the estimate at
     remaining_s before that is within 20 %.
     """
     direction = UNSAFE - SAFE
@@ -130,10 +135,11 @@ def test_time_to_limit_edges() -> None:
 @pytest.mark.parametrize('name', ['TT1', 'TT2', 'ACT1', 'VT3'])
 def test_time_to_limit_on_the_simulators_noisy_trajectories(robot: Robot, name: str) -> None:
     """
-    Shipped SYNTHETIC bags (simulated mocap noise, 120 Hz) that cross r = 1 at a roughly
-    steady pace: over 0.3-1.5 s before the recorded poses first reach r <= 1, the median of
-    estimate / truth is within 0.8-1.3 and no estimate says +inf (the index is falling). Bags
-    whose platform decelerates into the limit (TT4, VT2) are first order's known blind spot:
+    Shipped SYNTHETIC bags (simulated mocap noise, 120 Hz) that cross r = 1 at a steady pace.
+
+    Over 0.3-1.5 s before the recorded poses first reach r <= 1 (at a roughly steady pace), the
+    median of estimate / truth is within 0.8-1.3 and no estimate says +inf (the index is falling).
+    Bags whose platform decelerates into the limit (TT4, VT2) are first order's known blind spot:
     docs/approach.md shows them.
     """
     import pathlib
@@ -160,8 +166,9 @@ def test_time_to_limit_on_the_simulators_noisy_trajectories(robot: Robot, name: 
 
 def numeric_escape(robot: Robot, x: np.ndarray, h: float = 1e-6) -> np.ndarray:
     """
-    Central differences of r(X) (numpy indices) through dX/dq = (dq/dX)^-1 (central
-    differences of the inverse kinematics): no closed form reused.
+    Compute central differences of r(X) (numpy indices) through dX/dq = (dq/dX)^-1.
+
+    dq/dX comes from central differences of the inverse kinematics: no closed form reused.
     """
     grad_x = np.array([(ratio(robot, x + h * e) - ratio(robot, x - h * e)) / (2 * h)
                        for e in np.eye(4)])
@@ -245,11 +252,12 @@ def test_the_node_publishes_the_three_fields_and_the_topic(ros_context, robot: R
 # --- offline reporting ----------------------------------------------------------------------
 
 def test_check_trajectory_reports_speed_and_the_first_warning(tmp_path, capsys,
-                                                             robot: Robot) -> None:
+                                                              robot: Robot) -> None:
     """
-    A plan running at constant velocity from SAFE past VT2's end (120 Hz): the lowest
-    speed_scale is 0 and the first PREDICTED warning comes 0.4-0.6 s before the first sample
-    below the limits (horizon 0.5 s, first order on a nearly straight r).
+    A plan at constant velocity from SAFE past VT2's end (120 Hz) reports speed and warning.
+
+    The lowest speed_scale is 0 and the first PREDICTED warning comes 0.4-0.6 s before the first
+    sample below the limits (horizon 0.5 s, first order on a nearly straight r).
     """
     import json
 
@@ -282,8 +290,9 @@ def test_lead_time_and_false_warnings_on_constructed_sequences() -> None:
 
 def test_analyze_reports_the_lead_time_on_a_stopping_bag(robot: Robot) -> None:
     """
-    TT2 (SYNTHETIC) approaches steadily: the warning is in force about the horizon before
-    the stop; a bag that never stops has no lead time.
+    TT2 (SYNTHETIC) approaches steadily: the warning is in force about the horizon before the stop.
+
+    A bag that never stops has no lead time.
     """
     import pathlib
 
@@ -302,8 +311,10 @@ def test_analyze_reports_the_lead_time_on_a_stopping_bag(robot: Robot) -> None:
 
 def test_a_warning_that_turns_back_never_stops(ros_context, robot: Robot, tmp_path) -> None:
     """
-    A fast approach that turns back before the limit: PREDICTED (WARN) while the limit is
-    near at that pace, never a stop, nothing latched, and speed_scale back to 1 afterwards.
+    A fast approach that turns back before the limit never stops.
+
+    PREDICTED (WARN) while the limit is near at that pace, never a stop, nothing latched, and
+    speed_scale back to 1 afterwards.
     """
     m = DrivenMonitor(ros_context, {'state_file': str(tmp_path / 's.json')})
     try:

@@ -1,7 +1,8 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-import-motive and import-pr4dof on fixtures these tests write (no lab data in the repository):
+import-motive and import-pr4dof on fixtures these tests write (no lab data in the repository).
+
 CRLF, a truncated last line, empty Motive cells, a decoy rigid body, millimetres, an Euler
 export refused; the bags read by rosbags, by Foxglove's mcap reader, by `analyze`, and
 replayed through the monitor.
@@ -39,7 +40,7 @@ def cli(*args: str) -> subprocess.CompletedProcess:
 
 
 def path_poses(n: int) -> np.ndarray:
-    """A gentle safe trajectory (x, z, theta, psi)."""
+    """Return a gentle safe trajectory (x, z, theta, psi)."""
     s = np.linspace(0.0, 1.0, n)
     return np.column_stack([0.05 + 0.04 * s, 0.68 + 0.02 * s, np.radians(5 * s),
                             np.radians(-8 * s)])
@@ -49,8 +50,9 @@ def path_poses(n: int) -> np.ndarray:
 
 def to_motive(x: np.ndarray) -> tuple[list[float], list[float]]:
     """
-    Robot pose -> Motive Y-up cells, by hand: X = x, Y = z, Z = -y (y = 0 here), and the
-    quaternion's axis the same way.
+    Convert a robot pose to Motive Y-up cells, by hand.
+
+    X = x, Y = z, Z = -y (y = 0 here), and the quaternion's axis the same way.
     """
     qx, qy, qz, qw = quaternion_from_angles(x[2], x[3])
     return [float(qx), float(qz), float(-qy), float(qw)], [float(x[0]), float(x[1]), 0.0]
@@ -263,8 +265,9 @@ def test_controller_log_refusals(logs, bad: str, where: str) -> None:
 
 def test_imported_logs_replay_through_the_monitor(logs) -> None:
     """
-    The controller logs' bag replays through the monitor, which judges every pair safe
-    after the start-up stop (the path is safe).
+    The controller logs' bag replays through the monitor.
+
+    The monitor judges every pair safe after the start-up stop (the path is safe).
     """
     folder, poses, q, omega = logs
     out = folder / 'bag'
@@ -279,8 +282,10 @@ def test_imported_logs_replay_through_the_monitor(logs) -> None:
 
 def test_motive_take_with_joint_log_replays_through_the_monitor(tmp_path, robot: Robot) -> None:
     """
-    A 120 Hz take and the controller's 100 Hz actuator log of the same 2 s: the bag replays
-    through the monitor, which judges the poses safe and follows the gap in the take.
+    A 120 Hz take and the controller's 100 Hz actuator log of the same 2 s replay.
+
+    The bag replays through the monitor, which judges the poses safe and follows the gap in the
+    take.
     """
     t_take = np.arange(240) / RATE
     t_joint = np.arange(200) * 0.01
@@ -322,8 +327,9 @@ def test_progress_bar_only_on_a_terminal() -> None:
 
 def test_motive_import_streams_in_constant_memory(tmp_path) -> None:
     """
-    Peak Python memory while importing 3x the frames stays about the same (the rows are
-    streamed into the bag, not collected).
+    Peak Python memory while importing 3x the frames stays about the same.
+
+    The rows are streamed into the bag, not collected.
     """
     import tracemalloc
 

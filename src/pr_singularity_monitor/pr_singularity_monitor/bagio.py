@@ -24,8 +24,10 @@ PROTS_TYPE = 'pr_msgs/msg/PROTS'
 
 def _pr_msgs_dir() -> pathlib.Path | None:
     """
-    Our pr_msgs .msg files: installed (share/pr_msgs/msg on AMENT_PREFIX_PATH) or, in a
-    source checkout, beside this package.
+    Return our pr_msgs .msg files.
+
+    Installed (share/pr_msgs/msg on AMENT_PREFIX_PATH) or, in a source checkout, beside this
+    package.
     """
     for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
         if prefix and (pathlib.Path(prefix) / 'share/pr_msgs/msg/PROTS.msg').is_file():
@@ -36,8 +38,9 @@ def _pr_msgs_dir() -> pathlib.Path | None:
 
 def _register_pr_msgs() -> None:
     """
-    Teach rosbags our pr_msgs types (the builders' PROTS and friends, our status), so that
-    bags holding them can be written and read without rclpy.
+    Teach rosbags our pr_msgs types (the builders' PROTS and friends, our status).
+
+    So that bags holding them can be written and read without rclpy.
     """
     folder = _pr_msgs_dir()
     if folder is None:
@@ -109,7 +112,7 @@ def read_bag(path: str | pathlib.Path, topics: typing.Collection[str] = ()) -> B
 
 
 def deserialize(message: BagMessage) -> typing.Any:
-    """The rosbags message object of a bag message."""
+    """Return the rosbags message object of a bag message."""
     return TYPESTORE.deserialize_cdr(message.rawdata, message.msgtype)
 
 
@@ -120,7 +123,7 @@ def _time(t_ns: int) -> typing.Any:
 
 def pose_message(t_ns: int, frame_id: str, position: typing.Sequence[float],
                  quaternion: typing.Sequence[float]) -> typing.Any:
-    """A rosbags geometry_msgs/PoseStamped (quaternion x, y, z, w)."""
+    """Return a rosbags geometry_msgs/PoseStamped (quaternion x, y, z, w)."""
     types = TYPESTORE.types
     header = types['std_msgs/msg/Header'](stamp=_time(t_ns), frame_id=frame_id)
     pos = types['geometry_msgs/msg/Point'](x=float(position[0]), y=float(position[1]),
@@ -133,7 +136,7 @@ def pose_message(t_ns: int, frame_id: str, position: typing.Sequence[float],
 
 def joint_state_message(t_ns: int, names: typing.Sequence[str],
                         positions: typing.Sequence[float]) -> typing.Any:
-    """A rosbags sensor_msgs/JointState with positions only."""
+    """Return a rosbags sensor_msgs/JointState with positions only."""
     types = TYPESTORE.types
     header = types['std_msgs/msg/Header'](stamp=_time(t_ns), frame_id='')
     return types[JOINT_STATE_TYPE](header=header, name=list(names),
@@ -145,8 +148,9 @@ def write_bag(path: str | pathlib.Path,
               messages: typing.Iterable[tuple[int, str, str, typing.Any]],
               custom_data: dict[str, str] | None = None) -> None:
     """
-    Write (timestamp_ns, topic, msgtype, rosbags message) tuples to a new MCAP bag; the
-    messages may be a generator (written as they come, constant memory). custom_data goes into
+    Write (timestamp_ns, topic, msgtype, rosbags message) tuples to a new MCAP bag.
+
+    The messages may be a generator (written as they come, constant memory). custom_data goes into
     metadata.yaml (rosbag2's custom_data).
     """
     path = pathlib.Path(path)

@@ -50,7 +50,11 @@ def _percentiles(samples: typing.Sequence[float]) -> dict[str, float]:
 
 
 def moving_path(n: int) -> np.ndarray:
-    """n poses of the TT6 reference at 120 Hz: a moving platform (branch tracking iterates)."""
+    """
+    Return n poses of the TT6 reference at 120 Hz.
+
+    A moving platform (branch tracking iterates).
+    """
     ref = BY_NAME['TT6'].poses()
     t = np.arange(len(ref)) * 0.1
     fine_t = np.arange(0, t[-1], 1 / 120)
@@ -60,9 +64,11 @@ def moving_path(n: int) -> np.ndarray:
 
 def bench_single_pose(robot: Robot, quick: bool) -> dict[str, typing.Any]:
     """
-    1. Indices of one pose: our closed form vs the builders' method written fairly (plain-float
-    Newton per OTS at their tolerance 1e-7 and 30 iterations, warm-started), and scipy's root
-    from a cold start, over the same moving poses (TT6 at 120 Hz).
+    1. Time the indices of one pose by three methods over the same moving poses.
+
+    Our closed form vs the builders' method written fairly (plain-float Newton per OTS at their
+    tolerance 1e-7 and 30 iterations, warm-started), and scipy's root from a cold start, over the
+    same moving poses (TT6 at 120 Hz).
     """
     poses = moving_path(300 if quick else 1800).tolist()
     newton = FloatNewton(robot)
@@ -83,22 +89,24 @@ def bench_single_pose(robot: Robot, quick: bool) -> dict[str, typing.Any]:
                    abs(one.det_jd - det))
     o, w, c = _percentiles(ours), _percentiles(fair), _percentiles(cold)
     out = {'poses': len(poses), 'ours_us_p50': o['p50'] * 1e6, 'ours_us_p99': o['p99'] * 1e6,
-            'newton_us_p50': w['p50'] * 1e6, 'newton_us_p99': w['p99'] * 1e6,
-            'newton_tol': newton.tol, 'newton_max_iterations': newton.max_iter,
-            'newton_iterations_mean': float(np.mean(newton.iterations)),
-            'ratio': w['p50'] / o['p50'], 'scipy_root_cold_us_p50': c['p50'] * 1e6,
-            'ratio_vs_scipy_cold': c['p50'] / o['p50'], 'max_abs_difference': diff,
-            'targets': {'ratio': 10.0, 'difference': 1e-9, 'ratio_compiled': 10.0}}
+           'newton_us_p50': w['p50'] * 1e6, 'newton_us_p99': w['p99'] * 1e6,
+           'newton_tol': newton.tol, 'newton_max_iterations': newton.max_iter,
+           'newton_iterations_mean': float(np.mean(newton.iterations)),
+           'ratio': w['p50'] / o['p50'], 'scipy_root_cold_us_p50': c['p50'] * 1e6,
+           'ratio_vs_scipy_cold': c['p50'] / o['p50'], 'max_abs_difference': diff,
+           'targets': {'ratio': 10.0, 'difference': 1e-9, 'ratio_compiled': 10.0}}
     out.update(_single_pose_compiled(robot, np.asarray(poses)))
     return out
 
 
 def _single_pose_compiled(robot: Robot, poses: np.ndarray) -> dict[str, typing.Any]:
     """
-    The compiled core on the same poses: each call timed inside C++ (the library as a C++
-    node calls it) and through the Python binding (what the monitor pays), next to the builders'
-    Newton compiled the same way (per OTS, tolerance 1e-7, at most 30 iterations, warm-started
-    along the path; det_jd from the same closed form).
+    Time the compiled core on the same poses.
+
+    Each call is timed inside C++ (the library as a C++ node calls it) and through the Python
+    binding (what the monitor pays), next to the builders' Newton compiled the same way (per OTS,
+    tolerance 1e-7, at most 30 iterations, warm-started along the path; det_jd from the same closed
+    form).
     """
     from ..monitoring.arithmetic import load_compiled
 
@@ -143,9 +151,11 @@ def _single_pose_compiled(robot: Robot, poses: np.ndarray) -> dict[str, typing.A
 
 def bench_callback(robot: Robot, quick: bool) -> dict[str, typing.Any]:
     """
-    The monitor node's own two subscription callbacks (one joint state + one pose) called
-    directly on a moving path with live stamps, defaults (pose_source both), real publishers;
-    and the bare single-pose indices call in the same run.
+    Time the monitor node's own two subscription callbacks.
+
+    The callbacks (one joint state + one pose) are called directly on a moving path with live
+    stamps, defaults (pose_source both), real publishers; and the bare single-pose indices call in
+    the same run.
     """
     import tempfile
 
@@ -260,8 +270,10 @@ def bench_forward(robot: Robot, quick: bool) -> dict[str, typing.Any]:
     """4. forward(q) per call vs a dense multistart Newton oracle."""
     rng = np.random.default_rng(1)
     count = 20 if quick else 100
-    qs = robot.inverse(np.column_stack([rng.uniform(-0.2, 0.25, count), rng.uniform(0.6, 0.85, count),
-                                        rng.uniform(-0.5, 0.5, count), rng.uniform(-0.5, 0.7, count)]))
+    qs = robot.inverse(np.column_stack([rng.uniform(-0.2, 0.25, count),
+                                        rng.uniform(0.6, 0.85, count),
+                                        rng.uniform(-0.5, 0.5, count),
+                                        rng.uniform(-0.5, 0.7, count)]))
     ours, oracle, found, oracle_found = [], [], 0, 0
     for q in qs:
         t0 = time.perf_counter()
@@ -278,14 +290,17 @@ def bench_forward(robot: Robot, quick: bool) -> dict[str, typing.Any]:
             'solutions_multistart': oracle_found, 'targets': {'median_ms': 5.0}}
 
 
-def multistart_forward(robot: Robot, q: np.ndarray, starts: int, seed: int = 2) -> list[np.ndarray]:
+def multistart_forward(robot: Robot, q: np.ndarray, starts: int,
+                       seed: int = 2) -> list[np.ndarray]:
     """
-    Slow oracle: Newton from many random starts over the whole configuration space (the
-    completeness test and the forward benchmark's baseline).
+    Slow oracle: Newton from many random starts over the whole configuration space.
+
+    It serves the completeness test and the forward benchmark's baseline.
     """
     rng = np.random.default_rng(seed)
     x = np.column_stack([rng.uniform(-0.7, 0.7, starts), rng.uniform(-1.3, 1.3, starts),
-                         rng.uniform(-math.pi, math.pi, starts), rng.uniform(-math.pi, math.pi, starts)])
+                         rng.uniform(-math.pi, math.pi, starts),
+                         rng.uniform(-math.pi, math.pi, starts)])
     with np.errstate(all='ignore'):
         for _ in range(40):
             a = robot.dq_dx(x)
@@ -338,8 +353,9 @@ def _rss_mb(pid: int) -> float:
 
 def stop_process(proc: subprocess.Popen, timeout_s: float = 10.0) -> None:
     """
-    SIGTERM a node process, SIGKILL it if it does not exit in time (one that ignores SIGTERM
-    must not outlive the run).
+    SIGTERM a node process, SIGKILL it if it does not exit in time.
+
+    One that ignores SIGTERM must not outlive the run.
     """
     if proc.poll() is None:
         proc.terminate()
@@ -352,9 +368,10 @@ def stop_process(proc: subprocess.Popen, timeout_s: float = 10.0) -> None:
 
 def _start_node(node: str, lib: pathlib.Path, state_file: str) -> subprocess.Popen:
     """
-    The node under test as its own process: the monitor with its defaults (a private state
-    file; /diagnostics every 0.2 s so that its input count can be read right after the window),
-    or the echo node.
+    Start the node under test as its own process.
+
+    The monitor with its defaults (a private state file; /diagnostics every 0.2 s so that its input
+    count can be read right after the window), or the echo node.
     """
     if node.startswith('monitor'):
         cmd = [str(lib / 'monitor'), '--ros-args', '-p', f'state_file:={state_file}',
@@ -372,13 +389,14 @@ def _start_node(node: str, lib: pathlib.Path, state_file: str) -> subprocess.Pop
 def bench_live(rates: typing.Sequence[float], duration_s: float,
                nodes: typing.Sequence[str] = ('echo', 'monitor')) -> list[dict[str, typing.Any]]:
     """
-    3. Each node as a process, fed by a publisher process over DDS on loopback with a moving
-    path (poses + joint states, live stamps); a probe here records every status. Nodes: "echo"
-    (the baseline), "monitor" (its defaults: the newest sample), "monitor_every" (judging every
-    sample: reliable, deep input queues, the replay/CI policy). Latency = probe
-    receipt - pose stamp. CPU of the node over the publisher's window only. Drops split into
-    samples the node never received (its own input count, from /diagnostics) and statuses that
-    did not reach the probe.
+    3. Run each node as a process, fed by a publisher process over DDS on loopback.
+
+    The publisher sends a moving path (poses + joint states, live stamps); a probe here records
+    every status. Nodes: "echo" (the baseline), "monitor" (its defaults: the newest sample),
+    "monitor_every" (judging every sample: reliable, deep input queues, the replay/CI policy).
+    Latency = probe receipt - pose stamp. CPU of the node over the publisher's window only. Drops
+    split into samples the node never received (its own input count, from /diagnostics) and
+    statuses that did not reach the probe.
     """
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
@@ -474,9 +492,10 @@ def bench_live(rates: typing.Sequence[float], duration_s: float,
 
 def versus_echo(live: list[dict[str, typing.Any]], node: str = 'monitor') -> dict[str, typing.Any]:
     """
-    The issue's live targets as ratios of one run: full speed, the monitor's received
-    statuses >= 0.9 x the echo's; at 1 kHz, drops <= the echo's + 1 % of sent and p99 latency
-    <= the echo's + 1 ms.
+    Judge the issue's live targets as ratios of one run.
+
+    Full speed: the monitor's received statuses >= 0.9 x the echo's; at 1 kHz: drops <= the echo's
+    + 1 % of sent and p99 latency <= the echo's + 1 ms.
     """
     by = {(r['node'], r['rate_hz']): r for r in live}
     out: dict[str, typing.Any] = {}
@@ -518,9 +537,11 @@ def _tool_dir() -> pathlib.Path:
 
 def publish(rate: float, duration_s: float) -> int:
     """
-    The live benchmark's publisher: a moving path (TT6, cycled) as poses + joint states
-    stamped now, at `rate` pairs per second (0 = as fast as it can). Prints 'start' when the
-    window opens and the number of pairs sent at the end.
+    Run the live benchmark's publisher.
+
+    It publishes a moving path (TT6, cycled) as poses + joint states stamped now, at `rate` pairs
+    per second (0 = as fast as it can). Prints 'start' when the window opens and the number of
+    pairs sent at the end.
     """
     import rclpy
     from geometry_msgs.msg import PoseStamped

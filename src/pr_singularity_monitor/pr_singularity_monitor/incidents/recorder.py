@@ -1,9 +1,11 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Keep every stop: a ring buffer of serialized messages, and on each rising edge of the stop
-flag (after it was clear) an MCAP bag of the window incident_pre_s before to incident_post_s
-after, with the disk use of all incidents bounded (oldest removed first).
+Keep every stop: a ring buffer of serialized messages, written as a bag on each stop.
+
+On each rising edge of the stop flag (after it was clear) an MCAP bag of the window
+incident_pre_s before to incident_post_s after, with the disk use of all incidents bounded
+(oldest removed first).
 """
 
 from __future__ import annotations
@@ -37,8 +39,9 @@ class Incident(typing.NamedTuple):
 
 class Recorder:
     """
-    Pure: feed samples and stop flags with their times; `due(now)` says which incidents are
-    ready; `window(incident)` the samples to write.
+    Pure: feed samples and stop flags with their times.
+
+    `due(now)` says which incidents are ready; `window(incident)` the samples to write.
     """
 
     def __init__(self, pre_s: float, post_s: float) -> None:
@@ -58,7 +61,7 @@ class Recorder:
         return any(t_ns >= inc.stop_ns - self.pre_ns for inc in self.pending)
 
     def on_stop(self, stopped: bool, t_ns: int) -> Incident | None:
-        """A rising edge after the flag was clear opens an incident."""
+        """Open an incident on a rising edge after the flag was clear."""
         incident = None
         if stopped and self.stopped is False:
             incident = Incident(t_ns, t_ns + self.post_ns)
@@ -95,7 +98,7 @@ def incident_name(stop_ns: int, reason: str) -> str:
 
 def write_incident(folder: pathlib.Path, samples: typing.Sequence[Sample],
                    custom: dict[str, str]) -> pathlib.Path:
-    """The samples as a rosbag2 MCAP bag (raw CDR as received, types from the typestore)."""
+    """Write the samples as a rosbag2 MCAP bag (raw CDR as received, types from the typestore)."""
     if folder.exists():
         raise BagError(f'{folder} exists')
     try:
@@ -130,8 +133,9 @@ def folder_size(folder: pathlib.Path) -> int:
 
 def incident_folders(root: pathlib.Path) -> list[pathlib.Path]:
     """
-    The incident folders in root, oldest first: real directories (no symlinks) named
-    incident_* with a metadata file.
+    Return the incident folders in root, oldest first.
+
+    Real directories (no symlinks) named incident_* with a metadata file.
     """
     out = []
     try:
@@ -148,8 +152,9 @@ def incident_folders(root: pathlib.Path) -> list[pathlib.Path]:
 
 def listing(root: pathlib.Path) -> list[dict[str, typing.Any]]:
     """
-    The incidents in root, newest first: name, time (UTC), reason, size (all as found on
-    disk: the page shows them as text).
+    Return the incidents in root, newest first.
+
+    Name, time (UTC), reason, size (all as found on disk: the page shows them as text).
     """
     out = []
     for folder in reversed(incident_folders(root)):
@@ -191,9 +196,10 @@ def make_room(root: pathlib.Path, need_bytes: int, log: typing.Callable[[str], N
               free: typing.Callable[[pathlib.Path], int] = lambda p: shutil.disk_usage(p).free
               ) -> list[str]:
     """
-    A full disk: remove the oldest incidents until need_bytes are free (or none is left);
-    the names removed. A new incident is worth more than the oldest one; none is removed when
-    removing all of them would still not make room.
+    On a full disk, remove the oldest incidents until need_bytes are free (or none is left).
+
+    Return the names removed. A new incident is worth more than the oldest one; none is removed
+    when removing all of them would still not make room.
     """
     removed: list[str] = []
     folders = incident_folders(root)

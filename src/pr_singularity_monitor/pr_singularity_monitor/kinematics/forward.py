@@ -47,8 +47,9 @@ _H = np.array([1.0, 0.0, 1.0])    # 1 + t^2
 
 def _pmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """
-    Product of two bivariate polynomials given as coefficient arrays [deg_t, deg_u]: their
-    full 2-D convolution (scipy's compiled loop, no Python loop over terms).
+    Multiply two bivariate polynomials given as coefficient arrays [deg_t, deg_u].
+
+    The product is their full 2-D convolution (scipy's compiled loop, no Python loop over terms).
     """
     return convolve2d(a, b)
 
@@ -117,8 +118,10 @@ def _sylvester_pencil(e1: np.ndarray, e2: np.ndarray) -> list[np.ndarray]:
 
 def _balance_rows(mats: list[np.ndarray]) -> list[np.ndarray]:
     """
-    Multiply each row by t^(d - its degree), so that the leading coefficient matrix holds
-    every row's leading coefficients (generically invertible). Adds roots at t = 0 only.
+    Multiply each row by t^(d - its degree).
+
+    So that the leading coefficient matrix holds every row's leading coefficients (generically
+    invertible). Adds roots at t = 0 only.
     """
     stack = np.array(mats)                                   # (d + 1, n, n)
     d = stack.shape[0] - 1
@@ -172,7 +175,8 @@ def solve(robot: typing.Any, q: np.ndarray) -> ForwardResult:
     empty = np.zeros((0, 4))
     q = np.asarray(q, dtype=float)
     if q.shape != (4,) or not np.all(np.isfinite(q)):
-        return ForwardResult(empty, np.zeros(0, bool), np.zeros(0), 0, 'q must be 4 finite lengths')
+        return ForwardResult(empty, np.zeros(0, bool), np.zeros(0), 0,
+                             'q must be 4 finite lengths')
     if np.any(q <= 0):
         return ForwardResult(empty, np.zeros(0, bool), np.zeros(0), 0, 'lengths must be > 0')
     g = robot.geometry
@@ -219,9 +223,11 @@ def _angle_candidates(e1: np.ndarray, ts: np.ndarray) -> tuple[np.ndarray, np.nd
 
 def _xz(robot: typing.Any, theta: np.ndarray, psi: np.ndarray, q: np.ndarray) -> np.ndarray:
     """
-    Candidate poses (K, 4) for the given angles: (x, z) of the three linear equations by
-    least squares. Where those cannot fix z (theta = 0 makes every c_i vanish: the platform
-    points stay in the plane z_M = 0), z comes from limb 4's circle instead, both signs.
+    Return candidate poses (K, 4) for the given angles.
+
+    (x, z) of the three linear equations by least squares. Where those cannot fix z (theta = 0
+    makes every c_i vanish: the platform points stay in the plane z_M = 0), z comes from limb 4's
+    circle instead, both signs.
     """
     from .rotation import rotation
 
@@ -235,7 +241,8 @@ def _xz(robot: typing.Any, theta: np.ndarray, psi: np.ndarray, q: np.ndarray) ->
     saa, scc, sac = np.sum(a * a, 1), np.sum(c * c, 1), np.sum(a * c, 1)
     sad, scd = np.sum(a * d, 1), np.sum(c * d, 1)
     det = saa * scc - sac ** 2
-    degenerate = det <= 1e-12 * np.maximum((saa + scc) ** 2, 1e-300)   # sigma_min / sigma_max <= 1e-6
+    # sigma_min / sigma_max <= 1e-6
+    degenerate = det <= 1e-12 * np.maximum((saa + scc) ** 2, 1e-300)
     with np.errstate(all='ignore'):
         x = np.where(degenerate, sad / saa, (scc * sad - sac * scd) / det)
         z = np.where(degenerate, 0.0, (saa * scd - sac * sad) / det)
@@ -287,8 +294,10 @@ def _polish(robot: typing.Any, candidates: np.ndarray,
 
 def _feasible(robot: typing.Any, poses: np.ndarray) -> np.ndarray:
     """
-    Inside the workspace bounds (z_min, |theta|, |psi|); q itself was checked against the
-    strokes before solving, and every solution reproduces it to ACCEPT_RESIDUAL_M.
+    Mark the poses inside the workspace bounds (z_min, |theta|, |psi|).
+
+    q itself was checked against the strokes before solving, and every solution reproduces it to
+    ACCEPT_RESIDUAL_M.
     """
     g = robot.geometry
     return ((poses[:, 1] >= g.z_min) & (np.abs(poses[:, 2]) <= g.theta_max)
