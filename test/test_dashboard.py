@@ -1,10 +1,12 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The dashboard: its state (never a stale OK), the token, the HTTP API with a real monitor
-(reset refused without / with a wrong token, accepted with the right one when safe), and the
-page in a real headless Chromium (selenium) while a test publisher runs, with screenshots of
-each state under build/dashboard/.
+The dashboard: its state, the token, the HTTP API and the page.
+
+Its state (never a stale OK), the token, the HTTP API with a real monitor (reset refused
+without / with a wrong token, accepted with the right one when safe), and the page in a real
+headless Chromium (selenium) while a test publisher runs, with screenshots of each state under
+build/dashboard/.
 """
 
 from __future__ import annotations
@@ -366,8 +368,9 @@ def test_parameter_files_list_every_parameter(module: str, file: str) -> None:
 
 def test_events_are_pushed_at_most_30_per_second(graph) -> None:
     """
-    Statuses arrive at 100 Hz; the event stream carries at most 30 a second (plus the
-    first), each one JSON with a state.
+    Statuses arrive at 100 Hz; the event stream carries at most 30 a second (plus the first).
+
+    Each one is JSON with a state.
     """
     g = graph()
     reach_ok(g)

@@ -1,9 +1,11 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The monitor as a real process over DDS: SIGKILL and respawn on the same state file, a bad
-parameter (exit 1, nothing published), the stop's republish rate, a joint-state publisher that
-goes away, and an input publisher with incompatible QoS.
+The monitor as a real process over DDS.
+
+SIGKILL and respawn on the same state file, a bad parameter (exit 1, nothing published), the
+stop's republish rate, a joint-state publisher that goes away, and an input publisher with
+incompatible QoS.
 """
 
 from __future__ import annotations
@@ -46,8 +48,9 @@ def start_monitor(state_file: pathlib.Path, *extra: str) -> subprocess.Popen:
 def stream(executor, probe: Probe, robot: Robot, x: np.ndarray, seconds: float,
            until: typing.Callable[[], bool] | None = None) -> None:
     """
-    Live pairs of x every 10 ms for `seconds` (or, with until, until it holds, at most
-    `seconds`), spinning in between.
+    Publish live pairs of x every 10 ms for `seconds`, spinning in between.
+
+    With until: until it holds, at most `seconds`.
     """
     end = time.monotonic() + seconds
     q = robot.inverse(x)[0]
@@ -60,9 +63,10 @@ def stream(executor, probe: Probe, robot: Robot, x: np.ndarray, seconds: float,
 
 def run_clear(executor, probe: Probe, robot: Robot) -> None:
     """
-    Stream SAFE until the monitor's stop reads False: the start-up stop clears by itself, or,
-    if a stall of this machine latched a stale stop during start-up (as the rules say it must),
-    a reset after a clean stretch clears it. Asserts that it did.
+    Stream SAFE until the monitor's stop reads False; assert that it did.
+
+    The start-up stop clears by itself, or, if a stall of this machine latched a stale stop during
+    start-up (as the rules say it must), a reset after a clean stretch clears it.
     """
     stream(executor, probe, robot, SAFE, 3.0, until=lambda: probe.last_stop() is False)
     for _ in range(5):

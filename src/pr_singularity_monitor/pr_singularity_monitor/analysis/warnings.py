@@ -1,9 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-speed_scale and PREDICTED warnings along a trajectory, as the live monitor computes them
-(monitoring.approach over the samples in order, latched after the first stop), and the lead
-time they give before a stop.
+speed_scale and PREDICTED warnings along a trajectory, as the live monitor computes them.
+
+They come from monitoring.approach over the samples in order (latched after the first stop);
+also the lead time they give before a stop.
 """
 
 from __future__ import annotations
@@ -48,8 +49,9 @@ def approach_along(t: np.ndarray, ind: Indices, levels: typing.Sequence[Level], 
 
 def lead_time(t: np.ndarray, along: Along, bridge_s: float) -> float | None:
     """
-    Seconds from the start of the PREDICTED warning in force at the stop (gaps shorter than
-    bridge_s bridged) to the stop; None without a stop, 0 when no warning preceded it.
+    Return the seconds from the start of the PREDICTED warning in force at the stop to the stop.
+
+    Gaps shorter than bridge_s are bridged; None without a stop, 0 when no warning preceded it.
     """
     stop = along.stop_sample
     if stop is None:

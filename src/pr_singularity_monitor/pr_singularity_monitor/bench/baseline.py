@@ -1,10 +1,11 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The robot builders' method, reimplemented for the benchmark: each OTS from the paper's
-nonlinear system (eqs. 6, 18, 20 with v_y = 0; 5 unknowns per actuator) solved by
-Newton-Raphson warm-started from the previous sample in plain floats (FloatNewton, at the
-builders' tolerance), or cold by scipy.optimize.root.
+The robot builders' method, reimplemented for the benchmark.
+
+Each OTS from the paper's nonlinear system (eqs. 6, 18, 20 with v_y = 0; 5 unknowns per
+actuator) solved by Newton-Raphson warm-started from the previous sample in plain floats
+(FloatNewton, at the builders' tolerance), or cold by scipy.optimize.root.
 Only the benchmark and tests use it; the product uses the closed form.
 """
 
@@ -19,7 +20,7 @@ from ..kinematics import PAIRS, Robot, rotation
 
 
 def _tws(robot: Robot, pose: np.ndarray) -> np.ndarray:
-    """Unit TWS (z_j; r_j x z_j) of the four actuators at O_m (eq. 17), shape (4, 6)."""
+    """Return the unit TWS (z_j; r_j x z_j) of the four actuators at O_m (eq. 17), shape (4, 6)."""
     legs = robot.legs(pose)[0]
     z = legs / np.linalg.norm(legs, axis=1, keepdims=True)
     r = (rotation(pose[2], pose[3]) @ robot.geometry.platform_points.T).T
@@ -43,7 +44,7 @@ def _system(tws: np.ndarray, i: int, theta: float):
 
 
 def root_ots(robot: Robot, pose: np.ndarray) -> np.ndarray:
-    """The four OTSs (4, 5) by scipy.optimize.root from a fixed cold start."""
+    """Return the four OTSs (4, 5) by scipy.optimize.root from a fixed cold start."""
     tws = _tws(robot, pose)
     out = np.empty((4, 5))
     for i in range(4):
@@ -57,12 +58,13 @@ def indices_from_ots(robot: Robot, pose: np.ndarray, ots: np.ndarray) -> tuple[f
     """det_jd (as the builders compute it, det of dq/dX) and the six Omega_ij (deg)."""
     det = float(np.linalg.det(robot.dq_dx(pose)[0]))
     w = ots[:, :3] / np.linalg.norm(ots[:, :3], axis=1, keepdims=True)
-    omega = np.array([math.degrees(math.acos(min(1.0, abs(float(w[i] @ w[j]))))) for i, j in PAIRS])
+    omega = np.array([math.degrees(math.acos(min(1.0, abs(float(w[i] @ w[j])))))
+                      for i, j in PAIRS])
     return det, omega
 
 
 def solve_dense(a: list[list[float]], b: list[float]) -> list[float] | None:
-    """x with a x = b (n x n, plain floats, Gaussian elimination with partial pivoting)."""
+    """Solve a x = b for x (n x n, plain floats, Gaussian elimination with partial pivoting)."""
     n = len(b)
     m = [row[:] + [rhs] for row, rhs in zip(a, b)]
     for col in range(n):
@@ -86,11 +88,13 @@ def solve_dense(a: list[list[float]], b: list[float]) -> list[float] | None:
 
 class FloatNewton:
     """
-    The builders' method written as we would write our own: per OTS, Newton-Raphson on the
-    5-equation system (three reciprocity equations with the locked actuators' TWS, |w| = 1 and
-    the RPU constraint cos(theta) w_x = sin(theta) w_z), warm-started from the previous sample,
-    at their tolerance (max |F| < 1e-7) and iteration cap (30), in plain floats; det_jd as the
-    determinant of dq/dX by the same closed form as ours, Omega from acos of the axis dots.
+    The builders' method written as we would write our own.
+
+    Per OTS, Newton-Raphson on the 5-equation system (three reciprocity equations with the locked
+    actuators' TWS, |w| = 1 and the RPU constraint cos(theta) w_x = sin(theta) w_z), warm-started
+    from the previous sample, at their tolerance (max |F| < 1e-7) and iteration cap (30), in plain
+    floats; det_jd as the determinant of dq/dX by the same closed form as ours, Omega from acos of
+    the axis dots.
     """
 
     def __init__(self, robot: Robot, tol: float = 1e-7, max_iter: int = 30) -> None:

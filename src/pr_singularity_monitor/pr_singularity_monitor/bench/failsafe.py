@@ -1,8 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Fail-safety measurements: fault-detection latency per injected fault (with the default and
-with relaxed timeouts) and the false-stop rate of a monitor on a safe live stream.
+Fail-safety measurements: fault-detection latency and the false-stop rate.
+
+Fault-detection latency per injected fault (with the default and with relaxed timeouts) and
+the false-stop rate of a monitor on a safe live stream.
 
 Both run real nodes; the numbers depend on this machine's scheduling and are reported, never
 asserted (the fault tests assert the bounds with the relaxed profile).
@@ -40,10 +42,12 @@ def fault_table(bag: str, profiles: typing.Sequence[str] = ('default', 'relaxed'
 def false_stop_rate(duration_s: float, monitor_args: typing.Sequence[str] = (),
                     rate_hz: float = 120.0, log: str | None = None) -> dict[str, typing.Any]:
     """
-    A safe live stream (poses + joint states at rate_hz, stamped now) into a monitor process
-    with its defaults (plus monitor_args). Every stop is a false stop: it is counted with its
-    reasons, then cleared with /singularity/reset as soon as the monitor accepts it. log: a
-    file for the monitor's warnings (what each stop was).
+    Measure false stops on a safe live stream into a monitor process.
+
+    The stream: poses + joint states at rate_hz, stamped now, into a monitor process with its
+    defaults (plus monitor_args). Every stop is a false stop: it is counted with its reasons, then
+    cleared with /singularity/reset as soon as the monitor accepts it. log: a file for the
+    monitor's warnings (what each stop was).
     """
     import rclpy
     from rclpy.context import Context

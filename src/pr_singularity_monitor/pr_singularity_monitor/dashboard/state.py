@@ -1,10 +1,11 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-What the dashboard shows, pure (no ROS, no HTTP): the newest status as JSON, the last 30 s
-of |det_jd| and Omega_min, the input rates and ages from /diagnostics, and NO DATA whenever
-the statuses stop, are stamped long ago, or the stop topic falls silent (never a stale OK).
-Thread-safe: the ROS thread writes, HTTP threads read.
+What the dashboard shows, pure (no ROS, no HTTP), never a stale OK.
+
+The newest status as JSON, the last 30 s of |det_jd| and Omega_min, the input rates and ages
+from /diagnostics, and NO DATA whenever the statuses stop, are stamped long ago, or the stop
+topic falls silent (never a stale OK). Thread-safe: the ROS thread writes, HTTP threads read.
 """
 
 from __future__ import annotations
@@ -43,7 +44,11 @@ def number(value: float) -> float | None:
 
 
 def way_out(escape_q: typing.Sequence[float | None], stop: bool) -> str:
-    """The escape direction in words: which actuators to lengthen or shorten, largest first."""
+    """
+    Describe the escape direction in words.
+
+    Which actuators to lengthen or shorten, largest first.
+    """
     if not all(v is not None and math.isfinite(v) for v in escape_q):
         return ('no way out can be computed at this pose (singular Jacobian or no data): '
                 'move the actuators by hand, slowly, and watch |det_jd|') if stop else ''
@@ -105,7 +110,11 @@ class DashboardState:
                 self._changed()
 
     def on_stop_silent(self) -> None:
-        """The stop topic missed its deadline: its last value is no longer the monitor's."""
+        """
+        Note that the stop topic missed its deadline.
+
+        Its last value is no longer the monitor's.
+        """
         with self.lock:
             if not self.stop_silent:
                 self.stop_silent = True
@@ -125,15 +134,16 @@ class DashboardState:
 
     def on_interleaved(self, why: str, hold_s: float = CONFLICT_HOLD_S) -> None:
         """
-        Samples of one topic from two writers (a sequence number not rising): NO DATA for
-        hold_s after the last one (a restarted monitor costs that once).
+        Note samples of one topic from two writers (a sequence number not rising).
+
+        NO DATA for hold_s after the last one (a restarted monitor costs that once).
         """
         with self.lock:
             self.interleaved, self.interleaved_until = why, self.clock() + hold_s
             self._changed()
 
     def on_diagnostics(self, values: dict[str, str]) -> None:
-        """The monitor's input rates and ages (text, at most MAX_INPUTS short entries)."""
+        """Take the monitor's input rates and ages (text, at most MAX_INPUTS short entries)."""
         kept = {}
         for key, value in values.items():
             if key.endswith(INPUT_SUFFIXES) and len(kept) < MAX_INPUTS:
@@ -142,7 +152,7 @@ class DashboardState:
             self.inputs, self.inputs_at = kept, self.clock()
 
     def on_recorder(self, level: str, message: str) -> None:
-        """The incident recorder's own /diagnostics (e.g. an incident lost to a full disk)."""
+        """Take the incident recorder's own /diagnostics (e.g. an incident lost to a full disk)."""
         with self.lock:
             self.recorder = {'level': str(level)[:MAX_TEXT], 'message': str(message)[:400]}
             self.recorder_at = self.clock()

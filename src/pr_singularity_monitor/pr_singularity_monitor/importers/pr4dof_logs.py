@@ -87,8 +87,10 @@ def count_rows(path: pathlib.Path) -> int:
 
 def default_start_ns(pose: pathlib.Path, period_s: float) -> int:
     """
-    Without --start-time: the pose file was last written at its last row, so its
-    modification time minus the rows' duration.
+    Return the start time without --start-time, from the pose file.
+
+    The pose file was last written at its last row, so its modification time minus the rows'
+    duration.
     """
     return int(os.stat(pose).st_mtime_ns - max(count_rows(pose) - 1, 0) * period_s * 1e9)
 
@@ -120,8 +122,9 @@ SIGNALS = {    # option: (columns, topic, msgtype, message builder)
 def messages(files: dict[str, pathlib.Path], start_ns: int, period_s: float,
              summary: Summary) -> typing.Iterator[tuple[int, str, str, typing.Any]]:
     """
-    (t_ns, topic, type, message) for row k of every file at start + k * period, in time
-    order; files of different lengths each keep their rows (with a warning).
+    Yield (t_ns, topic, type, message) for row k of every file at start + k * period.
+
+    In time order; files of different lengths each keep their rows (with a warning).
     """
     logs = {name: LogFile(path, SIGNALS[name][0], summary) for name, path in files.items()}
     total = sum(p.stat().st_size for p in files.values())

@@ -40,9 +40,11 @@ def state_dir(ros_home: str | None = None) -> pathlib.Path:
 
 def default_path(node_name: str, ros_home: str | None = None) -> pathlib.Path:
     """
-    $ROS_HOME/pr_singularity_monitor/<namespace>/<node name>.json for a fully qualified node
-    name (/robot1/singularity_monitor -> robot1/singularity_monitor.json): two monitors in
-    different namespaces never share a latch. A bare name stays at the top of the folder.
+    Return the state file's path for a fully qualified node name.
+
+    $ROS_HOME/pr_singularity_monitor/<namespace>/<node name>.json
+    (/robot1/singularity_monitor -> robot1/singularity_monitor.json): two monitors in different
+    namespaces never share a latch. A bare name stays at the top of the folder.
     """
     parts = [part for part in node_name.split('/') if part]
     if not parts or any(part in ('.', '..') for part in parts):
@@ -52,8 +54,10 @@ def default_path(node_name: str, ros_home: str | None = None) -> pathlib.Path:
 
 def load(path: pathlib.Path) -> tuple[LatchState | None, str]:
     """
-    (state, '') from the file, (None, '') when it does not exist, (None, why) when it cannot
-    be read or makes no sense: the caller treats the last case as latched.
+    Load the state: (state, '') from the file, (None, '') when it does not exist.
+
+    (None, why) when it cannot be read or makes no sense: the caller treats the last case as
+    latched.
     """
     try:
         text = path.read_text(encoding='utf-8')
@@ -94,9 +98,10 @@ def load(path: pathlib.Path) -> tuple[LatchState | None, str]:
 
 def make_dirs(folder: pathlib.Path) -> None:
     """
-    Create folder and its missing parents as 0755 whatever the umask allows beyond that:
-    never group- or other-writable (the dashboard refuses a token in such a folder, and a
-    latch that others can rewrite is no latch).
+    Create folder and its missing parents as 0755 whatever the umask allows beyond that.
+
+    Never group- or other-writable (the dashboard refuses a token in such a folder, and a latch
+    that others can rewrite is no latch).
     """
     missing = []
     while not folder.exists():

@@ -45,7 +45,7 @@ class Transform(typing.NamedTuple):
         return cls(matrix_from_quaternion(arr[3:] / norm), arr[:3].copy())
 
     def compose(self, other: Transform) -> Transform:
-        """self * other (apply other first)."""
+        """Compose self * other (apply other first)."""
         return Transform(self.rotation @ other.rotation,
                          self.rotation @ other.translation + self.translation)
 
@@ -87,8 +87,9 @@ def platform_pose(position: typing.Sequence[float], quaternion: typing.Sequence[
 def joint_lengths(names: typing.Sequence[str], positions: typing.Sequence[float],
                   wanted: typing.Sequence[str]) -> tuple[float, ...]:
     """
-    Actuator lengths picked from a JointState by name (other joints are ignored, as the ROS
-    convention has every joint of a robot in one message); InputError on any mismatch.
+    Pick the actuator lengths from a JointState by name; InputError on any mismatch.
+
+    Other joints are ignored, as the ROS convention has every joint of a robot in one message.
 
     Plain floats: the monitor calls it for every joint state.
     """
@@ -111,5 +112,5 @@ def joint_lengths(names: typing.Sequence[str], positions: typing.Sequence[float]
 
 
 def stamp_seconds(stamp: typing.Any) -> float:
-    """A builtin_interfaces/Time (rclpy or rosbags message) as float seconds."""
+    """Convert a builtin_interfaces/Time (rclpy or rosbags message) to float seconds."""
     return stamp.sec + stamp.nanosec * 1e-9

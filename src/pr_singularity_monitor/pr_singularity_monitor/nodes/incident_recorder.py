@@ -1,9 +1,11 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The incident recorder node: keeps the last seconds of the monitor's inputs and outputs and,
-on every stop (a rising edge of /singularity/stop after it was clear), writes them to an MCAP
-bag in incident_dir. Pure logic in incidents/recorder.py.
+The incident recorder node: keeps the last seconds and writes them to a bag on every stop.
+
+It keeps the last seconds of the monitor's inputs and outputs and, on every stop (a rising
+edge of /singularity/stop after it was clear), writes them to an MCAP bag in incident_dir.
+Pure logic in incidents/recorder.py.
 """
 
 from __future__ import annotations
@@ -82,10 +84,11 @@ def incident_reason(samples: typing.Iterable[recorder.Sample], stop_ns: int,
                     status_topic: str = '/' + STATUS_TOPIC,
                     diagnostics_topic: str = '/' + DIAGNOSTICS_TOPIC) -> str:
     """
-    Why the monitor stopped: the latched reasons of its first stopped status at or after the
-    stop, else (a stale-input stop: the monitor publishes no status while its inputs are
-    silent) those of its first /diagnostics after the stop that report it stopped. Topics as
-    the samples hold them (resolved names).
+    Why the monitor stopped: the latched reasons of its first stopped status at or after the stop.
+
+    Else (a stale-input stop: the monitor publishes no status while its inputs are silent) those
+    of its first /diagnostics after the stop that report it stopped. Topics as the samples hold
+    them (resolved names).
     """
     from_diagnostics = ''
     for s in samples:
@@ -154,7 +157,8 @@ class IncidentRecorderNode(Node):
                                               DIAGNOSTICS_QOS)
         self.create_timer(0.05, self.on_timer)
         self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics)
-        self.get_logger().info(f"recording {len(topics)} topics; incidents ({p['incident_pre_s']} s "
+        self.get_logger().info(f'recording {len(topics)} topics; '
+                               f"incidents ({p['incident_pre_s']} s "
                                f"before to {p['incident_post_s']} s after each stop) go to "
                                f"{self.root}, at most {p['incident_max_mb']} MB")
 
@@ -175,7 +179,7 @@ class IncidentRecorderNode(Node):
         return callback
 
     def on_stop_deadline(self, event: typing.Any) -> None:
-        """The monitor missed the stop topic's deadline: noted (log, /diagnostics)."""
+        """Note that the monitor missed the stop topic's deadline (log, /diagnostics)."""
         self.stop_deadline_missed += int(getattr(event, 'total_count_change', 1) or 1)
         if not self.stop_silent:
             self.stop_silent = True

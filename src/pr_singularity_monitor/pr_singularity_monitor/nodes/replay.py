@@ -31,8 +31,8 @@ PARAMETERS = (
     ParameterSpec('bag', '', 'path of the rosbag2 bag folder (metadata.yaml + .mcap); required'),
     ParameterSpec('rate', 1.0, 'playback rate factor (2.0 = twice as fast)', 1e-3, 1000.0),
     ParameterSpec('start_offset_s', 0.0, "skip this much of the bag's start (s)", 0.0, 1e9),
-    ParameterSpec('duration_s', 0.0, 'play only this much of the bag after the offset (s); 0 = all',
-                  0.0, 1e9),
+    ParameterSpec('duration_s', 0.0,
+                  'play only this much of the bag after the offset (s); 0 = all', 0.0, 1e9),
     ParameterSpec('loop', False, 'start over at the end instead of exiting'),
     ParameterSpec('topics', '', 'comma-separated topics to play; empty plays every topic'),
     ParameterSpec('remap', '', 'comma-separated FROM:=TO topic renames, e.g. /a:=/b'),
@@ -42,7 +42,8 @@ PARAMETERS = (
                   'rate), so that a monitor judging sample age on the system clock accepts the '
                   'recording; stamp faults (freeze, reorder, delay) keep their effect'),
     ParameterSpec('wait_for_subscribers_s', 0.0,
-                  'wait up to this long for a subscriber on every played topic before starting (s)',
+                  'wait up to this long for a subscriber on every played topic before '
+                  'starting (s)',
                   0.0, 600.0),
     ParameterSpec('progress_period_s', 5.0, 'log progress this often (s)', 0.1, 3600.0),
     ParameterSpec('faults', '',
@@ -63,7 +64,7 @@ def parse_remap(text: str) -> dict[str, str]:
 
 
 def message_class(msgtype: str) -> typing.Any:
-    """The rclpy message class of 'pkg/msg/Name'."""
+    """Return the rclpy message class of 'pkg/msg/Name'."""
     pkg, _, name = msgtype.split('/')
     try:
         return getattr(importlib.import_module(f'{pkg}.msg'), name)
@@ -111,7 +112,8 @@ class ReplayNode(Node):
             cls = message_class(info.msgtype)
             self.publishers_by_topic[info.name] = self.create_publisher(cls, out, REPLAY_QOS)
             out = self.publishers_by_topic[info.name].topic_name
-            if p['restamp'] and cls.get_fields_and_field_types().get('header') == 'std_msgs/Header':
+            if (p['restamp']
+                    and cls.get_fields_and_field_types().get('header') == 'std_msgs/Header'):
                 self.restamped[info.name] = cls
             self.get_logger().info(f'playing {info.name} -> {out} [{info.msgtype}], '
                                    f'{info.count} messages')
@@ -141,7 +143,7 @@ class ReplayNode(Node):
             self.on_sent(msg)
 
     def _restamp(self, raw: bytes, cls: typing.Any) -> typing.Any:
-        """The message with header.stamp moved by the offset of this pass's start."""
+        """Return the message with header.stamp moved by the offset of this pass's start."""
         out = deserialize_message(raw, cls)
         stamp = out.header.stamp
         recorded = stamp.sec * 1_000_000_000 + stamp.nanosec
@@ -214,7 +216,8 @@ def _play(node: ReplayNode, executor: typing.Any) -> None:
 
 def main(args: list[str] | None = None) -> int:
     """
-    Entry point of `ros2 run pr_singularity_monitor replay`; exit 1 on a bad bag or
-    configuration.
+    Entry point of `ros2 run pr_singularity_monitor replay`.
+
+    Exit 1 on a bad bag or configuration.
     """
     return run_node(NODE_NAME, ReplayNode, args, spin=_play, errors=(ConfigError, BagError))

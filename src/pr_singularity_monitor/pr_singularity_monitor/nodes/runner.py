@@ -1,8 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The one `main()` of every node: init, spin, one-line error and exit 1 on bad configuration,
-clean shutdown on Ctrl-C or an external shutdown.
+The one `main()` of every node: init, spin, exit status and shutdown.
+
+One-line error and exit 1 on bad configuration, clean shutdown on Ctrl-C or an external
+shutdown.
 
 A node that carries a safety flag (the monitor) passes `guard`: then no exception from a
 callback ends the process (the node is told, latches a stop and spins on), SIGINT and SIGTERM
@@ -41,8 +43,10 @@ class _Stop:
 def guarded_spin(node: Node, executor: Executor, on_error: typing.Callable[[BaseException], None],
                  stop: _Stop, period_s: float = 0.05) -> None:
     """
-    Spin until a signal or shutdown; an exception out of a callback goes to on_error and the
-    loop goes on (rclpy raises a callback's exception out of spin_once).
+    Spin until a signal or shutdown; an exception out of a callback does not end the loop.
+
+    The exception goes to on_error and the loop goes on (rclpy raises a callback's exception out
+    of spin_once).
     """
     while stop.signal is None and executor.context.ok():
         try:
@@ -61,9 +65,11 @@ def run_node(name: str, make: typing.Callable[[], Node], args: list[str] | None,
              guard: typing.Callable[[Node, BaseException], None] | None = None,
              last_word: typing.Callable[[Node], None] | None = None) -> int:
     """
-    0 on a normal end (a signal included); 1 (one line on stderr) when the node refuses its
-    configuration. With guard, callback exceptions go to guard(node, err) instead of ending
-    the process; last_word(node) runs before the node is destroyed on every way out.
+    Run a node; return 0 on a normal end (a signal included), 1 on a refused configuration.
+
+    On a refused configuration one line goes to stderr. With guard, callback
+    exceptions go to guard(node, err) instead of ending the process; last_word(node) runs before
+    the node is destroyed on every way out.
     """
     stop = _Stop()
     if guard is not None:
@@ -104,7 +110,7 @@ def run_node(name: str, make: typing.Callable[[], Node], args: list[str] | None,
 
 def failed_node(err: BaseException) -> Node | None:
     """
-    The Node whose constructor raised err (still alive in the traceback's frames), if any.
+    Return the Node whose constructor raised err (still alive in the traceback's frames), if any.
 
     A node refusing its parameters raises from its own __init__, so make() returned nothing;
     its rcl node (and /rosout publisher) exists until the exception is dropped.
