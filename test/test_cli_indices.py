@@ -26,7 +26,8 @@ def run_cli(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, s
 
 
 def test_pose_json_matches_core(capsys: pytest.CaptureFixture[str], robot: Robot) -> None:
-    code, out, _ = run_cli(capsys, 'indices', '--pose', '0.2174', '0.7052', '27.74', '14', '--json')
+    code, out, _ = run_cli(capsys, 'indices', '--pose', '0.2174', '0.7052', '27.74', '14',
+                           '--json')
     assert code == 0
     (rec,) = json.loads(out)
     assert set(rec) == KEYS
@@ -77,7 +78,8 @@ def test_missing_csv_and_bad_geometry(tmp_path: pathlib.Path,
     assert code == 2 and 'geometry' in err
 
 
-def test_demo_runs_the_main_job(tmp_path: pathlib.Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_demo_runs_the_main_job(tmp_path: pathlib.Path,
+                                capsys: pytest.CaptureFixture[str]) -> None:
     bags = pathlib.Path(__file__).resolve().parent.parent / 'bags'
     code, out, _ = run_cli(capsys, 'demo', '--bags', str(bags), '--out', str(tmp_path))
     assert code == 0

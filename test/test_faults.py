@@ -1,8 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Fault injection on a shipped (SYNTHETIC) bag: every fault raises the stop, with the
-expected reason, within its bound, and no status is lost for the poses that were sent.
+Fault injection on a shipped (SYNTHETIC) bag.
+
+Every fault raises the stop, with the expected reason, within its bound, and no status is lost
+for the poses that were sent.
 """
 
 from __future__ import annotations

@@ -1,8 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-One pr_msgs for both stacks: our built interfaces carry the type hashes of the builders'
-pr_4dof interfaces (expected values kept as data, measured from their package built apart).
+One pr_msgs for both stacks: our interfaces carry the type hashes of the builders' ones.
+
+Our built interfaces carry the type hashes of the builders' pr_4dof interfaces (expected
+values kept as data, measured from their package built apart).
 """
 
 from __future__ import annotations

@@ -1,10 +1,12 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The ROS side of a reset (issue 19, finding 15): the graph is unauthenticated, so any node on
-the domain can call /singularity/reset without the dashboard's token. The monitor logs what
-can honestly be known of the caller: rclpy passes a service callback no caller identity, so it
-names the nodes that hold a client of the service.
+The ROS side of a reset (issue 19, finding 15): the monitor names the service's clients.
+
+The graph is unauthenticated, so any node on the domain can call /singularity/reset without
+the dashboard's token. The monitor logs what can honestly be known of the caller: rclpy passes
+a service callback no caller identity, so it names the nodes that hold a client of the
+service.
 """
 
 from __future__ import annotations

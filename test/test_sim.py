@@ -60,7 +60,8 @@ def test_all_trajectories_are_reachable_and_sampled_at_0_1_s(robot: Robot) -> No
         assert robot.reachable(poses).all(), spec.name
 
 
-def test_simulation_is_deterministic_and_loses_control_below_the_hidden_limits(robot: Robot) -> None:
+def test_simulation_is_deterministic_and_loses_control_below_the_hidden_limits(
+        robot: Robot) -> None:
     model = PhysicalModel()
     a = simulate(robot, BY_NAME['TT2'].poses(), model, seed=7)
     b = simulate(robot, BY_NAME['TT2'].poses(), model, seed=7)
@@ -84,7 +85,8 @@ def test_mocap_noise_and_rates(robot: Robot) -> None:
     assert 0.2e-3 < np.std(y) < 0.3e-3
     q_err = sim.q_encoder - robot.inverse(np.column_stack(
         [np.interp(sim.t_encoder, sim.t_phys, sim.x_phys[:, i]) for i in range(4)]))
-    assert np.max(np.abs(q_err)) < 2e-3           # clearance: encoders and platform disagree a little
+    # clearance: encoders and platform disagree a little
+    assert np.max(np.abs(q_err)) < 2e-3
 
 
 def test_shipped_bags_match_their_manifest() -> None:

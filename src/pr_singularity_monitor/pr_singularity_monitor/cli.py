@@ -81,5 +81,5 @@ def main(argv: typing.Sequence[str] | None = None) -> int:
 
 
 def main_entry() -> int:
-    """The `singularity_tools <command>` console script (sys.argv holds the command)."""
+    """Run the `singularity_tools <command>` console script (sys.argv holds the command)."""
     return main(sys.argv[1:])

@@ -28,7 +28,8 @@ class PublishedPose(typing.NamedTuple):
 
 
 PUBLISHED_END_POSES: tuple[PublishedPose, ...] = (
-    PublishedPose('VT1', 0.2174, 0.7052, 27.74, 14.0, 0.0194, 2.90, 'Table 3 pose, Table 6 theory'),
+    PublishedPose('VT1', 0.2174, 0.7052, 27.74, 14.0, 0.0194, 2.90,
+                  'Table 3 pose, Table 6 theory'),
     PublishedPose('VT2', 0.087, 0.705, -3.93, 3.38, 0.0137, 1.44, 'Table 3 pose, Table 6 theory'),
     PublishedPose('VT3', 0.088, 0.724, 6.39, 15.66, 0.0145, 0.73, 'Table 3 pose, Table 6 theory'),
     PublishedPose('ACT1', 0.016, 0.7076, -14.67, 20.0, None, 0.0,

@@ -18,8 +18,8 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..monitoring.decision import Limits  # noqa: E402
 from .analyze import Analysis  # noqa: E402
+from ..monitoring.decision import Limits  # noqa: E402
 
 
 def normalised_rate(values: np.ndarray, dt: float) -> np.ndarray:

@@ -1,8 +1,9 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Loess (Cleveland 1979) local regression, used as the paper does (sec. 4.1) to smooth the
-8.3 ms OptiTrack samples and resample them to 0.1 s.
+Loess (Cleveland 1979) local regression, used as the paper does (sec. 4.1).
+
+It smooths the 8.3 ms OptiTrack samples and resamples them to 0.1 s.
 
 Local linear fit with tricube weights over a fixed time window, no robustness iterations. It is
 a few lines of numpy; the alternative (statsmodels' lowess) would bring statsmodels, pandas and

@@ -1,9 +1,11 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Pre-flight check of a planned trajectory (CSV t,x,z,theta_deg,psi_deg) against the limits:
-the samples below them, the first one, the dominant pair and the time left before it; the
-lowest speed_scale and the first PREDICTED warning the live monitor would give along it.
+Pre-flight check of a planned trajectory (CSV t,x,z,theta_deg,psi_deg) against the limits.
+
+It reports the samples below them, the first one, the dominant pair and the time left before
+it; the lowest speed_scale and the first PREDICTED warning the live monitor would give along
+it.
 
 The builders' reference files are read directly: --pr4dof-ref ref_cart_* (x z theta psi, m and
 rad, one row per --period) or --pr4dof-qinde ref_qinde_* (q13 q23 q33 q42, m) through the
@@ -52,7 +54,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def read_plan(path: str) -> tuple[np.ndarray, np.ndarray]:
-    """Times (N,) and poses (N, 4, m and rad) of a plan; CliError for bad content."""
+    """Read the times (N,) and poses (N, 4, m and rad) of a plan; CliError for bad content."""
     arr = read_csv_columns(path, COLUMNS)
     if not np.all(np.isfinite(arr)):
         raise CliError(f'{path}: non-finite values')
@@ -64,7 +66,7 @@ def read_plan(path: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def read_pr4dof(args: argparse.Namespace, robot: typing.Any) -> tuple[np.ndarray, np.ndarray]:
-    """Times and poses of a pr4dof reference file (ref_cart or ref_qinde)."""
+    """Read the times and poses of a pr4dof reference file (ref_cart or ref_qinde)."""
     if not (np.isfinite(args.period) and args.period > 0):
         raise CliError('--period must be > 0')
     try:

@@ -1,9 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The fault-injection scenarios: what is injected into a replay, what the monitor must do and
-within what time. Shared by the tests (which assert them) and the benchmark (which reports the
-measured detection latency).
+The fault-injection scenarios: what is injected, what the monitor must do and how fast.
+
+What is injected into a replay, what the monitor must do and within what time. Shared by the
+tests (which assert them) and the benchmark (which reports the measured detection latency).
 """
 
 from __future__ import annotations
@@ -39,7 +40,8 @@ class FaultCase(typing.NamedTuple):
 
 CASES: tuple[FaultCase, ...] = (
     FaultCase('mocap cut 0.5 s', f'drop:{POSE}:{FAULT_START_S}:0.5', Reason.STALE_INPUT,
-              TIMEOUT_S + 0.01 + SLACK_S, 'stale input: stop within pose_timeout + watchdog period'),
+              TIMEOUT_S + 0.01 + SLACK_S,
+              'stale input: stop within pose_timeout + watchdog period'),
     FaultCase('encoder cut 0.5 s', f'drop:{JOINTS}:{FAULT_START_S}:0.5',
               Reason.STALE_INPUT | Reason.BAD_INPUT, TIMEOUT_S + 0.01 + SLACK_S,
               'stale joint states (or pose/joint stamps too far apart)'),

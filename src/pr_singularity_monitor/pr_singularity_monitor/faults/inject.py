@@ -71,7 +71,7 @@ def _corrupt(message: BagMessage) -> BagMessage:
 
 def apply_faults(messages: typing.Sequence[BagMessage],
                  faults: typing.Iterable[Fault]) -> list[BagMessage]:
-    """The messages with each fault applied, re-sorted by (new) send time."""
+    """Return the messages with each fault applied, re-sorted by (new) send time."""
     out = list(messages)
     if not out:
         return out

@@ -17,7 +17,8 @@ from .rotation import (
 from .screws import PAIR_LABELS, PAIRS
 
 __all__ = [
-    'ACTUATORS', 'ForwardSolutions', 'AC_LINEAR_GAP_TOL', 'AC_OMEGA_TOL_DEG', 'PAPER_DET_JD_LIMIT', 'PAPER_OMEGA_LIMIT_DEG',
+    'ACTUATORS', 'ForwardSolutions', 'AC_LINEAR_GAP_TOL', 'AC_OMEGA_TOL_DEG', 'PAPER_DET_JD_LIMIT',
+    'PAPER_OMEGA_LIMIT_DEG',
     'PAIRS', 'PAIR_LABELS', 'TYPE2_DET_TOL', 'Classification', 'Geometry', 'GeometryError',
     'Indices', 'Robot', 'angles_from_matrix', 'angles_from_quaternion', 'angular_velocity',
     'as_poses', 'classify', 'matrix_from_quaternion', 'quaternion_from_angles', 'rotation',

@@ -92,7 +92,11 @@ def check(p: dict[str, typing.Any]) -> None:
 
 
 def robot_from_params(robot: Robot, p: dict[str, typing.Any], logger: typing.Any) -> Robot:
-    """The robot to monitor: robot_config_params, when set, wins over geometry_file (logged)."""
+    """
+    Return the robot to monitor.
+
+    robot_config_params, when set, wins over geometry_file (logged).
+    """
     vector = p.get('robot_config_params')
     if not vector:
         return robot
@@ -200,8 +204,10 @@ class Pr4dofIo:
 
     def _out(self, status: Status, stamp: Time, frame_id: str, received: float) -> None:
         """
-        Our status first; then, as the builders' ang_ots and for_jac nodes fill them (header
-        stamp and frame_id of the input, init_time = receipt, current_time = publish).
+        Publish our status first; then the builders' messages.
+
+        As the builders' ang_ots and for_jac nodes fill them: header stamp and frame_id of the
+        input, init_time = receipt, current_time = publish.
         """
         self.publish_status(status, stamp)
         clean = bool(status.w) and status.level != Level.STOP and not status.stop

@@ -45,8 +45,10 @@ class PhysicalModel:
     clearance_max_angle_deg: float = 2.5     # paper sec. 4.2: 2.5 deg
     loss_det_jd: float = 0.0135              # hidden: control is lost below this |det_jd| ...
     loss_omega_deg: float = 1.0              # ... or below this Omega_min (AC points, sec. 4.4)
-    drift_speed: float = 0.05                # after the loss: m/s (and rad/s) along the free direction
-    stop_delay_s: float = 0.5                # the operator stops the trajectory this long after the loss
+    # after the loss: m/s (and rad/s) along the free direction
+    drift_speed: float = 0.05
+    # the operator stops the trajectory this long after the loss
+    stop_delay_s: float = 0.5
     hold_end_s: float = 1.0                  # the platform is held at the end pose this long
     mocap_noise_m: float = 2.5e-4            # 1 sigma; "0.5 mm accuracy"
     mocap_noise_deg: float = 0.05
@@ -58,7 +60,8 @@ class Execution(typing.NamedTuple):
 
     completed: bool
     loss_time_s: float | None      # time control was lost (s from start)
-    loss_sample: int | None        # 0.1 s reference sample at the loss (Table 5 "stops at sample N")
+    # 0.1 s reference sample at the loss (Table 5 "stops at sample N")
+    loss_sample: int | None
     loss_cause: str | None         # "det_jd" or "omega"
     stop_time_s: float             # end of the recording
 
@@ -78,7 +81,8 @@ class Simulated(typing.NamedTuple):
     execution: Execution
 
 
-def _pose_step(robot: Robot, x: np.ndarray, q_target: np.ndarray, iterations: int = 4) -> np.ndarray:
+def _pose_step(robot: Robot, x: np.ndarray, q_target: np.ndarray,
+               iterations: int = 4) -> np.ndarray:
     """Newton on q(X) = q_target from the previous pose (stays on the assembly branch)."""
     for _ in range(iterations):
         dq = robot.inverse(x)[0] - q_target
@@ -119,7 +123,8 @@ def simulate(robot: Robot, x_ref: np.ndarray, model: PhysicalModel, seed: int) -
         if loss_time is None:
             q_act = q_act + alpha * (q_ref_ctl[k] - q_act)
             x_true = _pose_step(robot, x_true, q_act)
-            play = beta * play + math.sqrt(1 - beta ** 2) * model.clearance_sigma_m * rng.normal(size=4)
+            play = (beta * play
+                    + math.sqrt(1 - beta ** 2) * model.clearance_sigma_m * rng.normal(size=4))
             a = robot.dq_dx(x_true)[0]
             x_phys = x_true + _saturate(np.linalg.solve(a, play), model)
             ind = robot.indices(x_phys)
