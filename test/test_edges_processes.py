@@ -60,8 +60,9 @@ HUGE = [1e308, 0.75, 0.75, 0.72]
 
 class EdgeProbe(Probe):
     """
-    The shared Probe's topics under a namespace, plus /diagnostics, /clock and the reset
-    service (Probe itself is bound to the absolute names).
+    The shared Probe's topics under a namespace, plus /diagnostics, /clock and the reset service.
+
+    Probe itself is bound to the absolute names.
     """
 
     def __init__(self, context: typing.Any, ns: str = '') -> None:
@@ -95,8 +96,9 @@ class EdgeProbe(Probe):
 @pytest.fixture()
 def graph(ros_context):
     """
-    A SingleThreadedExecutor, a factory of probes (one per namespace) and of monitor
-    processes; every process still running at the end is stopped.
+    Yield a SingleThreadedExecutor, a factory of probes and one of monitor processes.
+
+    Probes: one per namespace. Every process still running at the end is stopped.
     """
     executor = SingleThreadedExecutor(context=ros_context)
     probes: list[EdgeProbe] = []
@@ -125,7 +127,7 @@ def graph(ros_context):
 
 
 def ns_args(ns: str) -> list[str]:
-    """A monitor under namespace ns: the namespace and each used name remapped into it."""
+    """Return a monitor's arguments under namespace ns: the namespace, each name remapped."""
     args = ['-r', f'__ns:={ns}']
     for name in REMAPPED:
         args += ['-r', f'{name}:={ns}{name}']
@@ -150,8 +152,10 @@ def reset(executor, probe: EdgeProbe) -> Trigger.Response:
 def reset_after_clean(executor, probe: EdgeProbe, robot: Robot, x: np.ndarray = SAFE,
                       tries: int = 5) -> Trigger.Response:
     """
-    Stream x for more than the reset window, then reset; again (a stall of this machine can
-    break a window) until it succeeds or `tries` resets were refused.
+    Stream x for more than the reset window, then reset, until a reset succeeds.
+
+    It tries again (a stall of this machine can break a window) until it succeeds or `tries`
+    resets were refused.
     """
     for _ in range(tries):
         stream(executor, probe, robot, x, WINDOW_S + 0.2)
@@ -163,8 +167,10 @@ def reset_after_clean(executor, probe: EdgeProbe, robot: Robot, x: np.ndarray = 
 
 def clear(executor, probe: EdgeProbe, robot: Robot) -> None:
     """
-    Stream SAFE until the stop reads False, by itself (the start-up stop) or after a reset
-    (a stall latched a stale stop, or a previous test step latched one). Asserts it did.
+    Stream SAFE until the stop reads False, by itself or after a reset.
+
+    By itself: the start-up stop; after a reset: a stall latched a stale stop, or a previous
+    test step latched one. Asserts it did.
     """
     stream(executor, probe, robot, SAFE, 3.0, until=lambda: probe.last_stop() is False)
     for _ in range(5):
@@ -178,8 +184,10 @@ def clear(executor, probe: EdgeProbe, robot: Robot) -> None:
 def send_garbage(executor, probe: EdgeProbe, robot: Robot, q: typing.Sequence[float] | None,
                  pose: dict[str, typing.Any] | None, n: int = 3) -> None:
     """
-    n pairs, 10 ms apart, of garbage joints q with SAFE's pose, or of SAFE's joints with a
-    garbage pose (keyword arguments of Probe.send_pose: x, y, quat).
+    Send n pairs, 10 ms apart, of garbage joints q or of a garbage pose.
+
+    Garbage joints q go with SAFE's pose, or SAFE's joints with a garbage pose (keyword
+    arguments of Probe.send_pose: x, y, quat).
     """
     good_q = robot.inverse(SAFE)[0]
     for _ in range(n):
@@ -300,8 +308,10 @@ class SimClock:
     def stream(self, x: np.ndarray, seconds: float, *, tick: bool = True,
                until: typing.Callable[[], bool] | None = None) -> None:
         """
-        Pairs of x every 10 ms stamped on the sim clock; with tick, the clock advances by
-        10 ms per pair and is published; without, it stands still and is not published.
+        Send pairs of x every 10 ms stamped on the sim clock.
+
+        With tick, the clock advances by 10 ms per pair and is published; without, it stands
+        still and is not published.
         """
         q = self.robot.inverse(x)[0]
         end = time.monotonic() + seconds
@@ -316,8 +326,9 @@ class SimClock:
 
     def pause(self, seconds: float) -> None:
         """
-        Nothing published for `seconds` (the monitor takes what is in flight); the sim clock
-        then resumes where wall time is.
+        Publish nothing for `seconds`; the sim clock then resumes where wall time is.
+
+        The monitor takes what is in flight.
         """
         spin_for(self.executor, seconds)
         self.t += seconds
@@ -475,8 +486,9 @@ def test_namespaced_monitors_keep_a_state_file_each(graph, robot, tmp_path) -> N
 @contextlib.contextmanager
 def small_tmpfs(mount_point: pathlib.Path, case: str) -> typing.Iterator[None]:
     """
-    A 64 KiB tmpfs at mount_point, filled to ENOSPC or remounted read-only; unmounted at
-    the end whatever happens.
+    Mount a 64 KiB tmpfs at mount_point, filled to ENOSPC or remounted read-only.
+
+    It is unmounted at the end whatever happens.
     """
     mount_point.mkdir()
     subprocess.run(['mount', '-t', 'tmpfs', '-o', 'size=64k', 'tmpfs', str(mount_point)],
@@ -508,8 +520,8 @@ def names_state_file(message: str, state: pathlib.Path) -> bool:
 
 
 @pytest.mark.parametrize('case', ['full', 'read-only'])
-def test_unwritable_state_file_is_an_error_and_refuses_resets(graph, robot, tmp_path,
-                                                             case) -> None:
+def test_unwritable_state_file_is_an_error_and_refuses_resets(
+        graph, robot, tmp_path, case) -> None:
     if os.geteuid() != 0:
         pytest.skip('mounting a tmpfs needs root')
     executor, make_probe, monitor = graph

@@ -98,7 +98,8 @@ class MonitorSequences(RuleBasedStateMachine):
         super().__init__()
         # State files in memory where the machine has it: fsync of each latch change is the
         # product's behaviour, but on a disk it would cost more than the rest of a sequence.
-        self.dir = tempfile.TemporaryDirectory(dir='/dev/shm' if os.path.isdir('/dev/shm') else None)
+        self.dir = tempfile.TemporaryDirectory(
+            dir='/dev/shm' if os.path.isdir('/dev/shm') else None)
         self.t = BASE_MS
         self.monitor = self._start()
         self.pending = False          # a stop condition since the last accepted reset
@@ -142,8 +143,9 @@ class MonitorSequences(RuleBasedStateMachine):
 
     def _stamp(self, stream: str, kind: str, k: int) -> int:
         """
-        A stamp (ms) of the kind asked for, on the stream's residue; `fresh` and `jitter`
-        ones carry the stream's steady delay.
+        Return a stamp (ms) of the kind asked for, on the stream's residue.
+
+        `fresh` and `jitter` ones carry the stream's steady delay.
         """
         r = RESIDUE[stream]
         last = self.streams[stream].last_stamp
@@ -161,7 +163,7 @@ class MonitorSequences(RuleBasedStateMachine):
         return 4 * ((now - r) // 4) + r
 
     def _tick(self, dt: int) -> None:
-        """dt ms pass; the watchdog runs as its timer would."""
+        """Let dt ms pass; the watchdog runs as its timer would."""
         self.t += dt
         self.monitor.t = self.t / 1000
         self.monitor.node.on_watchdog()
@@ -172,7 +174,11 @@ class MonitorSequences(RuleBasedStateMachine):
                 self._condition(name)
 
     def _condition(self, stream: str) -> None:
-        """A stop condition on a stream: the newest sample is not ok, the clean run breaks."""
+        """
+        Record a stop condition on a stream.
+
+        The newest sample is not ok, the clean run breaks.
+        """
         s = self.streams[stream]
         s.newest_ok = False
         s.clean_since = None
@@ -209,8 +215,10 @@ class MonitorSequences(RuleBasedStateMachine):
 
     def _no_data(self, stream: str) -> None:
         """
-        A sample that cannot be judged (NO_DATA): the newest is not ok, the clean run
-        breaks, a stop condition once the start-up stop is over.
+        Record a sample that cannot be judged (NO_DATA).
+
+        The newest is not ok, the clean run breaks, a stop condition once the start-up stop
+        is over.
         """
         s = self.streams[stream]
         s.newest_ok = False
@@ -255,14 +263,13 @@ class MonitorSequences(RuleBasedStateMachine):
         self._send_joints(q, stamp / 1000, names)
         self._joint_outcome(member, stamp, garbage not in (None, 'extra'))
 
-
     @staticmethod
     def _allowed(dt_ms: int) -> float:
         return min(SPEED_M_PER_MS * max(dt_ms, 0), STEP_CAP_M) + STEP_NOISE_M
 
     def _joint_outcome(self, member: str | None, stamp: int, bad_content: bool,
                        q: np.ndarray | None = None) -> None:
-        """What the rules make of a joint state of member's lengths (or of q, a glitch)."""
+        """Apply what the rules make of a joint state of member's lengths (or of q, a glitch)."""
         q = Q[member] if q is None else q
         self._received('joint')
         if self.clock_zero:
@@ -315,9 +322,10 @@ class MonitorSequences(RuleBasedStateMachine):
     @rule(k=st.integers(0, 10_000))
     def joint_glitch(self, k: int) -> None:
         """
-        One plausible joint state 0.3 m off the last accepted one on one actuator (a second
-        publisher, a bit error; more than the largest step allowed, whatever the time since):
-        rejected; three in a row are a move while unobserved.
+        Send one plausible joint state 0.3 m off the last accepted one on one actuator.
+
+        A second publisher, a bit error; more than the largest step allowed, whatever the time
+        since: rejected; three in a row are a move while unobserved.
         """
         self._tick(4)
         if self.last_joint is None or self.clock_zero:
@@ -404,8 +412,10 @@ class MonitorSequences(RuleBasedStateMachine):
     @rule(zero=st.sampled_from([False, False, True]))
     def node_clock(self, zero: bool) -> None:
         """
-        use_sim_time: the node clock reads 0 (no /clock yet, or a sim clock gone back to 0)
-        or runs. The steady clock, timeouts and the watchdog go on either way.
+        Make the node clock (use_sim_time) read 0 or run.
+
+        It reads 0 with no /clock yet, or a sim clock gone back to 0. The steady clock,
+        timeouts and the watchdog go on either way.
         """
         self.clock_zero = zero
 
@@ -429,8 +439,9 @@ class MonitorSequences(RuleBasedStateMachine):
                                  + ['clean_then_reset'] * 2))
     def service(self, action: str) -> None:
         """
-        Resets are common, restarts and long clean runs rarer (each costs a node or 60
-        callbacks).
+        Ask for a service action: resets are common, restarts and long clean runs rarer.
+
+        Each of the rarer ones costs a node or 60 callbacks.
         """
         getattr(self, action)()
 
@@ -450,8 +461,9 @@ class MonitorSequences(RuleBasedStateMachine):
 
     def restart(self) -> None:
         """
-        The process ends (a crash and respawn is the same: the file was written at each
-        change) and a new node starts on the same state file.
+        End the process and start a new node on the same state file.
+
+        A crash and respawn is the same: the file was written at each change.
         """
         self.monitor.destroy()
         self.monitor = self._start()
@@ -469,7 +481,7 @@ class MonitorSequences(RuleBasedStateMachine):
         assert self.monitor.stop
 
     def _saved_member(self) -> str | None:
-        """The member at the branch pose of the state file, when it holds a latched stop."""
+        """Return the member at the branch pose of the state file, when it holds a latched stop."""
         try:
             with open(os.path.join(self.dir.name, 'state.json'), encoding='utf-8') as f:
                 saved = json.load(f)
@@ -484,8 +496,10 @@ class MonitorSequences(RuleBasedStateMachine):
 
     def clean_then_reset(self) -> None:
         """
-        240 ms of valid safe samples on every stream (each with its current steady delay),
-        then a reset: accepted exactly when the rules allow it (liveness as well as safety).
+        Send 240 ms of valid safe samples on every stream, then a reset.
+
+        Each stream's samples carry its current steady delay; the reset is accepted exactly
+        when the rules allow it (liveness as well as safety).
         """
         for _ in range(30):
             self.joint_state('safe_a', 'fresh', 0, None)
@@ -521,11 +535,13 @@ class MonitorSequences(RuleBasedStateMachine):
 
 class Pr4dofSequences(MonitorSequences):
     """
-    The same sequences through the builders' topics (input_profile pr4dof, PRArrayH on
-    x_mocap_sync and joint_position): the oracle is unchanged. Their messages carry robot
-    coordinates and four lengths by position, so every kind of garbage becomes a non-finite
-    value (a missing joint: no fourth length) and extra joints cannot ride along. The frozen-
-    value rule is off here (these members repeat exactly); test_pr4dof_profile holds it.
+    Run the same sequences through the builders' topics; the oracle is unchanged.
+
+    The topics: input_profile pr4dof, PRArrayH on x_mocap_sync and joint_position. Their
+    messages carry robot coordinates and four lengths by position, so every kind of garbage
+    becomes a non-finite value (a missing joint: no fourth length) and extra joints cannot
+    ride along. The frozen-value rule is off here (these members repeat exactly);
+    test_pr4dof_profile holds it.
     """
 
     PROFILE = {'input_profile': 'pr4dof', 'max_repeated_poses': 0}
@@ -565,7 +581,8 @@ def test_stop_never_reads_false_without_cause(shared_context, source: str, examp
     machine = type(f'{base.__name__}_{source}_{core}', (base,),
                    {'SOURCE': source, 'CORE': core, 'context': shared_context})
     machine.TestCase.settings = settings(
-        max_examples=max(1, int(examples * CORE_SHARE[core])) * SCALE, stateful_step_count=STEPS, deadline=None,
+        max_examples=max(1, int(examples * CORE_SHARE[core])) * SCALE, stateful_step_count=STEPS,
+        deadline=None,
         suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
         derandomize=SCALE == 1)
     machine.TestCase().runTest()

@@ -50,9 +50,11 @@ IDENTITY = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
 PARAMETERS = (
     ParameterSpec('input_profile', 'ros',
                   "ros: PoseStamped + JointState; pr4dof: the builders' pr_msgs topics in and "
-                  'out (PRArrayH / PRMocap in, PROTS + PRFloatH + PRBoolH out; docs/rehab-stack.md)'),
+                  'out (PRArrayH / PRMocap in, PROTS + PRFloatH + PRBoolH out; '
+                  'docs/rehab-stack.md)'),
     ParameterSpec('pose_topic', 'mocap/platform/pose',
-                  'geometry_msgs/PoseStamped of the tracked platform rigid body (sensor-data QoS)'),
+                  'geometry_msgs/PoseStamped of the tracked platform rigid body '
+                  '(sensor-data QoS)'),
     ParameterSpec('joint_states_topic', 'joint_states',
                   'sensor_msgs/JointState with the actuator lengths (m), sensor-data QoS; other '
                   'joints in the same message are ignored'),
@@ -73,7 +75,8 @@ PARAMETERS = (
                   'a joint state whose step from the last accepted one is faster than this '
                   '(+1 mm) is a glitch: BAD_INPUT, and the tracked branch does not move (m/s)',
                   1e-3, 100.0),
-    ParameterSpec('base_frame_id', 'base_link', 'frame_id of the robot base O_f in published status'),
+    ParameterSpec('base_frame_id', 'base_link',
+                  'frame_id of the robot base O_f in published status'),
     ParameterSpec('mocap_frame_id', '',
                   'required frame_id of incoming poses; empty accepts any frame'),
     ParameterSpec('mocap_to_base', IDENTITY,
@@ -84,7 +87,8 @@ PARAMETERS = (
     ParameterSpec('det_jd_limit', 0.015, 'stop when |det_jd| is below this (m^2; a limit '
                   'belongs to one build: det_jd scales with the square of its size)',
                   1e-6, 0.999),
-    ParameterSpec('omega_limit_deg', 1.80, 'stop when min Omega_ij is below this (deg)', 1e-3, 89.0),
+    ParameterSpec('omega_limit_deg', 1.80, 'stop when min Omega_ij is below this (deg)',
+                  1e-3, 89.0),
     ParameterSpec('omega_limits_deg', Parameter.Type.DOUBLE_ARRAY,
                   'per-pair Omega limits (deg), six doubles for pairs 12 13 14 23 24 34; 0.0 = '
                   'that pair is not judged; unset/empty = omega_limit_deg for all six'),
@@ -101,7 +105,8 @@ PARAMETERS = (
     ParameterSpec('assembly_mode', 0,
                   'expected sign of det_jd: +1 or -1, or 0 to learn it from the first valid pose',
                   -1, 1),
-    ParameterSpec('y_offset_max_m', 0.01, 'reject poses with |y| of O_m above this (m)', 1e-6, 1.0),
+    ParameterSpec('y_offset_max_m', 0.01, 'reject poses with |y| of O_m above this (m)',
+                  1e-6, 1.0),
     ParameterSpec('off_model_max_deg', 3.0,
                   'reject poses whose rotation leaves Ry*Rz by more than this (deg)', 1e-3, 90.0),
     ParameterSpec('ik_residual_max_m', 0.01,
@@ -127,7 +132,8 @@ PARAMETERS = (
                   'newest joint state by more (s)', 1e-4, 0.5),
     ParameterSpec('reset_window_s', 0.2,
                   'a reset needs every required input accepted, fresh and safe for this long '
-                  '(s), and hold at least three clean samples of each (two input periods); at least twice '
+                  '(s), and hold at least three clean samples of each (two input periods); '
+                  'at least twice '
                   'watchdog_period_s', 1e-3, 60.0),
     ParameterSpec('state_file', '',
                   'latch state file; empty = $ROS_HOME/pr_singularity_monitor/<namespace>/'
@@ -166,7 +172,7 @@ LIMIT_PARAMETERS = ('det_jd_limit', 'omega_limit_deg', 'warn_margin', 'calibrati
 
 
 def core_config(p: dict[str, typing.Any]) -> CoreConfig:
-    """The pure core's configuration from the declared parameters; ConfigError when invalid."""
+    """Build the pure core's configuration from the declared parameters; ConfigError if invalid."""
     if p['input_profile'] not in INPUT_PROFILES:
         raise ConfigError(f"input_profile must be one of {', '.join(INPUT_PROFILES)}, got "
                           f"{p['input_profile']!r}")
@@ -295,7 +301,8 @@ class MonitorNode(Node):
         self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics, clock=steady)
         self.publish_stop()
         self.get_logger().info(
-            f"monitoring {inputs} ({p['input_profile']} profile, pose_source {p['pose_source']}, joints "
+            f"monitoring {inputs} ({p['input_profile']} profile, "
+            f"pose_source {p['pose_source']}, joints "
             f"{', '.join(p['joint_names'])}); limits |det_jd| {self.limits.det_jd_limit}, "
             f'Omega {self.limits.omega_limit_deg} deg '
             f"({p['calibration_source'] or 'paper defaults'}); state file {self.state_path}; "
@@ -350,8 +357,10 @@ class MonitorNode(Node):
 
     def on_callback_error(self, err: BaseException, where: str = 'a callback') -> None:
         """
-        Any exception while handling input, a timer or a service: the sample or event is
-        unjudged, so a latched BAD_INPUT stop; logged once per kind, and the node runs on.
+        Handle any exception while handling input, a timer or a service.
+
+        The sample or event is unjudged, so a latched BAD_INPUT stop; logged once per kind,
+        and the node runs on.
         """
         try:
             self.core.fault()                      # first: nothing below may keep it from us
@@ -366,9 +375,11 @@ class MonitorNode(Node):
 
     def last_word(self) -> None:
         """
-        On the way out (a signal, an exception out of the executor, a normal end): stop True
-        to every subscriber, waiting briefly for reliable delivery. A restart starts from the
-        state file; a subscriber asking for the stop topic's deadline is told of a silence.
+        Send stop True to every subscriber on the way out.
+
+        On the way out: a signal, an exception out of the executor, a normal end. It waits
+        briefly for reliable delivery. A restart starts from the state file; a subscriber
+        asking for the stop topic's deadline is told of a silence.
         """
         msg = Bool(data=True)
         self.stop_pub.publish(msg)
@@ -390,13 +401,18 @@ class MonitorNode(Node):
 
     def _lost(self, stream: str, event: typing.Any) -> None:
         """
-        Samples the middleware dropped before the callback (a backlog under the newest-sample
-        policy, or losses on the network): counted for /diagnostics.
+        Count, for /diagnostics, samples the middleware dropped before the callback.
+
+        They come from a backlog under the newest-sample policy, or losses on the network.
         """
         self.lost[stream] += int(event.total_count_change)
 
     def on_incompatible_qos(self, event: typing.Any) -> None:
-        """A publisher on an input topic whose QoS cannot match: its data will never arrive."""
+        """
+        Handle a publisher on an input topic whose QoS cannot match.
+
+        Its data will never arrive.
+        """
         self.episodes.set('incompatible_qos', True,
                           f'an input publisher has incompatible QoS (policy '
                           f'{event.last_policy_kind}); its data cannot be received')
@@ -464,7 +480,11 @@ class MonitorNode(Node):
     # --- publishing ---------------------------------------------------------------------
 
     def publish_stop(self, force: bool = False) -> None:
-        """The flag; with force, True whatever the core says (its state may be the fault)."""
+        """
+        Publish the flag; with force, True whatever the core says.
+
+        With force, the core's state may be the fault.
+        """
         stopped = True if force else self.core.latch.stopped
         self.stop_pub.publish(Bool(data=stopped))
         if self.pr4dof is not None:
