@@ -173,8 +173,9 @@ def feed_live(executor, monitor, probe, robot: Robot, x: np.ndarray, seconds: fl
 
 def warn_pose(robot: Robot) -> np.ndarray:
     """
-    A pose on the way from SAFE to VT2's end whose indices are between 1x and 1.2x the
-    limits: WARN (found here from the core's indices, not assumed).
+    Find a pose on the way from SAFE to VT2's end whose indices are 1x to 1.2x the limits.
+
+    Such a pose is WARN (found here from the core's indices, not assumed).
     """
     unsafe = np.array([0.087, 0.705, math.radians(-3.93), math.radians(3.38)])
     path = SAFE + np.linspace(0, 1, 201)[:, None] * (unsafe - SAFE)
@@ -219,8 +220,10 @@ anything = st.one_of(finite, st.just(math.nan), st.just(math.inf), st.just(-math
 
 def independent_validity(robot: Robot, pos, quat) -> bool:
     """
-    A pose the monitor may call safe: finite, unit quaternion, on the robot's model, inside
-    the workspace, above the paper's limits. Written without the node's code path.
+    Judge whether the monitor may call a pose safe.
+
+    Safe: finite, unit quaternion, on the robot's model, inside the workspace, above the
+    paper's limits. Written without the node's code path.
     """
     if not all(math.isfinite(v) for v in (*pos, *quat)):
         return False
@@ -237,12 +240,13 @@ def independent_validity(robot: Robot, pos, quat) -> bool:
     return abs(ind.det_jd[0]) >= 0.015 and ind.omega_min_deg[0] >= 1.8
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(pos=st.tuples(anything, anything, anything), quat=st.tuples(anything, anything, anything,
-                                                                      anything),
+@settings(max_examples=150, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(pos=st.tuples(anything, anything, anything),
+       quat=st.tuples(anything, anything, anything, anything),
        near=st.booleans())
-def test_fuzzed_poses_never_kill_the_node_nor_read_safe_when_invalid(ros_context, robot: Robot,
-                                                                      pos, quat, near) -> None:
+def test_fuzzed_poses_never_kill_the_node_nor_read_safe_when_invalid(
+        ros_context, robot: Robot, pos, quat, near) -> None:
     if near:   # also explore poses close to valid ones
         pos = (0.1 + 0.01 * np.tanh(pos[0]), 0.002 * np.tanh(pos[1]), 0.7 + 0.01 * np.tanh(pos[2]))
         quat = tuple(0.02 * np.tanh(v) for v in quat[:3]) + (1.0,)
@@ -272,12 +276,14 @@ def test_fuzzed_poses_never_kill_the_node_nor_read_safe_when_invalid(ros_context
         monitor.destroy_node()
 
 
-@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=100, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(names=st.one_of(
     st.lists(st.sampled_from(['q13', 'q23', 'q33', 'q42', 'other', '']), max_size=6),
     st.permutations(['q13', 'q23', 'q33', 'q42', 'knee', 'hip'])),
     positions=st.lists(anything, max_size=6))
-def test_fuzzed_joint_states_never_kill_the_node(ros_context, robot: Robot, names, positions) -> None:
+def test_fuzzed_joint_states_never_kill_the_node(ros_context, robot: Robot, names,
+                                                 positions) -> None:
     monitor = MonitorNode(context=ros_context, parameter_overrides=overrides(
         {'pose_timeout_s': 60.0, 'joint_state_timeout_s': 60.0, 'max_sample_age_s': 0.0}))
     try:

@@ -1,12 +1,13 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The edges of the stop's promise (issue 18), through the node's own callbacks on a fake clock:
-absurd joint values, encoder glitches (one message, a second publisher), seeding of the encoder
-branch (a wrong initial_pose, a start away from home, accept_assembly_mode at a singular pose),
-the latched NO_DATA restart, a state file that cannot be written, and the parameters checked
-together. The real-process cases (SIGTERM, SIGKILL and the deadline, a negative /clock,
-namespaces, full and read-only disks) are in test_edges_processes.py.
+The edges of the stop's promise (issue 18), through the node's own callbacks on a fake clock.
+
+The edges: absurd joint values, encoder glitches (one message, a second publisher), seeding of the
+encoder branch (a wrong initial_pose, a start away from home, accept_assembly_mode at a singular
+pose), the latched NO_DATA restart, a state file that cannot be written, and the parameters checked
+together. The real-process cases (SIGTERM, SIGKILL and the deadline, a negative /clock, namespaces,
+full and read-only disks) are in test_edges_processes.py.
 """
 
 from __future__ import annotations
@@ -117,8 +118,9 @@ def test_an_exception_in_a_callback_latches_a_stop_and_the_node_runs_on(driven) 
 
 def test_the_guarded_spin_survives_a_raising_callback(ros_context) -> None:
     """
-    What escapes a callback out of the executor (rclpy's own /clock handler raises on a
-    negative time) goes to the node, and the executor spins on.
+    Check that what escapes a callback out of the executor goes to the node; it spins on.
+
+    rclpy's own /clock handler raises on a negative time; the executor spins on.
     """
     node = Node('raiser', context=ros_context)
     ticks, errors = [], []
@@ -173,6 +175,8 @@ def test_a_second_publisher_of_glitches_is_rejected_sample_by_sample(driven) -> 
 
 def test_a_jump_off_the_first_order_path_loses_the_branch(driven) -> None:
     """
+    Check that a tracked step far off its first-order prediction is another branch.
+
     A tracked step that leaves its first-order prediction A^-1 dq by more than half of it
     is another branch: ASSEMBLY_MODE, and with encoders the branch is unknown until seeded.
     """
@@ -347,8 +351,9 @@ def test_indefensible_tolerances_are_refused(driven, name: str, value: float) ->
 
 def test_a_reset_needs_three_clean_samples(driven) -> None:
     """
-    reset_window_s of 1 ms: two input periods are still required (the review reset after
-    one pair with reset_window_s 0).
+    Check that with reset_window_s of 1 ms two input periods are still required.
+
+    The review reset after one pair with reset_window_s 0.
     """
     m = driven(reset_window_s=0.001, watchdog_period_s=0.0005)
     for _ in range(30):

@@ -34,7 +34,11 @@ DT = 0.01                      # the builders' controller period
 
 
 def jitter(x, k: int) -> np.ndarray:
-    """A real mocap pose never repeats exactly (0.5 mm camera noise): 0.1 um steps of x."""
+    """
+    Return x plus 0.1 um steps (k mod 5 of them, on its first coordinate).
+
+    A real mocap pose never repeats exactly (0.5 mm camera noise).
+    """
     return np.asarray(x) + np.array([1e-7 * (k % 5), 0.0, 0.0, 0.0])
 
 
@@ -57,8 +61,10 @@ class Pr4dofDriven(DrivenMonitor):
 
     def pr_pair(self, robot: Robot, x, pose_stamp: float | None = None, pose=None) -> None:
         """
-        One joint_position and one x_mocap_sync sample (the builders' synchroniser stamps
-        the pose with its joint sample's stamp and puts an iteration counter in frame_id).
+        Send one joint_position and one x_mocap_sync sample.
+
+        The builders' synchroniser stamps the pose with its joint sample's stamp and puts an
+        iteration counter in frame_id.
         """
         self.iteration += 1
         stamp = self.node_now
@@ -98,7 +104,7 @@ def numeric_jacobian(robot: Robot, x: np.ndarray, h: float = 1e-6) -> np.ndarray
 
 
 def numeric_det(robot: Robot, x: np.ndarray) -> float:
-    """What the builders' for_jac node publishes: det(dq/dX)."""
+    """Compute what the builders' for_jac node publishes: det(dq/dX)."""
     return float(np.linalg.det(numeric_jacobian(robot, x)))
 
 
@@ -168,6 +174,8 @@ def test_bad_pose_stops_and_sends_no_numbers(pr4dof, robot: Robot, bad: str) -> 
 
 def test_frozen_synchroniser_stops_and_blocks_a_reset(pr4dof, robot: Robot) -> None:
     """
+    Check that exactly repeated poses beyond max_repeated_poses stop and block a reset.
+
     x_mocap_sync re-publishes the last mocap pose under fresh stamps when the cameras drop
     out: exactly repeated values beyond max_repeated_poses stop, and a reset is refused while
     they go on; once the pose moves again, a reset after the window clears the stop.
@@ -214,8 +222,9 @@ def test_silent_joint_position_stops(pr4dof, robot: Robot) -> None:
 
 def test_prmocap_input_uses_current_time_when_the_header_is_unset(pr4dof, robot: Robot) -> None:
     """
-    The builders' mocap node fills current_time only: that is the sample's time; with no
-    time at all the sample is rejected.
+    Check that current_time is the sample's time; with no time at all it is rejected.
+
+    The builders' mocap node fills current_time only.
     """
     m = pr4dof(pr4dof_pose_input='mocap')
     io = m.node.pr4dof
@@ -253,8 +262,10 @@ def test_unknown_profile_is_refused(ros_context, tmp_path) -> None:
 
 class LabSide(Node):
     """
-    The builders' side: their synchroniser's and encoders' topics in their QoS, and their
-    evader's subscriptions to ang_ots_med, for_jac_det_med and our PRBoolH stop.
+    The builders' side: their synchroniser's and encoders' topics, and their evader.
+
+    The topics are in their QoS; the evader subscribes to ang_ots_med, for_jac_det_med and
+    our PRBoolH stop.
     """
 
     def __init__(self, context) -> None:

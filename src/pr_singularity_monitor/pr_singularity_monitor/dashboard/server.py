@@ -1,8 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The dashboard's HTTP server, on the standard library (http.server, threads): one page with
-its assets, JSON status, server-sent events, the guarded reset, incident downloads. No ROS.
+The dashboard's HTTP server, on the standard library (http.server, threads). No ROS.
+
+It serves one page with its assets, JSON status, server-sent events, the guarded reset,
+incident downloads.
 
 Why the standard library: the page needs one GET per asset, one JSON endpoint, one event
 stream and one POST; http.server's ThreadingHTTPServer serves that with no dependency to pin,
@@ -74,7 +76,7 @@ class Backend(typing.NamedTuple):
 
 
 def parse_host(host: str) -> str:
-    """The bind address, checked: an IP literal or localhost; ValueError otherwise."""
+    """Return the bind address, checked: an IP literal or localhost; ValueError otherwise."""
     host = host.strip()
     if host == 'localhost':
         return '127.0.0.1'
@@ -91,7 +93,7 @@ def is_loopback(host: str) -> bool:
 
 
 def host_name(host: str) -> str:
-    """The address as it appears in a URL and a Host header ([::1] for IPv6)."""
+    """Return the address as it appears in a URL and a Host header ([::1] for IPv6)."""
     return f'[{host}]' if ':' in host else host
 
 
@@ -228,7 +230,7 @@ def _shutdown(sock: socket.socket) -> None:
 def make_server(host: str, port: int, backend: Backend, allowed_hosts: typing.Iterable[str] = (),
                 max_connections: int = MAX_CONNECTIONS,
                 max_event_clients: int = MAX_EVENT_CLIENTS) -> DashboardServer:
-    """The server bound to host:port (host checked by parse_host; ValueError when bad)."""
+    """Return the server bound to host:port (host checked by parse_host; ValueError when bad)."""
     handler = type('Handler', (_Handler,), {'backend': backend})
     return DashboardServer(parse_host(host), port, handler, allowed_hosts, max_connections,
                            max_event_clients)
@@ -261,8 +263,9 @@ class _Handler(http.server.BaseHTTPRequestHandler):
 
     def _begin(self) -> bool:
         """
-        Every request: Host allowed, body read whole, then busy (no longer evictable: a
-        request still trickling in can be closed to make room); False = answered or gone.
+        Begin every request: Host allowed, body read whole, then busy; False = answered or gone.
+
+        Busy: no longer evictable (a request still trickling in can be closed to make room).
         """
         if not self.server.host_allowed(self.headers.get('Host')):
             self._json(421, {'error': 'this server does not answer for that Host'}, close=True)
@@ -346,9 +349,11 @@ class _Handler(http.server.BaseHTTPRequestHandler):
 
     def _events(self) -> None:
         """
-        Server-sent events: at most MAX_PUSH_HZ a second whatever the state does (a change
-        arriving between two slots goes out at the next one, with the newest snapshot), and at
-        least every HEARTBEAT_S (so that silence shows as NO DATA within that).
+        Serve server-sent events: at most MAX_PUSH_HZ a second, at least every HEARTBEAT_S.
+
+        At most MAX_PUSH_HZ a second whatever the state does (a change arriving between two
+        slots goes out at the next one, with the newest snapshot), and at least every
+        HEARTBEAT_S (so that silence shows as NO DATA within that).
         """
         if not self.server.event_slots.acquire(blocking=False):
             self._json(503, {'error': 'too many event-stream clients'}, close=True, retry_after=1)
@@ -448,9 +453,10 @@ class _Handler(http.server.BaseHTTPRequestHandler):
 
 def regular_files(folder: pathlib.Path) -> typing.Iterator[tuple[str, int, os.stat_result]]:
     """
-    (name, open fd, stat) of each regular file directly in folder, sorted; never follows a
-    symlink (lstat, then O_NOFOLLOW and an fstat that must agree): a link planted in an
-    incident folder cannot pull another file into a download.
+    Yield (name, open fd, stat) of each regular file directly in folder, sorted.
+
+    It never follows a symlink (lstat, then O_NOFOLLOW and an fstat that must agree): a link
+    planted in an incident folder cannot pull another file into a download.
     """
     with os.scandir(folder) as it:
         names = sorted(e.name for e in it)

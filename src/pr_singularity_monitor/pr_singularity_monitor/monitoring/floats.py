@@ -1,10 +1,12 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The per-sample arithmetic in plain Python floats: mocap pose -> (x, z, theta, psi) and Newton
-branch tracking q -> X. The monitor judges one sample at a time, where numpy's per-call overhead
-(~1 us per tiny array operation) costs more than the arithmetic itself. The array versions
-(pose_input.platform_pose, Robot.track) stay for offline work; tests hold the two together.
+The per-sample arithmetic in plain Python floats.
+
+Mocap pose -> (x, z, theta, psi) and Newton branch tracking q -> X. The monitor judges one sample
+at a time, where numpy's per-call overhead (~1 us per tiny array operation) costs more than the
+arithmetic itself. The array versions (pose_input.platform_pose, Robot.track) stay for offline
+work; tests hold the two together.
 """
 
 from __future__ import annotations
@@ -62,8 +64,9 @@ class MeasuredPose(typing.NamedTuple):
 
 class PoseConverter:
     """
-    T_base_platform = T_base_mocap * T_mocap_body * T_body_platform, projected on the
-    robot's pose set; the same result as pose_input.platform_pose, in floats.
+    T_base_platform = T_base_mocap * T_mocap_body * T_body_platform, in floats.
+
+    Projected on the robot's pose set; the same result as pose_input.platform_pose.
     """
 
     def __init__(self, mocap_to_base: Transform, body_to_platform: Transform,
@@ -74,7 +77,11 @@ class PoseConverter:
 
     def convert(self, px: float, py: float, pz: float,
                 qx: float, qy: float, qz: float, qw: float) -> MeasuredPose:
-        """Raises InputError for non-finite values or a quaternion whose norm is off 1."""
+        """
+        Convert a mocap pose (position, quaternion) to the robot's pose.
+
+        Raises InputError for non-finite values or a quaternion whose norm is off 1.
+        """
         if not all(map(math.isfinite, (px, py, pz, qx, qy, qz, qw))):
             raise InputError('pose has a NaN or infinite value')
         norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
@@ -96,8 +103,10 @@ class PoseConverter:
 
 def robot_pose(values: typing.Sequence[float]) -> MeasuredPose:
     """
-    A pose already in robot coordinates (x m, z m, theta rad, psi rad); InputError unless it
-    is four finite numbers. It lies on the model by construction (y = 0, rotation Ry*Rz).
+    Wrap a pose already in robot coordinates (x m, z m, theta rad, psi rad).
+
+    InputError unless it is four finite numbers. It lies on the model by construction
+    (y = 0, rotation Ry*Rz).
     """
     if len(values) != 4:
         raise InputError(f'a robot pose needs 4 values (x, z, theta, psi), got {len(values)}')
