@@ -83,8 +83,10 @@ def forward_jacobian(x: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 def _joint_angles(x: np.ndarray, p: np.ndarray) -> np.ndarray:
     """
-    (N, 4, 2): q_j1 = atan2(leg_z, leg_x), q_j2 = atan2(hypot(leg_x, leg_z), -leg_y) for
-    limbs 1-3 (pr_model.cpp:14-33) and q41 = atan2(ds - x, z) for limb 4 (pr_model.cpp:39).
+    Return the (N, 4, 2) joint angles.
+
+    q_j1 = atan2(leg_z, leg_x), q_j2 = atan2(hypot(leg_x, leg_z), -leg_y) for limbs 1-3
+    (pr_model.cpp:14-33) and q41 = atan2(ds - x, z) for limb 4 (pr_model.cpp:39).
     """
     lg = legs(x, p)
     out = np.empty(lg.shape[:2] + (2,))
@@ -97,8 +99,9 @@ def _joint_angles(x: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 def _reciprocity_rows(x: np.ndarray, p: np.ndarray) -> np.ndarray:
     """
-    (N, 4, 5): coefficients of (wx, wy, wz, vx, vz) in limb j's EqOTS equation
-    (pr_singularity.cpp:229-249; the same as the rows of EqOTSJacobian, 119-194).
+    Return (N, 4, 5): coefficients of (wx, wy, wz, vx, vz) in limb j's EqOTS equation.
+
+    From pr_singularity.cpp:229-249; the same as the rows of EqOTSJacobian, 119-194.
     """
     qa = _joint_angles(x, p)
     th, ps = x[:, 2], x[:, 3]
@@ -174,15 +177,17 @@ def ots(x: np.ndarray, p: np.ndarray, iterations: int = 60,
 
 def ang_ots_deg(x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
-    (N, 6) their angles between OTS axes in pair order 12 13 14 23 24 34 (deg), folded to
-    [0, 90] (pr_singularity.cpp:83-97), and (N,) whether all four OTS converged.
+    Return (N, 6) their angles between OTS axes, and (N,) whether all four OTS converged.
+
+    The angles are in pair order 12 13 14 23 24 34 (deg), folded to [0, 90]
+    (pr_singularity.cpp:83-97).
     """
     sol, converged = ots(x, p)
     w = sol[..., :3]
     out = np.empty((len(x), 6))
     for k, (i, j) in enumerate(PAIRS):
-        cos = np.sum(w[:, i] * w[:, j], axis=1) / (np.linalg.norm(w[:, i], axis=1)
-                                                    * np.linalg.norm(w[:, j], axis=1))
+        cos = np.sum(w[:, i] * w[:, j], axis=1) / (
+            np.linalg.norm(w[:, i], axis=1) * np.linalg.norm(w[:, j], axis=1))
         ang = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
         out[:, k] = np.where(ang > 90.0, 180.0 - ang, ang)
     return out, converged.all(axis=1)

@@ -47,7 +47,7 @@ def spin_for(executor: typing.Any, duration: float) -> None:
 
 
 def ros_params(params: dict[str, typing.Any]) -> list[str]:
-    """The same overrides as command-line arguments (after --ros-args)."""
+    """Return the same overrides as command-line arguments (after --ros-args)."""
     return [arg for k, v in params.items() for arg in ('-p', f'{k}:={v}')]
 
 
@@ -71,7 +71,7 @@ class Probe(Node):
                                  STOP_QOS)
 
     def last_stop(self) -> bool | None:
-        """The newest /singularity/stop value, None before the first one arrived."""
+        """Return the newest /singularity/stop value, None before the first one arrived."""
         return self.stops[-1] if self.stops else None
 
     def send_pose(self, x: np.ndarray, stamp_ns: int, y: float = 0.0,
@@ -123,7 +123,11 @@ def joint_msg(q: typing.Sequence[float], stamp_s: float,
 
 
 def array_h(values: typing.Sequence[float], stamp_s: float, frame_id: str = '') -> PRArrayH:
-    """The builders' pr_msgs/PRArrayH (x_mocap_sync, joint_position): four values, stamped."""
+    """
+    Build the builders' pr_msgs/PRArrayH (x_mocap_sync, joint_position).
+
+    Four values, stamped.
+    """
     msg = PRArrayH()
     msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(round(stamp_s * 1e9)),
                                                             1_000_000_000)
@@ -134,8 +138,10 @@ def array_h(values: typing.Sequence[float], stamp_s: float, frame_id: str = '') 
 
 class DrivenMonitor:
     """
-    A real MonitorNode whose callbacks a test calls directly, on a fake clock (both the node
-    clock and the steady clock read `t`), recording every status and stop it publishes.
+    A real MonitorNode whose callbacks a test calls directly, on a fake clock.
+
+    Both the node clock and the steady clock read `t`; it records every status and stop it
+    publishes.
     """
 
     def __init__(self, context: typing.Any, params: dict[str, typing.Any],
@@ -167,7 +173,8 @@ class DrivenMonitor:
     def stop(self) -> bool:
         return self.node.core.latch.stopped
 
-    def pose(self, x: typing.Sequence[float], stamp_s: float | None = None, **kw: typing.Any) -> None:
+    def pose(self, x: typing.Sequence[float], stamp_s: float | None = None,
+             **kw: typing.Any) -> None:
         self.node.on_pose(pose_msg(x, self.node_now if stamp_s is None else stamp_s, **kw))
 
     def joints(self, q: typing.Sequence[float], stamp_s: float | None = None,
@@ -190,6 +197,6 @@ class DrivenMonitor:
 
 
 def _copy_status(msg: SingularityStatus) -> SingularityStatus:
-    """The node reuses its status message object: keep a copy of what was published."""
+    """Copy what was published: the node reuses its status message object."""
     from rclpy.serialization import deserialize_message, serialize_message
     return deserialize_message(serialize_message(msg), SingularityStatus)

@@ -1,11 +1,13 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The dashboard node against a hostile ROS graph (issue 19): a forging node on the domain
-publishes statuses, the stop flag and /diagnostics with markup, and writes an incident folder
-whose name is markup. Nothing it sends runs in the page (real headless Chromium) and the page's
-state is always the API's; an hour-old status is never OK and blanks every number; a stop
-topic that falls silent (its DDS deadline missed) reads NO DATA; a bad or exposed host.
+The dashboard node against a hostile ROS graph (issue 19).
+
+A forging node on the domain publishes statuses, the stop flag and /diagnostics with markup, and
+writes an incident folder whose name is markup. Nothing it sends runs in the page (real headless
+Chromium) and the page's state is always the API's; an hour-old status is never OK and blanks every
+number; a stop topic that falls silent (its DDS deadline missed) reads NO DATA; a bad or exposed
+host.
 """
 
 from __future__ import annotations
@@ -154,6 +156,8 @@ def test_an_hour_old_status_is_no_data_with_every_number_blanked(rig) -> None:
 
 def test_a_silent_stop_topic_reads_no_data(rig) -> None:
     """
+    Check that a stop flag whose publisher falls silent reads NO DATA, never the last False.
+
     Statuses keep coming but the stop flag's publisher falls silent: the DDS deadline (0.1 s)
     is missed and the dashboard shows NO DATA, never the last False; back when it returns.
     """
@@ -257,8 +261,9 @@ def test_an_empty_host_in_a_params_file_is_refused(ros_context_factory, tmp_path
 
 class _Lines:
     """
-    A logger stand-in that keeps every line (rclpy's logger ties a call site to one
-    severity, so nothing is passed on).
+    A logger stand-in that keeps every line.
+
+    rclpy's logger ties a call site to one severity, so nothing is passed on.
     """
 
     def __init__(self, inner, lines: list) -> None:

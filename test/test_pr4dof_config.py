@@ -1,8 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The builders' robot configurations: import-geometry, ds = 0, and our indices against a port
-of their online formulas (test/pr4dof_port.py) for every configuration.
+The builders' robot configurations: import-geometry, ds = 0, and our indices against theirs.
+
+Our indices are held against a port of their online formulas (test/pr4dof_port.py) for every
+configuration.
 
 The configurations come from test/data/pr4dof_config_params.yaml (this project's own values in
 their file format). Set PR4DOF_CONFIG_PARAMS to their pr_bringup/config/config_params.yaml to
@@ -45,7 +47,7 @@ def _all_configs() -> list[tuple[pathlib.Path, str, int]]:
 
 
 def reachable_poses(robot: Robot, n: int, seed: int) -> np.ndarray:
-    """n random poses inside the strokes, z_min and |theta| < 57 deg, |psi| < 80 deg."""
+    """Draw n random poses inside the strokes, z_min and |theta| < 57 deg, |psi| < 80 deg."""
     rng = np.random.default_rng(seed)
     g = robot.geometry
     found: list[np.ndarray] = []
@@ -183,8 +185,9 @@ def test_home_pose_of_a_symmetric_build_has_o14_zero() -> None:
 
 def test_det_jd_is_in_square_metres() -> None:
     """
-    Doubling every length of a build (and the pose's x, z) multiplies det_jd by 4: it has a
-    unit (m^2), so a det_jd limit belongs to one build; Omega does not change.
+    Check that doubling every length of a build (and the pose's x, z) multiplies det_jd by 4.
+
+    It has a unit (m^2), so a det_jd limit belongs to one build; Omega does not change.
     """
     g = Geometry.default()
     big = pr4dof_config.geometry_from_vector(
@@ -209,7 +212,7 @@ def test_det_jd_is_in_square_metres() -> None:
     ('- 1\n- 2\n', 'not a mapping'),
 ])
 def test_malformed_config_files_are_one_line_exit_2(tmp_path, capsys, text: str,
-                                                   match: str) -> None:
+                                                    match: str) -> None:
     path = tmp_path / 'config_params.yaml'
     path.write_text(text)
     out = tmp_path / 'g.yaml'
