@@ -1,8 +1,9 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The incident recorder: the rising-edge rule, the window, the disk bound (pure), and a
-replayed stop (shipped SYNTHETIC bag TT2) that leaves one bag with the expected window, read by
+The incident recorder: the rising-edge rule, the window, the disk bound (pure), a replayed stop.
+
+The replayed stop (shipped SYNTHETIC bag TT2) leaves one bag with the expected window, read by
 rosbags and Foxglove's mcap reader, which replays through the monitor to the same stop.
 """
 
@@ -74,8 +75,9 @@ def test_disk_bound_removes_the_oldest(tmp_path) -> None:
 
 def record_replay(bag: pathlib.Path, incident_dir: pathlib.Path) -> list[pathlib.Path]:
     """
-    Replay bag (restamped) through a monitor with the incident recorder beside it, until the
-    post window has passed; the incident folders written.
+    Replay bag (restamped) through a monitor with the incident recorder beside it.
+
+    It runs until the post window has passed; returns the incident folders written.
     """
     made: list[IncidentRecorderNode] = []
 

@@ -76,12 +76,12 @@ class Robot:
 
     @classmethod
     def default(cls) -> Robot:
-        """The robot of Table 1."""
+        """Return the robot of Table 1."""
         return cls(Geometry.default())
 
     @classmethod
     def from_yaml(cls, path: str | pathlib.Path) -> Robot:
-        """A robot from a geometry file in the layout of the shipped geometry.yaml."""
+        """Load a robot from a geometry file in the layout of the shipped geometry.yaml."""
         return cls(Geometry.from_yaml(path))
 
     def legs(self, x: np.ndarray) -> np.ndarray:
@@ -97,7 +97,11 @@ class Robot:
         return np.linalg.norm(self.legs(x), axis=-1)
 
     def residual(self, x: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """Constraint residual Phi_i(X, q) = q_i^2 - |leg_i(X)|^2 of eq. (15), shape (N, 4), m^2."""
+        """
+        Return the constraint residual Phi_i(X, q) = q_i^2 - |leg_i(X)|^2 of eq. (15).
+
+        Shape (N, 4), m^2.
+        """
         q_arr = np.atleast_2d(np.asarray(q, dtype=float))
         return q_arr ** 2 - np.sum(self.legs(x) ** 2, axis=-1)
 
@@ -195,7 +199,7 @@ class Robot:
                                 res.complex_candidates, reason)
 
     def track(self, x: np.ndarray, q: np.ndarray, iterations: int = 6) -> np.ndarray:
-        """The solution of q(X) = q on the same assembly branch as x (Newton from x)."""
+        """Solve q(X) = q on the same assembly branch as x (Newton from x)."""
         pose = np.array(x, dtype=float)
         for _ in range(iterations):
             dq = self.inverse(pose)[0] - q
@@ -214,10 +218,12 @@ class Robot:
     def workspace_violations(self, x: np.ndarray) -> list[list[str]]:
         """For each pose, the workspace bounds or actuator strokes it breaks (empty: reachable)."""
         poses = as_poses(x)
-        return [self.pose_violations(pose, q_row) for pose, q_row in zip(poses, self.inverse(poses))]
+        return [self.pose_violations(pose, q_row)
+                for pose, q_row in zip(poses, self.inverse(poses))]
 
-    def pose_violations(self, pose: typing.Sequence[float], q: typing.Sequence[float]) -> list[str]:
-        """The bounds one pose (4,) with actuator lengths q (4,) breaks; empty when reachable."""
+    def pose_violations(self, pose: typing.Sequence[float],
+                        q: typing.Sequence[float]) -> list[str]:
+        """List the bounds one pose (4,) with actuator lengths q (4,) breaks (empty: reachable)."""
         g = self.geometry
         if not all(math.isfinite(v) for v in pose):
             return ['pose is not finite']
@@ -236,5 +242,5 @@ class Robot:
         return broken
 
     def reachable(self, x: np.ndarray) -> np.ndarray:
-        """True where the pose is inside the workspace bounds and the actuator strokes (N,)."""
+        """Tell where the pose is inside the workspace bounds and the actuator strokes (N,)."""
         return np.array([not broken for broken in self.workspace_violations(x)])

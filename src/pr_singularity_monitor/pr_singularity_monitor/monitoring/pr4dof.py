@@ -26,7 +26,7 @@ OTS_ROWS, OTS_COLS = 6, 4
 def ots_row_major(w: typing.Sequence[typing.Sequence[float]],
                   v: typing.Sequence[typing.Sequence[float]], det_jd: float) -> list[float]:
     """
-    The four OTS as the builders lay them out: 24 floats, 6 x 4 row-major.
+    Lay out the four OTS as the builders do: 24 floats, 6 x 4 row-major.
 
     w, v: SingleIndices.w / .v (the adjugate's columns normalised by |w|); dividing the
     adjugate by det_jd gives (dq/dX)^-1, whose column i is the twist of q_i_dot = 1, so the sign
@@ -39,14 +39,14 @@ def ots_row_major(w: typing.Sequence[typing.Sequence[float]],
 
 def mocap_stamp(header_s: float, current_time_s: float) -> float:
     """
-    The time of a PRMocap sample: header.stamp when set; the builders' mocap node leaves it
-    zero and fills only current_time (its publish time), so that one then. 0 when neither is
-    set (the monitor rejects a zero stamp).
+    Return the time of a PRMocap sample: header.stamp when set, else current_time.
+
+    The builders' mocap node leaves header.stamp zero and fills only current_time (its publish
+    time), so that one then. 0 when neither is set (the monitor rejects a zero stamp).
     """
     if header_s > 0.0:
         return header_s
     return current_time_s if current_time_s > 0.0 else 0.0
-
 
 
 def forward_jacobian(base: typing.Sequence[typing.Sequence[float]],

@@ -39,7 +39,11 @@ class TrajectorySpec:
         return int(round(self.duration_s / SAMPLE_PERIOD_S)) + 1
 
     def poses(self) -> np.ndarray:
-        """Reference poses (N, 4) at 0.1 s, smooth (cosine) velocity profiles."""
+        """
+        Return the reference poses, shape (N, 4), at 0.1 s.
+
+        Smooth (cosine) velocity profiles.
+        """
         n = self.samples()
         start = np.array(self.start, dtype=float)
         end = np.array(self.end, dtype=float)
@@ -65,7 +69,8 @@ def _ramp(u: np.ndarray) -> np.ndarray:
 
 
 TRAJECTORIES: tuple[TrajectorySpec, ...] = (
-    TrajectorySpec('TT1', 'TT', 'complete internal-external knee rotation: psi 0 -> 59 deg at x = -0.155 m',
+    TrajectorySpec('TT1', 'TT',
+                   'complete internal-external knee rotation: psi 0 -> 59 deg at x = -0.155 m',
                    (-0.155, 0.70, 0.0, 0.0), (-0.155, 0.70, 0.0, 59.0), 24.0),
     TrajectorySpec('TT2', 'TT', '0.2 m on x, 0.1 m on z, theta 15 deg, psi 59 deg simultaneously',
                    (-0.10, 0.70, -15.0, -25.0), (0.10, 0.80, 0.0, 34.0), 24.0),
@@ -73,7 +78,8 @@ TRAJECTORIES: tuple[TrajectorySpec, ...] = (
                    (0.025, 0.62, 0.0, 10.0), (0.225, 0.62, 4.0, 14.0), 30.0, 0.05),
     TrajectorySpec('TT4', 'TT', 'elliptical z(x) over 0.2 m of x, theta 5 deg, psi 10 deg',
                    (0.0, 0.65, -10.0, 0.0), (0.20, 0.65, -5.0, 10.0), 30.0, 0.05),
-    TrajectorySpec('TT5', 'TT', 'partial internal-external knee rotation: psi 0 -> 20 deg at x = 0.012 m',
+    TrajectorySpec('TT5', 'TT',
+                   'partial internal-external knee rotation: psi 0 -> 20 deg at x = 0.012 m',
                    (0.012, 0.70, 0.0, 0.0), (0.012, 0.70, 0.0, 20.0), 20.0),
     TrajectorySpec('TT6', 'TT', '0.1 m on x while theta rotates 20 deg and psi 10 deg',
                    (-0.05, 0.70, 0.0, 0.0), (0.05, 0.70, 20.0, 10.0), 15.0),
@@ -83,17 +89,22 @@ TRAJECTORIES: tuple[TrajectorySpec, ...] = (
                    (-0.08, 0.70, -10.0, -10.0), (0.08, 0.70, 10.0, 10.0), 15.0),
     TrajectorySpec('TT9', 'TT', '0.2 m on x while theta rotates 20 deg and psi 20 deg',
                    (-0.10, 0.70, -10.0, -10.0), (0.10, 0.70, 10.0, 10.0), 15.0),
-    TrajectorySpec('VT1', 'VT', 'independent linear motions to x 0.2174, z 0.7052, theta 27.74, psi 14',
+    TrajectorySpec('VT1', 'VT',
+                   'independent linear motions to x 0.2174, z 0.7052, theta 27.74, psi 14',
                    HOME, (0.2174, 0.7052, 27.74, 14.0), 16.0, sequential=True),
-    TrajectorySpec('VT2', 'VT', 'independent linear motions to x 0.087, z 0.705, theta -3.93, psi 3.38',
+    TrajectorySpec('VT2', 'VT',
+                   'independent linear motions to x 0.087, z 0.705, theta -3.93, psi 3.38',
                    HOME, (0.087, 0.705, -3.93, 3.38), 16.0, sequential=True),
-    TrajectorySpec('VT3', 'VT', 'independent linear motions to x 0.088, z 0.724, theta 6.39, psi 15.66',
+    TrajectorySpec('VT3', 'VT',
+                   'independent linear motions to x 0.088, z 0.724, theta 6.39, psi 15.66',
                    HOME, (0.088, 0.724, 6.39, 15.66), 16.0, sequential=True),
-    TrajectorySpec('ACT1', 'ACT', 'independent linear motions to x 0.016, z 0.7076, theta -14.67, psi 20',
+    TrajectorySpec('ACT1', 'ACT',
+                   'independent linear motions to x 0.016, z 0.7076, theta -14.67, psi 20',
                    HOME, (0.016, 0.7076, -14.67, 20.0), 16.0, sequential=True),
     TrajectorySpec('ACT2', 'ACT', 'independent linear motions to x -0.1, z 0.75, theta -15, psi 0',
                    HOME, (-0.1, 0.75, -15.0, 0.0), 16.0, sequential=True),
-    TrajectorySpec('ACT3', 'ACT', 'independent linear motions to x -0.144, z 0.7047, theta 7.78, psi 16.8',
+    TrajectorySpec('ACT3', 'ACT',
+                   'independent linear motions to x -0.144, z 0.7047, theta 7.78, psi 16.8',
                    HOME, (-0.144, 0.7047, 7.78, 16.8), 16.0, sequential=True),
 )
 
