@@ -19,7 +19,7 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 @pytest.fixture()
 def ros_context():
-    """A fresh rclpy Context per test, shut down afterwards."""
+    """Yield a fresh rclpy Context per test, shut down afterwards."""
     import rclpy
     from rclpy.context import Context
 
@@ -56,7 +56,7 @@ def robot() -> Robot:
 
 
 def random_poses(n: int, seed: int = 0) -> np.ndarray:
-    """n poses around the robot's working region (x, z m; theta, psi rad)."""
+    """Draw n poses around the robot's working region (x, z m; theta, psi rad)."""
     rng = np.random.default_rng(seed)
     return np.column_stack([
         rng.uniform(-0.2, 0.25, n),
@@ -74,7 +74,8 @@ def poses() -> np.ndarray:
 @pytest.fixture(autouse=True)
 def _private_ros_home(tmp_path, monkeypatch):
     """
-    Every test gets its own ROS_HOME: the monitor's latch state file never leaks between
-    tests (nor into the user's ~/.ros).
+    Give every test its own ROS_HOME.
+
+    The monitor's latch state file never leaks between tests (nor into the user's ~/.ros).
     """
     monkeypatch.setenv('ROS_HOME', str(tmp_path / 'ros_home'))

@@ -1,9 +1,11 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Per-pair limits in the offline tools (analyze, calibrate, verify, check-trajectory, the
-limits YAML) and check-trajectory on the builders' reference formats (ref_cart_*, ref_qinde_*),
-on files of their format written here.
+Per-pair limits in the offline tools, and check-trajectory on the builders' reference formats.
+
+The offline tools: analyze, calibrate, verify, check-trajectory, the limits YAML. The
+builders' reference formats (ref_cart_*, ref_qinde_*) are tried on files of their format
+written here.
 """
 
 from __future__ import annotations
@@ -41,7 +43,7 @@ def five_bar(tmp_path: pathlib.Path) -> tuple[Robot, pathlib.Path]:
 
 
 def home_sweep(n: int = 400) -> np.ndarray:
-    """A knee-like sweep at psi = 0: x, z and theta move, the orientation stays 'home'."""
+    """Return a knee-like sweep at psi = 0: x, z and theta move, the orientation stays 'home'."""
     s = np.linspace(0.0, 1.0, n)
     return np.column_stack([0.06 * np.sin(2 * np.pi * s), 0.92 + 0.04 * np.cos(2 * np.pi * s),
                             np.radians(15.0) * np.sin(np.pi * s), np.zeros(n)])

@@ -1,8 +1,9 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Forward kinematics: every real assembly mode for given actuator lengths (paper sec. 3.3),
-with det_jd, Omega_min and feasibility. --pose takes q from the inverse kinematics first.
+Forward kinematics: every real assembly mode for given actuator lengths (paper sec. 3.3).
+
+Each with det_jd, Omega_min and feasibility. --pose takes q from the inverse kinematics first.
 """
 
 from __future__ import annotations
@@ -50,5 +51,6 @@ def run(args: argparse.Namespace) -> int:
     print(format_table(['x_m', 'z_m', 'theta_deg', 'psi_deg', 'det_jd', 'Omin_deg', 'feasible'],
                        rows))
     print(f"q = {', '.join(f'{v:.4f}' for v in q)} m: {len(records)} real solutions, "
-          f"{int(sol.feasible.sum())} feasible, {sum(1 for r in records if r['z'] > 0)} with z > 0")
+          f'{int(sol.feasible.sum())} feasible, '
+          f"{sum(1 for r in records if r['z'] > 0)} with z > 0")
     return 0

@@ -1,8 +1,9 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-What both importers share: their error, the summary, a terminal progress bar, and a bag
-written whole or not at all. No ROS imports.
+What both importers share: their error, the summary, a progress bar, a bag written whole.
+
+The progress bar is a terminal one; the bag is written whole or not at all. No ROS imports.
 """
 
 from __future__ import annotations
@@ -82,8 +83,9 @@ def check_out(out: pathlib.Path) -> None:
 def write_whole(out: pathlib.Path, messages: typing.Iterable[tuple[int, str, str, typing.Any]],
                 custom_data: dict[str, str]) -> None:
     """
-    Write the bag into a hidden folder beside `out` and move it into place at the end, so
-    that an error midway (a bad row, Ctrl-C) leaves no bag behind.
+    Write the bag into a hidden folder beside `out` and move it into place at the end.
+
+    So an error midway (a bad row, Ctrl-C) leaves no bag behind.
     """
     check_out(out)
     out.parent.mkdir(parents=True, exist_ok=True)

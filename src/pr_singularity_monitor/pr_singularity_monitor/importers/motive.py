@@ -54,9 +54,10 @@ _AM_PM = re.compile(r'\s*([ap])\.?\s*m\.?\s*$', re.IGNORECASE)
 
 def parse_start_time(text: str) -> int:
     """
-    Capture Start Time, e.g. `2016-01-05 03.49.50.755 PM` (12 h, also `P.M.` or `p. m.`) or
-    without AM/PM (24 h), taken as UTC (a take does not say its time zone), in ns since the
-    epoch.
+    Parse Capture Start Time into ns since the epoch, taken as UTC.
+
+    E.g. `2016-01-05 03.49.50.755 PM` (12 h, also `P.M.` or `p. m.`) or without AM/PM (24 h),
+    taken as UTC (a take does not say its time zone), in ns since the epoch.
     """
     text = text.strip()
     suffix = _AM_PM.search(text)
@@ -75,7 +76,7 @@ def parse_start_time(text: str) -> int:
 
 
 def read_header(rows: typing.Iterator[list[str]], path: pathlib.Path, rigid_body: str) -> Take:
-    """The metadata and the rigid body's columns; ImportInputError with the reason."""
+    """Read the metadata and the rigid body's columns; ImportInputError with the reason."""
     try:
         first = next(rows)
     except StopIteration:
@@ -142,7 +143,11 @@ def _cells(text: str) -> list[str]:
 
 def frames(path: pathlib.Path, rigid_body: str, mocap_to_base: typing.Sequence[float],
            summary: Summary) -> tuple[Take, typing.Iterator[tuple[int, str, str, typing.Any]]]:
-    """The take's header (checked now) and a generator of (t_ns, topic, type, PoseStamped)."""
+    """
+    Return the take's header (checked now) and a generator of its messages.
+
+    The messages are (t_ns, topic, type, PoseStamped).
+    """
     fh = open(path, newline='', encoding='utf-8-sig')
     try:             # one pass over the file: the header rows, then the frames where it stopped
         take = read_header((_cells(text) for text in fh), path, rigid_body)

@@ -14,10 +14,14 @@ class EpisodeLog:
         self._logger = logger
         self._active: dict[str, bool] = {}
 
-    def set(self, key: str, active: bool, message: str = '', error: bool = False) -> None:
+    # A003: `set` shadows the builtin as a method name only; it is the public call site of the
+    # node in several modules, so it keeps its name.
+    def set(self, key: str, active: bool, message: str = '',  # noqa: A003
+            error: bool = False) -> None:
         """
-        Mark key active or not; message is logged when it becomes active (at ERROR with
-        error, else WARN).
+        Mark key active or not; message is logged when it becomes active.
+
+        At ERROR with error, else WARN.
         """
         was = self._active.get(key, False)
         if active and not was:
