@@ -50,7 +50,8 @@ def test_bench_quick_writes_valid_json(tmp_path: pathlib.Path, capsys) -> None:
                 'dropped_not_received_by_node', 'dropped_status_not_delivered'} <= set(r)
         assert {'p50', 'p99', 'max'} <= set(r['latency_ms'])
         assert r['sent'] > 0 and r['received'] > 0
-        assert r['dropped'] == r['dropped_not_received_by_node'] + r['dropped_status_not_delivered']
+        assert r['dropped'] == (r['dropped_not_received_by_node']
+                                + r['dropped_status_not_delivered'])
         assert math.isfinite(r['cpu_percent'])
     assert {'ours_ms', 'multistart_ms', 'ratio_p50'} <= set(data['forward'])
     assert data['offline']['bags'] == 15

@@ -68,7 +68,8 @@ def test_first_sample_unsafe_latches() -> None:
 
 def test_reason_text() -> None:
     assert reason_text(Reason.NONE) == 'NONE'
-    assert reason_text(Reason.DET_BELOW_LIMIT | Reason.STALE_INPUT) == 'DET_BELOW_LIMIT|STALE_INPUT'
+    assert (reason_text(Reason.DET_BELOW_LIMIT | Reason.STALE_INPUT)
+            == 'DET_BELOW_LIMIT|STALE_INPUT')
 
 
 @pytest.mark.parametrize('kwargs', [

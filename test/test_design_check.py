@@ -1,8 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-design-check: per-pair fractions and the pairs a design keeps aligned (5P-like symmetric
-build: pair 14 at psi = 0; Table 1: none), on every build import-geometry makes.
+design-check: per-pair fractions and the pairs a design keeps aligned, on every build.
+
+The pairs kept aligned: 5P-like symmetric build: pair 14 at psi = 0; Table 1: none. Every
+build is one that import-geometry makes.
 """
 
 from __future__ import annotations

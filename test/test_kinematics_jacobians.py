@@ -14,7 +14,7 @@ STEP = 1e-6
 
 
 def central_difference(f, x: np.ndarray) -> np.ndarray:
-    """d f / d x (m, n) of a vector function f: R^n -> R^m."""
+    """Estimate d f / d x (m, n) of a vector function f: R^n -> R^m."""
     cols = []
     for k in range(len(x)):
         dx = np.zeros_like(x)
@@ -56,7 +56,8 @@ def test_dq_dx_and_determinants(robot: Robot) -> None:
     assert np.all(np.abs(ind.det_jd) > 0)
 
 
-def test_batch_equals_single_pose_and_chunks(robot: Robot, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_batch_equals_single_pose_and_chunks(robot: Robot,
+                                             monkeypatch: pytest.MonkeyPatch) -> None:
     poses = random_poses(37, seed=6)
     batch = robot.indices(poses)
     for k in (0, 17, 36):
@@ -76,7 +77,11 @@ def test_batch_equals_single_pose_and_chunks(robot: Robot, monkeypatch: pytest.M
 
 
 def assert_same_array(got: np.ndarray, want: np.ndarray, field: str) -> None:
-    """Same shape; integers exact, floats within 1e-12 (SIMD paths may differ by ~1e-16)."""
+    """
+    Assert the same shape; integers exact, floats within 1e-12.
+
+    SIMD paths may differ by ~1e-16.
+    """
     got, want = np.asarray(got), np.asarray(want)
     assert got.shape == want.shape and got.dtype == want.dtype, field
     if want.dtype.kind == 'f':

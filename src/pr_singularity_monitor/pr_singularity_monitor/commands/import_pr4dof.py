@@ -1,8 +1,10 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Import the builders' controller logs (one text file per signal, one row per period) into an
-MCAP bag: /mocap/platform/pose, /joint_states, /reference/pose, /controller/ang_ots.
+Import the builders' controller logs into an MCAP bag.
+
+The logs are one text file per signal, one row per period; the bag's topics:
+/mocap/platform/pose, /joint_states, /reference/pose, /controller/ang_ots.
 
 The controller's measured poses come from forward kinematics of its encoders, not from motion
 capture (the bag's metadata says so). Row k is stamped start + k * period. See

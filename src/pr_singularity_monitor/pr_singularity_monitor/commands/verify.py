@@ -48,8 +48,10 @@ def run(args: argparse.Namespace) -> int:
     rows = []
     for a, m, v in zip(analyses, minima, result.verdicts):
         ref = a.summary['reference'] or {}
-        rows.append([m.name, fmt(abs(ref.get('det_jd_min', float('nan'))), 4), fmt(m.det_jd_min, 4),
-                     fmt(ref.get('omega_min_overall_deg', float('nan')), 2), fmt(m.omega_min_deg, 2),
+        rows.append([m.name, fmt(abs(ref.get('det_jd_min', float('nan'))), 4),
+                     fmt(m.det_jd_min, 4),
+                     fmt(ref.get('omega_min_overall_deg', float('nan')), 2),
+                     fmt(m.omega_min_deg, 2),
                      'lost control' if v.lost_control else 'complete',
                      'yes' if v.end_near_limit else 'NO',
                      'pass' if v.det_rule_ok and v.omega_rule_ok else 'FAIL'])

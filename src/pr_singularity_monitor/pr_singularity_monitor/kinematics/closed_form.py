@@ -86,7 +86,7 @@ def indices_core(m: typing.Any, base: typing.Sequence[typing.Sequence[float]],
                  inverse_norm: typing.Callable[[typing.Any, typing.Any], typing.Any],
                  legs: tuple[list, list] | None = None) -> Core:
     """
-    Indices for pose(s) (x, z, theta, psi); m is `math` or `numpy`.
+    Compute the indices for pose(s) (x, z, theta, psi); m is `math` or `numpy`.
 
     inverse_norm(n, scale) returns 1 / n, or NaN where the OTS has no screw axis (n ~ 0).
     legs: leg_rows() of this very pose when the caller has them already (branch tracking).
@@ -96,7 +96,8 @@ def indices_core(m: typing.Any, base: typing.Sequence[typing.Sequence[float]],
     det_jd, x_dots = adjugate(rows)
     det_jd_raw = 16.0 * det_jd * qs[0] * qs[1] * qs[2] * qs[3]
     ws, vs = [], []
-    for xd, zd, thd, psd in x_dots:                 # w = (st psd, thd, ct psd), |w|^2 = thd^2 + psd^2
+    # w = (st psd, thd, ct psd), |w|^2 = thd^2 + psd^2
+    for xd, zd, thd, psd in x_dots:
         inv = inverse_norm(m.sqrt(thd * thd + psd * psd),
                            m.sqrt(xd * xd + zd * zd + thd * thd + psd * psd))
         ws.append((st * psd * inv, thd * inv, ct * psd * inv))

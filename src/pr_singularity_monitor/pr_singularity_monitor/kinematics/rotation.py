@@ -43,12 +43,16 @@ def rotation_derivatives(theta: np.ndarray, psi: np.ndarray) -> tuple[np.ndarray
 
 
 def angular_velocity(theta: np.ndarray, theta_dot: np.ndarray, psi_dot: np.ndarray) -> np.ndarray:
-    """Platform angular velocity of eq. (19): (sin(theta) psi_dot, theta_dot, cos(theta) psi_dot)."""
+    """
+    Return the platform angular velocity of eq. (19).
+
+    (sin(theta) psi_dot, theta_dot, cos(theta) psi_dot).
+    """
     return np.stack([np.sin(theta) * psi_dot, theta_dot, np.cos(theta) * psi_dot], axis=-1)
 
 
 def quaternion_from_angles(theta: np.ndarray, psi: np.ndarray) -> np.ndarray:
-    """Unit quaternion (x, y, z, w) of Ry(theta) Rz(psi), shape (..., 4)."""
+    """Return the unit quaternion (x, y, z, w) of Ry(theta) Rz(psi), shape (..., 4)."""
     ht, hp = np.asarray(theta) / 2.0, np.asarray(psi) / 2.0
     ct, st, cp, sp = np.cos(ht), np.sin(ht), np.cos(hp), np.sin(hp)
     # q_y(theta) * q_z(psi) with q_y = (0, st, 0, ct) and q_z = (0, 0, sp, cp).
@@ -66,7 +70,11 @@ def matrix_from_quaternion(quat: np.ndarray) -> np.ndarray:
 
 
 class AnglesFromRotation(typing.NamedTuple):
-    """(theta, psi) of the nearest rotation of the robot's set, and how far the input was from it."""
+    """
+    (theta, psi) of the nearest rotation of the robot's set, and the input's distance from it.
+
+    How far the input was from that rotation is off_model_rad.
+    """
 
     theta: np.ndarray
     psi: np.ndarray

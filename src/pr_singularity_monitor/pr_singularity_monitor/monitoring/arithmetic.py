@@ -96,7 +96,7 @@ class CompiledApproach:
 
     @property
     def scale(self) -> float:
-        """The speed scale of the last update."""
+        """Return the speed scale of the last update."""
         return self._impl.scale
 
 

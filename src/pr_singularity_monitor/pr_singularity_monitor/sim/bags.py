@@ -40,7 +40,7 @@ NOTICE = ('SYNTHETIC: produced by pr_singularity_monitor.sim (a model of the rob
 
 
 def execution_record(spec: TrajectorySpec, sim: Simulated) -> dict[str, typing.Any]:
-    """What the robot's controller reports at the end of a trajectory (JSON in the bag)."""
+    """Return what the robot's controller reports at the end of a trajectory (JSON in the bag)."""
     ex = sim.execution
     return {
         'trajectory': spec.name,
@@ -139,10 +139,11 @@ def load_manifest(bag_dir: str | pathlib.Path) -> dict[str, typing.Any]:
 
 
 def is_synthetic(bag: pathlib.Path) -> bool:
-    """True when the bag folder is listed in a manifest of this simulator beside it."""
+    """Tell whether the bag folder is listed in a manifest of this simulator beside it."""
     manifest = bag.parent / MANIFEST
     try:
         data = json.loads(manifest.read_text())
     except (OSError, ValueError):
         return False
-    return data.get('notice') == NOTICE and any(b.get('name') == bag.name for b in data.get('bags', []))
+    return data.get('notice') == NOTICE and any(b.get('name') == bag.name
+                                                for b in data.get('bags', []))

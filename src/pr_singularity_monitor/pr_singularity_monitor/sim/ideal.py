@@ -22,7 +22,7 @@ T0_NS = 1_700_000_000_000_000_000
 
 
 def out_and_back(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
-    """n poses from a to b and back to a (n odd gives b as the middle sample)."""
+    """Return n poses from a to b and back to a (n odd gives b as the middle sample)."""
     s = 1.0 - np.abs(np.linspace(-1.0, 1.0, n))
     return a + s[:, None] * (b - a)
 
