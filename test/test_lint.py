@@ -21,16 +21,12 @@ import os
 import pathlib
 import re
 
-import pytest
-
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 PKG = ROOT / 'src' / 'pr_singularity_monitor'
 LINTED = [PKG / 'pr_singularity_monitor', PKG / 'launch', PKG / 'setup.py', ROOT / 'test']
 HEADER_LINES = 5
 COPYRIGHT = re.compile(r'^# Copyright \d{4}(-\d{4})? \S.*$', re.MULTILINE)
 SPDX = '# SPDX-License-Identifier: Apache-2.0'
-
-PENDING = pytest.mark.xfail(strict=True, reason='tree-wide conversion pending')
 
 
 def python_files() -> list[pathlib.Path]:
@@ -87,13 +83,11 @@ def test_the_linters_see_what_they_should(tmp_path: pathlib.Path) -> None:
     assert licence_findings([bad, good]) == [str(bad)]
 
 
-@PENDING
 def test_ament_flake8_reports_nothing() -> None:
     findings = flake8_findings([str(p) for p in LINTED])
     assert findings == collections.Counter(), f'{sum(findings.values())} findings: {findings}'
 
 
-@PENDING
 def test_ament_pep257_reports_nothing() -> None:
     findings = pep257_findings([str(p) for p in LINTED])
     assert findings == collections.Counter(), f'{sum(findings.values())} findings: {findings}'
@@ -102,3 +96,17 @@ def test_ament_pep257_reports_nothing() -> None:
 def test_every_python_file_carries_copyright_and_spdx_lines() -> None:
     missing = licence_findings(python_files())
     assert missing == [], f'{len(missing)} files without the licence lines: {missing[:10]}'
+
+
+def test_every_cpp_and_cmake_file_carries_copyright_and_spdx_lines() -> None:
+    """Check the C++ sources and CMake files of every package for the same two lines."""
+    files = [p for p in sorted((ROOT / 'src').rglob('*'))
+             if p.suffix in ('.hpp', '.cpp') or p.name == 'CMakeLists.txt']
+    assert files, 'no C++ or CMake files found'
+    missing = []
+    for path in files:
+        head = '\n'.join(path.read_text().splitlines()[:HEADER_LINES])
+        if not re.search(r'^(//|#) Copyright \d{4}', head, re.MULTILINE) or \
+                'SPDX-License-Identifier: Apache-2.0' not in head:
+            missing.append(str(path.relative_to(ROOT)))
+    assert missing == [], f'{len(missing)} files without the licence lines: {missing}'

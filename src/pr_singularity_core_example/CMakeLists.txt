@@ -1,3 +1,5 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
 cmake_minimum_required(VERSION 3.16)
 project(pr_singularity_core_example CXX)
 

@@ -1,3 +1,5 @@
+// Copyright 2026 pr-singularity-monitor maintainers
+// SPDX-License-Identifier: Apache-2.0
 // Python bindings of pr_singularity_core (pybind11): the per-sample calls of the monitor's
 // compiled core, a batch entry point for the equivalence test and the bench, and C++-side
 // timing loops for the bench (the library as a C++ node calls it, no interpreter in between).

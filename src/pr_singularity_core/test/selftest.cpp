@@ -1,3 +1,5 @@
+// Copyright 2026 pr-singularity-monitor maintainers
+// SPDX-License-Identifier: Apache-2.0
 // Self-test of pr_singularity_core, independent of the Python reference: algebraic identities
 // (A adj(A) = det I), finite differences (dq/dX, d det / dX), round trips (IK -> tracking,
 // quaternion -> angles) and the builders' Newton against the closed form. Exit 0 when all hold.

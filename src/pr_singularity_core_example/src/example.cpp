@@ -1,3 +1,5 @@
+// Copyright 2026 pr-singularity-monitor maintainers
+// SPDX-License-Identifier: Apache-2.0
 // Example consumer of pr_singularity_core: what a C++ node's callback does per sample.
 // Usage: singularity_example [x z theta psi]  (m, m, rad, rad; default: the home pose).
 // Prints the indices of the pose, then tracks the branch along a small move of the actuators.

@@ -1,3 +1,5 @@
+// Copyright 2026 pr-singularity-monitor maintainers
+// SPDX-License-Identifier: Apache-2.0
 // Approaching a singularity (monitoring/approach.py Approach): the speed scale before the stop
 // and the time left to the limit from least-squares slopes over a sliding window, kept as
 // running sums (O(1) per sample), re-based every kRebaseS.

@@ -1,3 +1,5 @@
+// Copyright 2026 pr-singularity-monitor maintainers
+// SPDX-License-Identifier: Apache-2.0
 // The direction out of a singularity in actuator space (kinematics/gradients.py): the
 // closed-form gradient of the binding relative index r = min(|det_jd| / det_jd_limit,
 // Omega_min / omega_limit_deg), mapped to dq by A^-1 = adj(A) / det(A) and normalised.

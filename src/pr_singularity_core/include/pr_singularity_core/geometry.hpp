@@ -1,3 +1,5 @@
+// Copyright 2026 pr-singularity-monitor maintainers
+// SPDX-License-Identifier: Apache-2.0
 // Geometry of one 3UPS+RPU build: the attachment points of the four limbs.
 //
 // Base points A0, B0, C0, D0 in the base frame O_f and platform points A1, B1, C1, O_m in the

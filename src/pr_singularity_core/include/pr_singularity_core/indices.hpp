@@ -1,3 +1,5 @@
+// Copyright 2026 pr-singularity-monitor maintainers
+// SPDX-License-Identifier: Apache-2.0
 // The singularity indices of one pose in closed form (paper secs. 2.3-3.6): det_jd, det_jd_raw,
 // the six Omega_ij between Output Twist Screws, the dominant pair and its linear gap.
 #pragma once

@@ -1,3 +1,5 @@
+// Copyright 2026 pr-singularity-monitor maintainers
+// SPDX-License-Identifier: Apache-2.0
 // Inverse kinematics, dq/dX (eq. 14) and its adjugate: shared by the indices and branch tracking.
 #pragma once
 

@@ -1,3 +1,5 @@
+// Copyright 2026 pr-singularity-monitor maintainers
+// SPDX-License-Identifier: Apache-2.0
 // The robot builders' method written in C++ as a fair compiled baseline (bench only): per OTS,
 // Newton-Raphson on their 5-equation system (three reciprocity equations with the locked
 // actuators' TWS, |w| = 1 and the RPU constraint cos(theta) w_x = sin(theta) w_z), tolerance

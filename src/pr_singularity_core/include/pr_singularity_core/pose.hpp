@@ -1,3 +1,5 @@
+// Copyright 2026 pr-singularity-monitor maintainers
+// SPDX-License-Identifier: Apache-2.0
 // Mocap pose -> robot pose (monitoring/floats.py PoseConverter): T_base_platform =
 // T_base_mocap * T_mocap_body * T_body_platform, projected on the robot's set Ry(theta) Rz(psi),
 // with what the model cannot represent (y offset, off-model rotation angle).

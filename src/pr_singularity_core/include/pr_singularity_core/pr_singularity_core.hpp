@@ -1,3 +1,5 @@
+// Copyright 2026 pr-singularity-monitor maintainers
+// SPDX-License-Identifier: Apache-2.0
 // pr_singularity_core: the per-sample math of the 3UPS+RPU singularity monitor, header-only
 // C++17, standard library only. Include this header and link the CMake target
 // pr_singularity_core::pr_singularity_core (an INTERFACE target: include path and C++17).

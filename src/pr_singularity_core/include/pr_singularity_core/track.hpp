@@ -1,3 +1,5 @@
+// Copyright 2026 pr-singularity-monitor maintainers
+// SPDX-License-Identifier: Apache-2.0
 // Branch tracking: Newton on q(X) = q from the last branch pose (monitoring/floats.py track).
 #pragma once
 
