@@ -79,3 +79,24 @@ def _private_ros_home(tmp_path, monkeypatch):
     The monitor's latch state file never leaks between tests (nor into the user's ~/.ros).
     """
     monkeypatch.setenv('ROS_HOME', str(tmp_path / 'ros_home'))
+
+
+@pytest.fixture()
+def driven(ros_context, tmp_path):
+    """
+    Build real MonitorNodes driven through their callbacks on a fake clock (rosutil).
+
+    Each on the state file tmp_path/state.json unless given another; all destroyed afterwards.
+    """
+    from rosutil import DrivenMonitor
+
+    made: list = []
+
+    def build(**params):
+        monitor = DrivenMonitor(ros_context, {'state_file': str(tmp_path / 'state.json'),
+                                              **params})
+        made.append(monitor)
+        return monitor
+    yield build
+    for monitor in made:
+        monitor.destroy()

@@ -13,6 +13,7 @@ review's poses of test_failsafe_edges.py.
 from __future__ import annotations
 
 import errno
+import functools
 import json
 import math
 
@@ -34,18 +35,9 @@ ROBOT = Robot.default()
 
 
 @pytest.fixture()
-def driven(ros_context, tmp_path):
-    made: list[DrivenMonitor] = []
-
-    def build(**params) -> DrivenMonitor:
-        settings = {'state_file': str(tmp_path / 'state.json'), 'max_actuator_speed_m_s': 0.5,
-                    **params}
-        monitor = DrivenMonitor(ros_context, settings)
-        made.append(monitor)
-        return monitor
-    yield build
-    for monitor in made:
-        monitor.destroy()
+def driven(driven):
+    """Narrow conftest's driven monitors to a real actuator speed limit (0.5 m/s)."""
+    return functools.partial(driven, max_actuator_speed_m_s=0.5)
 
 
 def q_of(x: np.ndarray) -> list[float]:

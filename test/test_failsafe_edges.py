@@ -12,6 +12,7 @@ full and read-only disks) are in test_edges_processes.py.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 
@@ -36,22 +37,13 @@ M = np.array([-0.1098, 0.7113, math.radians(0.55), math.radians(45.35)])
 P2 = np.array([0.076, 0.703, math.radians(3.1), math.radians(56.0)])
 GLITCH = [0.825389, 0.945863, 0.829952, 0.921134]       # inside the strokes, itself "OK"
 DT = 0.01
-REAL_SPEED = {'max_actuator_speed_m_s': 0.5}
 ROBOT = Robot.default()
 
 
 @pytest.fixture()
-def driven(ros_context, tmp_path):
-    made: list[DrivenMonitor] = []
-
-    def build(**params) -> DrivenMonitor:
-        settings = {'state_file': str(tmp_path / 'state.json'), **REAL_SPEED, **params}
-        monitor = DrivenMonitor(ros_context, settings)
-        made.append(monitor)
-        return monitor
-    yield build
-    for monitor in made:
-        monitor.destroy()
+def driven(driven):
+    """Narrow conftest's driven monitors to a real actuator speed limit (0.5 m/s)."""
+    return functools.partial(driven, max_actuator_speed_m_s=0.5)
 
 
 def walk(a: np.ndarray, b: np.ndarray, seconds: float) -> list[np.ndarray]:

@@ -25,20 +25,6 @@ UNSAFE = np.array([0.087, 0.705, math.radians(-3.93), math.radians(3.38)])   # V
 DT = 0.008                                                                   # 125 Hz
 
 
-@pytest.fixture()
-def driven(ros_context, tmp_path):
-    made: list[DrivenMonitor] = []
-
-    def build(**params) -> DrivenMonitor:
-        settings = {'state_file': str(tmp_path / 'state.json'), **params}
-        monitor = DrivenMonitor(ros_context, settings)
-        made.append(monitor)
-        return monitor
-    yield build
-    for monitor in made:
-        monitor.destroy()
-
-
 def pair(m: DrivenMonitor, robot: Robot, x: np.ndarray, *, pose_stamp: float | None = None,
          dt: float = DT) -> None:
     """One joint state and one pose of pose x at the current time, then dt passes."""
