@@ -212,14 +212,20 @@ def output(proc: subprocess.Popen, log: pathlib.Path) -> str:
     return log.read_text(errors='replace')
 
 
-# --- 1. never crash on input -------------------------------------------------------------
-
-def test_huge_joint_value_latches_bad_input_and_the_node_lives(graph, robot, tmp_path) -> None:
+def start(graph, tmp_path: pathlib.Path) -> tuple:
+    """Start a monitor on a fresh state file with a probe: (executor, probe, proc, log)."""
     executor, make_probe, monitor = graph
     probe = make_probe()
     log = tmp_path / 'monitor.log'
     proc = monitor(log, *ARGS, '-p', f'state_file:={tmp_path / "s.json"}')
     wait_started(executor, probe, proc)
+    return executor, probe, proc, log
+
+
+# --- 1. never crash on input -------------------------------------------------------------
+
+def test_huge_joint_value_latches_bad_input_and_the_node_lives(graph, robot, tmp_path) -> None:
+    executor, probe, proc, log = start(graph, tmp_path)
     clear(executor, probe, robot)
     probe.status.clear()
 
@@ -270,11 +276,7 @@ MORE_GARBAGE = [
 
 
 def test_extreme_values_stop_and_never_kill_the_node(graph, robot, tmp_path) -> None:
-    executor, make_probe, monitor = graph
-    probe = make_probe()
-    log = tmp_path / 'monitor.log'
-    proc = monitor(log, *ARGS, '-p', f'state_file:={tmp_path / "s.json"}')
-    wait_started(executor, probe, proc)
+    executor, probe, proc, log = start(graph, tmp_path)
     clear(executor, probe, robot)
     for name, q, pose in GARBAGE:
         if probe.last_stop() is not False:
@@ -381,11 +383,7 @@ def test_negative_clock_is_a_latched_stop_not_a_crash(graph, robot, tmp_path) ->
 
 @pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT], ids=['SIGTERM', 'SIGINT'])
 def test_a_signal_leaves_stop_true_as_the_last_word(graph, robot, tmp_path, sig) -> None:
-    executor, make_probe, monitor = graph
-    probe = make_probe()
-    log = tmp_path / 'monitor.log'
-    proc = monitor(log, *ARGS, '-p', f'state_file:={tmp_path / "s.json"}')
-    wait_started(executor, probe, proc)
+    executor, probe, proc, log = start(graph, tmp_path)
     for _ in range(3):                  # a stall may latch a stale stop in between: clear again
         clear(executor, probe, robot)
         stream(executor, probe, robot, SAFE, 0.2)
