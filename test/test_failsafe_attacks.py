@@ -184,3 +184,17 @@ def test_impossible_reason_bits_in_a_state_file_are_corrupt(driven, tmp_path) ->
         m.pose(HOME)
         m.advance(DT)
     assert m.stop and len(m.status) == 10 and 'corrupt' in m.status[-1].reason_text
+
+
+def test_a_fault_in_a_service_answers_refused_and_latches(driven) -> None:
+    """Answer a reset or accept that fails inside with a refusal, and latch the stop."""
+    m = driven(pose_source='encoders')
+    encoders(m, [HOME] * 30)
+    assert not m.stop
+    m.node.core.reset = None                             # any bug inside the service
+    response = m.reset()
+    assert not response.success and 'internal error' in response.message
+    assert m.stop and m.stops[-1] is True
+    m.node.core.accept_assembly_mode = None
+    response = m.accept_assembly_mode()
+    assert not response.success and 'internal error' in response.message

@@ -418,11 +418,16 @@ class MonitorNode(Node):
                           f'{event.last_policy_kind}); its data cannot be received')
 
     def on_reset(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        if self.core.persist_error:
-            self._save_state(self.core.state())        # the disk may have recovered
-        response.success, response.message = self.core.reset(self._steady_now())
-        self.get_logger().info(f'reset requested: {response.message} ({self._reset_callers()})')
-        self.publish_stop()
+        try:
+            if self.core.persist_error:
+                self._save_state(self.core.state())        # the disk may have recovered
+            response.success, response.message = self.core.reset(self._steady_now())
+            self.get_logger().info(
+                f'reset requested: {response.message} ({self._reset_callers()})')
+            self.publish_stop()
+        except Exception as err:  # noqa: BLE001 -- a fault answers the caller and latches
+            self.on_callback_error(err, 'the reset service')
+            response.success, response.message = False, f'reset refused: internal error: {err}'
         return response
 
     def _reset_callers(self) -> str:
@@ -450,8 +455,13 @@ class MonitorNode(Node):
 
     def on_accept_assembly_mode(self, _request: Trigger.Request,
                                 response: Trigger.Response) -> Trigger.Response:
-        response.success, response.message = self.core.accept_assembly_mode(self._steady_now())
-        self.get_logger().info(f'accept_assembly_mode requested: {response.message}')
+        try:
+            response.success, response.message = self.core.accept_assembly_mode(
+                self._steady_now())
+            self.get_logger().info(f'accept_assembly_mode requested: {response.message}')
+        except Exception as err:  # noqa: BLE001 -- a fault answers the caller and latches
+            self.on_callback_error(err, 'the accept_assembly_mode service')
+            response.success, response.message = False, f'refused: internal error: {err}'
         return response
 
     # --- state file ---------------------------------------------------------------------
