@@ -200,21 +200,25 @@ def test_markup_from_the_graph_and_the_disk_never_runs_in_the_page(rig, tmp_path
     try:
         r.forger.stop = True                                # the monitor holds STOP
         assert r.wait_state('STOP', 5.0)['state'] == 'STOP'
-        # every event-stream slot taken: the page is refused (503) and must retry
+        # every event-stream slot taken: the page is refused (503), shows the API's state by
+        # polling /api/status meanwhile, and retries the stream
         streams = hold_event_streams(r.port, server.MAX_EVENT_CLIENTS)
         browser.get(r.url + '/')
         text = lambda i: browser.find_element(By.ID, i).text  # noqa: E731
-        time.sleep(1.5)
-        assert text('state') == 'NO DATA'
-        for sock in streams:
-            sock.close()
 
         def page_state(want: str, timeout: float) -> str:
             end = time.monotonic() + timeout
             while text('state') != want and time.monotonic() < end:
                 time.sleep(0.05)
             return text('state')
-        assert page_state('STOP', 8.0) == 'STOP'            # it retried and got through
+        assert page_state('STOP', 5.0) == 'STOP'            # by polling, no stream free
+        assert 'polling' in text('connection')
+        for sock in streams:
+            sock.close()
+        end = time.monotonic() + 8.0                        # it retried and got a stream
+        while text('connection') != 'connected' and time.monotonic() < end:
+            time.sleep(0.05)
+        assert text('connection') == 'connected' and text('state') == 'STOP'
         browser.execute_script(                             # the page itself obeys the CSP
             "window.__csp = []; document.addEventListener('securitypolicyviolation',"
             ' (e) => window.__csp.push(e.violatedDirective));')

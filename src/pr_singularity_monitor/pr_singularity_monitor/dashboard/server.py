@@ -49,6 +49,10 @@ SOCKET_TIMEOUT_S = 10.0
 """Per connection: a read or write that makes no progress for this long closes it."""
 MAX_CONNECTIONS = 64
 MAX_EVENT_CLIENTS = 16
+MAX_DOWNLOADS = 4
+"""Incident downloads at once: a slow reader of a large zip holds its connection (it makes
+progress, so no timeout fires); beyond this a download gets 503, and the other slots stay free
+for the operator's status and events."""
 LISTEN_BACKLOG = 128
 """The listen queue: twice the connection cap, so that a burst waits instead of being reset."""
 EVICT_WAIT_S = 0.5
@@ -110,6 +114,7 @@ class DashboardServer(http.server.ThreadingHTTPServer):
         self.address_family = socket.AF_INET6 if ':' in host else socket.AF_INET
         self.slots = threading.BoundedSemaphore(max_connections)
         self.event_slots = threading.BoundedSemaphore(max_event_clients)
+        self.download_slots = threading.BoundedSemaphore(MAX_DOWNLOADS)
         self.conns: dict[socket.socket, float | None] = {}   # socket -> idle since (None: busy)
         self.evicted: set[socket.socket] = set()
         self.conns_lock = threading.Lock()
@@ -391,6 +396,16 @@ class _Handler(http.server.BaseHTTPRequestHandler):
         if path is None:
             self._json(404, {'error': 'no such incident'})
             return
+        if not self.server.download_slots.acquire(blocking=False):
+            self._json(503, {'error': 'too many downloads at once'}, close=True, retry_after=1)
+            return
+        try:
+            self._zip(name, path)
+        finally:
+            self.server.download_slots.release()
+
+    def _zip(self, name: str, path: pathlib.Path) -> None:
+        """Stream the incident folder as a zip of its regular files (never through a link)."""
         self.send_response(200)
         self.send_header('Content-Type', 'application/zip')
         self.send_header('Content-Disposition', f'attachment; filename="{name}.zip"')

@@ -7,6 +7,7 @@
 const SILENCE_MS = 1000;
 const HISTORY_S = 30;
 const RETRY_MS = 1000;
+const POLL_MS = 250;                        // the fallback's period (within the 1 s silence rule)
 const PAIRS = ["12", "13", "14", "23", "24", "34"];
 let history = [];          // [t_ms (client clock), det_ratio, omega_ratio]
 let lastEvent = 0;
@@ -152,16 +153,44 @@ function draw() {
   }
 }
 
+let polling = null;                       // the fallback while no event stream is open
+
+async function poll() {
+  // Without an event stream (every stream slot taken, e.g. by other local clients) the page
+  // still shows the API's state: one short GET of /api/status at a time, at the push rate.
+  try {
+    const r = await fetch("/api/status", {cache: "no-store"});
+    if (!r.ok) return;
+    const snapshot = await r.json();
+    if (polling === null) return;           // the stream came back meanwhile
+    lastEvent = Date.now();
+    render(snapshot);
+    $("connection").textContent = "connected (polling: no event stream free)";
+  } catch (err) {
+    // no answer: the silence rule shows NO DATA
+  }
+}
+
+function startPolling() {
+  if (polling === null) polling = setInterval(poll, POLL_MS);
+}
+
+function stopPolling() {
+  if (polling !== null) clearInterval(polling);
+  polling = null;
+}
+
 function connect() {
   const events = new EventSource("/api/events");
   window.dashboardEvents = events;          // (tests close it to check the silence rule)
-  events.onopen = () => { $("connection").textContent = "connected"; };
-  events.onmessage = (e) => { lastEvent = Date.now(); render(JSON.parse(e.data)); };
+  events.onopen = () => { stopPolling(); $("connection").textContent = "connected"; };
+  events.onmessage = (e) => { stopPolling(); lastEvent = Date.now(); render(JSON.parse(e.data)); };
   events.onerror = () => {
     $("connection").textContent = "connection lost";
     noData("connection to the dashboard lost");
     if (events.readyState === EventSource.CLOSED && window.dashboardEvents === events) {
       // a refusal (503 beyond the server's client cap) is not retried by EventSource itself
+      startPolling();
       setTimeout(connect, RETRY_MS + Math.random() * RETRY_MS);
     }
   };

@@ -1,0 +1,86 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The operator is served when other local clients take every event-stream or download slot.
+
+Found by an independent attack on the dashboard: 16 event streams from any local process kept
+the operator's page at NO DATA, and 64 slow readers of a large incident zip took every
+connection. Now downloads have a cap of their own, and a page that gets no stream shows the
+API's state by polling /api/status.
+"""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+
+from pr_singularity_monitor.dashboard import server
+
+from test_dashboard import chromium_driver
+import test_dashboard_security
+
+served = test_dashboard_security.served
+
+
+def slow_download(port: int, host: str, name: str) -> tuple[socket.socket, bytes]:
+    """Start a download of name's zip with a tiny receive buffer and read none of it."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+    sock.settimeout(5)
+    sock.connect(('127.0.0.1', port))
+    sock.sendall(f'GET /api/incidents/{name}.zip HTTP/1.1\r\nHost: {host}\r\n\r\n'.encode())
+    return sock, sock.recv(64)
+
+
+def test_slow_downloads_beyond_their_cap_get_503_and_the_status_is_served(served) -> None:
+    s = served()
+    s.feed()
+    folder = s.root / 'incident_big'
+    folder.mkdir()
+    (folder / 'metadata.yaml').write_text('x: 1\n')
+    (folder / 'data.bin').write_bytes(b'\0' * (8 << 20))     # far beyond the socket buffers
+    socks = []
+    try:
+        answers = []
+        for _ in range(server.MAX_DOWNLOADS + 3):
+            sock, first = slow_download(s.port, s.host, 'incident_big')
+            socks.append(sock)
+            answers.append(first)
+        assert sum(a.startswith(b'HTTP/1.1 200') for a in answers) == server.MAX_DOWNLOADS
+        assert sum(a.startswith(b'HTTP/1.1 503') for a in answers) == 3
+        for _ in range(5):
+            code, _, _ = s.request('GET', '/api/status')
+            assert code == 200
+    finally:
+        for sock in socks:
+            sock.close()
+
+
+def test_a_page_with_no_event_stream_free_shows_the_state_by_polling(served) -> None:
+    from selenium.webdriver.common.by import By
+
+    s = served(max_event_clients=0)                      # every stream refused (503)
+    running = [True]
+
+    def feed() -> None:
+        while running[0]:
+            s.feed('STOP')
+            time.sleep(0.05)
+    threading.Thread(target=feed, daemon=True).start()
+    browser = chromium_driver()
+    try:
+        browser.get(f'http://{s.host}/')
+        end = time.monotonic() + 10
+        seen = set()
+        while time.monotonic() < end:
+            seen.add(browser.find_element(By.ID, 'state').text)
+            if 'STOP' in seen:
+                break
+            time.sleep(0.1)
+        assert 'STOP' in seen, seen
+        assert 'polling' in browser.find_element(By.ID, 'connection').text
+        assert 'OK' not in seen
+    finally:
+        running[0] = False
+        browser.quit()
