@@ -87,14 +87,14 @@ def driven(ros_context, tmp_path):
     Build real MonitorNodes driven through their callbacks on a fake clock (rosutil).
 
     Each on the state file tmp_path/state.json unless given another; all destroyed afterwards.
+    cls: a DrivenMonitor subclass (e.g. one that speaks the builders' topics).
     """
     from rosutil import DrivenMonitor
 
     made: list = []
 
-    def build(**params):
-        monitor = DrivenMonitor(ros_context, {'state_file': str(tmp_path / 'state.json'),
-                                              **params})
+    def build(cls: type = DrivenMonitor, **params):
+        monitor = cls(ros_context, {'state_file': str(tmp_path / 'state.json'), **params})
         made.append(monitor)
         return monitor
     yield build

@@ -11,6 +11,7 @@ the monitor in its own.
 
 from __future__ import annotations
 
+import functools
 import math
 import subprocess
 
@@ -77,17 +78,9 @@ class Pr4dofDriven(DrivenMonitor):
 
 
 @pytest.fixture()
-def pr4dof(ros_context, tmp_path):
-    made = []
-
-    def build(**params) -> Pr4dofDriven:
-        monitor = Pr4dofDriven(ros_context, {'state_file': str(tmp_path / 'state.json'),
-                                             **params})
-        made.append(monitor)
-        return monitor
-    yield build
-    for monitor in made:
-        monitor.destroy()
+def pr4dof(driven):
+    """Conftest's driven monitors, speaking the builders' topics."""
+    return functools.partial(driven, cls=Pr4dofDriven)
 
 
 def clean(m: Pr4dofDriven, robot: Robot, x=SAFE, seconds: float = 0.3) -> None:

@@ -401,10 +401,9 @@ class MonitorCore:
         """
         why = 'no seed'
         for name, seed in candidates:
-            seed_q = self.arith.inverse(seed)
-            if not max(abs(a - b) for a, b in zip(q, seed_q)) <= self._seed_q_bound:
-                why = (f'the encoders do not match {name} (lengths '
-                       f'{max(abs(a - b) for a, b in zip(q, seed_q)) * 1000:.0f} mm off)')
+            q_off = max(abs(a - b) for a, b in zip(q, self.arith.inverse(seed)))
+            if not q_off <= self._seed_q_bound:
+                why = f'the encoders do not match {name} (lengths {q_off * 1000:.0f} mm off)'
                 continue
             tracked = self.arith.track(seed, q, FIRST_TRACK_ITERATIONS)
             if not tracked.residual_m <= TRACK_TOL_M:

@@ -84,8 +84,7 @@ def run_node(name: str, make: typing.Callable[[], Node], args: list[str] | None,
         ex = executor()
         ex.add_node(node)
         if guard is not None:
-            made = node
-            guarded_spin(node, ex, lambda err: guard(made, err), stop)
+            guarded_spin(node, ex, lambda err: guard(node, err), stop)
         else:
             spin(node, ex)
     except errors as err:
