@@ -380,3 +380,65 @@ def test_monitor_core_gives_the_same_statuses_with_either_core(per_pair):
             for field in ('pose', 'q', 'omega_deg', 'escape_q', 'encoder_pose'):
                 assert _close(getattr(b, field), getattr(a, field), 1e-9, 1e-12), field
         assert len(levels) >= 2, f'{source}: the sequence exercises more than one level'
+
+
+# --- forward kinematics: the compiled polish against numpy's --------------------------------
+
+
+def _reachable_q(robot: Robot, rng: np.random.Generator, n: int) -> np.ndarray:
+    """Lengths of random poses inside the strokes, with symmetric ones (psi = 0, theta = 0)."""
+    g = robot.geometry
+    poses = np.column_stack([rng.uniform(-0.15, 0.15, 4 * n), rng.uniform(0.5, 0.9, 4 * n),
+                             rng.uniform(-0.6, 0.6, 4 * n), rng.uniform(-0.6, 0.6, 4 * n)])
+    poses[: n // 4, 3] = 0.0                    # psi = 0: multiple roots (mirror symmetry)
+    poses[n // 4: n // 2, 2] = 0.0              # theta = 0: the degenerate linear system
+    q = robot.inverse(poses)
+    inside = np.all((q >= np.asarray(g.q_min)) & (q <= np.asarray(g.q_max)), axis=1)
+    return q[inside][:n]
+
+
+@pytest.mark.parametrize('name', [name for name, _ in REPO_GEOMETRIES + IMPORTED])
+def test_forward_with_the_compiled_polish_finds_the_same_solutions(name: str) -> None:
+    """Same solution set, each pose within 1e-12, same feasibility (the monitor's seeding)."""
+    geometry = dict(REPO_GEOMETRIES + IMPORTED)[name]
+    robot = Robot(geometry)
+    qs = _reachable_q(robot, np.random.default_rng(11), 40)
+    assert len(qs) >= 10, 'too few reachable samples to compare'
+    solutions = 0
+    for q in qs:
+        ref, ours = robot.forward(q), robot.forward(q, core='compiled')
+        assert len(ours.poses) == len(ref.poses), (name, q, ref.poses, ours.poses)
+        np.testing.assert_allclose(ours.poses, ref.poses, rtol=0.0, atol=1e-12)
+        np.testing.assert_array_equal(ours.feasible, ref.feasible)
+        assert np.all(ours.residual_m <= 1e-9)
+        solutions += len(ref.poses)
+    assert solutions >= len(qs)                 # each q is a pose's: at least that one
+
+
+def test_the_compiled_polish_takes_numpy_steps_on_raw_candidates() -> None:
+    """
+    The lockstep Newton itself, before the filter, from seeds near the solutions and a NaN.
+
+    Seeds far from any solution are left out on purpose: there Newton is chaotic, and the last
+    bit of a sine (numpy's SIMD loops differ by CPU) may decide where it goes.
+    """
+    from pr_singularity_monitor.kinematics import forward
+
+    robot = Robot.default()
+    rng = np.random.default_rng(5)
+    core = forward._compiled(robot.single.base, robot.single.plat)
+    for q in _reachable_q(robot, rng, 20):
+        exact = robot.forward(q).poses
+        seeds = np.repeat(exact, 6, axis=0) + rng.uniform(-0.02, 0.02, (6 * len(exact), 4))
+        seeds[0] = [np.nan, 0.7, 0.0, 0.0]
+        x_ref, res_ref = forward._newton(robot.single.base, robot.single.plat, seeds.copy(), q)
+        x, res = core.polish(seeds, [float(v) for v in q], forward.NEWTON_ITERATIONS)
+        ok = np.isfinite(res_ref) & (res_ref <= forward.ACCEPT_RESIDUAL_M)
+        assert np.array_equal(ok, np.isfinite(res) & (res <= forward.ACCEPT_RESIDUAL_M))
+        np.testing.assert_allclose(x[ok], x_ref[ok], rtol=0.0, atol=1e-12)
+        assert np.isnan(res[0]) and np.isnan(res_ref[0])
+
+
+def test_forward_rejects_an_unknown_core() -> None:
+    with pytest.raises(ValueError, match='core must be one of'):
+        Robot.default().forward([0.7] * 4, core='gpu')

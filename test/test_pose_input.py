@@ -96,3 +96,16 @@ def test_joint_lengths_by_name() -> None:
 def test_bad_joint_states_raise(names, positions, match: str) -> None:
     with pytest.raises(InputError, match=match):
         joint_lengths(names, positions, WANTED)
+
+
+def test_joint_order_is_per_names_and_errors_are_not_remembered() -> None:
+    """The name lookup is cached per list of names: a reordered list, a bad one, then good."""
+    a = joint_lengths(['q13', 'q23', 'q33', 'q42'], [0.71, 0.72, 0.73, 0.74], WANTED)
+    b = joint_lengths(['q42', 'q33', 'q23', 'q13'], [0.71, 0.72, 0.73, 0.74], WANTED)
+    assert a == (0.71, 0.72, 0.73, 0.74)
+    assert b == (0.74, 0.73, 0.72, 0.71)
+    for _ in range(3):      # the same bad names raise every time, not only the first
+        with pytest.raises(InputError, match='repeats'):
+            joint_lengths(['q13', 'q13', 'q33', 'q42'], [0.7] * 4, WANTED)
+    assert joint_lengths(['q42', 'q33', 'q23', 'q13'], [0.6, 0.7, 0.8, 0.9], WANTED) == (
+        0.9, 0.8, 0.7, 0.6)

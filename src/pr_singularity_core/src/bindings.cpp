@@ -119,6 +119,33 @@ public:
              tup(e.escape_q));
   }
 
+  /// Forward kinematics' polish (forward.py _polish): candidates (K, 4) -> (poses (K, 4),
+  /// residual_m (K,)) after Newton in lockstep.
+  py::tuple polish(const Array & candidates, const std::array<double, 4> & q, int iterations)
+  const
+  {
+    py::ssize_t n = 0;
+    const double * c = poses_of(candidates, &n);
+    std::vector<psc::Pose> x(static_cast<std::size_t>(n));
+    for (py::ssize_t k = 0; k < n; ++k) {
+      for (int r = 0; r < 4; ++r) {x[k][r] = c[4 * k + r];}
+    }
+    std::vector<double> res;
+    {
+      py::gil_scoped_release release;
+      psc::polish(g_, x, q, iterations, res);
+    }
+    Array poses({n, static_cast<py::ssize_t>(4)});
+    Array residual(n);
+    auto p = poses.mutable_unchecked<2>();
+    auto r = residual.mutable_unchecked<1>();
+    for (py::ssize_t k = 0; k < n; ++k) {
+      for (int i = 0; i < 4; ++i) {p(k, i) = x[k][i];}
+      r(k) = res[k];
+    }
+    return py::make_tuple(poses, residual);
+  }
+
   py::dict indices_batch(const Array & poses) const
   {
     py::ssize_t n = 0;
@@ -290,6 +317,7 @@ PYBIND11_MODULE(pr_singularity_core, m)
   .def("track", &Core::track, py::arg("start"), py::arg("q"), py::arg("iterations") = 8,
     py::arg("tol_m") = 1e-11)
   .def("escape", &Core::escape)
+  .def("polish", &Core::polish, py::arg("candidates"), py::arg("q"), py::arg("iterations"))
   .def("indices_batch", &Core::indices_batch)
   .def_static("batch_threads", &Core::batch_threads)
   .def("time_indices", &Core::time_indices);

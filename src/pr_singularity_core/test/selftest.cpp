@@ -3,9 +3,11 @@
 // Self-test of pr_singularity_core, independent of the Python reference: algebraic identities
 // (A adj(A) = det I), finite differences (dq/dX, d det / dX), round trips (IK -> tracking,
 // quaternion -> angles) and the builders' Newton against the closed form. Exit 0 when all hold.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <vector>
 
 #include "pr_singularity_core/pr_singularity_core.hpp"
 
@@ -174,6 +176,20 @@ int main()
     res.time_to_limit_s);
   check(res.speed_scale == 1.0, "speed scale 1 above the warn band", res.speed_scale);
   check(approach.update(1.0, nan, 5.0, false).speed_scale == 0.0, "NaN index: scale 0");
+
+  // forward kinematics' polish: seeds near a pose come back to it; a NaN seed stays NaN
+  const psc::Pose exact{0.03, 0.72, 0.2, -0.1};
+  const psc::Row4 q_exact = psc::inverse(table1, exact);
+  std::vector<psc::Pose> seeds{{0.04, 0.71, 0.22, -0.08}, {0.02, 0.73, 0.18, -0.12},
+    {nan, 0.7, 0.0, 0.0}};
+  std::vector<double> residual;
+  psc::polish(table1, seeds, q_exact, 8, residual);
+  for (int k = 0; k < 2; ++k) {
+    double off = 0.0;
+    for (int r = 0; r < 4; ++r) {off = std::max(off, std::fabs(seeds[k][r] - exact[r]));}
+    check(residual[k] < 1e-13 && off < 1e-10, "polish converges to the pose", off);
+  }
+  check(std::isnan(residual[2]), "polish: a NaN seed has a NaN residual", residual[2]);
 
   std::printf("%s: %d checks, %d failures\n", failures ? "FAILED" : "ok", checks, failures);
   return failures ? 1 : 0;

@@ -9,6 +9,7 @@
 #include "pr_singularity_core/kinematics.hpp"
 #include "pr_singularity_core/indices.hpp"
 #include "pr_singularity_core/track.hpp"
+#include "pr_singularity_core/polish.hpp"
 #include "pr_singularity_core/escape.hpp"
 #include "pr_singularity_core/pose.hpp"
 #include "pr_singularity_core/approach.hpp"

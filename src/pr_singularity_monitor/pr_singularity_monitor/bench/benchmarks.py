@@ -49,15 +49,15 @@ def _percentiles(samples: typing.Sequence[float]) -> dict[str, float]:
             'max': float(np.max(arr))}
 
 
-def moving_path(n: int) -> np.ndarray:
+def moving_path(n: int, rate_hz: float = 120.0) -> np.ndarray:
     """
-    Return n poses of the TT6 reference at 120 Hz.
+    Return n poses of the TT6 reference sampled at rate_hz (cycled).
 
     A moving platform (branch tracking iterates).
     """
     ref = BY_NAME['TT6'].poses()
     t = np.arange(len(ref)) * 0.1
-    fine_t = np.arange(0, t[-1], 1 / 120)
+    fine_t = np.arange(0, t[-1], 1 / rate_hz)
     fine_t = np.resize(fine_t, n)                      # cycles for long runs
     return np.column_stack([np.interp(fine_t, t, ref[:, i]) for i in range(4)])
 
@@ -267,26 +267,35 @@ def bench_batch(robot: Robot, quick: bool) -> dict[str, typing.Any]:
 
 
 def bench_forward(robot: Robot, quick: bool) -> dict[str, typing.Any]:
-    """4. forward(q) per call vs a dense multistart Newton oracle."""
+    """
+    4. forward(q) per call vs a dense multistart Newton oracle.
+
+    With the compiled core's polish (the monitor's default) and the numpy reference.
+    """
     rng = np.random.default_rng(1)
     count = 20 if quick else 100
     qs = robot.inverse(np.column_stack([rng.uniform(-0.2, 0.25, count),
                                         rng.uniform(0.6, 0.85, count),
                                         rng.uniform(-0.5, 0.5, count),
                                         rng.uniform(-0.5, 0.7, count)]))
-    ours, oracle, found, oracle_found = [], [], 0, 0
+    ours, reference, oracle, found, found_reference, oracle_found = [], [], [], 0, 0, 0
     for q in qs:
         t0 = time.perf_counter()
-        sol = robot.forward(q)
+        sol = robot.forward(q, core='compiled')
         ours.append(time.perf_counter() - t0)
         found += len(sol.poses)
         t0 = time.perf_counter()
+        found_reference += len(robot.forward(q).poses)
+        reference.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
         oracle_found += len(multistart_forward(robot, q, 300))
         oracle.append(time.perf_counter() - t0)
-    o, r = _percentiles(ours), _percentiles(oracle)
-    return {'calls': count, 'ours_ms': {k: v * 1e3 for k, v in o.items()},
+    o, p, r = _percentiles(ours), _percentiles(reference), _percentiles(oracle)
+    return {'calls': count, 'core': 'compiled', 'ours_ms': {k: v * 1e3 for k, v in o.items()},
+            'python_core_ms': {k: v * 1e3 for k, v in p.items()},
             'multistart_ms': {k: v * 1e3 for k, v in r.items()},
             'ratio_p50': r['p50'] / o['p50'], 'solutions_ours': found,
+            'solutions_python_core': found_reference,
             'solutions_multistart': oracle_found, 'targets': {'median_ms': 5.0}}
 
 
@@ -539,9 +548,12 @@ def publish(rate: float, duration_s: float) -> int:
     """
     Run the live benchmark's publisher.
 
-    It publishes a moving path (TT6, cycled) as poses + joint states stamped now, at `rate` pairs
-    per second (0 = as fast as it can). Prints 'start' when the window opens and the number of
-    pairs sent at the end.
+    It publishes a moving path (TT6, back and forth) as poses + joint states stamped now, at
+    `rate` pairs per second (0 = as fast as it can). The path is sampled at the time elapsed,
+    not one path sample per message: at any send rate the platform moves at the reference's own
+    speed, as a robot would (a path stepped once per message moved 8 times too fast at 1 kHz and
+    ~250 times at full speed: the monitor was measured rejecting glitches). Prints 'start' when
+    the window opens and the number of pairs sent at the end.
     """
     import rclpy
     from geometry_msgs.msg import PoseStamped
@@ -555,7 +567,9 @@ def publish(rate: float, duration_s: float) -> int:
     pose_pub = node.create_publisher(PoseStamped, POSE_TOPIC, REPLAY_QOS)
     joint_pub = node.create_publisher(JointState, JOINT_STATES_TOPIC, REPLAY_QOS)
     robot = Robot.default()
-    path = moving_path(2000)
+    table_hz = 2000.0                           # the path, tabulated finer than any send rate
+    path = moving_path(int(table_hz * 15.0), table_hz)   # TT6 starts and ends at rest:
+    path = np.concatenate([path, path[::-1]])             # back and forth has no jump
     quats = quaternion_from_angles(path[:, 2], path[:, 3]).tolist()
     qs = robot.inverse(path).tolist()
     xs = path.tolist()
@@ -571,8 +585,8 @@ def publish(rate: float, duration_s: float) -> int:
     sent = 0
     start = time.monotonic()
     period = 1.0 / rate if rate > 0 else 0.0
-    while time.monotonic() - start < duration_s:
-        k = sent % len(xs)
+    while (elapsed := time.monotonic() - start) < duration_s:
+        k = int(elapsed * table_hz) % len(xs)
         sec, nsec = divmod(time.time_ns(), 1_000_000_000)
         js.header.stamp.sec, js.header.stamp.nanosec = sec, nsec
         js.position = qs[k]

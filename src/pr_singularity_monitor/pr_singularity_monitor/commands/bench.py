@@ -90,7 +90,8 @@ def run(args: argparse.Namespace) -> int:
               f"{v.get('khz_extra_drops_percent_of_sent', math.nan):+.1f}% of sent (<= 1%), "
               f"extra p99 {v.get('khz_extra_p99_ms', math.nan):+.2f} ms (<= 1 ms)")
     out['forward'] = f = bench_forward(robot, args.quick)
-    print(f"4. forward(q): median {f['ours_ms']['p50']:.2f} ms p99 {f['ours_ms']['p99']:.2f} ms | "
+    print(f"4. forward(q), compiled polish: median {f['ours_ms']['p50']:.2f} ms p99 "
+          f"{f['ours_ms']['p99']:.2f} ms (numpy reference {f['python_core_ms']['p50']:.2f} ms) | "
           f"multistart {f['multistart_ms']['p50']:.1f} ms (x{f['ratio_p50']:.1f}); solutions "
           f"{f['solutions_ours']} vs {f['solutions_multistart']}")
     out['offline'] = o = bench_offline(pathlib.Path(args.bags))

@@ -19,6 +19,8 @@ Method (no random search):
 
 from __future__ import annotations
 
+import functools
+import importlib
 import math
 import typing
 
@@ -170,8 +172,18 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
-def solve(robot: typing.Any, q: np.ndarray) -> ForwardResult:
-    """All real solutions of eq. (15) for actuator lengths q (4,), metres."""
+CORES = ('python', 'compiled')
+
+
+def solve(robot: typing.Any, q: np.ndarray, core: str = 'python') -> ForwardResult:
+    """
+    All real solutions of eq. (15) for actuator lengths q (4,), metres.
+
+    core: who runs the last step's Newton, numpy (python, the reference) or the compiled C++
+    core (compiled: the same steps; ImportError when it is not built).
+    """
+    if core not in CORES:
+        raise ValueError(f"core must be one of {', '.join(CORES)}, got {core!r}")
     empty = np.zeros((0, 4))
     q = np.asarray(q, dtype=float)
     if q.shape != (4,) or not np.all(np.isfinite(q)):
@@ -193,7 +205,7 @@ def solve(robot: typing.Any, q: np.ndarray) -> ForwardResult:
     n_complex = int(np.sum(imag > REAL_TOL))
     theta, psi = _angle_candidates(e1, near_real)
     candidates = _xz(robot, theta, psi, q)
-    poses, res = _polish(robot, candidates, q)
+    poses, res = _polish(robot, candidates, q, core)
     feasible = _feasible(robot, poses)
     return ForwardResult(poses, feasible, res, n_complex, '')
 
@@ -257,15 +269,40 @@ def _xz(robot: typing.Any, theta: np.ndarray, psi: np.ndarray, q: np.ndarray) ->
     return np.vstack(out)
 
 
-def _polish(robot: typing.Any, candidates: np.ndarray,
-            q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _polish(robot: typing.Any, candidates: np.ndarray, q: np.ndarray,
+            core: str = 'python') -> tuple[np.ndarray, np.ndarray]:
     """Newton on q(X) = q for every candidate at once; keep converged, distinct solutions."""
     if len(candidates) == 0:
         return np.zeros((0, 4)), np.zeros(0)
     x = np.array(candidates, dtype=float)
     x[:, 2:] = _wrap(x[:, 2:])
     x = np.unique(np.round(x, 4), axis=0)          # seeds from clustered roots coincide
-    base, plat = robot.single.base, robot.single.plat
+    if core == 'compiled':
+        x, res = _compiled(robot.single.base, robot.single.plat).polish(
+            x, [float(v) for v in q], NEWTON_ITERATIONS)
+    else:
+        x, res = _newton(robot.single.base, robot.single.plat, x, q)
+    return _distinct(x, res)
+
+
+@functools.lru_cache(maxsize=16)
+def _compiled_core(base: tuple, plat: tuple) -> typing.Any:
+    module = importlib.import_module('pr_singularity_core')
+    return module.Core(np.array(base, dtype=float), np.array(plat, dtype=float))
+
+
+def _compiled(base: typing.Sequence, plat: typing.Sequence) -> typing.Any:
+    """Return the compiled core of this geometry (built once per geometry)."""
+    return _compiled_core(tuple(map(tuple, base)), tuple(map(tuple, plat)))
+
+
+def _newton(base: typing.Sequence, plat: typing.Sequence, x: np.ndarray,
+            q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Run Newton on every candidate in lockstep (the reference).
+
+    Stops after NEWTON_ITERATIONS steps or when every residual is below 1e-13 (or not finite).
+    """
     with np.errstate(all='ignore'):
         for _ in range(NEWTON_ITERATIONS + 1):
             # closed form, elementwise over the candidates: dq/dX rows, and the step
@@ -279,6 +316,11 @@ def _polish(robot: typing.Any, candidates: np.ndarray,
             f = np.where(np.abs(det) > 1e-14, 1.0 / det, 0.0)[:, None] * dq   # (K, 4)
             step = sum(np.column_stack(cols[k]) * f[:, k:k + 1] for k in range(4))
             x = x - np.where(np.isfinite(step), step, 0.0)
+    return x, res
+
+
+def _distinct(x: np.ndarray, res: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Keep the converged candidates, angles wrapped, sorted, each solution once."""
     keep = np.isfinite(res) & (res <= ACCEPT_RESIDUAL_M)
     x, res = x[keep], res[keep]
     x[:, 2:] = _wrap(x[:, 2:])

@@ -179,15 +179,16 @@ class Robot:
             block['ots_v'] = np.stack([vx, np.zeros_like(vx), vz], axis=-1)
         return block
 
-    def forward(self, q: np.ndarray | typing.Sequence[float]) -> ForwardSolutions:
+    def forward(self, q: np.ndarray | typing.Sequence[float],
+                core: str = 'python') -> ForwardSolutions:
         """
         Every real assembly mode for actuator lengths q (see forward.py), with its indices.
 
         Bad q (NaN, non-positive, unreachable) gives an empty result with a reason, never an
-        exception.
+        exception. core 'compiled' runs the last Newton step in the C++ core (the same steps).
         """
         res = forward_solve(self, np.asarray(q, dtype=float).reshape(-1)
-                            if np.size(q) == 4 else np.full(4, np.nan))
+                            if np.size(q) == 4 else np.full(4, np.nan), core)
         reason = res.reason or ('' if len(res.poses) else 'no real solution: q is unreachable')
         if len(res.poses) == 0:
             return ForwardSolutions(res.poses, np.zeros(0), np.zeros((0, 6)), np.zeros(0),
@@ -225,6 +226,14 @@ class Robot:
                         q: typing.Sequence[float]) -> list[str]:
         """List the bounds one pose (4,) with actuator lengths q (4,) breaks (empty: reachable)."""
         g = self.geometry
+        # the common case first, in one expression (the monitor calls this twice per sample);
+        # any NaN makes a comparison False and takes the itemised path below
+        lo, hi = g.q_min, g.q_max
+        if (g.z_min <= pose[1] < math.inf and abs(pose[0]) < math.inf
+                and abs(pose[2]) <= g.theta_max and abs(pose[3]) <= g.psi_max
+                and lo[0] <= q[0] <= hi[0] and lo[1] <= q[1] <= hi[1]
+                and lo[2] <= q[2] <= hi[2] and lo[3] <= q[3] <= hi[3]):
+            return []
         if not all(math.isfinite(v) for v in pose):
             return ['pose is not finite']
         broken: list[str] = []

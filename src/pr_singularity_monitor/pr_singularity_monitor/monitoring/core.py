@@ -15,6 +15,7 @@ and the reset window, so that a paused /clock cannot hide silent inputs.
 from __future__ import annotations
 
 import math
+import operator
 import typing
 
 from .approach import relative_indices
@@ -63,6 +64,12 @@ INDEX_STOPS = (Reason.DET_BELOW_LIMIT | Reason.OMEGA_BELOW_LIMIT | Reason.AC_POI
 the branch's identity is unverified from then on."""
 NAN4 = (math.nan,) * 4
 NAN6 = (math.nan,) * 6
+_BAD_OR_IK = Reason.BAD_INPUT | Reason.IK_MISMATCH
+
+
+def _max_abs_diff(a: typing.Sequence[float], b: typing.Sequence[float]) -> float:
+    """Return max |a_i - b_i|, taken in order (as the generator form it replaces)."""
+    return max(map(abs, map(operator.sub, a, b)))
 
 
 class Status(typing.NamedTuple):
@@ -100,6 +107,7 @@ class _Stream:
 
     def __init__(self, name: str) -> None:
         self.name = name
+        self.input_key = f'{name}_input'        # its episode key (built once, not per sample)
         self.stamps = StampTracker(name)
         self.first_rx: float | None = None      # steady time of the first message
         self.last_rx: float | None = None       # steady time of the last ACCEPTED message
@@ -255,7 +263,7 @@ class MonitorCore:
         stream.rejected += 1
         if reason & Reason.STALE_INPUT:
             stream.rejected_age += 1
-        self._problem(f'{stream.name}_input', True, f'{stream.name} rejected: {text}')
+        self._problem(stream.input_key, True, f'{stream.name} rejected: {text}')
         self._verdict(stream, reason, now_steady)
 
     def _problem(self, key: str, active: bool, text: str = '') -> None:
@@ -304,7 +312,7 @@ class MonitorCore:
             return self._rejected_status(stamp, SOURCE_ENCODERS, reason, text,
                                          now_node=now_node) \
                 if self.config.pose_source == 'encoders' else None
-        self._problem(f'{s.name}_input', False)
+        self._problem(s.input_key, False)
         s.last_rx = now_steady
         self._last_joint, self._joint_rebased, self._unseen = (stamp, q, now_steady), False, None
         judged = self.config.pose_source != 'mocap'
@@ -313,8 +321,7 @@ class MonitorCore:
         self.last_joint_reason = reason
         if judged:
             self._verdict(s, reason, now_steady)
-            self._problem('encoder_unsafe', bool(reason) and reason != Reason.NO_DATA,
-                          f'STOP (encoder pose): {reason_text(reason)} {detail}'.strip())
+            self._encoder_problem(reason, detail)
         else:
             self._verdict(s, Reason.NONE, now_steady)      # accepted: all mocap mode asks
         if self.config.pose_source != 'encoders':
@@ -346,14 +353,14 @@ class MonitorCore:
         last_stamp, last_q, last_rx = self._last_joint
         # after a re-base the stamps are not comparable: our own receipt times instead
         dt = max(now_steady - last_rx if self._joint_rebased else stamp - last_stamp, 0.0)
-        step = max(abs(a - b) for a, b in zip(q, last_q))
+        step = _max_abs_diff(q, last_q)
         if step <= self._allowed_step(dt):
             return Reason.NONE, ''
         text = (f'joint step of {step * 1000:.1f} mm in {dt * 1000:.1f} ms is faster than '
                 f'max_actuator_speed_m_s {self.config.max_actuator_speed_m_s} (+1 mm, at most '
                 f'{MAX_UNSEEN_STEP_M * 1000:.0f} mm): a glitch')
         run = self._unseen
-        if run is not None and (max(abs(a - b) for a, b in zip(q, run[1]))
+        if run is not None and (_max_abs_diff(q, run[1])
                                 <= self._allowed_step(max(now_steady - run[0], 0.0))):
             self._unseen = (now_steady, q, run[2] + 1)
         else:
@@ -418,7 +425,7 @@ class MonitorCore:
                     and max(abs(a - b) for a, b in zip(q, self._refused_seed[0])) < 1e-4):
                 return None, self._refused_seed[1]          # the complete FK costs ~10 ms
             apart = sorted(self._apart(tuple(p), tracked.pose)
-                           for p in self.robot.forward(q).poses)
+                           for p in self.robot.forward(q, self.config.core).poses)
             if not apart or apart[0] > SAME_SOLUTION:
                 why = f'the complete forward kinematics does not confirm the pose at {name}'
             elif len(apart) > 1 and apart[1] < SEED_MARGIN:
@@ -457,8 +464,8 @@ class MonitorCore:
         lin = tracked.linear_step
         if lin is None:
             return False
-        dev = max(abs(p - s0 - l) for p, s0, l in zip(tracked.pose, start, lin))
-        return dev > CONTINUITY_FACTOR * max(abs(v) for v in lin) + CONTINUITY_ABS
+        dev = _max_abs_diff(map(operator.sub, tracked.pose, start), lin)
+        return dev > CONTINUITY_FACTOR * max(map(abs, lin)) + CONTINUITY_ABS
 
     def _track_and_judge(self, q: tuple, judged: bool) -> tuple[Level, Reason, str, _Joint,
                                                                 typing.Any]:
@@ -566,7 +573,7 @@ class MonitorCore:
             self.last_pose_reason = reason
             self._reject(s, reason, text, now_steady)
             return self._rejected_status(stamp, SOURCE_MOCAP, reason, text, now_node=now_node)
-        self._problem(f'{s.name}_input', False)
+        self._problem(s.input_key, False)
         s.last_rx = now_steady
         return self._judge_pose(stamp, measured, paired, now_steady)
 
@@ -629,15 +636,16 @@ class MonitorCore:
             details.append('no joint state yet')
         else:
             joint = paired[1]
-            ik_residual = max(abs(a - b) for a, b in zip(ind.q, joint.q))
+            ik_residual = _max_abs_diff(ind.q, joint.q)
             if not ik_residual <= tol.ik_residual_max_m:
                 reason |= Reason.IK_MISMATCH
                 details.append(f'mocap and encoders disagree by {ik_residual * 1000:.1f} mm '
                                f'(limit {tol.ik_residual_max_m * 1000:.1f} mm)')
         level, index_reason = judge(ind.det_jd, ind.omega_min_deg, self.mode_sign,
                                     self.config.limits, ind.omega_deg)
-        reason |= index_reason
-        if joint is not None and not reason & (Reason.BAD_INPUT | Reason.IK_MISMATCH):
+        if index_reason:
+            reason |= index_reason
+        if joint is not None and not reason & _BAD_OR_IK:
             reason |= self._branch_check(x, joint, details)
             if (joint.branch is None and self.config.pose_source == 'both'
                     and self.branch is not None and paired[0] == self.history.newest()[0]):
@@ -655,8 +663,9 @@ class MonitorCore:
         self._verdict(self.pose, reason, now_steady)
         if level != Level.STOP:
             self._latch(level, Reason.NONE)
-        self._problem('unsafe', bool(reason) and reason != Reason.NO_DATA,
-                      f'STOP: {reason_text(reason)} {detail}'.strip())
+        active = bool(reason) and reason != Reason.NO_DATA
+        self._problem('unsafe', active,
+                      f'STOP: {reason_text(reason)} {detail}'.strip() if active else '')
         enc = joint if joint is not None else NO_JOINT
         return self._make_status(stamp, SOURCE_MOCAP, x, ind, ik_residual, enc, self.pose.last_age,
                                  level, reason, detail)
@@ -671,9 +680,15 @@ class MonitorCore:
         _, reason, detail, entry, _ = self._track_and_judge(joint.q, judged=True)
         self.last_joint_reason = reason
         self._verdict(self.joints, reason, now_steady)
-        self._problem('encoder_unsafe', bool(reason) and reason != Reason.NO_DATA,
-                      f'STOP (encoder pose): {reason_text(reason)} {detail}'.strip())
+        self._encoder_problem(reason, detail)
         return entry
+
+    def _encoder_problem(self, reason: Reason, detail: str) -> None:
+        """Book the encoder pose's episode; its text is formatted only when it is active."""
+        active = bool(reason) and reason != Reason.NO_DATA
+        self._problem('encoder_unsafe', active,
+                      f'STOP (encoder pose): {reason_text(reason)} {detail}'.strip()
+                      if active else '')
 
     def _branch_check(self, x: Pose, joint: _Joint, details: list) -> Reason:
         """ASSEMBLY_MODE when the measured pose is off the branch tracked from the encoders."""

@@ -10,6 +10,7 @@ returned, not dropped, so that the caller can reject it.
 
 from __future__ import annotations
 
+import functools
 import math
 import typing
 
@@ -95,6 +96,16 @@ def joint_lengths(names: typing.Sequence[str], positions: typing.Sequence[float]
     """
     if len(names) != len(positions):
         raise InputError(f'joint state has {len(names)} names but {len(positions)} positions')
+    return _pick(positions, joint_order(tuple(names), tuple(wanted)))
+
+
+@functools.lru_cache(maxsize=64)
+def joint_order(names: tuple[str, ...], wanted: tuple[str, ...]) -> tuple[int, ...]:
+    """
+    Return where each wanted joint is in names; InputError if repeated or missing.
+
+    Cached: a publisher sends the same names in every message.
+    """
     index: dict[str, int] = {}
     for k, name in enumerate(names):
         if name in index:
@@ -103,7 +114,12 @@ def joint_lengths(names: typing.Sequence[str], positions: typing.Sequence[float]
     missing = [w for w in wanted if w not in index]
     if missing:
         raise InputError(f"joint state lacks joint(s) {', '.join(missing)}")
-    q = tuple(float(positions[index[w]]) for w in wanted)
+    return tuple(index[w] for w in wanted)
+
+
+def _pick(positions: typing.Sequence[float], order: tuple[int, ...]) -> tuple[float, ...]:
+    """Return the positions at order as floats; InputError if not finite or not positive."""
+    q = tuple([float(positions[k]) for k in order])
     if not all(map(math.isfinite, q)):
         raise InputError('joint state has a NaN or infinite position')
     if min(q) <= 0.0:

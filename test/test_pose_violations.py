@@ -1,0 +1,50 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""Robot.pose_violations against an oracle written from the bounds: edges, NaN and inf."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pr_singularity_monitor.kinematics import Robot
+import pytest
+
+ROBOT = Robot.default()
+G = ROBOT.geometry
+
+
+def oracle(pose: list[float], q: list[float]) -> bool:
+    """Return True when the pose and lengths are inside every bound (and finite)."""
+    if not all(math.isfinite(v) for v in pose):
+        return False
+    ok = pose[1] >= G.z_min and abs(pose[2]) <= G.theta_max and abs(pose[3]) <= G.psi_max
+    return ok and all(lo <= v <= hi for v, lo, hi in zip(q, G.q_min, G.q_max))
+
+
+def test_random_poses_and_lengths_agree_with_the_oracle() -> None:
+    rng = np.random.default_rng(7)
+    specials = [math.nan, math.inf, -math.inf, 0.0, -0.0]
+    for _ in range(5000):
+        pose = [rng.uniform(-0.2, 0.2), rng.uniform(0.0, 1.0), rng.uniform(-1.3, 1.3),
+                rng.uniform(-1.3, 1.3)]
+        q = list(rng.uniform(0.4, 1.2, 4))
+        if rng.random() < 0.2:
+            (pose if rng.random() < 0.5 else q)[rng.integers(4)] = specials[rng.integers(5)]
+        broken = ROBOT.pose_violations(pose, q)
+        assert (not broken) == oracle(pose, q), (pose, q, broken)
+        if not all(math.isfinite(v) for v in pose):
+            assert broken == ['pose is not finite']
+
+
+@pytest.mark.parametrize('k', range(4))
+def test_the_bounds_themselves_are_inside_and_a_step_beyond_is_not(k: int) -> None:
+    inside = [0.0, G.z_min, G.theta_max, -G.psi_max]
+    q = [G.q_min[0], G.q_max[1], G.q_min[2], G.q_max[3]]
+    assert ROBOT.pose_violations(inside, q) == []
+    beyond = list(q)
+    beyond[k] = math.nextafter(q[k], -math.inf if k % 2 == 0 else math.inf)
+    assert len(ROBOT.pose_violations(inside, beyond)) == 1
+    assert len(ROBOT.pose_violations([0.0, math.nextafter(G.z_min, 0.0), 0.0, 0.0],
+                                     [0.7] * 4)) == 1
+    assert ROBOT.pose_violations([0.0, math.inf, 0.0, 0.0], [0.7] * 4) == ['pose is not finite']
