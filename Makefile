@@ -32,7 +32,7 @@ test: setup
 	$(WITH_ENV) python -m pytest test
 
 fuzz: setup
-	FUZZ_SCALE=10 $(WITH_ENV) python -m pytest test/test_failsafe_stateful.py
+	FUZZ_SCALE=10 $(WITH_ENV) python -m pytest test/test_failsafe_stateful.py test/test_failsafe.py
 
 demo: setup
 	$(WITH_ENV) python -m pr_singularity_monitor demo

@@ -411,6 +411,11 @@ def test_forward_with_the_compiled_polish_finds_the_same_solutions(name: str) ->
         np.testing.assert_allclose(ours.poses, ref.poses, rtol=0.0, atol=1e-12)
         np.testing.assert_array_equal(ours.feasible, ref.feasible)
         assert np.all(ours.residual_m <= 1e-9)
+        # their indices (C++ batch vs numpy) at poses 1e-12 apart; the dominant pair is not
+        # compared: at symmetric poses two pairs tie and the last bit picks one
+        np.testing.assert_allclose(ours.det_jd, ref.det_jd, rtol=0.0, atol=1e-10)
+        np.testing.assert_allclose(ours.omega_deg, ref.omega_deg, rtol=0.0, atol=1e-7)
+        np.testing.assert_allclose(ours.omega_min_deg, ref.omega_min_deg, rtol=0.0, atol=1e-7)
         solutions += len(ref.poses)
     assert solutions >= len(qs)                 # each q is a pose's: at least that one
 
@@ -426,7 +431,7 @@ def test_the_compiled_polish_takes_numpy_steps_on_raw_candidates() -> None:
 
     robot = Robot.default()
     rng = np.random.default_rng(5)
-    core = forward._compiled(robot.single.base, robot.single.plat)
+    core = forward.compiled_core(robot.single.base, robot.single.plat)
     for q in _reachable_q(robot, rng, 20):
         exact = robot.forward(q).poses
         seeds = np.repeat(exact, 6, axis=0) + rng.uniform(-0.02, 0.02, (6 * len(exact), 4))

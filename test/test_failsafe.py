@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import math
+import os
 import threading
 import time
 
@@ -25,6 +26,8 @@ from rosutil import JUMPY, overrides, Probe, spin_for, spin_until
 from sensor_msgs.msg import JointState
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])
+DERANDOMIZE = os.environ.get('FUZZ_SCALE', '1') == '1'
+"""The same examples on every run (CI); `make fuzz` (FUZZ_SCALE > 1) draws new ones."""
 POLICY = StampPolicy(max_future_s=0.1, max_skew_s=0.05)
 
 
@@ -240,7 +243,7 @@ def independent_validity(robot: Robot, pos, quat) -> bool:
     return abs(ind.det_jd[0]) >= 0.015 and ind.omega_min_deg[0] >= 1.8
 
 
-@settings(max_examples=150, deadline=None,
+@settings(max_examples=150, deadline=None, derandomize=DERANDOMIZE,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(pos=st.tuples(anything, anything, anything),
        quat=st.tuples(anything, anything, anything, anything),
@@ -276,7 +279,7 @@ def test_fuzzed_poses_never_kill_the_node_nor_read_safe_when_invalid(
         monitor.destroy_node()
 
 
-@settings(max_examples=100, deadline=None,
+@settings(max_examples=100, deadline=None, derandomize=DERANDOMIZE,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(names=st.one_of(
     st.lists(st.sampled_from(['q13', 'q23', 'q33', 'q42', 'other', '']), max_size=6),
@@ -294,11 +297,13 @@ def test_fuzzed_joint_states_never_kill_the_node(ros_context, robot: Robot, name
         monitor.on_joint_state(js)
         # Valid (ROS convention: a JointState may carry other joints too): names and
         # positions pair up, no name twice, each actuator present with a finite length > 0.
+        # And within what an actuator can be at all: half the shortest stroke end to 1.5 times
+        # the longest (docs/fail-safety.md, "At the edges").
         wanted = ['q13', 'q23', 'q33', 'q42']
+        lo, hi = 0.5 * min(robot.geometry.q_min), 1.5 * max(robot.geometry.q_max)
         valid = (len(positions) == len(names) and len(set(names)) == len(names)
                  and all(w in names for w in wanted)
-                 and all(math.isfinite(positions[names.index(w)]) and positions[names.index(w)] > 0
-                         for w in wanted))
+                 and all(lo <= positions[names.index(w)] <= hi for w in wanted))
         core = monitor.core
         if valid:
             assert core.joints.rejected == 0 and core.joints.last_rx is not None

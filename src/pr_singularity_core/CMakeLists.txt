@@ -28,7 +28,7 @@ ament_export_include_directories("include/${PROJECT_NAME}")
 
 # No fused multiply-add: the same rounding as the Python reference (CPython never fuses), so
 # that the equivalence test can hold both to 1e-12.
-set(PSC_STRICT_FP "$<$<CXX_COMPILER_ID:GNU,Clang,AppleClang>:-ffp-contract=off>")
+set(PSC_STRICT_FP "$<$<CXX_COMPILER_ID:GNU,Clang,AppleClang>:-ffp-contract=off;-fno-math-errno>")
 
 # Self-test (independent checks: adjugate identity, finite differences, round trips), installed
 # so that the Python suite runs it; also registered with CTest.

@@ -240,14 +240,26 @@ def bench_callback(robot: Robot, quick: bool) -> dict[str, typing.Any]:
 
 
 def bench_batch(robot: Robot, quick: bool) -> dict[str, typing.Any]:
-    """2. Vectorised indices over N poses vs a Python loop of the single-pose call."""
+    """
+    2. Vectorised indices over N poses vs a Python loop of the single-pose call.
+
+    The numpy and the compiled batch each run three times, the best kept (the first call of
+    either also pays the page faults of its fresh output arrays: reported beside it).
+    """
     n = 100_000 if quick else 1_000_000
     rng = np.random.default_rng(0)
     poses = np.column_stack([rng.uniform(-0.2, 0.25, n), rng.uniform(0.6, 0.85, n),
                              rng.uniform(-0.5, 0.5, n), rng.uniform(-0.5, 0.7, n)])
-    t0 = time.perf_counter()
-    robot.indices(poses, screws=False)
-    vec = time.perf_counter() - t0
+
+    def best_of_3(run: typing.Callable[[], typing.Any]) -> tuple[float, float]:
+        times = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            run()
+            times.append(time.perf_counter() - t0)
+        return min(times), times[0]
+
+    vec, vec_first = best_of_3(lambda: robot.indices(poses, screws=False))
     m = 5_000 if quick else 20_000
     t0 = time.perf_counter()
     for pose in poses[:m].tolist():
@@ -257,11 +269,11 @@ def bench_batch(robot: Robot, quick: bool) -> dict[str, typing.Any]:
 
     core = load_compiled().Core(robot.geometry.base_points, robot.geometry.platform_points)
     core.indices_batch(poses[:1000])
-    t0 = time.perf_counter()
-    core.indices_batch(poses)
-    compiled = time.perf_counter() - t0
+    compiled, compiled_first = best_of_3(lambda: core.indices_batch(poses))
     return {'poses': n, 'vectorised_poses_per_s': n / vec, 'loop_poses_per_s': m / loop,
+            'vectorised_first_call_poses_per_s': n / vec_first,
             'ratio': (n / vec) / (m / loop), 'compiled_poses_per_s': n / compiled,
+            'compiled_first_call_poses_per_s': n / compiled_first,
             'compiled_threads': core.batch_threads(n),
             'targets': {'poses_per_s': 1_000_000, 'compiled_poses_per_s': 5_000_000}}
 

@@ -65,7 +65,8 @@ def run(args: argparse.Namespace) -> int:
     out['batch'] = b = bench_batch(robot, args.quick)
     print(f"2. batch of {b['poses']}: {b['vectorised_poses_per_s']:.3g} poses/s vectorised | "
           f"{b['loop_poses_per_s']:.3g} poses/s Python loop (x{b['ratio']:.1f}) | compiled "
-          f"{b['compiled_poses_per_s']:.3g} poses/s ({b['compiled_threads']} threads)")
+          f"{b['compiled_poses_per_s']:.3g} poses/s ({b['compiled_threads']} threads; best of 3, "
+          f"first call {b['compiled_first_call_poses_per_s']:.3g})")
     rates = [1000.0, 0.0] if args.quick else [120.0, 1000.0, 2000.0, 0.0]
     duration = 3.0 if args.quick else 5.0
     out['live'] = live = bench_live(rates, duration)

@@ -106,16 +106,13 @@ def _sylvester_pencil(e1: np.ndarray, e2: np.ndarray) -> list[np.ndarray]:
     m, n = e1.shape[1] - 1, e2.shape[1] - 1
     size = m + n
     deg_t = max(e1.shape[0], e2.shape[0]) - 1
-    mats = [np.zeros((size, size)) for _ in range(deg_t + 1)]
-    for row in range(n):                       # e1 shifted, highest power of u first
-        for j in range(m + 1):
-            for k in range(e1.shape[0]):
-                mats[k][row, row + (m - j)] = e1[k, j]
-    for row in range(m):
-        for j in range(n + 1):
-            for k in range(e2.shape[0]):
-                mats[k][n + row, row + (n - j)] = e2[k, j]
-    return mats
+    mats = np.zeros((deg_t + 1, size, size))
+    # row r of e1's block holds e1 shifted by r, highest power of u first: [k, r, r + m - j]
+    rows, j = np.arange(n)[:, None], np.arange(m + 1)[None, :]
+    mats[:e1.shape[0], rows, rows + (m - j)] = e1[:, None, :]
+    rows, j = np.arange(m)[:, None], np.arange(n + 1)[None, :]
+    mats[:e2.shape[0], n + rows, rows + (n - j)] = e2[:, None, :]
+    return list(mats)
 
 
 def _balance_rows(mats: list[np.ndarray]) -> list[np.ndarray]:
@@ -278,7 +275,7 @@ def _polish(robot: typing.Any, candidates: np.ndarray, q: np.ndarray,
     x[:, 2:] = _wrap(x[:, 2:])
     x = np.unique(np.round(x, 4), axis=0)          # seeds from clustered roots coincide
     if core == 'compiled':
-        x, res = _compiled(robot.single.base, robot.single.plat).polish(
+        x, res = compiled_core(robot.single.base, robot.single.plat).polish(
             x, [float(v) for v in q], NEWTON_ITERATIONS)
     else:
         x, res = _newton(robot.single.base, robot.single.plat, x, q)
@@ -291,8 +288,8 @@ def _compiled_core(base: tuple, plat: tuple) -> typing.Any:
     return module.Core(np.array(base, dtype=float), np.array(plat, dtype=float))
 
 
-def _compiled(base: typing.Sequence, plat: typing.Sequence) -> typing.Any:
-    """Return the compiled core of this geometry (built once per geometry)."""
+def compiled_core(base: typing.Sequence, plat: typing.Sequence) -> typing.Any:
+    """Return the compiled core (pr_singularity_core.Core) of this geometry, made once."""
     return _compiled_core(tuple(map(tuple, base)), tuple(map(tuple, plat)))
 
 

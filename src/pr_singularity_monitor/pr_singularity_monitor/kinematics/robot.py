@@ -17,7 +17,7 @@ import typing
 import numpy as np
 
 from .closed_form import indices_core
-from .forward import solve as forward_solve
+from .forward import compiled_core, solve as forward_solve
 from .geometry import Geometry
 from .indices import Classification, classify, Indices
 from .rotation import rotation, rotation_derivatives
@@ -194,6 +194,11 @@ class Robot:
             return ForwardSolutions(res.poses, np.zeros(0), np.zeros((0, 6)), np.zeros(0),
                                     np.zeros((0, 2), dtype=int), res.feasible, res.residual_m,
                                     res.complex_candidates, reason)
+        if core == 'compiled':              # the same closed form in C++ (a few poses)
+            ind = compiled_core(self.single.base, self.single.plat).indices_batch(res.poses)
+            return ForwardSolutions(res.poses, ind['det_jd'], ind['omega_deg'],
+                                    ind['omega_min_deg'], ind['dominant_pair'], res.feasible,
+                                    res.residual_m, res.complex_candidates, reason)
         ind = self.indices(res.poses)
         return ForwardSolutions(res.poses, ind.det_jd, ind.omega_deg, ind.omega_min_deg,
                                 ind.dominant_pair, res.feasible, res.residual_m,
