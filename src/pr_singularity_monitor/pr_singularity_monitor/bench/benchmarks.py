@@ -564,8 +564,8 @@ def publish(rate: float, duration_s: float) -> int:
     `rate` pairs per second (0 = as fast as it can). The path is sampled at the time elapsed,
     not one path sample per message: at any send rate the platform moves at the reference's own
     speed, as a robot would (a path stepped once per message moved 8 times too fast at 1 kHz and
-    ~250 times at full speed: the monitor was measured rejecting glitches). Prints 'start' when
-    the window opens and the number of pairs sent at the end.
+    ~250 times at full speed, where the glitch rule rejected it and the monitor was timed on its
+    fault path). Prints 'start' when the window opens and the number of pairs sent at the end.
     """
     import rclpy
     from geometry_msgs.msg import PoseStamped
