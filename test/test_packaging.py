@@ -43,21 +43,46 @@ PIP_ONLY = {'python3-rosbags-pip', 'mcap-ros2-support'}
 ROS_PACKAGES = {
     'rclpy', 'rcl_interfaces', 'builtin_interfaces', 'std_msgs', 'std_srvs', 'geometry_msgs',
     'sensor_msgs', 'diagnostic_msgs', 'rosgraph_msgs', 'pr_msgs', 'launch', 'launch_ros',
-    'ament_index_python', 'ament_flake8', 'ament_pep257',
+    'ament_index_python', 'ament_flake8', 'ament_pep257', 'pr_singularity_core',
 }
 OWN = {'pr_singularity_monitor'}
 
 
 def top_level_imports(files: list[pathlib.Path]) -> set[str]:
-    """Return the top-level module names imported anywhere in the files (in functions too)."""
+    """
+    Return the top-level module names imported anywhere in the files (in functions too).
+
+    Also importlib.import_module('name') and import_module(NAME) with NAME a module-level
+    string constant of the same file: the compiled core is imported that way.
+    """
     found = set()
     for path in files:
-        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        tree = ast.parse(path.read_text(), filename=str(path))
+        constants = {t.id: node.value.value for node in tree.body
+                     if isinstance(node, ast.Assign) and isinstance(node.value, ast.Constant)
+                     and isinstance(node.value.value, str)
+                     for t in node.targets if isinstance(t, ast.Name)}
+        for node in ast.walk(tree):
             if isinstance(node, ast.Import):
                 found.update(alias.name.split('.')[0] for alias in node.names)
             elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
                 found.add(node.module.split('.')[0])
+            elif (isinstance(node, ast.Call) and node.args
+                  and getattr(node.func, 'attr', getattr(node.func, 'id', '')) == 'import_module'):
+                arg = node.args[0]
+                name = (arg.value if isinstance(arg, ast.Constant) else
+                        constants.get(arg.id) if isinstance(arg, ast.Name) else None)
+                if isinstance(name, str) and not name.startswith('.'):
+                    found.add(name.split('.')[0])
     return found
+
+
+def test_the_import_scan_sees_imports_by_name(tmp_path: pathlib.Path) -> None:
+    """The scan finds import_module with a literal and with a module-level constant."""
+    sample = tmp_path / 'import_scan_sample.py'
+    sample.write_text("import importlib\nMOD = 'alpha_mod'\n\n\ndef f():\n"
+                      "    importlib.import_module(MOD)\n    importlib.import_module('beta.x')\n")
+    assert {'alpha_mod', 'beta'} <= top_level_imports([sample])
 
 
 def third_party(names: set[str], local: set[str]) -> set[str]:

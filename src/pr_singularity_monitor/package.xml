@@ -21,6 +21,9 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>pr_msgs</exec_depend>
+  <!-- the compiled core's Python module (imported by name, importlib); colcon builds it first
+       and puts it on the path of this package's tests only when it is declared -->
+  <exec_depend>pr_singularity_core</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
