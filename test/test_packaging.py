@@ -46,6 +46,8 @@ ROS_PACKAGES = {
     'ament_index_python', 'ament_flake8', 'ament_pep257', 'pr_singularity_core',
 }
 OWN = {'pr_singularity_monitor'}
+RUN_BY_THE_SUITE = {'pr_singularity_core_example'}
+"""Packages the suite runs a program of (test_core_cpp.py), without importing them."""
 
 
 def top_level_imports(files: list[pathlib.Path]) -> set[str]:
@@ -123,6 +125,12 @@ def test_package_xml_declares_the_suites_imports_as_test_depends() -> None:
     local = {p.stem for p in tests}
     keys, unknown = rosdep_keys(third_party(top_level_imports(tests), local))
     assert not unknown, f'imports with no rosdep key in ROSDEP_KEYS: {sorted(unknown)}'
+    # workspace packages whose installed programs the suite runs (lib/<package>/<program>,
+    # found on AMENT_PREFIX_PATH): colcon puts them there only for declared dependencies
+    run = {name for name in RUN_BY_THE_SUITE
+           if any(f"'{name}'" in p.read_text() for p in tests)}
+    assert run == RUN_BY_THE_SUITE, 'RUN_BY_THE_SUITE names a package no test runs'
+    keys |= run
     runtime = {d.name for d in package.exec_depends}
     declared = {d.name for d in package.test_depends}
     assert keys - runtime - declared == set(), 'undeclared test dependencies'

@@ -42,6 +42,8 @@
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-catkin-pkg</test_depend>
+  <!-- the suite runs its program (test_core_cpp.py): the example consumer of the C++ core -->
+  <test_depend>pr_singularity_core_example</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
