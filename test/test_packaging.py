@@ -48,6 +48,7 @@ ROS_PACKAGES = {
 OWN = {'pr_singularity_monitor'}
 RUN_BY_THE_SUITE = {'pr_singularity_core_example'}
 """Packages the suite runs a program of (test_core_cpp.py), without importing them."""
+THIS = pathlib.Path(__file__).name
 
 
 def top_level_imports(files: list[pathlib.Path]) -> set[str]:
@@ -128,7 +129,7 @@ def test_package_xml_declares_the_suites_imports_as_test_depends() -> None:
     # workspace packages whose installed programs the suite runs (lib/<package>/<program>,
     # found on AMENT_PREFIX_PATH): colcon puts them there only for declared dependencies
     run = {name for name in RUN_BY_THE_SUITE
-           if any(f"'{name}'" in p.read_text() for p in tests)}
+           if any(f"'{name}'" in p.read_text() for p in tests if p.name != THIS)}
     assert run == RUN_BY_THE_SUITE, 'RUN_BY_THE_SUITE names a package no test runs'
     keys |= run
     runtime = {d.name for d in package.exec_depends}

@@ -109,3 +109,8 @@ def test_joint_order_is_per_names_and_errors_are_not_remembered() -> None:
             joint_lengths(['q13', 'q13', 'q33', 'q42'], [0.7] * 4, WANTED)
     assert joint_lengths(['q42', 'q33', 'q23', 'q13'], [0.6, 0.7, 0.8, 0.9], WANTED) == (
         0.9, 0.8, 0.7, 0.6)
+
+
+def test_joint_names_that_are_not_strings_are_an_input_error() -> None:
+    with pytest.raises(InputError, match='strings'):
+        joint_lengths(['q13', ['x'], 'q33', 'q42'], [0.7] * 4, WANTED)

@@ -48,3 +48,10 @@ def test_the_bounds_themselves_are_inside_and_a_step_beyond_is_not(k: int) -> No
     assert len(ROBOT.pose_violations([0.0, math.nextafter(G.z_min, 0.0), 0.0, 0.0],
                                      [0.7] * 4)) == 1
     assert ROBOT.pose_violations([0.0, math.inf, 0.0, 0.0], [0.7] * 4) == ['pose is not finite']
+
+
+def test_other_lengths_take_the_itemised_path() -> None:
+    """Only 4 + 4 values take the one-expression path; a NaN in a fifth value still counts."""
+    assert ROBOT.pose_violations([0.0, 0.7, 0.0, 0.0, math.nan], [0.7] * 4) == [
+        'pose is not finite']
+    assert ROBOT.pose_violations([0.0, 0.7, 0.0, 0.0], [0.7] * 3) == []

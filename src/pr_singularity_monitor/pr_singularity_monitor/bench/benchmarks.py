@@ -169,7 +169,10 @@ def bench_callback(robot: Robot, quick: bool) -> dict[str, typing.Any]:
     from ..nodes.monitor import MonitorNode
 
     n = 1000 if quick else 5000
-    poses = moving_path(n)
+    # TT6 at 10 kHz: about the pace of the live stamps the pairs get here (one per 0.1 ms or
+    # more), and 5,000 samples do not reach its end (one 120 Hz sample per pair moved ~80 times
+    # too fast, and where the path wrapped a glitch stop latched for the rest of the run)
+    poses = moving_path(n, 1e4)
     qs = robot.inverse(poses)
     pose_msgs, joint_msgs = [], []
     for x, q in zip(poses, qs):

@@ -185,7 +185,9 @@ class Robot:
         Every real assembly mode for actuator lengths q (see forward.py), with its indices.
 
         Bad q (NaN, non-positive, unreachable) gives an empty result with a reason, never an
-        exception. core 'compiled' runs the last Newton step in the C++ core (the same steps).
+        exception. core 'compiled' runs the last Newton step and the solutions' indices in the
+        C++ core (the same steps and closed form; ImportError when it is not built, ValueError
+        for an unknown core).
         """
         res = forward_solve(self, np.asarray(q, dtype=float).reshape(-1)
                             if np.size(q) == 4 else np.full(4, np.nan), core)
@@ -234,7 +236,8 @@ class Robot:
         # the common case first, in one expression (the monitor calls this twice per sample);
         # any NaN makes a comparison False and takes the itemised path below
         lo, hi = g.q_min, g.q_max
-        if (g.z_min <= pose[1] < math.inf and abs(pose[0]) < math.inf
+        if (len(pose) == 4 and len(q) == 4
+                and g.z_min <= pose[1] < math.inf and abs(pose[0]) < math.inf
                 and abs(pose[2]) <= g.theta_max and abs(pose[3]) <= g.psi_max
                 and lo[0] <= q[0] <= hi[0] and lo[1] <= q[1] <= hi[1]
                 and lo[2] <= q[2] <= hi[2] and lo[3] <= q[3] <= hi[3]):

@@ -96,7 +96,11 @@ def joint_lengths(names: typing.Sequence[str], positions: typing.Sequence[float]
     """
     if len(names) != len(positions):
         raise InputError(f'joint state has {len(names)} names but {len(positions)} positions')
-    return _pick(positions, joint_order(tuple(names), tuple(wanted)))
+    try:
+        order = joint_order(tuple(names), tuple(wanted))
+    except TypeError as err:                    # a name that is no string (not from ROS)
+        raise InputError(f'joint state names must be strings: {err}') from err
+    return _pick(positions, order)
 
 
 @functools.lru_cache(maxsize=64)
