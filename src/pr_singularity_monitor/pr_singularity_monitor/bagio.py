@@ -21,6 +21,15 @@ POSE_TYPE = 'geometry_msgs/msg/PoseStamped'
 JOINT_STATE_TYPE = 'sensor_msgs/msg/JointState'
 PROTS_TYPE = 'pr_msgs/msg/PROTS'
 
+# The layout of this project's bags: written by sim/bags.py and the importers, read by
+# analysis/recording.py (one place, so that writer and reader cannot drift apart).
+POSE_TOPIC = '/mocap/platform/pose'
+JOINT_STATES_TOPIC = '/joint_states'
+REFERENCE_TOPIC = '/reference/pose'
+EXECUTION_TOPIC = '/trajectory/execution'
+CONTROLLER_OTS_TOPIC = '/controller/ang_ots'
+JOINT_NAMES = ('q13', 'q23', 'q33', 'q42')
+
 
 def _pr_msgs_dir() -> pathlib.Path | None:
     """

@@ -10,15 +10,10 @@ import typing
 
 import numpy as np
 
-from ..bagio import BagError, deserialize, JOINT_STATE_TYPE, POSE_TYPE, PROTS_TYPE, read_bag
+from ..bagio import (BagError, CONTROLLER_OTS_TOPIC, deserialize, EXECUTION_TOPIC,
+                     JOINT_NAMES, JOINT_STATE_TYPE, JOINT_STATES_TOPIC, POSE_TOPIC, POSE_TYPE,
+                     PROTS_TYPE, read_bag, REFERENCE_TOPIC)
 from ..monitoring.pose_input import InputError, joint_lengths, platform_pose, Transform
-
-POSE_TOPIC = '/mocap/platform/pose'
-JOINT_STATES_TOPIC = '/joint_states'
-REFERENCE_TOPIC = '/reference/pose'
-EXECUTION_TOPIC = '/trajectory/execution'
-CONTROLLER_OTS_TOPIC = '/controller/ang_ots'
-JOINT_NAMES = ('q13', 'q23', 'q33', 'q42')
 
 
 class Recording(typing.NamedTuple):

@@ -23,7 +23,7 @@ import numpy as np
 
 from .common import add_geometry_argument, CliError, fmt, format_table, load_robot
 from .report import build_report
-from ..analysis.recording import JOINT_STATES_TOPIC, POSE_TOPIC
+from ..bagio import JOINT_STATES_TOPIC, POSE_TOPIC
 from ..kinematics import Robot
 from ..monitoring.pose_input import stamp_seconds
 from ..paper import PUBLISHED_END_POSES

@@ -28,8 +28,7 @@ import typing
 import numpy as np
 
 from .common import ImportInputError, Progress, Summary
-from ..analysis.recording import POSE_TOPIC
-from ..bagio import pose_message, POSE_TYPE
+from ..bagio import pose_message, POSE_TOPIC, POSE_TYPE
 from ..kinematics import matrix_from_quaternion
 
 BASE_FRAME = 'base_link'

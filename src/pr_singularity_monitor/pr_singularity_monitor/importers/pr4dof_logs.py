@@ -20,15 +20,9 @@ import typing
 import numpy as np
 
 from .common import ImportInputError, Progress, Summary
-from ..analysis.recording import (
-    CONTROLLER_OTS_TOPIC,
-    JOINT_NAMES,
-    JOINT_STATES_TOPIC,
-    POSE_TOPIC,
-    REFERENCE_TOPIC,
-)
-from ..bagio import (joint_state_message, JOINT_STATE_TYPE, pose_message, POSE_TYPE, PROTS_TYPE,
-                     TYPESTORE)
+from ..bagio import (CONTROLLER_OTS_TOPIC, JOINT_NAMES, joint_state_message, JOINT_STATE_TYPE,
+                     JOINT_STATES_TOPIC, pose_message, POSE_TOPIC, POSE_TYPE, PROTS_TYPE,
+                     REFERENCE_TOPIC, TYPESTORE)
 from ..kinematics import quaternion_from_angles
 
 BASE_FRAME = 'base_link'

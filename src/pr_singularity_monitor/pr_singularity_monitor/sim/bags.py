@@ -20,16 +20,12 @@ import typing
 
 from .physical import PhysicalModel, simulate, Simulated
 from .trajectories import TRAJECTORIES, TrajectorySpec
-from ..bagio import (joint_state_message, JOINT_STATE_TYPE, pose_message, POSE_TYPE, TYPESTORE,
-                     write_bag)
+from ..bagio import (EXECUTION_TOPIC, JOINT_NAMES, joint_state_message, JOINT_STATE_TYPE,
+                     JOINT_STATES_TOPIC, pose_message, POSE_TOPIC, POSE_TYPE, REFERENCE_TOPIC,
+                     TYPESTORE, write_bag)
 from ..kinematics import quaternion_from_angles, Robot
 
-POSE_TOPIC = '/mocap/platform/pose'
-JOINT_STATES_TOPIC = '/joint_states'
-REFERENCE_TOPIC = '/reference/pose'
-EXECUTION_TOPIC = '/trajectory/execution'
 STRING_TYPE = 'std_msgs/msg/String'
-JOINT_NAMES = ('q13', 'q23', 'q33', 'q42')
 MOCAP_FRAME = 'mocap'
 BASE_FRAME = 'base_link'
 T0_NS = 1_767_225_600 * 1_000_000_000        # 2026-01-01T00:00:00Z, fixed for reproducibility
