@@ -33,17 +33,22 @@ def test_bench_quick_writes_valid_json(tmp_path: pathlib.Path, capsys) -> None:
     assert single['compiled_us_p50'] > 0 and single['newton_cpp_us_p50'] > 0
     assert 1.0 <= single['newton_cpp_iterations_mean'] <= 30.0
     assert single['compiled_max_abs_difference_vs_newton'] < 1e-9
+    # the baseline's floor: every second call started at its answer, so it took no step
+    assert single['newton_cpp_converged_calls'] == single['poses']
+    assert 0 < single['newton_cpp_converged_us_p50']
     assert data['batch']['compiled_poses_per_s'] > 0
     callback = data['callback']
     assert {'us_per_pair_p50', 'us_per_pair_p99', 'single_pose_us_p50', 'echo_us_per_pair_p50',
             'python_core_us_per_pair_p50', 'ratio_vs_echo_p50'} <= set(callback)
     assert callback['core'] == 'compiled' and callback['python_core_stopped_at_end'] is False
+    # the publishing share is part of the callbacks it was timed in
+    assert 0 < callback['publish_us_per_pair_p50'] < callback['us_per_pair_p50']
     assert {'full_speed_received_ratio', 'khz_extra_drops_percent_of_sent',
-            'khz_extra_p99_ms'} <= set(data['vs_echo'])
+            'khz_extra_p99_ms', 'full_speed_received_ratio_rules_free'} <= set(data['vs_echo'])
     assert callback['pairs'] >= 1000 and callback['stopped_at_end'] is False
     live = data['live']
-    assert {(r['node'], r['rate_hz']) for r in live} == {('echo', 1000.0), ('monitor', 1000.0),
-                                                         ('echo', 0.0), ('monitor', 0.0)}
+    assert {(r['node'], r['rate_hz']) for r in live} == {
+        (node, rate) for node in ('echo', 'monitor', 'echo_publishing') for rate in (1000.0, 0.0)}
     assert {r['node'] for r in data['live_every_sample']} == {'monitor_every'}
     for r in live + data['live_every_sample']:
         assert {'sent', 'received', 'dropped', 'latency_ms', 'cpu_percent',

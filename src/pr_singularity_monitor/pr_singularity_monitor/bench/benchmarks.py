@@ -124,6 +124,12 @@ def _single_pose_compiled(robot: Robot, poses: np.ndarray) -> dict[str, typing.A
     newton.run(poses[:50])
     newton.reset()
     secs, det, omega, steps = newton.run(poses)
+    # the same method's floor: each pose twice, the second call timed (its warm start is the
+    # answer already, zero Newton steps): the legs, residual checks, det_jd and six acos that
+    # any method of the indices computes too
+    newton.reset()
+    twice, _, _, twice_steps = newton.run(np.repeat(poses, 2, axis=0))
+    converged = twice[1::2][twice_steps[1::2] == 0]
     ref = core.indices_batch(poses)
     diff = max(float(np.max(np.abs(omega - ref['omega_deg']))),
                float(np.max(np.abs(det - ref['det_jd']))))
@@ -136,6 +142,7 @@ def _single_pose_compiled(robot: Robot, poses: np.ndarray) -> dict[str, typing.A
     _, near_det, near_omega, near_steps = newton.run(near)
     near_ref = core.indices_batch(near)
     o, n, v = _percentiles(ours), _percentiles(secs), _percentiles(via_python)
+    floor = _percentiles(converged)['p50'] if converged.size else math.nan
     return {'near_singular_poses': len(near),
             'near_singular_omega_min_deg': float(np.min(near_ref['omega_min_deg'])),
             'near_singular_max_abs_difference_deg': float(np.max(np.abs(
@@ -146,6 +153,10 @@ def _single_pose_compiled(robot: Robot, poses: np.ndarray) -> dict[str, typing.A
             'newton_cpp_us_p50': n['p50'] * 1e6, 'newton_cpp_us_p99': n['p99'] * 1e6,
             'newton_cpp_iterations_mean': float(np.mean(steps)) / 4.0,
             'ratio_compiled': n['p50'] / o['p50'],
+            'newton_cpp_converged_us_p50': floor * 1e6,
+            'newton_cpp_converged_calls': int(converged.size),
+            # the ratio a closed form would reach if it cost no more than that floor
+            'ratio_compiled_at_floor': n['p50'] / floor,
             'compiled_max_abs_difference_vs_newton': diff}
 
 
@@ -191,18 +202,21 @@ def bench_callback(robot: Robot, quick: bool) -> dict[str, typing.Any]:
     context = Context()
     rclpy.init(context=context)
     state = tempfile.TemporaryDirectory(prefix='pr-monitor-bench-')
-    per_core, stopped = {}, {}
+    per_core, stopped, publishing = {}, {}, {}
     try:
         for core in ('compiled', 'python'):
             node = MonitorNode(context=context, parameter_overrides=[
                 Parameter('state_file', value=f'{state.name}/state-{core}.json'),
                 Parameter('core', value=core)])
             pair = per_core[core] = []
+            spent = publishing[core] = []
+            node._publish_status = _timed(node._publish_status, spent)
             try:
                 for pm, jm in zip(pose_msgs, joint_msgs):
                     sec, nsec = divmod(time.time_ns(), 1_000_000_000)
                     jm.header.stamp.sec, jm.header.stamp.nanosec = sec, nsec
                     pm.header.stamp.sec, pm.header.stamp.nanosec = sec, nsec
+                    spent.append(0.0)
                     t0 = time.perf_counter()
                     node.on_joint_state(jm)
                     node.on_pose(pm)
@@ -230,16 +244,33 @@ def bench_callback(robot: Robot, quick: bool) -> dict[str, typing.Any]:
         single.append(time.perf_counter() - t0)
     p, s1 = _percentiles(pair), _percentiles(single)
     py, e = _percentiles(per_core['python']), _percentiles(echo_pair)
+    pub = _percentiles(publishing['compiled'])
     return {'pairs': n, 'core': 'compiled', 'us_per_pair_p50': p['p50'] * 1e6,
             'us_per_pair_p99': p['p99'] * 1e6,
             'python_core_us_per_pair_p50': py['p50'] * 1e6,
             'python_core_us_per_pair_p99': py['p99'] * 1e6,
             'echo_us_per_pair_p50': e['p50'] * 1e6, 'echo_us_per_pair_p99': e['p99'] * 1e6,
             'ratio_vs_echo_p50': p['p50'] / e['p50'],
+            # of those callbacks, filling and publishing the status and the speed scale alone:
+            # the ratio the callbacks would have if every rule and index cost nothing
+            'publish_us_per_pair_p50': pub['p50'] * 1e6,
+            'publish_ratio_vs_echo_p50': pub['p50'] / e['p50'],
             'python_core_ratio_vs_echo_p50': py['p50'] / e['p50'],
             'single_pose_us_p50': s1['p50'] * 1e6, 'ratio_p50': p['p50'] / s1['p50'],
             'stopped_at_end': stopped['compiled'], 'python_core_stopped_at_end': stopped['python'],
             'targets': {'ratio_p50': 5.0, 'ratio_vs_echo_p50': 2.0}}
+
+
+def _timed(publish: typing.Callable[..., None],
+           spent: list[float]) -> typing.Callable[..., None]:
+    """Wrap the node's status publishing: add its time to the newest entry of spent."""
+    def timed(*args: typing.Any) -> None:
+        t0 = time.perf_counter()
+        try:
+            publish(*args)
+        finally:
+            spent[-1] += time.perf_counter() - t0
+    return timed
 
 
 def bench_batch(robot: Robot, quick: bool) -> dict[str, typing.Any]:
@@ -407,6 +438,8 @@ def _start_node(node: str, lib: pathlib.Path, state_file: str) -> subprocess.Pop
     else:
         cmd = [sys.executable, '-m', 'pr_singularity_monitor.bench.echo', '--ros-args',
                '--log-level', 'error']
+        if node == 'echo_publishing':        # the monitor's publishing with every rule free
+            cmd[4:4] = ['-p', 'publish_like_monitor:=true']
     return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
@@ -519,7 +552,8 @@ def versus_echo(live: list[dict[str, typing.Any]], node: str = 'monitor') -> dic
     Judge the issue's live targets as ratios of one run.
 
     Full speed: the monitor's received statuses >= 0.9 x the echo's; at 1 kHz: drops <= the echo's
-    + 1 % of sent and p99 latency <= the echo's + 1 ms.
+    + 1 % of sent and p99 latency <= the echo's + 1 ms. With an "echo_publishing" row: its
+    full-speed ratio too, the most a monitor with every rule free could reach.
     """
     by = {(r['node'], r['rate_hz']): r for r in live}
     out: dict[str, typing.Any] = {}
@@ -527,6 +561,10 @@ def versus_echo(live: list[dict[str, typing.Any]], node: str = 'monitor') -> dic
     if full_m and full_e:
         out['full_speed_received_ratio'] = full_m['received'] / max(full_e['received'], 1)
         out['full_speed_met'] = out['full_speed_received_ratio'] >= 0.9
+    full_p = by.get(('echo_publishing', 0.0))
+    if full_p and full_e:
+        out['full_speed_received_ratio_rules_free'] = (full_p['received']
+                                                       / max(full_e['received'], 1))
     k_m, k_e = by.get((node, 1000.0)), by.get(('echo', 1000.0))
     if k_m and k_e:
         out['khz_extra_drops_percent_of_sent'] = 100.0 * (

@@ -55,13 +55,18 @@ def run(args: argparse.Namespace) -> int:
           f"({s['newton_cpp_iterations_mean']:.2f} iterations per screw) = "
           f"x{s['ratio_compiled']:.1f}; through the Python binding "
           f"{s['compiled_python_call_us_p50']:.2f} us")
+    print(f"   the builders' Newton in C++ with zero steps (warm start at the answer) "
+          f"{s['newton_cpp_converged_us_p50']:.2f} us: a closed form costing that much would be "
+          f"x{s['ratio_compiled_at_floor']:.1f} (target x10)")
     out['callback'] = c = bench_callback(robot, args.quick)
     print(f"   the monitor's two callbacks on a moving path: p50 {c['us_per_pair_p50']:.1f} us, "
           f"p99 {c['us_per_pair_p99']:.1f} us per pair = x{c['ratio_p50']:.1f} the bare "
           f"single-pose call ({c['single_pose_us_p50']:.1f} us); the echo node's callbacks "
           f"{c['echo_us_per_pair_p50']:.1f} us (monitor x{c['ratio_vs_echo_p50']:.1f}); "
           f"python core {c['python_core_us_per_pair_p50']:.1f} us "
-          f"(x{c['python_core_ratio_vs_echo_p50']:.1f})")
+          f"(x{c['python_core_ratio_vs_echo_p50']:.1f}); of the monitor's, filling and "
+          f"publishing status and speed scale {c['publish_us_per_pair_p50']:.1f} us "
+          f"(x{c['publish_ratio_vs_echo_p50']:.1f} the echo with every rule free; target x2)")
     out['batch'] = b = bench_batch(robot, args.quick)
     print(f"2. batch of {b['poses']}: {b['vectorised_poses_per_s']:.3g} poses/s vectorised | "
           f"{b['loop_poses_per_s']:.3g} poses/s Python loop (x{b['ratio']:.1f}) | compiled "
@@ -69,7 +74,9 @@ def run(args: argparse.Namespace) -> int:
           f"first call {b['compiled_first_call_poses_per_s']:.3g})")
     rates = [1000.0, 0.0] if args.quick else [120.0, 1000.0, 2000.0, 0.0]
     duration = 3.0 if args.quick else 5.0
-    out['live'] = live = bench_live(rates, duration)
+    # beside the echo and the monitor at each rate: the echo doing the monitor's publishing
+    # (every rule free)
+    out['live'] = live = bench_live(rates, duration, nodes=('echo', 'monitor', 'echo_publishing'))
     # the other falling-behind policy (judge every sample), beside the default: its own key
     out['live_every_sample'] = every = bench_live(rates, duration, nodes=('monitor_every',))
     if not args.quick:        # the Python reference core live, beside the compiled default
@@ -89,7 +96,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"   vs echo: full speed x{v.get('full_speed_received_ratio', math.nan):.2f} "
               f'received (target >= 0.9); 1 kHz extra drops '
               f"{v.get('khz_extra_drops_percent_of_sent', math.nan):+.1f}% of sent (<= 1%), "
-              f"extra p99 {v.get('khz_extra_p99_ms', math.nan):+.2f} ms (<= 1 ms)")
+              f"extra p99 {v.get('khz_extra_p99_ms', math.nan):+.2f} ms (<= 1 ms); the echo "
+              "doing the monitor's publishing (every rule free) at full speed "
+              f"x{v.get('full_speed_received_ratio_rules_free', math.nan):.2f}")
     out['forward'] = f = bench_forward(robot, args.quick)
     print(f"4. forward(q), compiled polish: median {f['ours_ms']['p50']:.2f} ms p99 "
           f"{f['ours_ms']['p99']:.2f} ms (numpy reference {f['python_core_ms']['p50']:.2f} ms) | "

@@ -220,6 +220,31 @@ def check_together(p: dict[str, typing.Any]) -> None:
                           'to see a silent input inside the window')
 
 
+def fill_status(out: SingularityStatus, s: Status, stamp: typing.Any, mode_sign: int) -> None:
+    """
+    Copy one Status into a reused SingularityStatus (its frame id and limits set once).
+
+    Fixed-size arrays are numpy arrays in rclpy messages: they are filled in place (the setters
+    would validate and convert every element on each sample).
+    """
+    out.header.stamp = stamp
+    out.source = s.source
+    out.det_jd, out.det_jd_raw = s.det_jd, s.det_jd_raw
+    out.omega_deg[:] = s.omega_deg
+    out.dominant_pair[:] = s.dominant_pair
+    out.omega_min_deg, out.linear_gap = s.omega_min_deg, s.linear_gap
+    out.pose[:], out.q[:], out.ik_residual = s.pose, s.q, s.ik_residual
+    out.encoder_pose[:] = s.encoder_pose
+    out.encoder_det_jd, out.encoder_omega_min_deg = s.encoder_det_jd, s.encoder_omega_min_deg
+    out.age = s.age_s
+    out.level, out.stop, out.reason, out.latched_reason = (s.level, s.stop, s.reason,
+                                                           s.latched_reason)
+    out.reason_text = s.reason_text
+    out.speed_scale, out.time_to_limit_s = s.speed_scale, s.time_to_limit_s
+    out.escape_q[:] = s.escape_q
+    out.limits.assembly_mode_sign = mode_sign
+
+
 class MonitorNode(Node):
     """Publishes one SingularityStatus per judged sample and the latched stop flag."""
 
@@ -501,26 +526,8 @@ class MonitorNode(Node):
             self.pr4dof.publish_stop(stopped)
 
     def _publish_status(self, s: Status, stamp: typing.Any) -> None:
-        out = self._status_msg                   # reused: publish() serialises at once
-        out.header.stamp = stamp
-        out.source = s.source
-        out.det_jd, out.det_jd_raw = s.det_jd, s.det_jd_raw
-        # fixed-size arrays are numpy arrays in rclpy messages: fill them in place (the setters
-        # would validate and convert every element on each sample)
-        out.omega_deg[:] = s.omega_deg
-        out.dominant_pair[:] = s.dominant_pair
-        out.omega_min_deg, out.linear_gap = s.omega_min_deg, s.linear_gap
-        out.pose[:], out.q[:], out.ik_residual = s.pose, s.q, s.ik_residual
-        out.encoder_pose[:] = s.encoder_pose
-        out.encoder_det_jd, out.encoder_omega_min_deg = s.encoder_det_jd, s.encoder_omega_min_deg
-        out.age = s.age_s
-        out.level, out.stop, out.reason, out.latched_reason = (s.level, s.stop, s.reason,
-                                                               s.latched_reason)
-        out.reason_text = s.reason_text
-        out.speed_scale, out.time_to_limit_s = s.speed_scale, s.time_to_limit_s
-        out.escape_q[:] = s.escape_q
-        out.limits.assembly_mode_sign = self.core.mode_sign
-        self.status_pub.publish(out)
+        fill_status(self._status_msg, s, stamp, self.core.mode_sign)
+        self.status_pub.publish(self._status_msg)   # reused: publish() serialises at once
         self._speed_msg.data = s.speed_scale
         self.speed_pub.publish(self._speed_msg)
 
