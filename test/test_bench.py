@@ -33,16 +33,19 @@ def test_bench_quick_writes_valid_json(tmp_path: pathlib.Path, capsys) -> None:
     assert single['compiled_us_p50'] > 0 and single['newton_cpp_us_p50'] > 0
     assert 1.0 <= single['newton_cpp_iterations_mean'] <= 30.0
     assert single['compiled_max_abs_difference_vs_newton'] < 1e-9
-    # the baseline's floor: every second call started at its answer, so it took no step
+    # the baseline with a perfect warm start: every second call started at its answer, so it
+    # took no step; the ceiling's kernel (legs + adjugate) is part of the closed form's cost
     assert single['newton_cpp_converged_calls'] == single['poses']
     assert 0 < single['newton_cpp_converged_us_p50']
+    assert 0 < single['legs_adjugate_us_p50'] and math.isfinite(single['ratio_compiled_ceiling'])
     assert data['batch']['compiled_poses_per_s'] > 0
     callback = data['callback']
     assert {'us_per_pair_p50', 'us_per_pair_p99', 'single_pose_us_p50', 'echo_us_per_pair_p50',
             'python_core_us_per_pair_p50', 'ratio_vs_echo_p50'} <= set(callback)
     assert callback['core'] == 'compiled' and callback['python_core_stopped_at_end'] is False
-    # the publishing share is part of the callbacks it was timed in
+    # the publishing share (a second pass of the same pairs) is part of the callbacks' cost
     assert 0 < callback['publish_us_per_pair_p50'] < callback['us_per_pair_p50']
+    assert 0 < callback['echo_raw_publish_us_p50']
     assert {'full_speed_received_ratio', 'khz_extra_drops_percent_of_sent',
             'khz_extra_p99_ms', 'full_speed_received_ratio_rules_free'} <= set(data['vs_echo'])
     assert callback['pairs'] >= 1000 and callback['stopped_at_end'] is False
@@ -58,6 +61,11 @@ def test_bench_quick_writes_valid_json(tmp_path: pathlib.Path, capsys) -> None:
         assert r['dropped'] == (r['dropped_not_received_by_node']
                                 + r['dropped_status_not_delivered'])
         assert math.isfinite(r['cpu_percent'])
+        # the echo's constant status says stop; the echo publishing like the monitor, a safe one
+        if r['node'] == 'echo':
+            assert r['received_with_stop'] == r['received']
+        if r['node'] == 'echo_publishing':
+            assert r['received_with_stop'] == 0
     assert {'ours_ms', 'multistart_ms', 'ratio_p50'} <= set(data['forward'])
     assert data['offline']['bags'] == 15
     assert 'machine:' in capsys.readouterr().out

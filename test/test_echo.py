@@ -49,6 +49,10 @@ def test_fill_status_copies_every_published_field() -> None:
               'q': s.q, 'encoder_pose': s.encoder_pose, 'escape_q': s.escape_q}
     for name, value in arrays.items():
         assert tuple(getattr(out, name).tolist()) == tuple(value), name
+    # every field of the message is one of those (header and limits: set once per node)
+    checked = set(scalars) | set(arrays) | {'header', 'source', 'level', 'stop', 'reason',
+                                            'latched_reason', 'reason_text', 'limits'}
+    assert set(SingularityStatus.get_fields_and_field_types()) == checked
 
 
 def test_sample_status_is_a_safe_pose_of_the_default_robot() -> None:

@@ -219,6 +219,31 @@ public:
     return out;
   }
 
+  /// Seconds per call of the legs and the adjugate of dq/dX alone, each timed in C++: what any
+  /// method of this closed form computes before the OTS axes and the angles (bench ceiling).
+  Array time_legs_adjugate(const Array & poses) const
+  {
+    py::ssize_t n = 0;
+    const double * p = poses_of(poses, &n);
+    Array out({n});
+    double * o = out.mutable_data();
+    volatile double sink = 0.0;
+    py::gil_scoped_release release;
+    for (py::ssize_t k = 0; k < n; ++k) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const psc::Adjugate adj = psc::adjugate(psc::leg_rows(g_, {p[4 * k], p[4 * k + 1],
+            p[4 * k + 2], p[4 * k + 3]}).rows);
+      const auto t1 = std::chrono::steady_clock::now();
+      double used = adj.det;                 // every entry used: none is optimised away
+      for (const auto & column : adj.columns) {
+        for (double v : column) {used += v;}
+      }
+      sink = sink + used;
+      o[k] = std::chrono::duration<double>(t1 - t0).count();
+    }
+    return out;
+  }
+
 private:
   psc::Geometry g_;
 };
@@ -320,7 +345,8 @@ PYBIND11_MODULE(pr_singularity_core, m)
   .def("polish", &Core::polish, py::arg("candidates"), py::arg("q"), py::arg("iterations"))
   .def("indices_batch", &Core::indices_batch)
   .def_static("batch_threads", &Core::batch_threads)
-  .def("time_indices", &Core::time_indices);
+  .def("time_indices", &Core::time_indices)
+  .def("time_legs_adjugate", &Core::time_legs_adjugate);
   py::class_<NewtonBaseline>(m, "NewtonBaseline")
   .def(py::init<const Array &, const Array &, double, int>(), py::arg("base_points"),
     py::arg("platform_points"), py::arg("tol") = 1e-7, py::arg("max_iter") = 30)

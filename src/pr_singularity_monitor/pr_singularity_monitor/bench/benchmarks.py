@@ -124,12 +124,15 @@ def _single_pose_compiled(robot: Robot, poses: np.ndarray) -> dict[str, typing.A
     newton.run(poses[:50])
     newton.reset()
     secs, det, omega, steps = newton.run(poses)
-    # the same method's floor: each pose twice, the second call timed (its warm start is the
-    # answer already, zero Newton steps): the legs, residual checks, det_jd and six acos that
-    # any method of the indices computes too
+    # the same method with a perfect warm start: each pose twice, the second call timed (zero
+    # Newton steps), what its steps cost apart from the rest
     newton.reset()
     twice, _, _, twice_steps = newton.run(np.repeat(poses, 2, axis=0))
     converged = twice[1::2][twice_steps[1::2] == 0]
+    # the ceiling of target x10: the legs and the adjugate of dq/dX alone, which the closed form
+    # computes before its OTS axes and six angles (any closed form of det_jd needs the legs)
+    core.time_legs_adjugate(poses[:50])
+    legs = core.time_legs_adjugate(poses)
     ref = core.indices_batch(poses)
     diff = max(float(np.max(np.abs(omega - ref['omega_deg']))),
                float(np.max(np.abs(det - ref['det_jd']))))
@@ -143,6 +146,7 @@ def _single_pose_compiled(robot: Robot, poses: np.ndarray) -> dict[str, typing.A
     near_ref = core.indices_batch(near)
     o, n, v = _percentiles(ours), _percentiles(secs), _percentiles(via_python)
     floor = _percentiles(converged)['p50'] if converged.size else math.nan
+    legs_p50 = _percentiles(legs)['p50']
     return {'near_singular_poses': len(near),
             'near_singular_omega_min_deg': float(np.min(near_ref['omega_min_deg'])),
             'near_singular_max_abs_difference_deg': float(np.max(np.abs(
@@ -155,8 +159,9 @@ def _single_pose_compiled(robot: Robot, poses: np.ndarray) -> dict[str, typing.A
             'ratio_compiled': n['p50'] / o['p50'],
             'newton_cpp_converged_us_p50': floor * 1e6,
             'newton_cpp_converged_calls': int(converged.size),
-            # the ratio a closed form would reach if it cost no more than that floor
-            'ratio_compiled_at_floor': n['p50'] / floor,
+            'legs_adjugate_us_p50': legs_p50 * 1e6,
+            # the ratio of a closed form whose axes and six angles cost nothing
+            'ratio_compiled_ceiling': n['p50'] / legs_p50,
             'compiled_max_abs_difference_vs_newton': diff}
 
 
@@ -174,6 +179,7 @@ def bench_callback(robot: Robot, quick: bool) -> dict[str, typing.Any]:
     from geometry_msgs.msg import PoseStamped
     from rclpy.context import Context
     from rclpy.parameter import Parameter
+    from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
 
     from ..kinematics import quaternion_from_angles
@@ -202,35 +208,33 @@ def bench_callback(robot: Robot, quick: bool) -> dict[str, typing.Any]:
     context = Context()
     rclpy.init(context=context)
     state = tempfile.TemporaryDirectory(prefix='pr-monitor-bench-')
-    per_core, stopped, publishing = {}, {}, {}
+    per_core, stopped, publishing, echo_raw = {}, {}, [], []
     try:
-        for core in ('compiled', 'python'):
+        # each core on a fresh node; then the compiled core once more with its publishing timed
+        # on its own (the wrapper stays out of the headline pass)
+        for core, timed in (('compiled', False), ('python', False), ('compiled', True)):
             node = MonitorNode(context=context, parameter_overrides=[
-                Parameter('state_file', value=f'{state.name}/state-{core}.json'),
+                Parameter('state_file', value=f'{state.name}/state-{core}-{timed}.json'),
                 Parameter('core', value=core)])
-            pair = per_core[core] = []
-            spent = publishing[core] = []
-            node._publish_status = _timed(node._publish_status, spent)
             try:
-                for pm, jm in zip(pose_msgs, joint_msgs):
-                    sec, nsec = divmod(time.time_ns(), 1_000_000_000)
-                    jm.header.stamp.sec, jm.header.stamp.nanosec = sec, nsec
-                    pm.header.stamp.sec, pm.header.stamp.nanosec = sec, nsec
-                    spent.append(0.0)
-                    t0 = time.perf_counter()
-                    node.on_joint_state(jm)
-                    node.on_pose(pm)
-                    pair.append(time.perf_counter() - t0)
-                stopped[core] = node.core.latch.stopped
+                if timed:
+                    node._publish_status = _timed(node._publish_status, publishing)
+                    _callback_pass(node, pose_msgs, joint_msgs, [], publishing)
+                else:
+                    per_core[core] = _callback_pass(node, pose_msgs, joint_msgs, [])
+                    stopped[core] = node.core.latch.stopped
             finally:
                 node.destroy_node()
-        echo, echo_pair = EchoNode(context=context), []
+        echo = EchoNode(context=context)
         try:
-            for pm, jm in zip(pose_msgs, joint_msgs):   # the same pairs, the echo's callbacks
+            # the same pairs, the echo's callbacks
+            echo_pair = _callback_pass(echo, pose_msgs, joint_msgs, [], restamp=False)
+            # the echo written with pre-serialised bytes (rclpy publishes them as they are)
+            raw = serialize_message(echo.status)
+            for _ in range(n):
                 t0 = time.perf_counter()
-                echo.on_joint_state(jm)
-                echo.on_pose(pm)
-                echo_pair.append(time.perf_counter() - t0)
+                echo.pub.publish(raw)
+                echo_raw.append(time.perf_counter() - t0)
         finally:
             echo.destroy_node()
     finally:
@@ -244,21 +248,45 @@ def bench_callback(robot: Robot, quick: bool) -> dict[str, typing.Any]:
         single.append(time.perf_counter() - t0)
     p, s1 = _percentiles(pair), _percentiles(single)
     py, e = _percentiles(per_core['python']), _percentiles(echo_pair)
-    pub = _percentiles(publishing['compiled'])
+    pub, raw_pub = _percentiles(publishing), _percentiles(echo_raw)
     return {'pairs': n, 'core': 'compiled', 'us_per_pair_p50': p['p50'] * 1e6,
             'us_per_pair_p99': p['p99'] * 1e6,
             'python_core_us_per_pair_p50': py['p50'] * 1e6,
             'python_core_us_per_pair_p99': py['p99'] * 1e6,
             'echo_us_per_pair_p50': e['p50'] * 1e6, 'echo_us_per_pair_p99': e['p99'] * 1e6,
             'ratio_vs_echo_p50': p['p50'] / e['p50'],
-            # of those callbacks, filling and publishing the status and the speed scale alone:
-            # the ratio the callbacks would have if every rule and index cost nothing
+            # filling and publishing the status and the speed scale alone (a second pass): the
+            # ratio the callbacks would have if every rule and index cost nothing
             'publish_us_per_pair_p50': pub['p50'] * 1e6,
             'publish_ratio_vs_echo_p50': pub['p50'] / e['p50'],
+            # the echo's one publish as pre-serialised bytes: a fair echo, if ours published bytes
+            'echo_raw_publish_us_p50': raw_pub['p50'] * 1e6,
             'python_core_ratio_vs_echo_p50': py['p50'] / e['p50'],
             'single_pose_us_p50': s1['p50'] * 1e6, 'ratio_p50': p['p50'] / s1['p50'],
             'stopped_at_end': stopped['compiled'], 'python_core_stopped_at_end': stopped['python'],
             'targets': {'ratio_p50': 5.0, 'ratio_vs_echo_p50': 2.0}}
+
+
+def _callback_pass(node: typing.Any, pose_msgs: list, joint_msgs: list, pair: list[float],
+                   spent: list[float] | None = None, restamp: bool = True) -> list[float]:
+    """
+    Call a node's two callbacks on each pair, timing each pair into pair.
+
+    restamp: give both messages the present as stamp first (the monitor judges their age); with
+    spent, a new entry per pair for the timed publishing to add to.
+    """
+    for pm, jm in zip(pose_msgs, joint_msgs):
+        if restamp:
+            sec, nsec = divmod(time.time_ns(), 1_000_000_000)
+            jm.header.stamp.sec, jm.header.stamp.nanosec = sec, nsec
+            pm.header.stamp.sec, pm.header.stamp.nanosec = sec, nsec
+        if spent is not None:
+            spent.append(0.0)
+        t0 = time.perf_counter()
+        node.on_joint_state(jm)
+        node.on_pose(pm)
+        pair.append(time.perf_counter() - t0)
+    return pair
 
 
 def _timed(publish: typing.Callable[..., None],
@@ -477,13 +505,14 @@ def bench_live(rates: typing.Sequence[float], duration_s: float,
             got: list[float] = []
             got_at: list[float] = []
             received = {'poses': None}
-            window = {'open': False}
+            window = {'open': False, 'stops': 0}
 
             def on_status(m: typing.Any) -> None:
                 now = time.time()
                 if window['open']:
                     got.append(now - (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9))
                     got_at.append(now)
+                    window['stops'] += bool(m.stop)
 
             def on_diag(m: typing.Any) -> None:
                 for st in m.status:
@@ -537,7 +566,7 @@ def bench_live(rates: typing.Sequence[float], duration_s: float,
             lat = _percentiles(got) if got else {'p50': math.nan, 'p99': math.nan, 'max': math.nan}
             results.append({
                 'node': node, 'rate_hz': rate, 'sent': sent, 'received': len(got),
-                'dropped': sent - len(got),
+                'received_with_stop': window['stops'], 'dropped': sent - len(got),
                 'dropped_not_received_by_node': sent - node_rx,
                 'dropped_status_not_delivered': node_rx - len(got),
                 'achieved_hz': sent / max(duration_s, 1e-9),
@@ -572,6 +601,23 @@ def versus_echo(live: list[dict[str, typing.Any]], node: str = 'monitor') -> dic
         out['khz_drops_met'] = out['khz_extra_drops_percent_of_sent'] <= 1.0
         out['khz_extra_p99_ms'] = k_m['latency_ms']['p99'] - k_e['latency_ms']['p99']
         out['khz_p99_met'] = out['khz_extra_p99_ms'] <= 1.0
+    return out
+
+
+def full_speed_spread(windows: list[list[dict[str, typing.Any]]]) -> dict[str, list[float]]:
+    """
+    Full-speed ratios of each set of interleaved windows (echo, monitor, echo_publishing).
+
+    A single 5 s window varies from run to run (docs/performance.md): the spread, not one
+    ratio, shows where the ceiling is.
+    """
+    out: dict[str, list[float]] = {'full_speed_received_ratio': [],
+                                   'full_speed_received_ratio_rules_free': []}
+    for rows in windows:
+        ratios = versus_echo(rows)
+        for key, values in out.items():
+            if key in ratios:
+                values.append(ratios[key])
     return out
 
 

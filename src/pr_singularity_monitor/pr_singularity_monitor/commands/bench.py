@@ -22,6 +22,7 @@ from ..bench.benchmarks import (
     bench_live,
     bench_offline,
     bench_single_pose,
+    full_speed_spread,
     machine,
     versus_echo,
 )
@@ -56,8 +57,9 @@ def run(args: argparse.Namespace) -> int:
           f"x{s['ratio_compiled']:.1f}; through the Python binding "
           f"{s['compiled_python_call_us_p50']:.2f} us")
     print(f"   the builders' Newton in C++ with zero steps (warm start at the answer) "
-          f"{s['newton_cpp_converged_us_p50']:.2f} us: a closed form costing that much would be "
-          f"x{s['ratio_compiled_at_floor']:.1f} (target x10)")
+          f"{s['newton_cpp_converged_us_p50']:.2f} us; the legs and adjugate alone, before any "
+          f"OTS axis or angle, {s['legs_adjugate_us_p50']:.3f} us: a closed form with free axes "
+          f"and angles would be x{s['ratio_compiled_ceiling']:.1f} (target x10)")
     out['callback'] = c = bench_callback(robot, args.quick)
     print(f"   the monitor's two callbacks on a moving path: p50 {c['us_per_pair_p50']:.1f} us, "
           f"p99 {c['us_per_pair_p99']:.1f} us per pair = x{c['ratio_p50']:.1f} the bare "
@@ -66,7 +68,8 @@ def run(args: argparse.Namespace) -> int:
           f"python core {c['python_core_us_per_pair_p50']:.1f} us "
           f"(x{c['python_core_ratio_vs_echo_p50']:.1f}); of the monitor's, filling and "
           f"publishing status and speed scale {c['publish_us_per_pair_p50']:.1f} us "
-          f"(x{c['publish_ratio_vs_echo_p50']:.1f} the echo with every rule free; target x2)")
+          f"(x{c['publish_ratio_vs_echo_p50']:.1f} the echo with every rule free; target x2); "
+          f"the echo's publish as pre-serialised bytes {c['echo_raw_publish_us_p50']:.1f} us")
     out['batch'] = b = bench_batch(robot, args.quick)
     print(f"2. batch of {b['poses']}: {b['vectorised_poses_per_s']:.3g} poses/s vectorised | "
           f"{b['loop_poses_per_s']:.3g} poses/s Python loop (x{b['ratio']:.1f}) | compiled "
@@ -83,6 +86,11 @@ def run(args: argparse.Namespace) -> int:
         out['live_python_core'] = bench_live([1000.0, 0.0], duration, nodes=('monitor_python',))
         every = every + out['live_python_core']
     out['vs_echo'] = versus_echo(live)
+    if not args.quick:        # two more interleaved full-speed windows of the three: the spread
+        again = [bench_live([0.0], duration, nodes=('echo', 'monitor', 'echo_publishing'))
+                 for _ in range(2)]
+        out['full_speed_repeats'] = again
+        out['vs_echo']['full_speed_spread'] = full_speed_spread([live] + again)
     for r in live + every:
         label = 'max' if r['rate_hz'] == 0 else f"{r['rate_hz']:.0f} Hz"
         print(f"3. live {r['node']:13s} over DDS, {label}: sent {r['sent']} "
@@ -99,6 +107,11 @@ def run(args: argparse.Namespace) -> int:
               f"extra p99 {v.get('khz_extra_p99_ms', math.nan):+.2f} ms (<= 1 ms); the echo "
               "doing the monitor's publishing (every rule free) at full speed "
               f"x{v.get('full_speed_received_ratio_rules_free', math.nan):.2f}")
+    if 'full_speed_spread' in v:
+        spread = v['full_speed_spread']
+        print('   full speed over three windows: monitor ' + ', '.join(
+            f'x{r:.2f}' for r in spread['full_speed_received_ratio']) + '; every rule free ' +
+            ', '.join(f'x{r:.2f}' for r in spread['full_speed_received_ratio_rules_free']))
     out['forward'] = f = bench_forward(robot, args.quick)
     print(f"4. forward(q), compiled polish: median {f['ours_ms']['p50']:.2f} ms p99 "
           f"{f['ours_ms']['p99']:.2f} ms (numpy reference {f['python_core_ms']['p50']:.2f} ms) | "
