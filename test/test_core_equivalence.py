@@ -136,7 +136,9 @@ def _assert_indices_equal(ref: typing.Any, got: dict, where: str) -> None:
     assert worst <= OMEGA_DEG, f'{where}: Omega differs by {worst} deg'
     assert np.array_equal(got['dominant_pair'], ref['dominant_pair']), \
         f'{where}: dominant pair differs'
-    assert np.allclose(got['q'], ref['q'], rtol=1e-15, atol=0, equal_nan=True), where
+    # leg lengths: sums of squares of O(1 m) terms, each with its sin/cos rounding (numpy's
+    # SIMD loops differ by CPU): relative 1e-12 with DET_FLOOR's absolute floor, as for det_jd
+    assert np.allclose(got['q'], ref['q'], rtol=1e-12, atol=DET_FLOOR, equal_nan=True), where
     assert np.allclose(got['linear_gap'], ref['linear_gap'], rtol=1e-12, atol=1e-12,
                        equal_nan=True), where
 
