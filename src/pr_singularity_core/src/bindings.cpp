@@ -202,26 +202,48 @@ public:
   /// Seconds per indices() call, each timed in C++ (steady_clock), in path order.
   Array time_indices(const Array & poses) const
   {
-    py::ssize_t n = 0;
-    const double * p = poses_of(poses, &n);
-    Array out({n});
-    double * o = out.mutable_data();
-    volatile double sink = 0.0;
-    py::gil_scoped_release release;
-    for (py::ssize_t k = 0; k < n; ++k) {
-      const auto t0 = std::chrono::steady_clock::now();
-      const psc::Indices ind = psc::indices(g_, {p[4 * k], p[4 * k + 1], p[4 * k + 2],
-            p[4 * k + 3]});
-      const auto t1 = std::chrono::steady_clock::now();
-      sink = sink + ind.omega_min_deg;
-      o[k] = std::chrono::duration<double>(t1 - t0).count();
-    }
-    return out;
+    return time_each(poses, [this](const double * x) {
+        const psc::Indices ind = psc::indices(g_, {x[0], x[1], x[2], x[3]});
+        return used(ind);
+      });
   }
 
   /// Seconds per call of the legs and the adjugate of dq/dX alone, each timed in C++: what any
   /// method of this closed form computes before the OTS axes and the angles (bench ceiling).
   Array time_legs_adjugate(const Array & poses) const
+  {
+    return time_each(poses, [this](const double * x) {
+        const psc::Adjugate adj = psc::adjugate(psc::leg_rows(g_, {x[0], x[1], x[2], x[3]}).rows);
+        return adj.det + sum(adj.columns);
+      });
+  }
+
+private:
+  template<class Rows>
+  static double sum(const Rows & rows)
+  {
+    double out = 0.0;
+    for (const auto & row : rows) {
+      for (double v : row) {out += v;}
+    }
+    return out;
+  }
+
+  /// Every output of one pose's indices folded into one number, so that the compiler computes
+  /// all of them inside the timed call (it would drop what is never read).
+  static double used(const psc::Indices & ind)
+  {
+    double out = ind.det_jd + ind.det_jd_raw + ind.omega_min_deg + ind.linear_gap +
+      ind.dominant_pair[0] + ind.dominant_pair[1];
+    for (int i = 0; i < 6; ++i) {out += ind.omega_deg[i] + ind.dots[i];}
+    for (int i = 0; i < 4; ++i) {out += ind.q[i];}
+    return out + sum(ind.w) + sum(ind.v) + sum(ind.x_dots);
+  }
+
+  /// Seconds per call of f(the k-th pose's 4 values), each timed in C++ (steady_clock), in path
+  /// order; what f returns is kept (volatile) so that the call is not optimised away.
+  template<class F>
+  static Array time_each(const Array & poses, F f)
   {
     py::ssize_t n = 0;
     const double * p = poses_of(poses, &n);
@@ -231,20 +253,14 @@ public:
     py::gil_scoped_release release;
     for (py::ssize_t k = 0; k < n; ++k) {
       const auto t0 = std::chrono::steady_clock::now();
-      const psc::Adjugate adj = psc::adjugate(psc::leg_rows(g_, {p[4 * k], p[4 * k + 1],
-            p[4 * k + 2], p[4 * k + 3]}).rows);
+      const double kept = f(p + 4 * k);
       const auto t1 = std::chrono::steady_clock::now();
-      double used = adj.det;                 // every entry used: none is optimised away
-      for (const auto & column : adj.columns) {
-        for (double v : column) {used += v;}
-      }
-      sink = sink + used;
+      sink = sink + kept;
       o[k] = std::chrono::duration<double>(t1 - t0).count();
     }
     return out;
   }
 
-private:
   psc::Geometry g_;
 };
 
