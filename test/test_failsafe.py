@@ -26,8 +26,10 @@ from rosutil import JUMPY, overrides, Probe, spin_for, spin_until
 from sensor_msgs.msg import JointState
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])
-DERANDOMIZE = os.environ.get('FUZZ_SCALE', '1') == '1'
-"""The same examples on every run (CI); `make fuzz` (FUZZ_SCALE > 1) draws new ones."""
+SCALE = int(os.environ.get('FUZZ_SCALE', '1'))
+DERANDOMIZE = SCALE == 1
+"""The same examples on every run (CI); `make fuzz` (FUZZ_SCALE > 1) draws SCALE times as many
+new ones."""
 POLICY = StampPolicy(max_future_s=0.1, max_skew_s=0.05)
 
 
@@ -243,7 +245,7 @@ def independent_validity(robot: Robot, pos, quat) -> bool:
     return abs(ind.det_jd[0]) >= 0.015 and ind.omega_min_deg[0] >= 1.8
 
 
-@settings(max_examples=150, deadline=None, derandomize=DERANDOMIZE,
+@settings(max_examples=150 * SCALE, deadline=None, derandomize=DERANDOMIZE,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(pos=st.tuples(anything, anything, anything),
        quat=st.tuples(anything, anything, anything, anything),
@@ -279,7 +281,7 @@ def test_fuzzed_poses_never_kill_the_node_nor_read_safe_when_invalid(
         monitor.destroy_node()
 
 
-@settings(max_examples=100, deadline=None, derandomize=DERANDOMIZE,
+@settings(max_examples=100 * SCALE, deadline=None, derandomize=DERANDOMIZE,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(names=st.one_of(
     st.lists(st.sampled_from(['q13', 'q23', 'q33', 'q42', 'other', '']), max_size=6),
