@@ -8,7 +8,9 @@ import json
 import math
 import pathlib
 
+import numpy as np
 from pr_singularity_monitor.cli import main
+from pr_singularity_monitor.kinematics import Robot
 
 BAGS = pathlib.Path(__file__).resolve().parent.parent / 'bags'
 
@@ -37,7 +39,11 @@ def test_bench_quick_writes_valid_json(tmp_path: pathlib.Path, capsys) -> None:
     # took no step; the ceiling's kernel (legs + adjugate) is part of the closed form's cost
     assert single['newton_cpp_converged_calls'] == single['poses']
     assert 0 < single['newton_cpp_converged_us_p50']
-    assert 0 < single['legs_adjugate_us_p50'] and math.isfinite(single['ratio_compiled_ceiling'])
+    # the ceiling's kernels are parts of the closed form's work, the timer part of every figure
+    # (<=: a coarse clock may round two of them alike)
+    assert (0 < single['timer_us_p50'] <= single['legs_adjugate_us_p50']
+            <= single['minimal_us_p50'] <= single['compiled_us_p50'])
+    assert {'ratio_compiled_ceiling', 'ratio_compiled_net'} <= set(single)
     assert data['batch']['compiled_poses_per_s'] > 0
     callback = data['callback']
     assert {'us_per_pair_p50', 'us_per_pair_p99', 'single_pose_us_p50', 'echo_us_per_pair_p50',
@@ -69,3 +75,25 @@ def test_bench_quick_writes_valid_json(tmp_path: pathlib.Path, capsys) -> None:
     assert {'ours_ms', 'multistart_ms', 'ratio_p50'} <= set(data['forward'])
     assert data['offline']['bags'] == 15
     assert 'machine:' in capsys.readouterr().out
+
+
+def test_the_ceiling_kernel_computes_the_same_omega() -> None:
+    """
+    Omega from (theta_dot, psi_dot) of adj(dq/dX) alone, as Core.time_minimal computes it.
+
+    w_i = (st psi_dot, theta_dot, ct psi_dot) / n_i, so w_i . w_j needs no sin or cos of
+    theta; checked here against the indices' own Omega (atan2 of the 3-D axes).
+    """
+    robot = Robot.default()
+    rng = np.random.default_rng(3)
+    pairs = ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))
+    for _ in range(500):
+        x = (rng.uniform(-0.2, 0.25), rng.uniform(0.6, 0.85), rng.uniform(-0.5, 0.5),
+             rng.uniform(-0.5, 0.7))
+        ind = robot.single.indices(*x)
+        for k, (i, j) in enumerate(pairs):
+            a, b = ind.x_dots[i][2:], ind.x_dots[j][2:]
+            dot = abs(a[0] * b[0] + a[1] * b[1]) / (math.hypot(*a) * math.hypot(*b))
+            # acos loses digits near 1 (small Omega: 1.7e-8 deg off at Omega 3e-5 deg, seen
+            # here), far below any limit; a wrong formula is off by degrees
+            assert abs(math.degrees(math.acos(min(1.0, dot))) - ind.omega_deg[k]) < 1e-6

@@ -218,6 +218,38 @@ public:
       });
   }
 
+  /// Seconds per call of the least this closed form computes for what the builders' method
+  /// outputs (det_jd and the six Omega, nothing else), each timed in C++: the legs, the
+  /// adjugate, and Omega_ij = acos(|a_i . a_j| / (|a_i| |a_j|)) with a_i = (theta_dot,
+  /// psi_dot) of column i (w_i . w_j needs no sin or cos of theta: ct^2 + st^2 = 1). The bench
+  /// ceiling of x10.
+  Array time_minimal(const Array & poses) const
+  {
+    return time_each(poses, [this](const double * x) {
+        const psc::Adjugate adj = psc::adjugate(psc::leg_rows(g_, {x[0], x[1], x[2], x[3]}).rows);
+        double n[4];
+        for (int i = 0; i < 4; ++i) {
+          n[i] = std::sqrt(adj.columns[i][2] * adj.columns[i][2] +
+            adj.columns[i][3] * adj.columns[i][3]);
+        }
+        double out = adj.det;
+        for (const auto & pair : psc::kPairs) {
+          const auto & a = adj.columns[pair[0]];
+          const auto & b = adj.columns[pair[1]];
+          const double dot = std::fabs(a[2] * b[2] + a[3] * b[3]) / (n[pair[0]] * n[pair[1]]);
+          out += std::acos(std::min(1.0, dot));
+        }
+        return out;
+      });
+  }
+
+  /// Seconds per call of the timer alone (a call that only adds two of the pose's values): what
+  /// every figure timed this way carries on top of its own work.
+  Array time_nothing(const Array & poses) const
+  {
+    return time_each(poses, [](const double * x) {return x[0] + x[3];});
+  }
+
 private:
   template<class Rows>
   static double sum(const Rows & rows)
@@ -362,7 +394,9 @@ PYBIND11_MODULE(pr_singularity_core, m)
   .def("indices_batch", &Core::indices_batch)
   .def_static("batch_threads", &Core::batch_threads)
   .def("time_indices", &Core::time_indices)
-  .def("time_legs_adjugate", &Core::time_legs_adjugate);
+  .def("time_legs_adjugate", &Core::time_legs_adjugate)
+  .def("time_minimal", &Core::time_minimal)
+  .def("time_nothing", &Core::time_nothing);
   py::class_<NewtonBaseline>(m, "NewtonBaseline")
   .def(py::init<const Array &, const Array &, double, int>(), py::arg("base_points"),
     py::arg("platform_points"), py::arg("tol") = 1e-7, py::arg("max_iter") = 30)

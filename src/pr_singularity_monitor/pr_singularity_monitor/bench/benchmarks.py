@@ -129,10 +129,13 @@ def _single_pose_compiled(robot: Robot, poses: np.ndarray) -> dict[str, typing.A
     newton.reset()
     twice, _, _, twice_steps = newton.run(np.repeat(poses, 2, axis=0))
     converged = twice[1::2][twice_steps[1::2] == 0]
-    # the ceiling of target x10: the legs and the adjugate of dq/dX alone, which the closed form
-    # computes before its OTS axes and six angles (any closed form of det_jd needs the legs)
-    core.time_legs_adjugate(poses[:50])
-    legs = core.time_legs_adjugate(poses)
+    # the ceiling of target x10: the least this closed form computes for what the baseline
+    # outputs (det_jd and six Omega), its legs and adjugate alone, and the timer's own cost,
+    # which every figure timed in C++ carries (taken off both sides of the ceiling)
+    for timing in (core.time_minimal, core.time_legs_adjugate, core.time_nothing):
+        timing(poses[:50])
+    minimal, legs = core.time_minimal(poses), core.time_legs_adjugate(poses)
+    timer = core.time_nothing(poses)
     ref = core.indices_batch(poses)
     diff = max(float(np.max(np.abs(omega - ref['omega_deg']))),
                float(np.max(np.abs(det - ref['det_jd']))))
@@ -146,7 +149,8 @@ def _single_pose_compiled(robot: Robot, poses: np.ndarray) -> dict[str, typing.A
     near_ref = core.indices_batch(near)
     o, n, v = _percentiles(ours), _percentiles(secs), _percentiles(via_python)
     floor = _percentiles(converged)['p50'] if converged.size else math.nan
-    legs_p50 = _percentiles(legs)['p50']
+    legs_p50, min_p50 = _percentiles(legs)['p50'], _percentiles(minimal)['p50']
+    timer_p50 = _percentiles(timer)['p50']
     return {'near_singular_poses': len(near),
             'near_singular_omega_min_deg': float(np.min(near_ref['omega_min_deg'])),
             'near_singular_max_abs_difference_deg': float(np.max(np.abs(
@@ -159,10 +163,19 @@ def _single_pose_compiled(robot: Robot, poses: np.ndarray) -> dict[str, typing.A
             'ratio_compiled': n['p50'] / o['p50'],
             'newton_cpp_converged_us_p50': floor * 1e6,
             'newton_cpp_converged_calls': int(converged.size),
+            'timer_us_p50': timer_p50 * 1e6,
             'legs_adjugate_us_p50': legs_p50 * 1e6,
-            # the ratio of a closed form whose axes and six angles cost nothing
-            'ratio_compiled_ceiling': n['p50'] / legs_p50,
+            'minimal_us_p50': min_p50 * 1e6,
+            # the ratios with the timer's cost taken off both sides: ours, and the best any
+            # implementation of this closed form could reach
+            'ratio_compiled_net': _net_ratio(n['p50'], o['p50'], timer_p50),
+            'ratio_compiled_ceiling': _net_ratio(n['p50'], min_p50, timer_p50),
             'compiled_max_abs_difference_vs_newton': diff}
+
+
+def _net_ratio(baseline_s: float, ours_s: float, timer_s: float) -> float:
+    """Return baseline / ours with the timer's own cost taken off both (NaN if nothing is left)."""
+    return (baseline_s - timer_s) / (ours_s - timer_s) if ours_s > timer_s else math.nan
 
 
 def bench_callback(robot: Robot, quick: bool) -> dict[str, typing.Any]:

@@ -57,9 +57,11 @@ def run(args: argparse.Namespace) -> int:
           f"x{s['ratio_compiled']:.1f}; through the Python binding "
           f"{s['compiled_python_call_us_p50']:.2f} us")
     print(f"   the builders' Newton in C++ with zero steps (warm start at the answer) "
-          f"{s['newton_cpp_converged_us_p50']:.2f} us; the legs and adjugate alone, before any "
-          f"OTS axis or angle, {s['legs_adjugate_us_p50']:.3f} us: a closed form with free axes "
-          f"and angles would be x{s['ratio_compiled_ceiling']:.1f} (target x10)")
+          f"{s['newton_cpp_converged_us_p50']:.2f} us; the least this closed form computes for "
+          f"det_jd and six Omega {s['minimal_us_p50']:.3f} us (legs and adjugate alone "
+          f"{s['legs_adjugate_us_p50']:.3f} us; the timer {s['timer_us_p50']:.3f} us); without "
+          f"the timer: ours x{s['ratio_compiled_net']:.1f}, ceiling "
+          f"x{s['ratio_compiled_ceiling']:.1f} (target x10)")
     out['callback'] = c = bench_callback(robot, args.quick)
     print(f"   the monitor's two callbacks on a moving path: p50 {c['us_per_pair_p50']:.1f} us, "
           f"p99 {c['us_per_pair_p99']:.1f} us per pair = x{c['ratio_p50']:.1f} the bare "
