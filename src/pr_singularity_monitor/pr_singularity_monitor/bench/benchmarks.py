@@ -49,16 +49,17 @@ def _percentiles(samples: typing.Sequence[float]) -> dict[str, float]:
             'max': float(np.max(arr))}
 
 
-def moving_path(n: int, rate_hz: float = 120.0) -> np.ndarray:
+def moving_path(n: int | None, rate_hz: float = 120.0) -> np.ndarray:
     """
-    Return n poses of the TT6 reference sampled at rate_hz (cycled).
+    Return n poses of the TT6 reference sampled at rate_hz (cycled; None: one pass, whole).
 
     A moving platform (branch tracking iterates).
     """
     ref = BY_NAME['TT6'].poses()
     t = np.arange(len(ref)) * 0.1
     fine_t = np.arange(0, t[-1], 1 / rate_hz)
-    fine_t = np.resize(fine_t, n)                      # cycles for long runs
+    if n is not None:
+        fine_t = np.resize(fine_t, n)                  # cycles for long runs
     return np.column_stack([np.interp(fine_t, t, ref[:, i]) for i in range(4)])
 
 
@@ -232,16 +233,16 @@ def bench_callback(robot: Robot, quick: bool) -> dict[str, typing.Any]:
             try:
                 if timed:
                     node._publish_status = _timed(node._publish_status, publishing)
-                    _callback_pass(node, pose_msgs, joint_msgs, [], publishing)
+                    _callback_pass(node, pose_msgs, joint_msgs, publishing)
                 else:
-                    per_core[core] = _callback_pass(node, pose_msgs, joint_msgs, [])
+                    per_core[core] = _callback_pass(node, pose_msgs, joint_msgs)
                     stopped[core] = node.core.latch.stopped
             finally:
                 node.destroy_node()
         echo = EchoNode(context=context)
         try:
             # the same pairs, the echo's callbacks
-            echo_pair = _callback_pass(echo, pose_msgs, joint_msgs, [], restamp=False)
+            echo_pair = _callback_pass(echo, pose_msgs, joint_msgs, restamp=False)
             # the echo written with pre-serialised bytes (rclpy publishes them as they are)
             raw = serialize_message(echo.status)
             for _ in range(n):
@@ -280,14 +281,15 @@ def bench_callback(robot: Robot, quick: bool) -> dict[str, typing.Any]:
             'targets': {'ratio_p50': 5.0, 'ratio_vs_echo_p50': 2.0}}
 
 
-def _callback_pass(node: typing.Any, pose_msgs: list, joint_msgs: list, pair: list[float],
+def _callback_pass(node: typing.Any, pose_msgs: list, joint_msgs: list,
                    spent: list[float] | None = None, restamp: bool = True) -> list[float]:
     """
-    Call a node's two callbacks on each pair, timing each pair into pair.
+    Call a node's two callbacks on each pair; return the seconds each pair took.
 
     restamp: give both messages the present as stamp first (the monitor judges their age); with
     spent, a new entry per pair for the timed publishing to add to.
     """
+    pair: list[float] = []
     for pm, jm in zip(pose_msgs, joint_msgs):
         if restamp:
             sec, nsec = divmod(time.time_ns(), 1_000_000_000)
@@ -680,8 +682,8 @@ def publish(rate: float, duration_s: float) -> int:
     joint_pub = node.create_publisher(JointState, JOINT_STATES_TOPIC, REPLAY_QOS)
     robot = Robot.default()
     table_hz = 2000.0                           # the path, tabulated finer than any send rate
-    path = moving_path(int(table_hz * 15.0), table_hz)   # TT6 starts and ends at rest:
-    path = np.concatenate([path, path[::-1]])             # back and forth has no jump
+    path = moving_path(None, table_hz)          # TT6 starts and ends at rest:
+    path = np.concatenate([path, path[::-1]])   # back and forth has no jump
     quats = quaternion_from_angles(path[:, 2], path[:, 3]).tolist()
     qs = robot.inverse(path).tolist()
     xs = path.tolist()

@@ -321,7 +321,7 @@ class MonitorCore:
         self.last_joint_reason = reason
         if judged:
             self._verdict(s, reason, now_steady)
-            self._encoder_problem(reason, detail)
+            self._unsafe_problem('encoder_unsafe', 'STOP (encoder pose)', reason, detail)
         else:
             self._verdict(s, Reason.NONE, now_steady)      # accepted: all mocap mode asks
         if self.config.pose_source != 'encoders':
@@ -408,7 +408,7 @@ class MonitorCore:
         """
         why = 'no seed'
         for name, seed in candidates:
-            q_off = max(abs(a - b) for a, b in zip(q, self.arith.inverse(seed)))
+            q_off = _max_abs_diff(q, self.arith.inverse(seed))
             if not q_off <= self._seed_q_bound:
                 why = f'the encoders do not match {name} (lengths {q_off * 1000:.0f} mm off)'
                 continue
@@ -422,7 +422,7 @@ class MonitorCore:
                        'branch tolerances away')
                 continue
             if (self._refused_seed is not None
-                    and max(abs(a - b) for a, b in zip(q, self._refused_seed[0])) < 1e-4):
+                    and _max_abs_diff(q, self._refused_seed[0]) < 1e-4):
                 return None, self._refused_seed[1]          # the complete FK costs ~10 ms
             apart = sorted(self._apart(tuple(p), tracked.pose)
                            for p in self.robot.forward(q, self.config.core).poses)
@@ -663,9 +663,7 @@ class MonitorCore:
         self._verdict(self.pose, reason, now_steady)
         if level != Level.STOP:
             self._latch(level, Reason.NONE)
-        active = bool(reason) and reason != Reason.NO_DATA
-        self._problem('unsafe', active,
-                      f'STOP: {reason_text(reason)} {detail}'.strip() if active else '')
+        self._unsafe_problem('unsafe', 'STOP', reason, detail)
         enc = joint if joint is not None else NO_JOINT
         return self._make_status(stamp, SOURCE_MOCAP, x, ind, ik_residual, enc, self.pose.last_age,
                                  level, reason, detail)
@@ -680,15 +678,18 @@ class MonitorCore:
         _, reason, detail, entry, _ = self._track_and_judge(joint.q, judged=True)
         self.last_joint_reason = reason
         self._verdict(self.joints, reason, now_steady)
-        self._encoder_problem(reason, detail)
+        self._unsafe_problem('encoder_unsafe', 'STOP (encoder pose)', reason, detail)
         return entry
 
-    def _encoder_problem(self, reason: Reason, detail: str) -> None:
-        """Book the encoder pose's episode; its text is formatted only when it is active."""
+    def _unsafe_problem(self, key: str, label: str, reason: Reason, detail: str) -> None:
+        """
+        Book a judged pose's episode (the mocap pose's or the encoder pose's).
+
+        Active for any reason but NO_DATA; its text is formatted only when it is active.
+        """
         active = bool(reason) and reason != Reason.NO_DATA
-        self._problem('encoder_unsafe', active,
-                      f'STOP (encoder pose): {reason_text(reason)} {detail}'.strip()
-                      if active else '')
+        self._problem(key, active,
+                      f'{label}: {reason_text(reason)} {detail}'.strip() if active else '')
 
     def _branch_check(self, x: Pose, joint: _Joint, details: list) -> Reason:
         """ASSEMBLY_MODE when the measured pose is off the branch tracked from the encoders."""
