@@ -191,3 +191,39 @@ def ang_ots_deg(x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         ang = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
         out[:, k] = np.where(ang > 90.0, 180.0 - ang, ang)
     return out, converged.all(axis=1)
+
+
+def forward_newton(q: np.ndarray, p: np.ndarray, seeds: np.ndarray, iterations: int = 60,
+                   max_step: float = 0.3) -> np.ndarray:
+    """
+    Distinct solutions X (K, 4) of |legs(X)| = q by damped Newton from every seed (S, 4).
+
+    An oracle for the complete forward kinematics, independent of this project's: their
+    InverseKinematics legs and their ForwardJacobian dq/dX only. Steps are capped at max_step
+    (m, rad) so that far seeds do not jump across branches; a solution counts when it matches
+    q to 1e-11 m; angles wrapped to (-pi, pi].
+    """
+    x = np.array(seeds, dtype=float)
+    with np.errstate(all='ignore'):
+        for _ in range(iterations):
+            dq = np.linalg.norm(legs(x, p), axis=-1) - q
+            jac = forward_jacobian(x, p)
+            ok = np.isfinite(jac).all(axis=(1, 2)) & (np.abs(np.linalg.det(jac)) > 1e-14)
+            step = np.zeros_like(x)
+            step[ok] = np.linalg.solve(jac[ok], dq[ok][..., None])[..., 0]
+            norm = np.max(np.abs(step), axis=1, keepdims=True)
+            x = x - step * np.minimum(1.0, max_step / np.maximum(norm, 1e-300))
+        res = np.max(np.abs(np.linalg.norm(legs(x, p), axis=-1) - q), axis=1)
+    x = x[np.isfinite(res) & (res < 1e-11)]
+    x[:, 2:] = (x[:, 2:] + np.pi) % (2 * np.pi) - np.pi
+    out: list[np.ndarray] = []
+    for pose in x:
+        if all(_distance(pose, o) > 1e-6 for o in out):
+            out.append(pose)
+    return np.array(out).reshape(-1, 4)
+
+
+def _distance(a: np.ndarray, b: np.ndarray) -> float:
+    d = a - b
+    d[2:] = (d[2:] + np.pi) % (2 * np.pi) - np.pi
+    return float(np.max(np.abs(d)))

@@ -172,7 +172,7 @@ def test_unknown_robot_or_config_is_one_line_exit_2(
     err = capsys.readouterr().err
     assert code == 2 and not out.exists()
     assert match in err and len(err.strip().splitlines()) == 1
-    assert 'robot_3ups_rpu configs 0 1 2 3; robot_5p configs 1 2 3' in err
+    assert 'robot_3ups_rpu configs 0 1 2 3 4 5 6 7 8; robot_5p configs 1 2 3 4 5 6 7 8' in err
 
 
 def test_home_pose_of_a_symmetric_build_has_o14_zero() -> None:

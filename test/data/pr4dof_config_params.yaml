@@ -1,14 +1,22 @@
 # Test fixture in the layout of the builders' pr_bringup/config/config_params.yaml (robot ->
 # geometry: {N: 11-vector R1 R2 R3 ds beta_FB beta_FC Rm1 Rm2 Rm3 beta_MB beta_MC, m and rad},
-# q_lim: {min, max}). The values are this project's own choices: both robot layouts (equal base
-# radii; a wider R1 with mirrored B/C points), ds = 0 twice, one symmetric and one asymmetric
-# five-bar-like build; config 1 of robot_3ups_rpu is the paper's Table 1.
+# q_lim: {min, max}). The values are this project's own choices, 17 builds numbered as theirs
+# (robot_3ups_rpu 0-8, robot_5p 1-8): both robot layouts (equal base radii; a wider R1 with
+# mirrored B/C points), ds = 0 twice, unequal radii (robot_3ups_rpu 3 and 8), symmetric
+# five-bar-like builds (robot_5p 1, 2, 5, 6, 7: R2 = R3, beta_FB = beta_FC, beta_MB = beta_MC),
+# asymmetric ones (robot_5p 3, 4) and a nearly symmetric one (robot_5p 8: R2 != R3, equal
+# angles); config 1 of robot_3ups_rpu is the paper's Table 1.
 robot_3ups_rpu:
   geometry:
     0:  [0.38, 0.38, 0.38, 0.0 , 1.0     , 0.6     , 0.22, 0.22, 0.22, 0.5     , 0.7     ]
     1:  [0.4 , 0.4 , 0.4 , 0.15, 1.570796, 0.785398, 0.3 , 0.3 , 0.3 , 0.872665, 1.570796]
     2:  [0.32, 0.32, 0.32, 0.0 , 0.12    , 1.5     , 0.18, 0.18, 0.18, 1.2     , 0.55    ]
     3:  [0.36, 0.34, 0.35, 0.12, 1.3     , 0.3     , 0.17, 0.19, 0.16, 0.9     , 1.4     ]
+    4:  [0.42, 0.42, 0.42, 0.12, 1.45    , 0.2     , 0.18, 0.18, 0.18, 0.7     , 1.45    ]
+    5:  [0.33, 0.33, 0.33, 0.17, 1.0     , 1.4     , 0.17, 0.17, 0.17, 1.45    , 0.9     ]
+    6:  [0.28, 0.28, 0.28, 0.1 , 0.25    , 1.45    , 0.13, 0.13, 0.13, 1.3     , 1.2     ]
+    7:  [0.37, 0.37, 0.37, 0.13, 1.4     , 0.55    , 0.23, 0.23, 0.23, 1.1     , 1.4     ]
+    8:  [0.35, 0.33, 0.36, 0.16, 0.7     , 0.45    , 0.17, 0.16, 0.18, 0.2     , 1.35    ]
   physical_properties:
     pm: [1.0, 0.0, 0.0, 0.0, 0.1, 0.0, 0.0, 0.1, 0.0, 0.1]
   q_lim:
@@ -17,9 +25,14 @@ robot_3ups_rpu:
 
 robot_5p:
   geometry:
-    1:  [0.52, 0.44, 0.44, 0.14, 1.2, 1.2, 0.28, 0.28, 0.28, 0.2 , 0.2 ]
-    2:  [0.5 , 0.48, 0.48, 0.16, 1.8, 1.8, 0.3 , 0.3 , 0.3 , 0.15, 0.15]
-    3:  [0.5 , 0.42, 0.47, 0.15, 2.0, 1.1, 0.3 , 0.3 , 0.3 , 0.17, 0.17]
+    1:  [0.52, 0.44, 0.44, 0.14, 1.2 , 1.2 , 0.28, 0.28, 0.28, 0.2 , 0.2 ]
+    2:  [0.5 , 0.48, 0.48, 0.16, 1.8 , 1.8 , 0.3 , 0.3 , 0.3 , 0.15, 0.15]
+    3:  [0.5 , 0.42, 0.47, 0.15, 2.0 , 1.1 , 0.3 , 0.3 , 0.3 , 0.17, 0.17]
+    4:  [0.54, 0.4 , 0.47, 0.12, 2.2 , 0.9 , 0.27, 0.27, 0.27, 0.22, 0.22]
+    5:  [0.48, 0.38, 0.38, 0.17, 1.45, 1.45, 0.31, 0.31, 0.31, 0.14, 0.14]
+    6:  [0.53, 0.46, 0.46, 0.13, 1.65, 1.65, 0.27, 0.27, 0.27, 0.21, 0.21]
+    7:  [0.49, 0.5 , 0.5 , 0.16, 2.25, 2.25, 0.29, 0.29, 0.29, 0.16, 0.16]
+    8:  [0.5 , 0.47, 0.42, 0.14, 1.570796, 1.570796, 0.28, 0.28, 0.28, 0.19, 0.19]
   q_lim:
     min: [0.78, 0.78, 0.78, 0.70]
     max: [1.16, 1.16, 1.16, 1.09]

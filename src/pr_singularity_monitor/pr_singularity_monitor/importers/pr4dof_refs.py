@@ -85,29 +85,15 @@ def poses_from_lengths(robot: Robot, q: np.ndarray,
 
 def _start_pose(robot: Robot, q0: np.ndarray,
                 near: typing.Sequence[float] | None) -> tuple[np.ndarray, int]:
-    """
-    Row 0's pose and how many feasible solutions it had (0: found by Newton only).
-
-    The resultant solver returns nothing for some symmetric builds at psi = 0 (R2 = R3,
-    beta_FB = beta_FC, beta_MB = beta_MC: limbs 2 and 3 mirror each other there); then Newton
-    from `near`, or from upright seeds over the stroke range, finds the pose.
-    """
+    """Row 0's pose (the complete forward kinematics' choice) and its feasible solutions."""
     first = robot.forward(q0)
     ok = first.feasible & (first.poses[:, 1] > 0) if len(first.poses) else np.zeros(0, bool)
-    if np.any(ok):
-        candidates = first.poses[ok]
-        if near is not None:
-            score = np.max(np.abs(candidates - np.asarray(near, dtype=float)), axis=1)
-        else:
-            score = np.abs(candidates[:, 2]) + np.abs(candidates[:, 3])
-        return candidates[int(np.argmin(score))], int(ok.sum())
-    g = robot.geometry
-    seeds = ([np.asarray(near, dtype=float)] if near is not None else
-             [np.array([0.0, z, 0.0, 0.0]) for z in np.linspace(min(g.q_min), max(g.q_max), 9)])
-    for seed in seeds:
-        pose = robot.track(seed, q0, iterations=40)
-        good = float(np.max(np.abs(robot.inverse(pose)[0] - q0))) <= 1e-9
-        if good and not robot.pose_violations(pose, q0):
-            return pose, 0
-    raise RefFileError(f'row 1: no feasible forward-kinematics solution for q {list(q0)} '
-                       f'({first.reason or "outside the workspace bounds"})')
+    if not np.any(ok):
+        raise RefFileError(f'row 1: no feasible forward-kinematics solution for q {list(q0)} '
+                           f'({first.reason or "outside the workspace bounds"})')
+    candidates = first.poses[ok]
+    if near is not None:
+        score = np.max(np.abs(candidates - np.asarray(near, dtype=float)), axis=1)
+    else:
+        score = np.abs(candidates[:, 2]) + np.abs(candidates[:, 3])
+    return candidates[int(np.argmin(score))], int(ok.sum())

@@ -38,6 +38,9 @@ REAL_TOL = 1e-6
 CANDIDATE_IMAG_TOL = 0.1
 """|Im| / (1 + |.|) up to which a root seeds a Newton candidate (multiple roots split)."""
 
+LEAD_TOL = 1e-12
+"""A coefficient of E1(t, .) below this times its largest one counts as 0 (lower degree)."""
+
 NEWTON_ITERATIONS = 8
 ACCEPT_RESIDUAL_M = 1e-9
 """A solution is returned only if max |q(X) - q| <= this (m)."""
@@ -209,25 +212,34 @@ def solve(robot: typing.Any, q: np.ndarray, core: str = 'python') -> ForwardResu
 
 def _angle_candidates(e1: np.ndarray, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
-    (theta, psi) seeds: for every t, the near-real roots u of E1(t, .), all at once.
+    (theta, psi) seeds: for every t, the near-real roots u of E1(t, .), grouped by degree.
 
     Near-real roots count too: a multiple root (symmetric poses, e.g. psi = 0) splits into a
-    small complex cluster numerically; Newton afterwards decides what is a solution.
+    small complex cluster numerically; Newton afterwards decides what is a solution. Where the
+    leading coefficients in u vanish (E1 is odd in u on a build whose limbs 2 and 3 mirror each
+    other, R2 = R3, beta_FB = beta_FC, beta_MB = beta_MC, q23 = q33), the polynomial has a lower
+    degree and roots at u = infinity (psi = pi), which are seeds too.
     """
     if len(ts) == 0:
         return np.zeros(0), np.zeros(0)
     coeffs = (ts[:, None] ** np.arange(e1.shape[0])[None, :]) @ e1      # (T, deg_u + 1)
-    deg = coeffs.shape[1] - 1
-    lead = coeffs[:, deg]
-    ok = np.abs(lead) > 1e-12 * np.max(np.abs(coeffs), axis=1)
-    coeffs, ts = coeffs[ok], ts[ok]
-    comp = np.zeros((len(ts), deg, deg))
-    comp[:, 1:, :-1] = np.eye(deg - 1)
-    comp[:, :, -1] = -coeffs[:, :deg] / coeffs[:, deg:deg + 1]
-    us = np.linalg.eigvals(comp)                                         # (T, deg)
-    keep = np.abs(us.imag) <= CANDIDATE_IMAG_TOL * (1 + np.abs(us))
-    theta = np.broadcast_to(THETA_OFFSET + 2 * np.arctan(ts)[:, None], us.shape)[keep]
-    return theta, 2 * np.arctan(us.real[keep])
+    significant = np.abs(coeffs) > LEAD_TOL * np.max(np.abs(coeffs), axis=1, keepdims=True)
+    full = coeffs.shape[1] - 1
+    degree = np.where(significant.any(axis=1), full - np.argmax(significant[:, ::-1], axis=1), -1)
+    theta_t = THETA_OFFSET + 2 * np.arctan(ts)
+    at_pi = (degree >= 0) & (degree < full)
+    thetas, psis = [theta_t[at_pi]], [np.full(int(at_pi.sum()), math.pi)]
+    for deg in np.unique(degree[degree >= 1]):
+        rows = degree == deg
+        c = coeffs[rows, :deg + 1]
+        comp = np.zeros((len(c), deg, deg))
+        comp[:, 1:, :-1] = np.eye(deg - 1)
+        comp[:, :, -1] = -c[:, :deg] / c[:, deg:deg + 1]
+        us = np.linalg.eigvals(comp)                                     # (T_deg, deg)
+        keep = np.abs(us.imag) <= CANDIDATE_IMAG_TOL * (1 + np.abs(us))
+        thetas.append(np.broadcast_to(theta_t[rows][:, None], us.shape)[keep])
+        psis.append(2 * np.arctan(us.real[keep]))
+    return np.concatenate(thetas), np.concatenate(psis)
 
 
 def _xz(robot: typing.Any, theta: np.ndarray, psi: np.ndarray, q: np.ndarray) -> np.ndarray:
