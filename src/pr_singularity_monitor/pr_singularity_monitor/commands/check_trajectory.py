@@ -10,6 +10,9 @@ it.
 The builders' reference files are read directly: --pr4dof-ref ref_cart_* (x z theta psi, m and
 rad, one row per --period) or --pr4dof-qinde ref_qinde_* (q13 q23 q33 q42, m) through the
 forward kinematics along one assembly branch.
+
+The strokes (the geometry file's, or --strokes) are printed with their source; samples past
+them are reported (sample numbers, distance in mm), and judged like every other sample.
 """
 
 from __future__ import annotations
@@ -21,12 +24,13 @@ import typing
 import numpy as np
 
 from .common import (add_geometry_argument, add_pair_limits_argument, CliError, fmt, format_table,
-                     load_robot, read_csv_columns)
-from .indices import checked_poses
+                     load_robot, read_csv_columns, strokes_in_force)
+from ..analysis import strokes
 from ..analysis.analyze import judged_indices, levels_along, limits_summary
 from ..analysis.calibration import read_limits_yaml
 from ..analysis.warnings import approach_along
 from ..importers import pr4dof_refs
+from ..kinematics import ACTUATORS, Robot
 from ..monitoring.decision import Level, Limits, LimitsError
 
 COLUMNS = ('t', 'x', 'z', 'theta_deg', 'psi_deg')
@@ -100,11 +104,27 @@ def load_limits(args: argparse.Namespace) -> Limits:
     return limits
 
 
+def checked_bounds(robot: Robot, poses: np.ndarray, q: np.ndarray) -> None:
+    """Refuse (CliError) the first pose that is not finite or outside z_min or the angle bounds."""
+    g = robot.geometry
+    with np.errstate(invalid='ignore'):
+        bad = (~np.all(np.isfinite(poses), axis=1) | ~(poses[:, 1] >= g.z_min)
+               | ~(np.abs(poses[:, 2]) <= g.theta_max) | ~(np.abs(poses[:, 3]) <= g.psi_max))
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        broken = [b for b in robot.pose_violations(poses[k], q[k])
+                  if not b.startswith(ACTUATORS)]
+        raise CliError(f"pose {k} is unreachable: {'; '.join(broken)}")
+
+
 def run(args: argparse.Namespace) -> int:
     robot = load_robot(args)
+    in_force = strokes_in_force(args, robot)
     limits = load_limits(args)
     t, x = read_pr4dof(args, robot) if args.plan is None else read_plan(args.plan)
-    checked_poses(robot, x)
+    q = robot.inverse(x)
+    checked_bounds(robot, x, q)
+    past = strokes.past_strokes(q, robot.geometry.q_min, robot.geometry.q_max)
     ind = judged_indices(robot.indices(x), limits)
     levels = levels_along(ind, limits)
     below = [k for k, level in enumerate(levels) if level == Level.STOP]
@@ -129,6 +149,8 @@ def run(args: argparse.Namespace) -> int:
         'speed_scale_min': float(np.min(along.speed_scale)),
         'first_predicted_sample': first_predicted,
         'first_predicted_time_s': None if first_predicted is None else float(t[first_predicted]),
+        'strokes': in_force.as_dict(),
+        'past_strokes': past,
     }
     if args.json:
         print(json.dumps(result, indent=2))
@@ -140,6 +162,8 @@ def run(args: argparse.Namespace) -> int:
                          '{}{}'.format(*result['dominant_pair']), fmt(result['det_jd_min'], 4),
                          fmt(result['omega_min_deg'], 3), fmt(result['speed_scale_min'], 3),
                          '-' if first_predicted is None else str(first_predicted)]]))
+    print(in_force.text())
+    print('\n'.join(strokes.describe(past)))
     unjudged = (f"; pair(s) {', '.join(limits.unjudged_pairs)} not judged"
                 if limits.unjudged_pairs else '')
     if first is None:

@@ -6,13 +6,15 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import math
 import pathlib
 import typing
 
 import numpy as np
 
-from ..kinematics import (Classification, Indices, PAIR_LABELS, PAPER_DET_JD_LIMIT,
+from ..analysis.strokes import file_source, Strokes, TABLE1_SOURCE
+from ..kinematics import (Classification, Geometry, Indices, PAIR_LABELS, PAPER_DET_JD_LIMIT,
                           PAPER_OMEGA_LIMIT_DEG, Robot)
 
 
@@ -20,9 +22,19 @@ class CliError(Exception):
     """A user error that the command reports in one line (exit code 2)."""
 
 
+STROKES_METAVAR = ('Q13_MIN', 'Q23_MIN', 'Q33_MIN', 'Q42_MIN',
+                   'Q13_MAX', 'Q23_MAX', 'Q33_MAX', 'Q42_MAX')
+
+
 def add_geometry_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--geometry', metavar='FILE',
                         help='robot geometry YAML (default: the shipped Table 1 geometry)')
+    add_strokes_argument(parser, "the geometry's")
+
+
+def add_strokes_argument(parser: argparse.ArgumentParser, default: str) -> None:
+    parser.add_argument('--strokes', nargs=8, type=float, metavar=STROKES_METAVAR,
+                        help=f'actuator strokes q_min (4) then q_max (4), m (default: {default})')
 
 
 def add_limits_arguments(parser: argparse.ArgumentParser) -> None:
@@ -41,7 +53,25 @@ def add_pair_limits_argument(parser: argparse.ArgumentParser) -> None:
 
 
 def load_robot(args: argparse.Namespace) -> Robot:
-    return Robot.from_yaml(args.geometry) if getattr(args, 'geometry', None) else Robot.default()
+    """Robot of --geometry (default Table 1), with --strokes over the file's strokes."""
+    geometry = (Geometry.from_yaml(args.geometry) if getattr(args, 'geometry', None)
+                else Geometry.default())
+    given = getattr(args, 'strokes', None)
+    if given:
+        geometry = dataclasses.replace(geometry, q_min=tuple(given[:4]), q_max=tuple(given[4:]))
+    return Robot(geometry)
+
+
+def strokes_in_force(args: argparse.Namespace, robot: Robot) -> Strokes:
+    """Return the robot's strokes and their source (--strokes, the geometry file, default)."""
+    g = robot.geometry
+    if getattr(args, 'strokes', None):
+        source = '--strokes'
+    elif getattr(args, 'geometry', None):
+        source = file_source(args.geometry)
+    else:
+        source = TABLE1_SOURCE
+    return Strokes(tuple(g.q_min), tuple(g.q_max), source)
 
 
 def json_number(value: float) -> float | None:

@@ -19,7 +19,7 @@ import argparse
 import json
 
 from .common import (add_geometry_argument, add_pair_limits_argument, CliError, fmt,
-                     format_table, load_robot)
+                     format_table, load_robot, strokes_in_force)
 from ..analysis.calibration import read_limits_yaml
 from ..analysis.design import design_check
 from ..kinematics import PAIR_LABELS, PAPER_DET_JD_LIMIT, PAPER_OMEGA_LIMIT_DEG
@@ -62,6 +62,8 @@ def run(args: argparse.Namespace) -> int:
     robot = load_robot(args)
     report = design_check(robot, limits.omega_limit_deg, limits.det_jd_limit,
                           pair_limits_deg=limits.pair_limits)
+    in_force = strokes_in_force(args, robot)
+    report['strokes'] = in_force.as_dict()
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
@@ -70,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
                      for k, v in grid.items())
     print(f'{report["geometry"]}: {report["reachable_poses"]} reachable of '
           f'{report["grid_poses"]} grid poses ({axes})')
+    print(in_force.text())
     if not report['reachable_poses']:
         print('no reachable pose on the grid: check the strokes (q_min, q_max) and z_min')
         return 0

@@ -4,6 +4,7 @@
 Forward kinematics: every real assembly mode for given actuator lengths (paper sec. 3.3).
 
 Each with det_jd, Omega_min and feasibility. --pose takes q from the inverse kinematics first.
+Lengths past the strokes are solved too, and said so (the strokes printed with their source).
 """
 
 from __future__ import annotations
@@ -14,7 +15,9 @@ import math
 
 import numpy as np
 
-from .common import add_geometry_argument, CliError, fmt, format_table, json_number, load_robot
+from .common import (add_geometry_argument, CliError, fmt, format_table, json_number, load_robot,
+                     strokes_in_force)
+from ..analysis import strokes
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -34,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
         q = robot.inverse([x, z, math.radians(th), math.radians(ps)])[0]
     else:
         q = np.array(args.q)
-    sol = robot.forward(q)
+    sol = robot.forward(q, check_strokes=False)
     if sol.reason:
         raise CliError(sol.reason)
     records = [{'x': json_number(p[0]), 'z': json_number(p[1]),
@@ -53,4 +56,10 @@ def run(args: argparse.Namespace) -> int:
     print(f"q = {', '.join(f'{v:.4f}' for v in q)} m: {len(records)} real solutions, "
           f'{int(sol.feasible.sum())} feasible, '
           f"{sum(1 for r in records if r['z'] > 0)} with z > 0")
+    g = robot.geometry
+    print(strokes_in_force(args, robot).text())
+    past = strokes.past_strokes(q[None, :], g.q_min, g.q_max)
+    for r in past['runs']:
+        print(f"q past the strokes: {r['actuator']} {r['side']} {r['limit_m']:g} m by "
+              f"{r['max_mm']:.2f} mm")
     return 0

@@ -6,7 +6,9 @@ The builders' robot configurations (their config_params.yaml) as our geometry.
 Their file holds, per robot (e.g. robot_3ups_rpu, robot_5p), `geometry: {N: [11 values]}` in
 the order R1 R2 R3 ds beta_FB beta_FC Rm1 Rm2 Rm3 beta_MB beta_MC (m, rad) and one
 `q_lim: {min: [4], max: [4]}` of actuator strokes (m). Their nodes take the 11-vector as the
-parameter `robot_config_params`. No ROS imports.
+parameter `robot_config_params`; a params file that holds only that vector is read too, and then
+the strokes must be given (nothing of it says them). Their q_lim are their software limits
+(their Saturator clamps references to them): the default strokes, overridable. No ROS imports.
 """
 
 from __future__ import annotations
@@ -93,28 +95,96 @@ def _what_it_has(data: dict[str, typing.Any]) -> str:
         f'{robot} configs {" ".join(str(n) for n in nums)}' for robot, nums in listed.items())
 
 
+class Imported(typing.NamedTuple):
+    """One imported build: the geometry, what it was imported from, where its strokes are from."""
+
+    geometry: Geometry
+    source: str            # e.g. 'config_params.yaml, robot_5p config 1'
+    strokes_source: str    # e.g. 'q_lim of config_params.yaml, robot_5p' or '--strokes'
+
+
+NO_STROKES = ('give --strokes Q13_MIN Q23_MIN Q33_MIN Q42_MIN Q13_MAX Q23_MAX Q33_MAX Q42_MAX '
+              "(m); the 0.45-1.10 m of this project's Table 1 geometry are not this build's")
+GIVEN = '--strokes given to import-geometry'
+
+
 def import_geometry(path: str | pathlib.Path, robot: str, config: int) -> Geometry:
     """Geometry of one robot configuration of their file, strokes from the robot's q_lim."""
+    return import_build(path, robot, config).geometry
+
+
+def import_build(path: str | pathlib.Path, robot: str | None, config: int | None,
+                 strokes: typing.Sequence[float] | None = None) -> Imported:
+    """
+    Import one build from their config_params.yaml, or from a params file of the 11-vector.
+
+    strokes (q_min 4, q_max 4) override q_lim; without q_lim in the file they are required.
+    """
     data = read_config_file(path)
+    path = pathlib.Path(path)
+    if not robots(data) and (vector := robot_config_params_of(data)) is not None:
+        if not strokes:
+            raise ConfigFileError(f'{path} holds robot_config_params only (no q_lim): '
+                                  + NO_STROKES)
+        name = (f'pr4dof-{robot}-config{config}' if robot and config is not None
+                else f'pr4dof-{path.stem}')
+        return _imported(path, vector, strokes[:4], strokes[4:], name,
+                         f'{path.name} (robot_config_params)', GIVEN)
+    if robot is None or config is None:
+        raise ConfigFileError(f'{path}: --robot and --config are needed; {_what_it_has(data)}')
     entry = data.get(robot)
     if not isinstance(entry, dict) or not isinstance(entry.get('geometry'), dict):
         raise ConfigFileError(f'{path}: no robot {robot!r}; {_what_it_has(data)}')
     table = {_config_number(k): v for k, v in entry['geometry'].items()}
     if config not in table:
         raise ConfigFileError(f'{path}: {robot} has no config {config}; {_what_it_has(data)}')
-    limits = entry.get('q_lim') or {}
-    q_min = limits.get('min') if isinstance(limits, dict) else None
-    q_max = limits.get('max') if isinstance(limits, dict) else None
-    if q_min is None or q_max is None:
-        raise ConfigFileError(f'{path}: {robot} has no q_lim min/max (the actuator strokes)')
+    if strokes:
+        q_min, q_max, origin = strokes[:4], strokes[4:], GIVEN
+    else:
+        limits = entry.get('q_lim') or {}
+        q_min = limits.get('min') if isinstance(limits, dict) else None
+        q_max = limits.get('max') if isinstance(limits, dict) else None
+        if q_min is None or q_max is None:
+            raise ConfigFileError(f'{path}: {robot} has no q_lim min/max (the actuator '
+                                  f'strokes): {NO_STROKES}')
+        origin = f'q_lim of {path.name}, {robot}'
+    return _imported(path, table[config], q_min, q_max, f'pr4dof-{robot}-config{config}',
+                     f'{path.name}, {robot} config {config}', origin)
+
+
+def _imported(path: pathlib.Path, vector: typing.Any, q_min: typing.Any, q_max: typing.Any,
+              name: str, source: str, origin: str) -> Imported:
     try:
-        return geometry_from_vector(table[config], q_min=q_min, q_max=q_max,
-                                    name=f'pr4dof-{robot}-config{config}')
+        geometry = geometry_from_vector(vector, q_min=q_min, q_max=q_max, name=name)
     except (GeometryError, TypeError, ValueError) as err:
-        raise ConfigFileError(f'{path}: {robot} config {config}: {err}') from err
+        raise ConfigFileError(f'{path}: {source}: {err}') from err
+    return Imported(geometry, source, origin)
 
 
-def geometry_yaml(geometry: Geometry, source: str) -> str:
+def robot_config_params_of(data: typing.Any) -> list[typing.Any] | None:
+    """
+    Return the robot_config_params vector of a params file (any node key), or None.
+
+    ConfigFileError when the file holds two different vectors.
+    """
+    found: list[list[typing.Any]] = []
+
+    def visit(node: typing.Any) -> None:
+        if isinstance(node, dict):
+            if isinstance(node.get('robot_config_params'), list):
+                found.append(node['robot_config_params'])
+            for value in node.values():
+                visit(value)
+
+    visit(data)
+    distinct = [v for k, v in enumerate(found) if v not in found[:k]]
+    if len(distinct) > 1:
+        raise ConfigFileError(f'{len(distinct)} different robot_config_params in one file')
+    return distinct[0] if distinct else None
+
+
+def geometry_yaml(geometry: Geometry, source: str,
+                  strokes_source: str = 'its q_lim') -> str:
     """Our geometry-file text (layout of the shipped geometry.yaml) for a geometry."""
     g = geometry
 
@@ -127,11 +197,12 @@ def geometry_yaml(geometry: Geometry, source: str) -> str:
                  'beta_FC_deg': deg(g.beta_FC), 'ds': g.ds},
         'platform': {'Rm1': g.Rm1, 'Rm2': g.Rm2, 'Rm3': g.Rm3, 'beta_MB_deg': deg(g.beta_MB),
                      'beta_MC_deg': deg(g.beta_MC)},
-        'limits': {'q_min': list(g.q_min), 'q_max': list(g.q_max), 'z_min': g.z_min,
+        'limits': {'q_min': list(g.q_min), 'q_max': list(g.q_max),
+                   'strokes_source': strokes_source, 'z_min': g.z_min,
                    'theta_max_deg': deg(g.theta_max), 'psi_max_deg': deg(g.psi_max)},
     }
-    head = (f'# Imported from {source}. Angles converted from rad to deg; strokes from its '
-            'q_lim.\n# z_min, theta_max_deg and psi_max_deg are this project defaults (their '
-            'file has none).\n'
+    head = (f'# Imported from {source}. Angles converted from rad to deg; strokes from '
+            f'{strokes_source}.\n# z_min, theta_max_deg and psi_max_deg are this project '
+            'defaults (their file has none).\n'
             '# det_jd (m^2) limits belong to this build: calibrate them for it.\n')
     return head + yaml.safe_dump(data, sort_keys=False)

@@ -86,7 +86,7 @@ def poses_from_lengths(robot: Robot, q: np.ndarray,
 def _start_pose(robot: Robot, q0: np.ndarray,
                 near: typing.Sequence[float] | None) -> tuple[np.ndarray, int]:
     """Row 0's pose (the complete forward kinematics' choice) and its feasible solutions."""
-    first = robot.forward(q0)
+    first = robot.forward(q0, check_strokes=False)      # past the strokes: reported, not lost
     ok = first.feasible & (first.poses[:, 1] > 0) if len(first.poses) else np.zeros(0, bool)
     if not np.any(ok):
         raise RefFileError(f'row 1: no feasible forward-kinematics solution for q {list(q0)} '

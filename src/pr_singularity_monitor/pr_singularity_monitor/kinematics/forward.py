@@ -175,12 +175,14 @@ def _wrap(a: np.ndarray) -> np.ndarray:
 CORES = ('python', 'compiled')
 
 
-def solve(robot: typing.Any, q: np.ndarray, core: str = 'python') -> ForwardResult:
+def solve(robot: typing.Any, q: np.ndarray, core: str = 'python',
+          check_strokes: bool = True) -> ForwardResult:
     """
     All real solutions of eq. (15) for actuator lengths q (4,), metres.
 
     core: who runs the last step's Newton, numpy (python, the reference) or the compiled C++
-    core (compiled: the same steps; ImportError when it is not built).
+    core (compiled: the same steps; ImportError when it is not built). check_strokes False
+    solves also for q past the geometry's strokes (a planned reference past them).
     """
     if core not in CORES:
         raise ValueError(f"core must be one of {', '.join(CORES)}, got {core!r}")
@@ -192,7 +194,7 @@ def solve(robot: typing.Any, q: np.ndarray, core: str = 'python') -> ForwardResu
     if np.any(q <= 0):
         return ForwardResult(empty, np.zeros(0, bool), np.zeros(0), 0, 'lengths must be > 0')
     g = robot.geometry
-    if np.any(q < np.asarray(g.q_min)) or np.any(q > np.asarray(g.q_max)):
+    if check_strokes and (np.any(q < np.asarray(g.q_min)) or np.any(q > np.asarray(g.q_max))):
         return ForwardResult(empty, np.zeros(0, bool), np.zeros(0), 0,
                              'q is outside the actuator strokes')
     poly = _system(g.base_points, g.platform_points, g.ds, q)

@@ -179,18 +179,18 @@ class Robot:
             block['ots_v'] = np.stack([vx, np.zeros_like(vx), vz], axis=-1)
         return block
 
-    def forward(self, q: np.ndarray | typing.Sequence[float],
-                core: str = 'python') -> ForwardSolutions:
+    def forward(self, q: np.ndarray | typing.Sequence[float], core: str = 'python', *,
+                check_strokes: bool = True) -> ForwardSolutions:
         """
         Every real assembly mode for actuator lengths q (see forward.py), with its indices.
 
-        Bad q (NaN, non-positive, unreachable) gives an empty result with a reason, never an
-        exception. core 'compiled' runs the last Newton step and the solutions' indices in the
-        C++ core (the same steps and closed form; ImportError when it is not built, ValueError
-        for an unknown core).
+        Bad q (NaN, non-positive, unreachable, past the strokes unless check_strokes is False)
+        gives an empty result with a reason, never an exception. core 'compiled' runs the last
+        Newton step and the solutions' indices in the C++ core (the same steps and closed form;
+        ImportError when it is not built, ValueError for an unknown core).
         """
         res = forward_solve(self, np.asarray(q, dtype=float).reshape(-1)
-                            if np.size(q) == 4 else np.full(4, np.nan), core)
+                            if np.size(q) == 4 else np.full(4, np.nan), core, check_strokes)
         reason = res.reason or ('' if len(res.poses) else 'no real solution: q is unreachable')
         if len(res.poses) == 0:
             return ForwardSolutions(res.poses, np.zeros(0), np.zeros((0, 6)), np.zeros(0),
