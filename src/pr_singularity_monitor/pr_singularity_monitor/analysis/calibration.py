@@ -146,12 +146,22 @@ def write_limits_yaml(path: str | pathlib.Path, cal: Calibration,
         provenance['omega_over_pairs'] = [lab for lab in PAIRS_ORDER if lab not in unjudged_pairs]
         params['omega_limits_deg'] = [0.0 if lab in unjudged_pairs else float(cal.omega_limit_deg)
                                       for lab in PAIRS_ORDER]
-    params['calibration_source'] = json.dumps(provenance, sort_keys=True)
-    data = {PARAMS_NODE: {'ros__parameters': params}}
     header = ('# Written by `python -m pr_singularity_monitor calibrate`: stop limits from the\n'
-              f"# minima of {cal.n_test} test trajectories ({', '.join(cal.trajectories)}).\n"
-              '# Load with: monitor --ros-args --params-file THIS_FILE\n')
-    pathlib.Path(path).write_text(header + yaml.safe_dump(data, sort_keys=True))
+              f"# minima of {cal.n_test} test trajectories ({', '.join(cal.trajectories)}).\n")
+    write_params_yaml(path, params, provenance, header)
+
+
+def write_params_yaml(path: str | pathlib.Path, params: dict[str, typing.Any],
+                      provenance: dict[str, typing.Any], header: str) -> None:
+    """
+    Write limits as the monitor's params file (keyed /**), provenance as calibration_source.
+
+    The layout `--limits` of the offline tools and the monitor's --params-file read.
+    """
+    params = dict(params, calibration_source=json.dumps(provenance, sort_keys=True))
+    data = {PARAMS_NODE: {'ros__parameters': params}}
+    pathlib.Path(path).write_text(header + '# Load with: monitor --ros-args --params-file '
+                                  'THIS_FILE\n' + yaml.safe_dump(data, sort_keys=True))
 
 
 class LimitsFile(typing.NamedTuple):
