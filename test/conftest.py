@@ -94,9 +94,15 @@ def driven(ros_context, tmp_path):
     made: list = []
 
     def build(cls: type = DrivenMonitor, **params):
-        monitor = cls(ros_context, {'state_file': str(tmp_path / 'state.json'), **params})
+        # one latch, one owner: a monitor built while another still holds state.json (both
+        # alive in one test) gets a file of its own; one built after a destroy() restores
+        held = {m.state_file for m in made if not m.destroyed}
+        name = next(n for n in ('state.json', *(f'state-{k}.json' for k in range(1, 1000)))
+                    if str(tmp_path / n) not in held)
+        monitor = cls(ros_context, {'state_file': str(tmp_path / name), **params})
         made.append(monitor)
         return monitor
     yield build
     for monitor in made:
-        monitor.destroy()
+        if not monitor.destroyed:
+            monitor.destroy()

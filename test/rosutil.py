@@ -149,6 +149,8 @@ class DrivenMonitor:
         from pr_singularity_monitor.nodes.monitor import MonitorNode
 
         params = {**JUMPY, **params}
+        self.state_file = params.get('state_file', '')
+        self.destroyed = False
         self.t = t
         self.node_offset = 0.0             # node clock - steady clock (a restarted sim clock)
         # No parameter services and no /rosout: they cost most of a node's start-up time and
@@ -193,6 +195,7 @@ class DrivenMonitor:
         return self.node.on_accept_assembly_mode(Trigger.Request(), Trigger.Response())
 
     def destroy(self) -> None:
+        self.destroyed = True
         self.node.destroy_node()
 
 

@@ -29,7 +29,8 @@ import numpy as np
 from pr_msgs.msg import SingularityStatus
 from pr_singularity_monitor.bench.benchmarks import stop_process
 from pr_singularity_monitor.kinematics import Robot
-from pr_singularity_monitor.monitoring.decision import Reason
+from pr_singularity_monitor.monitoring.core import identity_of
+from pr_singularity_monitor.monitoring.decision import Limits, Reason
 from pr_singularity_monitor.nodes.qos import DIAGNOSTICS_QOS, sensor_qos, STATUS_QOS, STOP_QOS
 import pytest
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -624,9 +625,11 @@ def test_cross_checked_parameters_are_start_up_errors(graph, tmp_path) -> None:
 # --- 6. latched NO_DATA versus the start-up stop in the state file -----------------------
 
 def no_data_state(armed: bool) -> str:
-    return json.dumps({'format': 'pr_singularity_monitor/latch-state', 'version': 2,
+    """Return a state file of the default build and limits (their digest) with a NO_DATA stop."""
+    return json.dumps({'format': 'pr_singularity_monitor/latch-state', 'version': 3,
                        'stopped': True, 'latched_reason': int(Reason.NO_DATA), 'armed': armed,
-                       'assembly_mode_sign': 0, 'branch_pose': None})
+                       'assembly_mode_sign': 0, 'branch_pose': None,
+                       'identity_digest': identity_of(Robot.default(), Limits())})
 
 
 def test_a_latched_no_data_state_file_is_held_until_a_reset(graph, robot, tmp_path) -> None:

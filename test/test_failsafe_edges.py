@@ -258,9 +258,13 @@ def test_a_latched_no_data_stop_is_restored_latched(driven, tmp_path) -> None:
 
 
 def test_the_start_up_stop_in_a_state_file_is_a_clean_start(driven, tmp_path) -> None:
+    first = driven()                                      # the digest of this build and limits
+    digest = first.node.core.digest
+    first.destroy()
     (tmp_path / 'state.json').write_text(json.dumps({
-        'format': persist.FORMAT, 'version': 2, 'stopped': True, 'latched_reason': 64,
-        'armed': False, 'assembly_mode_sign': 0, 'branch_pose': None}))
+        'format': persist.FORMAT, 'version': persist.VERSION, 'stopped': True,
+        'latched_reason': 64, 'armed': False, 'assembly_mode_sign': 0, 'branch_pose': None,
+        'identity_digest': digest}))
     m = driven()
     m.joints(ROBOT.inverse(HOME)[0])
     m.pose(HOME)

@@ -57,8 +57,8 @@ def test_judge_skips_an_unjudged_pair_and_keeps_the_others() -> None:
 @pytest.mark.parametrize(('values', 'match'), [
     ([1.8] * 5, 'needs 6 values'),
     ([0.0] * 6, 'judges no pair'),
-    ([1.8, 1.8, -1.0, 1.8, 1.8, 1.8], 'pair 14 must be in'),
-    ([1.8, 1.8, math.nan, 1.8, 1.8, 1.8], 'pair 14 must be in'),
+    ([1.8, 1.8, -1.0, 1.8, 1.8, 1.8], 'pair 14 must be 0 .not judged. or in'),
+    ([1.8, 1.8, math.nan, 1.8, 1.8, 1.8], 'pair 14 must be 0 .not judged. or in'),
 ])
 def test_bad_per_pair_limits_are_refused(values, match: str) -> None:
     with pytest.raises(LimitsError, match=match):

@@ -197,6 +197,7 @@ def test_restart_keeps_a_latched_stop(pr4dof, robot: Robot) -> None:
     for _ in range(5):
         first.pr_pair(robot, UNSAFE)
     assert first.stop
+    first.destroy()                     # the restart: its lock goes with it
     second = pr4dof()                   # same state file
     second.node.publish_stop()          # as its republish timer does
     assert second.stop and second.pr_stops[-1] is True

@@ -25,15 +25,15 @@ import numpy as np
 import pr4dof_port as port
 from pr_msgs.msg import PRBoolH
 from pr_singularity_monitor.kinematics import Robot
-from pr_singularity_monitor.monitoring.arming import Arming
+from pr_singularity_monitor.monitoring import arming
 from pr_singularity_monitor.monitoring.decision import Reason
 import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rosutil import spin_for, spin_until
+from rosutil import array_h, spin_for, spin_until
 from std_msgs.msg import Bool
 import test_pr4dof_profile
-from test_pr4dof_profile import clean, DT, SAFE, UNSAFE
+from test_pr4dof_profile import clean, DT, jitter, SAFE, UNSAFE
 
 pr4dof = test_pr4dof_profile.pr4dof  # the fixture, shared with test_pr4dof_profile
 
@@ -98,115 +98,191 @@ def tick(m, executor, seconds: float, robot: Robot | None = None, x=SAFE) -> Non
             executor.spin_once(timeout_sec=0)
 
 
-def test_arming_logic() -> None:
-    a = Arming(0.2)
-    a.stop_state(True)                       # start-up stop (no data)
-    assert not a.external_stop(True) and not a.ok(True)
-    a.stop_state(False)
-    assert not a.sample(True, 10.0) and not a.sample(True, 10.1)
-    assert not a.sample(False, 10.15)        # a bad sample restarts the window
-    assert not a.sample(True, 10.2) and not a.sample(True, 10.39)
-    assert a.sample(True, 10.41) and a.armed and a.ok(False)
-    a.stop_state(True)
-    assert a.external_stop(True) and not a.ok(True)
-    a.stop_state(False)                      # a reset: disarmed until a new window
-    assert not a.armed and not a.external_stop(True)
-    b = Arming(0.2)
-    b.restore_latched()
-    assert b.external_stop(True)
-    with pytest.raises(ValueError):
-        Arming(float('nan'))
+def test_external_stop_and_ok_pin_logic() -> None:
+    """Withheld only while nothing was judged; the last word is a stop whatever the latch."""
+    for stopped in (False, True):
+        for judged in (False, True):
+            assert arming.external_stop(stopped, judged) is (stopped and judged)
+            assert arming.ok_pin(stopped, judged) is (judged and not stopped)
+            assert arming.external_stop(stopped, judged, last_word=True) is True
+            assert arming.ok_pin(stopped, judged, last_word=True) is False
 
 
-def test_external_stop_reaches_their_generator_only_after_arming(
-        pr4dof, stack, robot: Robot, tmp_path) -> None:
+POSE_SOURCES = ('both', 'encoders')
+
+
+def their_monitor(pr4dof, pose_source: str):
+    """Build a pr4dof monitor on one of the two pose sources (encoders: seeded at SAFE)."""
+    if pose_source == 'encoders':
+        return pr4dof(pose_source='encoders', initial_pose=[float(v) for v in SAFE])
+    return pr4dof()
+
+
+def sample(m, robot: Robot, x, pose_source: str, bad: bool = False) -> None:
+    """One controller period: joint_position (and x_mocap_sync unless encoders only)."""
+    if pose_source == 'encoders':
+        q = robot.inverse(np.asarray(x))[0]
+        m.iteration += 1
+        m.node.pr4dof.on_joint_position(array_h([math.nan, *q[1:]] if bad else q, m.node_now,
+                                                str(m.iteration)))
+        m.advance(DT)
+    else:
+        m.pr_pair(robot, x, pose=[0.1, math.nan, 0.0, 0.0] if bad else None)
+
+
+def their_generator_stops(m, their: TheirStack, executor, periods: int = 0,
+                          robot: Robot | None = None, x=SAFE, pose_source: str = 'both') -> bool:
+    """Run `periods` more samples (or none), as the republish timer would; then wait for them."""
+    for k in range(periods):
+        if robot is not None:
+            sample(m, robot, x, pose_source)
+        else:
+            m.advance(DT)
+        if k % 5 == 0:
+            m.node.publish_stop()
+    m.node.publish_stop()
+    return spin_until(executor, lambda: their.external_stop, 5.0)
+
+
+def test_nothing_judged_is_the_one_state_withheld(pr4dof, stack) -> None:
+    """No input since start and no restored latch: our stop is up, their generator may wait."""
     m = pr4dof()
+    their, executor = stack()
+    connect(m, their, executor)
+    tick(m, executor, 3.0)                   # 3 s without any input
+    spin_for(executor, 0.2)
+    assert m.stop and not m.node.core.latch.armed
+    assert their.external_seen and not any(their.external_seen)
+    assert their.activation_pin and not any(their.activation_pin)    # never OK unjudged
+
+
+@pytest.mark.parametrize('pose_source', POSE_SOURCES)
+@pytest.mark.parametrize('first', ['singular', 'bad'])
+def test_a_stop_on_the_first_sample_reaches_their_generator(pr4dof, stack, robot: Robot,
+                                                            pose_source: str,
+                                                            first: str) -> None:
+    """The first sample is singular (the start at row 1872 of TRR8_VS1) or bad: out at once."""
+    m = their_monitor(pr4dof, pose_source)
     their, executor = stack()
     connect(m, their, executor)
     sent = []
     publish = m.node.pr4dof.external_pub.publish
     m.node.pr4dof.external_pub.publish = lambda msg: (sent.append(msg.data), publish(msg))
-    armed = []
-    armed_publish = m.node.pr4dof.armed_pub.publish
-    m.node.pr4dof.armed_pub.publish = lambda msg: (armed.append(msg.data), armed_publish(msg))
-
-    tick(m, executor, 3.0)                   # 3 s without input: our stop is up (NO_DATA)
-    assert m.stop and sent and not any(sent)
-    spin_for(executor, 0.3)
-    assert their.external_seen and not their.external_stop
-    assert their.activation_pin and not any(their.activation_pin)    # not OK before arming
-
-    tick(m, executor, 1.5, robot)            # 1.5 s of safe input: armed, still no stop
-    assert not m.stop and m.node.pr4dof.arming.armed and armed[-1] is True
-    spin_for(executor, 0.3)
-    assert not their.external_stop and their.activation_pin[-1] is True
-
-    n_before = len(sent)
-    ramp = [SAFE + (UNSAFE - SAFE) * s for s in np.linspace(0.0, 1.0, 100)]
-    first_stop = None
-    for k, x in enumerate(ramp):             # a singular ramp
-        m.pr_pair(robot, x)
-        if m.stop and first_stop is None:
-            first_stop = k
-            assert sent[-1] is True          # on the crossing itself, not at the next timer
-        if k % 5 == 0:
-            m.node.publish_stop()
-    assert first_stop is not None
-    tick(m, executor, 1.0, robot, x=UNSAFE)  # held
-    after = sent[n_before:]
-    assert after[0] is False and after[-1] is True
-    k_true = after.index(True)
-    assert all(after[k_true:])               # held: never false again
-    assert spin_until(executor, lambda: their.external_stop, 5.0)
-    spin_for(executor, 0.2)
+    if pose_source == 'encoders' and first == 'singular':
+        # the encoders alone seed only at initial_pose: start there, then the first moved
+        # sample is singular
+        sample(m, robot, SAFE, pose_source)
+        assert not m.stop
+    sample(m, robot, UNSAFE if first == 'singular' else SAFE, pose_source,
+           bad=first == 'bad')
+    assert m.stop and sent and sent[-1] is True      # on that sample, not at the next timer
+    assert their_generator_stops(m, their, executor)
+    spin_for(executor, 0.1)
     assert their.activation_pin[-1] is False
 
 
-def test_restart_with_a_latched_state_is_true_at_once(pr4dof, stack, robot: Robot) -> None:
-    first = pr4dof()
-    clean(first, robot, seconds=0.5)
-    for _ in range(5):
-        first.pr_pair(robot, UNSAFE)
+@pytest.mark.parametrize('pose_source', POSE_SOURCES)
+def test_a_stop_after_a_reset_reaches_their_generator(pr4dof, stack, robot: Robot,
+                                                      pose_source: str) -> None:
+    """A reset never disarms: the next stop goes out at once, to a generator started anew."""
+    m = their_monitor(pr4dof, pose_source)
+    for _ in range(40):
+        sample(m, robot, SAFE, pose_source)
+    ramp = [SAFE + (UNSAFE - SAFE) * s for s in np.linspace(0.0, 1.0, 40)]
+    for x in ramp:
+        sample(m, robot, x, pose_source)
+    assert m.stop
+    for x in reversed(ramp):
+        sample(m, robot, x, pose_source)
+    for _ in range(40):
+        sample(m, robot, SAFE, pose_source)
+    if pose_source == 'encoders':               # the branch's identity is lost near the limit
+        assert m.accept_assembly_mode().success
+        for _ in range(30):
+            sample(m, robot, SAFE, pose_source)
+    assert m.reset().success and not m.stop
+    their, executor = stack()                   # their generator, started after the reset
+    connect(m, their, executor)
+    for k in range(30):                         # clean samples: the generator runs
+        sample(m, robot, SAFE, pose_source)
+        if k % 5 == 0:
+            m.node.publish_stop()
+    spin_for(executor, 0.2)
+    assert their.external_seen and not their.external_stop
+    sent = []
+    publish = m.node.pr4dof.external_pub.publish
+    m.node.pr4dof.external_pub.publish = lambda msg: (sent.append(msg.data), publish(msg))
+    for x in ramp:
+        sample(m, robot, x, pose_source)
+        if m.stop:
+            assert sent[-1] is True              # on the crossing itself
+            break
+    assert m.stop
+    assert their_generator_stops(m, their, executor)
+
+
+@pytest.mark.parametrize('pose_source', POSE_SOURCES)
+def test_restart_with_a_latched_state_is_true_at_once(pr4dof, stack, robot: Robot,
+                                                      pose_source: str) -> None:
+    first = their_monitor(pr4dof, pose_source)
+    for _ in range(30):
+        sample(first, robot, SAFE, pose_source)
+    ramp = [SAFE + (UNSAFE - SAFE) * s for s in np.linspace(0.0, 1.0, 40)]
+    for x in ramp:
+        sample(first, robot, x, pose_source)
     assert first.stop
     first.destroy()
     their, executor = stack()
-    second = pr4dof()                        # same state file, no input at all
-    assert second.node.pr4dof.arming.armed
+    second = their_monitor(pr4dof, pose_source)     # same state file, no input at all
+    assert second.node.core.latch.armed
     connect(second, their, executor)
-    second.node.publish_stop()               # as its republish timer does
+    assert their_generator_stops(second, their, executor)
+
+
+@pytest.mark.parametrize('pose_source', POSE_SOURCES)
+def test_the_last_word_before_anything_was_judged_is_a_stop(pr4dof, stack,
+                                                            pose_source: str) -> None:
+    m = their_monitor(pr4dof, pose_source)
+    their, executor = stack()
+    connect(m, their, executor)
+    tick(m, executor, 0.5)
+    assert not m.node.core.latch.armed and not their.external_stop
+    m.node.last_word()                          # what SIGTERM (or any signal) runs
     assert spin_until(executor, lambda: their.external_stop, 5.0)
+    spin_for(executor, 0.1)
+    assert their.activation_pin[-1] is False
 
 
-def test_a_reset_disarms_until_clean_input_again(pr4dof, robot: Robot) -> None:
-    m = pr4dof()
-    sent = []
-    m.node.pr4dof.external_pub.publish = lambda msg: sent.append(msg.data)
-    clean(m, robot, seconds=0.5)
-    for _ in range(5):
-        m.pr_pair(robot, UNSAFE)
-    assert sent[-1] is True
-    clean(m, robot, seconds=0.5)
-    assert m.reset().success and not m.stop
-    assert not m.node.pr4dof.arming.armed and sent[-1] is False
-    clean(m, robot, seconds=0.3)
-    assert m.node.pr4dof.arming.armed
-
-
-def test_stop_before_arming_never_goes_out(pr4dof, robot: Robot) -> None:
+@pytest.mark.parametrize('poses_first_s', [0.0, 0.5])
+def test_joints_without_poses_are_not_withheld_past_the_pose_timeout(
+        pr4dof, stack, robot: Robot, poses_first_s: float) -> None:
     """
-    Check that a stop before arming never goes out.
+    Their generator starts on the first joint_position: the pose must follow in time.
 
-    The robot starts on the limit: our stop latches, the external stop stays false (their
-    generator would otherwise end the run at start-up); singularity_ok stays false.
+    Poses alone before it (a mocap system running before the robot) start no clock: nothing
+    latches then. From the first joint state on, a pose stream that stops (or never came) is
+    STALE_INPUT within pose_timeout_s.
     """
     m = pr4dof()
-    sent, ok = [], []
-    m.node.pr4dof.external_pub.publish = lambda msg: sent.append(msg.data)
-    m.node.pr4dof.ok_pub.publish = lambda msg: ok.append(msg.data)
-    for _ in range(50):
-        m.pr_pair(robot, UNSAFE)
-        m.node.publish_stop()
-    assert m.stop and not any(sent) and not any(ok)
+    their, executor = stack()
+    connect(m, their, executor)
+    for k in range(int(round(poses_first_s / DT))):
+        m.iteration += 1
+        m.node.pr4dof.on_sync_pose(array_h(jitter(SAFE, k), m.node_now, str(m.iteration)))
+        m.advance(DT)
+    assert not m.node.core.latch.latched & ~Reason.NO_DATA
+    q = robot.inverse(SAFE)[0]
+    stopped_at = None
+    for k in range(30):
+        m.iteration += 1
+        m.node.pr4dof.on_joint_position(array_h(q, m.node_now, str(m.iteration)))
+        m.advance(DT)
+        if m.node.core.latch.armed and stopped_at is None:
+            stopped_at = k
+    timeout = m.node.core.config.pose_timeout_s
+    assert stopped_at is not None and stopped_at * DT <= timeout + 2 * DT
+    assert m.stop and m.node.core.latch.latched & Reason.STALE_INPUT
+    assert their_generator_stops(m, their, executor)
 
 
 def test_for_jac_outputs_match_their_forward_jacobian(pr4dof, robot: Robot) -> None:
@@ -275,7 +351,7 @@ def test_armed_is_latched_for_a_late_subscriber(pr4dof, ros_context, robot: Robo
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     m = pr4dof()
     clean(m, robot, seconds=0.5)
-    assert m.node.pr4dof.arming.armed
+    assert m.node.core.latch.armed
     late = Node('late_launch_script', context=ros_context)
     got: list[bool] = []
     qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,

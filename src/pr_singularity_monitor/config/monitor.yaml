@@ -58,8 +58,7 @@
     pr4dof_stop_topic: singularity_stop  # PRBoolH out (the stop flag)
     for_jac_topic: for_jac_med     # PRMatH dq/dX 4 x 4 row-major (their for_jac)
     for_jac_invT_topic: for_jac_invT_med  # PRMatH (dq/dX)^-T
-    external_stop_topic: singularity_external_stop  # Bool for their external_stop; false until armed
+    external_stop_topic: singularity_external_stop  # Bool for their external_stop; false only before the first judged input
     ok_topic: singularity_ok       # PRBoolH true = OK (their sing_pin sense)
-    armed_topic: singularity/armed  # latched Bool (relative): start a trajectory only once true
-    arm_window_s: 0.2              # clean input needed before the external stop can go true (s)
+    armed_topic: singularity/armed  # latched Bool (relative): true from the first judged input on
     max_repeated_poses: 10          # sync: stop after this many exactly repeated poses; 0 = off

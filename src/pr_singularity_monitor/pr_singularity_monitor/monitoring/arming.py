@@ -1,67 +1,26 @@
 # Copyright 2026 pr-singularity-monitor maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-When the stop may reach the builders' stack: the arming of singularity_external_stop.
+What the builders' stack is told: singularity_external_stop and singularity_ok from the latch.
 
 Their reference generators latch external_stop on the first true and never clear it (ref_pose,
-dmp_ref_gen, ...), so a stop that is true at start-up (our NO_DATA stop) would end every run
-before it begins. The external stop is therefore false until the monitor is armed: armed after
-arm_window_s of clean, fresh, safe samples since start or since the last reset; after that it
-follows the latched stop (true, held). A restart that restores a latched stop from the state file
-is armed at once: that stop was real. Pure logic, no ROS.
+dmp_ref_gen, ...). The one state in which a true stop is withheld from them is the start-up stop
+before anything was judged: no input since start and no latch restored from the state file (a
+true there would end every run before it begins). The latch's `armed` flag tells that state
+apart (decision.StopLatch): False only then. Every other stop goes out at once: a singular or bad
+first sample, a stale input (the watchdog bounds the unjudged window after the first input by
+the input timeouts), a stop after a reset (a reset never disarms), a restored latch, and the last
+word on every exit. Pure logic, no ROS.
 """
 
 from __future__ import annotations
 
-import math
+
+def external_stop(stopped: bool, judged: bool, last_word: bool = False) -> bool:
+    """Return singularity_external_stop: the latched stop once judged; True as the last word."""
+    return last_word or (stopped and judged)
 
 
-class Arming:
-    """Armed flag and the two outputs derived from it (external stop, OK pin)."""
-
-    def __init__(self, window_s: float) -> None:
-        """Start disarmed; window_s (s) of clean samples arm."""
-        if not (math.isfinite(window_s) and window_s >= 0.0):
-            raise ValueError(f'arm_window_s must be >= 0, got {window_s}')
-        self.window_s = window_s
-        self.armed = False
-        self._clean_since: float | None = None
-        self._was_stopped = True
-
-    def restore_latched(self) -> None:
-        """Arm at once for a stop latched by a previous run, so that the stop goes out."""
-        self.armed = True
-        self._was_stopped = True
-
-    def sample(self, clean: bool, now: float) -> bool:
-        """
-        Feed one judged sample; return True when this sample arms the monitor.
-
-        clean = fresh, valid, level not STOP and no stop held.
-        """
-        if self.armed:
-            return False
-        if not clean:
-            self._clean_since = None
-            return False
-        if self._clean_since is None:
-            self._clean_since = now
-        if now - self._clean_since >= self.window_s:
-            self.armed = True
-            return True
-        return False
-
-    def stop_state(self, stopped: bool) -> None:
-        """Follow the latch: a cleared stop after arming (a reset) disarms until a new window."""
-        if self.armed and self._was_stopped and not stopped:
-            self.armed = False
-            self._clean_since = None
-        self._was_stopped = stopped
-
-    def external_stop(self, stopped: bool) -> bool:
-        """Return singularity_external_stop: never true before arming, then the latched stop."""
-        return self.armed and stopped
-
-    def ok(self, stopped: bool) -> bool:
-        """Return singularity_ok, in their sing_pin sense (true = OK): armed and not stopped."""
-        return self.armed and not stopped
+def ok_pin(stopped: bool, judged: bool, last_word: bool = False) -> bool:
+    """Return singularity_ok (their sing_pin sense, true = OK): judged and not stopped."""
+    return judged and not stopped and not last_word

@@ -14,6 +14,7 @@ and the reset window, so that a paused /clock cannot hide silent inputs.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import operator
 import typing
@@ -23,7 +24,7 @@ from .arithmetic import arithmetic
 from .config import CoreConfig
 from .decision import judge, judged_omega, judged_view, Level, Reason, reason_text, StopLatch
 from .floats import Pose, robot_pose
-from .persist import LatchState
+from .persist import identity_digest, LatchState
 from .pose_input import InputError, joint_lengths
 from .stamps import JointHistory, skew_problem, StampTracker
 from ..kinematics import Robot
@@ -137,6 +138,14 @@ class _Joint(typing.NamedTuple):
 NO_JOINT = _Joint(NAN4, None, math.nan, math.nan)
 
 
+def identity_of(robot: Robot, limits: typing.Any) -> str:
+    """Digest of a build (every geometry parameter and stroke) and of its stop limits."""
+    g = robot.geometry
+    return identity_digest({
+        **{f.name: getattr(g, f.name) for f in dataclasses.fields(g) if f.name != 'name'},
+        'det_jd_limit': limits.det_jd_limit, 'omega_limits_deg': limits.pair_limits})
+
+
 class MonitorCore:
     """Inputs in, decisions out; see the module docstring for the clocks."""
 
@@ -195,13 +204,15 @@ class MonitorCore:
         self.approach = self.arith.approach(config.approach, config.limits.warn_margin)
         self._last_values: tuple | None = None     # the previous pose's raw numbers
         self._repeats = 0
+        self.digest = identity_of(robot, config.limits)
+        """The build and limits this monitor judges with, recorded in the state file."""
 
     # --- persistence --------------------------------------------------------------------
 
     def state(self) -> LatchState:
         branch = None if self.branch is None or not self._verified else tuple(self.branch)
         return LatchState(self.latch.stopped, int(self.latch.latched), self.mode_sign, branch,
-                          self.latch.armed, self.identity_lost)
+                          self.latch.armed, self.identity_lost, self.digest)
 
     def restore(self, saved: LatchState | None, error: str = '') -> None:
         """
@@ -216,6 +227,13 @@ class MonitorCore:
             return
         if saved is None:
             return
+        foreign = self._foreign_state(saved)
+        if foreign:
+            # never a clean start, and nothing of the file (branch, assembly mode) is used
+            self.latch.restore(Reason(saved.latched_reason) if saved.stopped and saved.armed
+                               else Reason.NONE)
+            self.latch_note = f'state file {foreign}: held as latched until a reset'
+            return
         if self.config.assembly_mode == 0 and saved.assembly_mode_sign:
             self.mode_sign = saved.assembly_mode_sign
         if saved.stopped and saved.armed:
@@ -229,13 +247,37 @@ class MonitorCore:
                 self.branch = tuple(saved.branch_pose)
                 self._branch_far = True
 
+    def _foreign_state(self, saved: LatchState) -> str:
+        """Why a state file is not this monitor's to restore from ('' when it is)."""
+        if not saved.identity_digest:
+            return ('has no digest of the build and limits it was written for (an older '
+                    'version wrote it)')
+        if saved.identity_digest != self.digest:
+            return (f'was written for another build or other limits (digest '
+                    f'{saved.identity_digest}, this monitor {self.digest})')
+        if not self._encoders:
+            return ''
+        # encoders: the branch initial_pose selects decides the assembly mode; a file whose
+        # branch or mode is the other one (another robot's file, a copy) is not believed
+        home = self.arith.indices(*self.config.initial_pose).det_jd
+        signs = [saved.assembly_mode_sign] if saved.assembly_mode_sign else []
+        if saved.branch_pose is not None:
+            signs.append(math.copysign(1, self.arith.indices(*saved.branch_pose).det_jd))
+        if signs and not (home != 0.0 and all(sign == math.copysign(1, home)
+                                              for sign in signs)):
+            return ('holds a branch in another assembly mode (det_jd sign) than the one '
+                    f'initial_pose selects (det_jd {home:+.4f} m^2 there)')
+        return ''
+
     # --- latch --------------------------------------------------------------------------
 
     def _latch(self, level: Level, reason: Reason) -> None:
-        before = (self.latch.stopped, self.latch.latched)
+        before = (self.latch.stopped, self.latch.latched, self.latch.armed)
         self.latch.update(level, reason)
-        if (self.latch.stopped, self.latch.latched) != before:
-            self._changed(stop_changed=self.latch.stopped != before[0])
+        if (self.latch.stopped, self.latch.latched, self.latch.armed) != before:
+            # the first judgement is news for the external stop even if the flag stays up
+            self._changed(stop_changed=(self.latch.stopped, self.latch.armed) != (before[0],
+                                                                                  before[2]))
 
     def _changed(self, stop_changed: bool) -> None:
         if self.on_state_change is not None:
@@ -456,8 +498,10 @@ class MonitorCore:
                 'cannot be told apart (see docs/fail-safety.md)')
 
     def _seed_candidates(self) -> list[tuple[str, Pose]]:
-        out = [('the restored branch', self._restored_seed)] if self._restored_seed else []
-        return out + [('initial_pose', tuple(self.config.initial_pose))]
+        # initial_pose first: where the encoders match it, its branch wins over the file's
+        out = [('initial_pose', tuple(self.config.initial_pose))]
+        return out + ([('the restored branch', self._restored_seed)] if self._restored_seed
+                      else [])
 
     def _jumped(self, start: Pose, tracked: typing.Any) -> bool:
         """Tell if the tracked step left its first-order prediction: another branch (a jump)."""
@@ -793,12 +837,21 @@ class MonitorCore:
         publisher is gone (lost: stream names), raises STALE_INPUT. Returns why.
         """
         stale = list(lost)
+        # a required stream that never sent anything is silent since the first joint state:
+        # the encoders clock the builders' controller and start their reference generator, so
+        # the unjudged start-up window (the one withheld from the external stop) ends one
+        # timeout after it; poses before any joint state start no clock (a mocap system
+        # running before the robot is the usual start-up)
         for stream, timeout in self._watched:
             ref = stream.last_rx if stream.last_rx is not None else stream.first_rx
+            if ref is None:
+                ref = self.joints.first_rx
             if ref is not None and now_steady - ref > timeout:
                 stale.append(f'{stream.name} silent {now_steady - ref:.3f} s' if stream.last_rx
                              is not None else f'no {stream.name} accepted for '
-                             f'{now_steady - ref:.3f} s')
+                             f'{now_steady - ref:.3f} s' if stream.first_rx is not None
+                             else f'no {stream.name} received {now_steady - ref:.3f} s after '
+                             'the first joint state')
                 stream.clean_since = None
         for stream in self.required:
             if any(item.startswith(stream.name) for item in lost):

@@ -56,6 +56,19 @@ def reason_text(reason: Reason) -> str:
     return '|'.join(names) if names else 'NONE'
 
 
+OMEGA_LIMIT_FLOOR_DEG = 0.5
+"""The least nonzero Omega limit (deg), single or per pair. Motion capture with 0.1 mm / 0.05 deg
+noise (1 sigma, docs/fail-safety.md "Limits that mean something") moves the measured Omega of the
+synthetic bags' 2,000 most nearly aligned poses by 0.14 deg (median sigma; up to 0.43 deg): below
+about three of those sigmas an aligned pair (Omega 0) reads above the limit on more than 0.3 % of
+samples, so a smaller limit cannot tell a singular pose from a clear one. 0 = not judged."""
+
+DET_JD_LIMIT_FLOOR = 3e-4
+"""The least det_jd_limit (m^2): three times the largest sigma of det_jd (9.7e-5 m^2) under the
+same noise at the same poses. det_jd = 0 is the Type II singularity itself, so it is always
+judged (no 0 here)."""
+
+
 class LimitsError(ValueError):
     """Limits that cannot protect anything (NaN, negative, ...)."""
 
@@ -76,11 +89,14 @@ class Limits:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise LimitsError(f'{name} must be a finite number, got {value!r}')
-        if not 0.0 < self.det_jd_limit < 1.0:
-            raise LimitsError(f'det_jd_limit must be in (0, 1), got {self.det_jd_limit}')
-        if not 0.0 < self.omega_limit_deg < 90.0:
-            raise LimitsError(
-                f'omega_limit_deg must be in (0, 90) deg, got {self.omega_limit_deg}')
+        if not DET_JD_LIMIT_FLOOR <= self.det_jd_limit < 1.0:
+            raise LimitsError(f'det_jd_limit must be in [{DET_JD_LIMIT_FLOOR:g}, 1) m^2 (below '
+                              'the floor the measurement noise decides), got '
+                              f'{self.det_jd_limit}')
+        if not OMEGA_LIMIT_FLOOR_DEG <= self.omega_limit_deg < 90.0:
+            raise LimitsError(f'omega_limit_deg must be in [{OMEGA_LIMIT_FLOOR_DEG:g}, 90) deg '
+                              '(below the floor the measurement noise decides; per-pair 0 in '
+                              f'omega_limits_deg leaves a pair out), got {self.omega_limit_deg}')
         if not 0.0 <= self.warn_margin <= 10.0:
             raise LimitsError(f'warn_margin must be in [0, 10], got {self.warn_margin}')
         per_pair = tuple(self.omega_limits_deg)
@@ -91,9 +107,10 @@ class Limits:
                                   f"{' '.join(PAIR_LABELS)}) or none, got {len(per_pair)}")
             for lab, value in zip(PAIR_LABELS, per_pair):
                 if not (isinstance(value, (int, float)) and math.isfinite(value)
-                        and 0.0 <= value < 90.0):
-                    raise LimitsError(f'omega_limits_deg pair {lab} must be in [0, 90) deg '
-                                      f'(0 = not judged), got {value!r}')
+                        and (value == 0.0 or OMEGA_LIMIT_FLOOR_DEG <= value < 90.0)):
+                    raise LimitsError(f'omega_limits_deg pair {lab} must be 0 (not judged) or '
+                                      f'in [{OMEGA_LIMIT_FLOOR_DEG:g}, 90) deg (below the floor '
+                                      f'the measurement noise decides), got {value!r}')
             if not any(per_pair):
                 raise LimitsError('omega_limits_deg judges no pair (all 0): the Omega index '
                                   'would protect nothing; leave it empty to use omega_limit_deg')

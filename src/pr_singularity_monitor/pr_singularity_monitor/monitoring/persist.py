@@ -4,23 +4,31 @@
 The latch state on disk, so that a restart (or a crash and respawn) never clears a stop.
 
 Written atomically (temporary file in the same folder, fsync, rename, fsync of the folder): a
-reader sees the old state or the new one, never half a file. Pure file I/O, no ROS.
+reader sees the old state or the new one, never half a file. One latch, one owner: the monitor
+that uses a state file holds an exclusive lock on `<file>.lock` (StateLock) for as long as it runs,
+and watches the file it wrote (Written) so that a file deleted, replaced or altered by anyone else
+is noticed and rewritten. The file carries the digest of the build and the limits it was written
+for (identity_digest): a file for another robot is never a clean start. Pure file I/O, no ROS.
 """
 
 from __future__ import annotations
 
+import fcntl
+import hashlib
 import json
 import math
 import os
 import pathlib
+import socket
 import tempfile
 import time
 import typing
 
 FORMAT = 'pr_singularity_monitor/latch-state'
-VERSION = 2
-"""Version 2 adds `armed`; version-1 files are still read (a NO_DATA-only stop counts there as
-the start-up stop, as version 1 wrote it)."""
+VERSION = 3
+"""Version 3 adds `identity_digest`, version 2 `armed`; older files are still read: without a
+digest they cannot say which robot they belong to, so the monitor holds them as a latched stop
+(a version-1 NO_DATA-only stop counts as the start-up stop, as version 1 wrote it)."""
 
 
 class LatchState(typing.NamedTuple):
@@ -30,6 +38,7 @@ class LatchState(typing.NamedTuple):
     branch_pose: tuple[float, ...] | None   # x, z (m), theta, psi (rad) of the tracked branch
     armed: bool = True                      # False: the start-up stop, which nothing latched
     identity_lost: bool = False             # encoders: only accept_assembly_mode seeds again
+    identity_digest: str = ''               # the build and limits it was written for
 
 
 def state_dir(ros_home: str | None = None) -> pathlib.Path:
@@ -67,8 +76,8 @@ def load(path: pathlib.Path) -> tuple[LatchState | None, str]:
         return None, f'cannot read {path}: {err}'
     try:
         data = json.loads(text)
-        if data.get('format') != FORMAT or data.get('version') not in (1, VERSION):
-            raise ValueError(f'not a version-1 or -{VERSION} {FORMAT} file')
+        if data.get('format') != FORMAT or data.get('version') not in (1, 2, VERSION):
+            raise ValueError(f'not a version-1 to -{VERSION} {FORMAT} file')
         stopped, reason, sign = data['stopped'], data['latched_reason'], data['assembly_mode_sign']
         branch = data['branch_pose']
         if not isinstance(stopped, bool) or not isinstance(reason, int) or reason < 0:
@@ -82,6 +91,9 @@ def load(path: pathlib.Path) -> tuple[LatchState | None, str]:
                     or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in branch)):
                 raise ValueError('branch_pose is not 4 finite numbers')
             branch = tuple(float(v) for v in branch)
+        digest = data.get('identity_digest', '') if data['version'] >= 3 else ''
+        if not isinstance(digest, str):
+            raise ValueError('identity_digest is not a string')
         if data['version'] == 1:
             armed = not (stopped and reason == 64)     # version 1: NO_DATA alone = start-up
         else:
@@ -91,7 +103,7 @@ def load(path: pathlib.Path) -> tuple[LatchState | None, str]:
         lost = data.get('identity_lost', False)
         if not isinstance(lost, bool):
             raise ValueError('identity_lost is not true or false')
-        return LatchState(stopped, reason, sign, branch, armed, lost), ''
+        return LatchState(stopped, reason, sign, branch, armed, lost, digest), ''
     except (ValueError, KeyError, TypeError, AttributeError) as err:
         return None, f'{path} is corrupt: {err}'
 
@@ -124,6 +136,7 @@ def save(path: pathlib.Path, state: LatchState) -> None:
                'branch_pose': None if state.branch_pose is None else list(state.branch_pose),
                'armed': bool(state.armed),
                'identity_lost': bool(state.identity_lost),
+               'identity_digest': state.identity_digest,
                'written_unix_s': time.time()}
     fd, tmp = tempfile.mkstemp(prefix=f'.{path.name}.', dir=path.parent)
     try:
@@ -140,3 +153,95 @@ def save(path: pathlib.Path, state: LatchState) -> None:
         os.fsync(dir_fd)
     finally:
         os.close(dir_fd)
+
+
+def identity_digest(numbers: typing.Mapping[str, typing.Any]) -> str:
+    """
+    Return a short SHA-256 digest of a build and its limits (name -> number or numbers).
+
+    repr() of a float is exact and the same on every IEEE 754 machine, so the digest changes
+    only when a value does.
+    """
+    text = json.dumps({k: [repr(float(v)) for v in (n if isinstance(n, (list, tuple)) else [n])]
+                       for k, n in sorted(numbers.items())}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+class StateFileInUse(RuntimeError):
+    """Another live process holds the state file's lock."""
+
+
+class StateLock:
+    """
+    The exclusive lock (flock) of one state file, held by the monitor that uses it.
+
+    On `<state file>.lock`, a file that is never deleted (deleting a lock file races), holding
+    the owner's identity for the error of a second monitor. flock locks belong to the open file:
+    the kernel drops them when the process dies (SIGKILL included), and a second lock in the same
+    process conflicts too.
+    """
+
+    def __init__(self, path: pathlib.Path) -> None:
+        self.path = path.with_name(path.name + '.lock')
+        self._fd: int | None = None
+
+    def acquire(self, owner: str) -> None:
+        """Take the lock or raise StateFileInUse naming the holder; OSError if it cannot."""
+        make_dirs(self.path.parent)
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            try:
+                holder = os.pread(fd, 4096, 0).decode('utf-8', 'replace').strip()
+            finally:
+                os.close(fd)
+            raise StateFileInUse(
+                f'state file {self.path.with_suffix("")} is in use by another monitor '
+                f"({holder or 'holder unknown'}): two monitors must not share one latch; give "
+                'this one another node name, namespace or state_file') from None
+        except BaseException:
+            os.close(fd)
+            raise
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f'{owner}, pid {os.getpid()} on {socket.gethostname()}\n'.encode(), 0)
+        self._fd = fd
+
+    def release(self) -> None:
+        if self._fd is not None:
+            fd, self._fd = self._fd, None
+            fcntl.flock(fd, fcntl.LOCK_UN)
+            os.close(fd)
+
+
+class Written:
+    """
+    What this process last wrote to the state file, to notice anyone else's change.
+
+    The file's inode, size and modification time after each save: a deleted, replaced (another
+    inode) or altered (other size or time) file differs.
+    """
+
+    def __init__(self, path: pathlib.Path) -> None:
+        self.path = path
+        self._stat: tuple[int, int, int] | None = None
+
+    def record(self) -> None:
+        st = os.stat(self.path)
+        self._stat = (st.st_ino, st.st_size, st.st_mtime_ns)
+
+    def changed(self) -> str:
+        """Return '' while the file is as written, else what happened to it."""
+        if self._stat is None:
+            return ''
+        try:
+            st = os.stat(self.path)
+        except FileNotFoundError:
+            return 'deleted'
+        except OSError as err:
+            return f'cannot be read ({err.strerror})'
+        if st.st_ino != self._stat[0]:
+            return 'replaced by another file'
+        if (st.st_size, st.st_mtime_ns) != self._stat[1:]:
+            return 'altered'
+        return ''

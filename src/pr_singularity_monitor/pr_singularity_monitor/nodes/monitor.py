@@ -40,7 +40,8 @@ from ..monitoring.approach import ApproachConfig
 from ..monitoring.arithmetic import CoreUnavailable
 from ..monitoring.config import CoreConfig, InputTolerances
 from ..monitoring.core import MonitorCore, Status
-from ..monitoring.decision import Level, Limits, LimitsError, Reason, reason_text
+from ..monitoring.decision import (DET_JD_LIMIT_FLOOR, Level, Limits, LimitsError,
+                                   OMEGA_LIMIT_FLOOR_DEG, Reason, reason_text)
 from ..monitoring.pose_input import InputError, stamp_seconds, Transform
 from ..monitoring.stamps import StampPolicy
 
@@ -85,13 +86,16 @@ PARAMETERS = (
                   'transform from the tracked rigid body to O_m [x y z (m) qx qy qz qw]'),
     ParameterSpec('geometry_file', '', 'robot geometry YAML; empty = shipped Table 1 geometry'),
     ParameterSpec('det_jd_limit', 0.015, 'stop when |det_jd| is below this (m^2; a limit '
-                  'belongs to one build: det_jd scales with the square of its size)',
-                  1e-6, 0.999),
-    ParameterSpec('omega_limit_deg', 1.80, 'stop when min Omega_ij is below this (deg)',
-                  1e-3, 89.0),
+                  'belongs to one build: det_jd scales with the square of its size; at least '
+                  'the noise floor DET_JD_LIMIT_FLOOR, docs/fail-safety.md)',
+                  DET_JD_LIMIT_FLOOR, 0.999),
+    ParameterSpec('omega_limit_deg', 1.80, 'stop when min Omega_ij is below this (deg; at least '
+                  'the noise floor OMEGA_LIMIT_FLOOR_DEG, docs/fail-safety.md)',
+                  OMEGA_LIMIT_FLOOR_DEG, 89.0),
     ParameterSpec('omega_limits_deg', Parameter.Type.DOUBLE_ARRAY,
                   'per-pair Omega limits (deg), six doubles for pairs 12 13 14 23 24 34; 0.0 = '
-                  'that pair is not judged; unset/empty = omega_limit_deg for all six'),
+                  'that pair is not judged, else at least OMEGA_LIMIT_FLOOR_DEG; unset/empty = '
+                  'omega_limit_deg for all six'),
     ParameterSpec('warn_margin', 0.2, 'WARN below (1 + margin) * limit (fraction); also the '
                   'speed_scale band', 0.0, 10.0),
     ParameterSpec('speed_scale_leaving_multiplier', 1.0,
@@ -276,7 +280,19 @@ class MonitorNode(Node):
         self.episodes = EpisodeLog(self.get_logger())
         self.state_path = (pathlib.Path(p['state_file']) if p['state_file']
                            else persist.default_path(self.get_fully_qualified_name()))
+        self.state_lock = persist.StateLock(self.state_path)
+        self._take_state_lock()
+        try:
+            self._setup(p)
+        except BaseException:
+            self.state_lock.release()       # a refused start leaves the latch to the next one
+            raise
+
+    def _setup(self, p: dict[str, typing.Any]) -> None:
+        """Build the rest of the node, once it owns its state file."""
+        self._written = persist.Written(self.state_path)
         self._restore_state()
+        self._save_state(self.core.state())     # ours from now on: watched, and writable?
         self.core.on_state_change = self._save_state
         self.core.on_stop_change = lambda _stopped: self.publish_stop()
         self.core.on_problem = self.episodes.set
@@ -330,7 +346,8 @@ class MonitorNode(Node):
             f"pose_source {p['pose_source']}, joints "
             f"{', '.join(p['joint_names'])}); limits |det_jd| {self.limits.det_jd_limit}, "
             f'Omega {self.limits.omega_limit_deg} deg '
-            f"({p['calibration_source'] or 'paper defaults'}); state file {self.state_path}; "
+            f"(det_jd_limit from {self.limit_sources['det_jd_limit']}, omega_limit_deg from "
+            f"{self.limit_sources['omega_limit_deg']}); state file {self.state_path}; "
             f'core {self.core.arith.name}')
         if self.limits.unjudged_pairs:
             self.get_logger().warning(
@@ -408,12 +425,17 @@ class MonitorNode(Node):
         """
         msg = Bool(data=True)
         self.stop_pub.publish(msg)
+        pubs = [self.stop_pub]
         if self.pr4dof is not None:
-            self.pr4dof.publish_stop(True)
-        self.stop_pub.wait_for_all_acked(Duration(seconds=0.5))
+            self.pr4dof.publish_stop(True, last_word=True)
+            pubs += [self.pr4dof.stop_pub, self.pr4dof.external_pub, self.pr4dof.ok_pub]
+        deadline = time.monotonic() + 0.5                 # one budget for all of them
+        for pub in pubs:
+            pub.wait_for_all_acked(Duration(seconds=max(deadline - time.monotonic(), 0.0)))
         self.get_logger().info('shutting down: published stop True as the last word')
 
     def on_watchdog(self) -> None:
+        self._watch_state_file()
         lost = []
         for key, sub in (('pose', self.pose_sub), ('joint state', self.joint_sub)):
             if sub is None:
@@ -501,9 +523,41 @@ class MonitorNode(Node):
                 f'stop latched by a previous run ({reason_text(self.core.latch.latched)}, '
                 f'{self.state_path}): held until a reset')
 
+    def _take_state_lock(self) -> None:
+        """Own the state file (one latch, one monitor) or refuse to start naming the owner."""
+        try:
+            self.state_lock.acquire(self.get_fully_qualified_name())
+        except persist.StateFileInUse as err:
+            raise ConfigError(str(err)) from err
+        except OSError as err:
+            # the file cannot be written either: _save_state reports it, resets are refused
+            self.get_logger().error(f'cannot lock {self.state_lock.path}: {err}')
+
+    def _watch_state_file(self) -> None:
+        """Notice a state file deleted, replaced or altered by anyone else; write ours again."""
+        change = self._written.changed()
+        if not change:
+            return
+        self.episodes.set('state_file_tampered', True,
+                          f'state file {self.state_path} was {change} by someone else: writing '
+                          "this monitor's state again (stop "
+                          f'{self.core.latch.stopped})', error=True)
+        self._save_state(self.core.state())
+        self.episodes.set('state_file_tampered', False)
+
+    def destroy_node(self) -> None:
+        """Destroy the node and hand its state file on (the lock goes with the process too)."""
+        try:
+            super().destroy_node()
+        finally:
+            lock = getattr(self, 'state_lock', None)     # None: refused before it was made
+            if lock is not None:
+                lock.release()
+
     def _save_state(self, state: persist.LatchState) -> None:
         try:
             persist.save(self.state_path, state)
+            self._written.record()
             self.core.persist_error = ''
             self.episodes.set('state_file', False)
         except OSError as err:

@@ -8,9 +8,9 @@ x_coord_mocap, or PRArrayH on x_coord (forward kinematics of the encoders), actu
 PRArrayH on joint_position (q13 q23 q33 q42). Outputs beside our status and stop: PROTS on
 ang_ots_med, PRFloatH on for_jac_det_med, PRMatH on for_jac_med and for_jac_invT_med (as their
 for_jac node fills them), the stop as PRBoolH, and the two signals their nodes obey:
-singularity_external_stop (std_msgs/Bool for their reference generators' external_stop, never
-true before the monitor is armed, see monitoring.arming) and singularity_ok (PRBoolH, true = OK,
-their sing_pin sense, for their admittance nodes' activation_pin).
+singularity_external_stop (std_msgs/Bool for their reference generators' external_stop: the
+latched stop, withheld only before anything was judged, see monitoring.arming) and singularity_ok
+(PRBoolH, true = OK, their sing_pin sense, for their admittance nodes' activation_pin).
 The judging is the ros profile's (monitoring.core); this module only converts messages.
 """
 
@@ -31,9 +31,9 @@ from .qos import RCLCPP_DEFAULT_QOS, stop_deadline_s, with_deadline
 from ..errors import ConfigError
 from ..importers.pr4dof_config import geometry_from_vector
 from ..kinematics import Robot
-from ..monitoring.arming import Arming
+from ..monitoring import arming
 from ..monitoring.core import MonitorCore, Status
-from ..monitoring.decision import Level, Reason
+from ..monitoring.decision import Reason
 from ..monitoring.pose_input import stamp_seconds
 from ..monitoring.pr4dof import forward_jacobian, mocap_stamp, OTS_COLS, ots_row_major, OTS_ROWS
 
@@ -42,7 +42,7 @@ POSE_INPUTS = ('sync', 'mocap', 'coord')
 ARMED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
-"""Latched: a late subscriber (a launch file waiting for the monitor) sees the armed state."""
+"""Latched: a late subscriber (a launch file waiting for the monitor) sees whether it judged."""
 
 PARAMETERS = (
     ParameterSpec('robot_config_params', Parameter.Type.DOUBLE_ARRAY,
@@ -64,15 +64,14 @@ PARAMETERS = (
                   'pr4dof: PRMatH output, (dq/dX)^-T 4 x 4 row-major (their for_jac_invT)'),
     ParameterSpec('external_stop_topic', 'singularity_external_stop',
                   "pr4dof: std_msgs/Bool for their reference generators' external_stop (latched "
-                  'by them on the first true): false until armed, then the latched stop'),
+                  'by them on the first true): the latched stop, false only before the first '
+                  'input was judged (and no latch restored); true as the last word'),
     ParameterSpec('ok_topic', 'singularity_ok',
-                  'pr4dof: PRBoolH, true = OK (armed and not stopped), their sing_pin sense, '
+                  'pr4dof: PRBoolH, true = OK (judged and not stopped), their sing_pin sense, '
                   "for their admittance nodes' activation_pin"),
     ParameterSpec('armed_topic', 'singularity/armed',
-                  'pr4dof: latched std_msgs/Bool, true once armed (start a trajectory only then)'),
-    ParameterSpec('arm_window_s', 0.2,
-                  'pr4dof: clean, fresh, safe input needed since start or reset before the '
-                  'external stop can go true (s)', 0.0, 60.0),
+                  'pr4dof: latched std_msgs/Bool, true once the monitor has judged an input or '
+                  'restored a latch (from then on every stop reaches the external stop topic)'),
     ParameterSpec('joint_position_topic', 'joint_position',
                   'pr4dof: actuator lengths (PRArrayH, data = q13 q23 q33 q42, m)'),
     ParameterSpec('ang_ots_topic', 'ang_ots_med', 'pr4dof: PROTS output (six Omega, four OTS)'),
@@ -159,10 +158,8 @@ class Pr4dofIo:
         self.logger = node.get_logger()
         self._base = core.robot.geometry.base_points.tolist()
         self._plat = core.robot.geometry.platform_points.tolist()
-        self.arming = Arming(p['arm_window_s'])
         if core.latch.stopped and core.latch.latched & Reason.LATCHED:
-            self.arming.restore_latched()
-            self.logger.warning('armed at start: a stop latched by a previous run goes out on '
+            self.logger.warning('a stop latched by a previous run goes out on '
                                 f"{p['external_stop_topic']} at once")
         self._armed_sent: bool | None = None
         self._publish_armed()
@@ -210,12 +207,6 @@ class Pr4dofIo:
         input, init_time = receipt, current_time = publish.
         """
         self.publish_status(status, stamp)
-        clean = bool(status.w) and status.level != Level.STOP and not status.stop
-        if self.arming.sample(clean, self.steady_now()):
-            self.logger.info(f'armed after {self.arming.window_s:g} s of clean input: from now '
-                             'on a stop reaches the external stop topic (before this, none could)')
-            self._publish_armed()
-            self.publish_stop(self.core.latch.stopped)
         if not status.w:
             return
         init_time = _time(received)
@@ -248,23 +239,30 @@ class Pr4dofIo:
             pub.publish(msg)
 
     def _publish_armed(self) -> None:
-        if self._armed_sent is not self.arming.armed:
-            self.armed_pub.publish(Bool(data=self.arming.armed))
-            self._armed_sent = self.arming.armed
+        judged = self.core.latch.armed
+        if self._armed_sent is not judged:
+            self.armed_pub.publish(Bool(data=judged))
+            self._armed_sent = judged
 
-    def publish_stop(self, stopped: bool) -> None:
-        """Our PRBoolH stop, the external stop (false until armed) and the OK pin."""
-        was_armed = self.arming.armed
-        self.arming.stop_state(stopped)
-        if was_armed and not self.arming.armed:
-            self.logger.info('stop cleared by a reset: disarmed until '
-                             f'{self.arming.window_s:g} s of clean input again')
+    def publish_stop(self, stopped: bool, last_word: bool = False) -> None:
+        """
+        Publish our PRBoolH stop, the external stop and the OK pin.
+
+        The external stop is withheld (false) only before anything was judged; last_word sends
+        true on all three stop senses whatever the latch says (the process is ending).
+        """
+        judged = self.core.latch.armed
+        if not last_word and self._armed_sent is not judged:
+            if judged:
+                self.logger.info('first input judged: from now on every stop reaches '
+                                 f'{self.external_pub.topic_name} at once')
             self._publish_armed()
+        stopped = stopped or last_word
         now = _time(self.node_now())
         msg = PRBoolH(data=stopped)
         msg.header.stamp = msg.init_time = msg.current_time = now
         self.stop_pub.publish(msg)
-        self.external_pub.publish(Bool(data=self.arming.external_stop(stopped)))
-        ok = PRBoolH(data=self.arming.ok(stopped))
+        self.external_pub.publish(Bool(data=arming.external_stop(stopped, judged, last_word)))
+        ok = PRBoolH(data=arming.ok_pin(stopped, judged, last_word))
         ok.header.stamp = ok.init_time = ok.current_time = now
         self.ok_pub.publish(ok)

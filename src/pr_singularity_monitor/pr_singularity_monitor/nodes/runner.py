@@ -7,9 +7,12 @@ One-line error and exit 1 on bad configuration, clean shutdown on Ctrl-C or an e
 shutdown.
 
 A node that carries a safety flag (the monitor) passes `guard`: then no exception from a
-callback ends the process (the node is told, latches a stop and spins on), SIGINT and SIGTERM
-are handled here instead of by rclpy (whose handlers shut the context down before the node
-could speak), and `last_word` runs on every way out while the context can still publish.
+callback ends the process (the node is told, latches a stop and spins on), every catchable
+signal whose default action ends the process (TERMINATING_SIGNALS: SIGINT, SIGTERM, SIGHUP from a
+closed terminal, SIGQUIT, SIGUSR1/2, SIGABRT sent by another process, SIGPIPE, SIGALRM, ...) is
+handled here instead of by rclpy (whose handlers shut the context down before the node could
+speak), and `last_word` runs on every way out while the context can still publish. SIGKILL
+cannot be caught: the state file and the stop topic's DDS deadline cover it.
 
 A configuration error goes to stderr and through the ROS logger of the node that refused it
 (its fully qualified logger name, so the console, the ROS log file and /rosout carry it).
@@ -28,6 +31,15 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from ..errors import ConfigError
+
+
+TERMINATING_SIGNALS: tuple[signal.Signals, ...] = tuple(
+    getattr(signal, name) for name in (
+        'SIGINT', 'SIGTERM', 'SIGHUP', 'SIGQUIT', 'SIGUSR1', 'SIGUSR2', 'SIGABRT', 'SIGPIPE',
+        'SIGALRM', 'SIGVTALRM', 'SIGPROF', 'SIGXCPU', 'SIGXFSZ', 'SIGPOLL', 'SIGPWR')
+    if hasattr(signal, name))
+"""Asynchronous signals that end a process by default and can be caught (POSIX, Linux). The
+synchronous fault signals (SIGSEGV, SIGBUS, SIGFPE, SIGILL) are left to the interpreter."""
 
 
 class _Stop:
@@ -74,8 +86,8 @@ def run_node(name: str, make: typing.Callable[[], Node], args: list[str] | None,
     stop = _Stop()
     if guard is not None:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-        signal.signal(signal.SIGINT, stop)
-        signal.signal(signal.SIGTERM, stop)
+        for signum in TERMINATING_SIGNALS:
+            signal.signal(signum, stop)
     else:
         rclpy.init(args=args)
     node = None

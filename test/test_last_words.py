@@ -1,0 +1,116 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Last words on every catchable terminating signal (issue 27), against the monitor executable.
+
+For each signal: the monitor (pr4dof profile) runs clean, so that every output that carries a
+stop reads OK; the signal is sent; then each of /singularity/stop, singularity_stop,
+singularity_external_stop and singularity_ok must have said "stop" as its last word. The probe
+subscribes as their RefPose does (reliable, volatile, depth 1). The monitor's timeouts are long
+(60 s) and sample ages up to 1 s are accepted, so no stall of a busy machine can latch a stop
+before the signal: the test waits for conditions, never for the scheduler.
+"""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import time
+
+import numpy as np
+from pr_msgs.msg import PRArrayH, PRBoolH
+from pr_singularity_monitor.bench.benchmarks import stop_process
+from pr_singularity_monitor.kinematics import Robot
+from pr_singularity_monitor.nodes.qos import RCLCPP_DEFAULT_QOS
+from pr_singularity_monitor.nodes.runner import TERMINATING_SIGNALS
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rosutil import array_h, spin_for, spin_until
+from std_msgs.msg import Bool
+from test_cli_indices import installed_tool
+
+SAFE = np.array([0.1, 0.7, 0.0, 0.0])
+PATIENT = ['-p', 'pose_timeout_s:=60.0', '-p', 'joint_state_timeout_s:=60.0',
+           '-p', 'max_sample_age_s:=1.0', '-p', 'max_future_s:=1.0',
+           '-p', 'max_stamp_skew_s:=0.5', '-p', 'max_repeated_poses:=0']
+"""Start-up and input rules that no stall of this machine shorter than 1 s can trip."""
+LISTED = ('SIGINT', 'SIGTERM', 'SIGHUP', 'SIGQUIT', 'SIGUSR1', 'SIGUSR2', 'SIGABRT', 'SIGPIPE',
+          'SIGALRM')
+"""The signals the issue names; TERMINATING_SIGNALS holds more."""
+
+
+class TheirSide(Node):
+    """Their encoders and synchroniser, and one subscriber per stop-carrying output."""
+
+    def __init__(self, context) -> None:
+        super().__init__('their_side', context=context)
+        self.pose_pub = self.create_publisher(PRArrayH, 'x_mocap_sync', RCLCPP_DEFAULT_QOS)
+        self.joint_pub = self.create_publisher(PRArrayH, 'joint_position', RCLCPP_DEFAULT_QOS)
+        self.seen: dict[str, list[bool]] = {}
+        for topic, kind in (('singularity/stop', Bool), ('singularity_stop', PRBoolH),
+                            ('singularity_external_stop', Bool), ('singularity_ok', PRBoolH)):
+            self.seen[topic] = []
+            self.create_subscription(kind, topic, lambda m, t=topic: self.seen[t].append(m.data),
+                                     RCLCPP_DEFAULT_QOS)
+
+    def last(self) -> dict[str, bool | None]:
+        return {t: (v[-1] if v else None) for t, v in self.seen.items()}
+
+
+OK_STATE = {'singularity/stop': False, 'singularity_stop': False,
+            'singularity_external_stop': False, 'singularity_ok': True}
+STOP_STATE = {'singularity/stop': True, 'singularity_stop': True,
+              'singularity_external_stop': True, 'singularity_ok': False}
+
+
+def test_the_named_signals_are_all_handled() -> None:
+    assert {s.name for s in TERMINATING_SIGNALS} >= set(LISTED)
+    assert signal.SIGKILL not in TERMINATING_SIGNALS and signal.SIGSEGV not in TERMINATING_SIGNALS
+
+
+@pytest.mark.parametrize('name', LISTED)
+def test_every_signal_leaves_a_stop_on_every_output(ros_context, robot: Robot, tmp_path,
+                                                    name: str) -> None:
+    side = TheirSide(ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(side)
+    log = tmp_path / 'monitor.log'
+    with log.open('w') as out:
+        proc = subprocess.Popen([str(installed_tool('monitor')), '--ros-args', *PATIENT,
+                                 '-p', 'input_profile:=pr4dof',
+                                 '-p', f"state_file:={tmp_path / 'state.json'}"],
+                                stdout=out, stderr=subprocess.STDOUT)
+    q = robot.inverse(SAFE)[0]
+    k = 0
+
+    def send_until(predicate, timeout: float) -> bool:
+        nonlocal k
+        end = time.monotonic() + timeout
+        while time.monotonic() < end and proc.poll() is None:
+            if predicate():
+                return True
+            k += 1
+            stamp = time.time()
+            side.joint_pub.publish(array_h(q, stamp, str(k)))
+            side.pose_pub.publish(array_h(SAFE + np.array([1e-7 * (k % 5), 0, 0, 0]), stamp,
+                                          str(k)))
+            spin_for(executor, 0.01)
+        return predicate()
+
+    try:
+        assert spin_until(executor, lambda: side.pose_pub.get_subscription_count() > 0
+                          or proc.poll() is not None, 60.0), 'the monitor never subscribed'
+        assert send_until(lambda: side.last() == OK_STATE, 60.0), \
+            f'never OK: {side.last()}\n{log.read_text(errors="replace")}'
+        n = {t: len(v) for t, v in side.seen.items()}
+        proc.send_signal(getattr(signal, name))
+        assert proc.wait(timeout=30) == 0, log.read_text(errors='replace')
+        spin_until(executor, lambda: all(len(v) > n[t] and v[-1] is STOP_STATE[t]
+                                         for t, v in side.seen.items()), 5.0)
+        assert side.last() == STOP_STATE, (name, {t: v[n[t]:] for t, v in side.seen.items()})
+        assert 'published stop True as the last word' in log.read_text(errors='replace')
+    finally:
+        stop_process(proc)
+        executor.shutdown()
+        side.destroy_node()
