@@ -162,3 +162,20 @@ def test_fk_solves_past_the_strokes_and_says_so(tmp_path, capsys) -> None:
     found = np.array([[s['x'], s['z'], np.radians(s['theta_deg']), np.radians(s['psi_deg'])]
                       for s in sols])
     assert np.min(np.max(np.abs(found - pose), axis=1)) < 1e-7
+
+
+def test_design_check_scans_within_the_strokes_in_force(tmp_path, capsys) -> None:
+    g = geometry(tmp_path)
+    capsys.readouterr()
+    assert main(['design-check', '--geometry', str(g), '--json']) == 0
+    own = json.loads(capsys.readouterr().out)
+    assert own['strokes'] == {'q_min': Q_MIN, 'q_max': Q_MAX,
+                              'source': 'g.yaml: q_lim of pr4dof_config_params.yaml, robot_5p'}
+    assert main(['design-check', '--geometry', str(g), '--json', '--strokes', '0.7', '0.7',
+                 '0.7', '0.6', '1.2', '1.2', '1.2', '1.2']) == 0
+    wide = json.loads(capsys.readouterr().out)
+    assert wide['strokes']['source'] == '--strokes'
+    assert wide['reachable_poses'] > own['reachable_poses']
+    assert main(['design-check', '--geometry', str(g), '--strokes', '0.9', '0.7', '0.7', '0.6',
+                 '0.8', '1.2', '1.2', '1.2']) == 2
+    assert '0 < q_min < q_max' in capsys.readouterr().err
