@@ -1,5 +1,17 @@
 # Copyright 2026 pr-singularity-monitor maintainers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Test helpers for real rclpy executors: bounded spins and a probe node."""
 
 from __future__ import annotations
@@ -9,9 +21,10 @@ import typing
 
 from geometry_msgs.msg import PoseStamped
 import numpy as np
-from pr_msgs.msg import PRArrayH, SingularityStatus
+from pr_msgs.msg import PRArrayH
 from pr_singularity_monitor.kinematics import quaternion_from_angles
 from pr_singularity_monitor.nodes.qos import sensor_qos, STATUS_QOS, STOP_QOS
+from pr_singularity_monitor_msgs.msg import SingularityStatus
 from rclpy.logging import LoggingSeverity
 from rclpy.node import Node
 from rclpy.parameter import Parameter

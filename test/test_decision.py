@@ -1,14 +1,26 @@
 # Copyright 2026 pr-singularity-monitor maintainers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The stop decision: judge(), the latch and its reset, the limits' validation."""
 
 from __future__ import annotations
 
 import math
 
-from pr_msgs.msg import SingularityStatus
 from pr_singularity_monitor.monitoring.decision import (judge, Level, Limits, LimitsError, Reason,
                                                         reason_text, StopLatch)
+from pr_singularity_monitor_msgs.msg import SingularityStatus
 import pytest
 
 LIM = Limits(det_jd_limit=0.015, omega_limit_deg=1.8, warn_margin=0.2)

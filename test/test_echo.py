@@ -1,5 +1,17 @@
 # Copyright 2026 pr-singularity-monitor maintainers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The benchmark's echo node, and the status fill it shares with the monitor."""
 
 from __future__ import annotations
@@ -8,12 +20,12 @@ import math
 import time
 
 from geometry_msgs.msg import PoseStamped
-from pr_msgs.msg import SingularityStatus
 from pr_singularity_monitor.bench.echo import EchoNode, sample_status
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.monitoring.core import Status
 from pr_singularity_monitor.nodes.monitor import fill_status, SPEED_SCALE_TOPIC, STATUS_TOPIC
 from pr_singularity_monitor.nodes.qos import SPEED_SCALE_QOS, STATUS_QOS
+from pr_singularity_monitor_msgs.msg import SingularityStatus
 import pytest
 import rclpy
 from rclpy.context import Context

@@ -1,5 +1,17 @@
 # Copyright 2026 pr-singularity-monitor maintainers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 Fail-safety at the edges, against the monitor executable over DDS (issue 18).
 
@@ -26,12 +38,12 @@ import typing
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 import numpy as np
-from pr_msgs.msg import SingularityStatus
 from pr_singularity_monitor.bench.benchmarks import stop_process
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.monitoring.core import identity_of
 from pr_singularity_monitor.monitoring.decision import Limits, Reason
 from pr_singularity_monitor.nodes.qos import DIAGNOSTICS_QOS, sensor_qos, STATUS_QOS, STOP_QOS
+from pr_singularity_monitor_msgs.msg import SingularityStatus
 import pytest
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import SingleThreadedExecutor

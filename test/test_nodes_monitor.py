@@ -1,5 +1,17 @@
 # Copyright 2026 pr-singularity-monitor maintainers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The monitor node in a real SingleThreadedExecutor with a probe node (own Context per test)."""
 
 from __future__ import annotations
@@ -8,11 +20,11 @@ import math
 import time
 
 import numpy as np
-from pr_msgs.msg import SingularityStatus
 from pr_singularity_monitor.errors import ConfigError
 from pr_singularity_monitor.kinematics import Robot
 from pr_singularity_monitor.monitoring.decision import Reason
 from pr_singularity_monitor.nodes.monitor import MonitorNode, RESET_SERVICE
+from pr_singularity_monitor_msgs.msg import SingularityStatus
 import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rosutil import JUMPY, overrides, Probe, spin_for, spin_until, STALL_PROOF

@@ -1,5 +1,17 @@
 # Copyright 2026 pr-singularity-monitor maintainers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Replay -> monitor -> probe: in one executor, and as separate processes over DDS."""
 
 from __future__ import annotations
@@ -236,7 +248,7 @@ def test_a_looped_replay_with_sim_time_stops_the_monitor_at_the_loop(
     """
     import threading
 
-    from pr_msgs.msg import SingularityStatus
+    from pr_singularity_monitor_msgs.msg import SingularityStatus
     from rclpy.parameter import Parameter
 
     from pr_singularity_monitor.nodes.monitor import MonitorNode

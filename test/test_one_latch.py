@@ -1,5 +1,17 @@
 # Copyright 2026 pr-singularity-monitor maintainers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 One latch, one owner (issue 27): the state file's lock, watch and identity; meaningful limits.
 
@@ -236,3 +248,143 @@ def test_the_omega_floor_is_above_three_noise_sigmas_at_aligned_poses() -> None:
     spread = np.std([ROBOT.indices(poses + rng.normal(size=poses.shape) * sigma).omega_deg - base
                      for _ in range(50)], axis=0).max(axis=1)
     assert OMEGA_LIMIT_FLOOR_DEG >= 3.0 * float(np.median(spread)), np.median(spread)
+
+
+# --- the outside attack on the first version (issue 27 review) -------------------------------
+
+def test_a_symlink_or_a_hard_link_to_a_held_file_is_refused(driven, tmp_path) -> None:
+    state = tmp_path / 'a.json'
+    first = driven(state_file=str(state))
+    (tmp_path / 'link.json').symlink_to(state)
+    with pytest.raises(ConfigError, match='in use by another monitor'):
+        driven(state_file=str(tmp_path / 'link.json'))       # the same real file, the same lock
+    os.link(state, tmp_path / 'hard.json')
+    with pytest.raises(ConfigError, match='hard links'):
+        driven(state_file=str(tmp_path / 'hard.json'))
+    assert not first.node.core.persist_error
+
+
+def test_a_deleted_lock_file_is_taken_again_before_a_second_monitor_can(driven,
+                                                                        tmp_path) -> None:
+    state = tmp_path / 'a.json'
+    first = driven(state_file=str(state))
+    (tmp_path / 'a.json.lock').unlink()
+    first.advance(DT)                                   # one watchdog period
+    with pytest.raises(ConfigError, match='in use by another monitor'):
+        driven(state_file=str(state))
+    assert not first.node.core.persist_error
+
+
+def test_a_second_monitor_that_wins_the_race_for_a_deleted_lock_stops_the_first(
+        driven, tmp_path) -> None:
+    state = tmp_path / 'a.json'
+    first = driven(state_file=str(state))
+    run(first, SAFE)
+    assert not first.stop
+    (tmp_path / 'a.json.lock').unlink()
+    second = driven(state_file=str(state))              # before the first's next period
+    first.advance(DT)
+    assert first.stop and 'held by another process' in first.node.core.persist_error
+    run(first, SAFE, 40)
+    assert not first.reset().success                    # not one owner's latch any more
+    second.destroy()
+
+
+def test_an_edit_that_keeps_size_and_modification_time_is_seen(driven, tmp_path) -> None:
+    state = tmp_path / 'a.json'
+    m = driven(state_file=str(state))
+    latch_unsafe(m)
+    st = os.stat(state)
+    text = state.read_text()
+    forged = text.replace('"stopped": true', '"stopped": false').replace('}', '', 1)
+    forged = forged[:len(text) - 1] + '}'
+    forged = (forged + ' ' * len(text))[:len(text)]
+    with state.open('r+') as f:
+        f.write(forged)
+    os.utime(state, ns=(st.st_atime_ns, st.st_mtime_ns))
+    m.advance(DT)
+    assert saved(state)['stopped'] is True
+
+
+def test_a_state_file_that_cannot_be_written_at_start_holds_the_stop(driven, tmp_path,
+                                                                     monkeypatch) -> None:
+    """Latched, the file deleted, the folder read-only, SIGKILL + respawn: no clean start."""
+    state = tmp_path / 'a.json'
+    m = driven(state_file=str(state))
+    latch_unsafe(m)
+    m.destroy()
+    state.unlink()
+
+    def read_only(*_args, **_kw):
+        raise OSError(30, 'Read-only file system')
+    monkeypatch.setattr(persist, 'save', read_only)
+    again = driven(state_file=str(state))
+    run(again, SAFE, 40)
+    assert again.stop and again.node.core.latch.armed
+    assert not again.reset().success
+
+
+def test_a_fifo_at_the_state_file_path_neither_hangs_nor_starts_clean(driven, tmp_path) -> None:
+    state = tmp_path / 'fifo.json'
+    os.mkfifo(state)
+    m = driven(state_file=str(state))                   # returns: no blocking open
+    run(m, SAFE)
+    assert m.stop and 'not a regular file' in m.node.core.latch_note
+    assert state.is_file() and saved(state)['stopped'] is True      # replaced by ours
+
+
+def test_encoders_another_solution_of_the_same_mode_is_not_believed(driven, tmp_path) -> None:
+    """The review's R7: the file's branch solves the same lengths, same det_jd sign."""
+    state = tmp_path / 'enc.json'
+    p = np.array([0.05, 0.72, 0.0, 0.05])
+    q = ROBOT.inverse(p)[0]
+    sols = ROBOT.forward(q)
+    here = np.sign(ROBOT.indices(p).det_jd[0])
+    others = [x for x, d in zip(sols.poses, sols.det_jd)
+              if np.sign(d) == here and np.max(np.abs(x - p)) > 0.05]
+    assert others, 'the case needs another same-mode solution of these lengths'
+    m = driven(state_file=str(state), pose_source='encoders')
+    digest = m.node.core.digest
+    m.destroy()
+    state.write_text(json.dumps({
+        'format': persist.FORMAT, 'version': persist.VERSION, 'stopped': True,
+        'latched_reason': int(Reason.BAD_INPUT), 'armed': True,
+        'assembly_mode_sign': int(here), 'branch_pose': [float(v) for v in others[0]],
+        'identity_lost': False, 'identity_digest': digest}))
+    again = driven(state_file=str(state), pose_source='encoders')
+    run(again, p, 40, encoders_only=True)
+    assert again.stop and 'initial_pose does not select' in again.node.core.latch_note
+    assert not again.reset().success                   # the branch is not known: not seeded
+
+
+def test_a_subscriber_that_joins_a_latched_stop_hears_it_at_once(driven, ros_context) -> None:
+    """The review's R1: a generator started while latched, before any republish."""
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from std_msgs.msg import Bool
+
+    from test_pr4dof_profile import Pr4dofDriven
+    m = driven(cls=Pr4dofDriven)
+    robot = Robot.default()
+    for _ in range(30):
+        m.pr_pair(robot, SAFE)
+    for _ in range(5):
+        m.pr_pair(robot, UNSAFE)
+    assert m.stop
+    got: list[bool] = []
+    their = Node('their_generator', context=ros_context)
+    their.create_subscription(Bool, 'singularity_external_stop', lambda msg: got.append(msg.data),
+                              1)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(their)
+    for timer in m.node.timers:                         # no republish: only the match speaks
+        timer.cancel()
+    executor.add_node(m.node)
+    try:
+        from rosutil import spin_until
+        assert spin_until(executor, lambda: bool(got), 10.0)
+        assert got[0] is True
+    finally:
+        executor.remove_node(m.node)
+        executor.shutdown()
+        their.destroy_node()

@@ -1,5 +1,17 @@
 # Copyright 2026 pr-singularity-monitor maintainers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 Check the packages as ROS tooling sees them.
 
@@ -22,6 +34,7 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 PKG = ROOT / 'src' / 'pr_singularity_monitor'
 MSGS = ROOT / 'src' / 'pr_msgs'
+OWN_MSGS = ROOT / 'src' / 'pr_singularity_monitor_msgs'
 LAUNCH = PKG / 'launch' / 'singularity_monitor.launch.py'
 
 # Import name -> rosdep key. '(pip)' marks the keys that resolve to pip only (README lists
@@ -42,7 +55,8 @@ ROSDEP_KEYS = {
 PIP_ONLY = {'python3-rosbags-pip', 'mcap-ros2-support'}
 ROS_PACKAGES = {
     'rclpy', 'rcl_interfaces', 'builtin_interfaces', 'std_msgs', 'std_srvs', 'geometry_msgs',
-    'sensor_msgs', 'diagnostic_msgs', 'rosgraph_msgs', 'pr_msgs', 'launch', 'launch_ros',
+    'sensor_msgs', 'diagnostic_msgs', 'rosgraph_msgs', 'pr_msgs', 'pr_singularity_monitor_msgs',
+    'launch', 'launch_ros',
     'ament_index_python', 'ament_flake8', 'ament_pep257', 'pr_singularity_core',
 }
 OWN = {'pr_singularity_monitor'}
@@ -156,25 +170,26 @@ def test_pip_only_keys_are_listed_in_the_readme() -> None:
         assert key in readme, key
 
 
-def test_pr_msgs_declares_the_packages_its_interfaces_use() -> None:
-    package = parse_package(str(MSGS / 'package.xml'))
+@pytest.mark.parametrize('msgs', [MSGS, OWN_MSGS], ids=['pr_msgs', 'own'])
+def test_msg_packages_declare_the_packages_their_interfaces_use(msgs: pathlib.Path) -> None:
+    package = parse_package(str(msgs / 'package.xml'))
     package.validate()
     declared = {d.name for d in package.build_depends + package.exec_depends}
     used = set()
-    for path in sorted(MSGS.glob('msg/*.msg')) + sorted(MSGS.glob('srv/*.srv')):
+    for path in sorted(msgs.glob('msg/*.msg')) + sorted(msgs.glob('srv/*.srv')):
         for line in path.read_text().splitlines():
             field = line.split('#', 1)[0].split()
             if field and '/' in field[0]:
                 used.add(field[0].split('/')[0])
-    cmake = (MSGS / 'CMakeLists.txt').read_text()
+    cmake = (msgs / 'CMakeLists.txt').read_text()
     found = set(re.findall(r'find_package\((\w+) REQUIRED\)', cmake))
     buildtools = {d.name for d in package.buildtool_depends}
-    assert used and used - {'pr_msgs'} <= declared
+    assert used and used - {package.name} <= declared
     assert found - {'ament_cmake'} <= declared | buildtools
     assert 'rosidl_default_runtime' in {d.name for d in package.exec_depends}
 
 
-@pytest.mark.parametrize('folder', [ROOT, PKG, MSGS])
+@pytest.mark.parametrize('folder', [ROOT, PKG, MSGS, OWN_MSGS])
 def test_licence_files_are_the_declared_apache_2(folder: pathlib.Path) -> None:
     text = (folder / 'LICENSE').read_text()
     assert 'Apache License' in text and 'Version 2.0, January 2004' in text

@@ -1,5 +1,17 @@
 # Copyright 2026 pr-singularity-monitor maintainers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 One pr_msgs for both stacks: our interfaces carry the type hashes of the builders' ones.
 
@@ -36,3 +48,15 @@ def test_the_builders_types_are_importable_and_sized_as_theirs() -> None:
     assert len(ots.ots_ang) == 6 and isinstance(ots.ots, PRMat)
     assert len(PRArrayH().data) == 4
     assert Trajectory.Request().is_cart is False
+
+
+def test_pr_msgs_holds_only_their_interfaces() -> None:
+    """REP 144: our own messages are in our own package, not under the builders' name."""
+    share = pathlib.Path(get_package_share_directory('pr_msgs'))
+    names = ({p.stem for p in (share / 'msg').glob('*.msg')}
+             | {p.stem for p in (share / 'srv').glob('*.srv')})
+    assert names == {'PRArray', 'PRArrayH', 'PRBoolH', 'PRFloatH', 'PRForceState', 'PRMat',
+                     'PRMatH', 'PRMocap', 'PROTS', 'PRState', 'Trajectory'}
+    own = pathlib.Path(get_package_share_directory('pr_singularity_monitor_msgs'))
+    own_names = {p.stem for p in (own / 'msg').glob('*.msg')}
+    assert own_names == {'SingularityStatus', 'SingularityLimits'}

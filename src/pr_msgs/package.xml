@@ -3,7 +3,7 @@
 <package format="3">
   <name>pr_msgs</name>
   <version>0.1.0</version>
-  <description>Message types of pr-singularity-monitor (Type II singularity indices and stop state of the 3UPS+RPU knee-rehabilitation parallel robot), and the robot builders' pr_4dof interfaces, wire-compatible, so that one pr_msgs serves both stacks.</description>
+  <description>The robot builders' pr_4dof interfaces (PRArray, PRArrayH, PRBoolH, PRFloatH, PRForceState, PRMat, PRMatH, PRMocap, PROTS, PRState, srv Trajectory), defined again from their interface facts and wire-compatible with theirs (equal RIHS01 type hashes), so that the monitor talks to their stack; it keeps their package name because the type name includes it. This project's own messages are in pr_singularity_monitor_msgs.</description>
   <maintainer email="maintainers@pr-singularity-monitor.org">pr-singularity-monitor maintainers</maintainer>
   <license>Apache-2.0</license>
 

@@ -21,6 +21,7 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>pr_msgs</exec_depend>
+  <exec_depend>pr_singularity_monitor_msgs</exec_depend>
   <!-- the compiled core's Python module (imported by name, importlib); colcon builds it first
        and puts it on the path of this package's tests only when it is declared -->
   <exec_depend>pr_singularity_core</exec_depend>

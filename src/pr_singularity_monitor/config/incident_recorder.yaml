@@ -13,7 +13,7 @@
     record:                         # TOPIC=package/msg/Type; singularity/stop is required
       - mocap/platform/pose=geometry_msgs/msg/PoseStamped
       - joint_states=sensor_msgs/msg/JointState
-      - singularity/status=pr_msgs/msg/SingularityStatus
+      - singularity/status=pr_singularity_monitor_msgs/msg/SingularityStatus
       - singularity/stop=std_msgs/msg/Bool
       - singularity/speed_scale=std_msgs/msg/Float64
       - diagnostics=diagnostic_msgs/msg/DiagnosticArray

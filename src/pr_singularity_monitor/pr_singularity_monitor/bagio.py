@@ -1,5 +1,17 @@
 # Copyright 2026 pr-singularity-monitor maintainers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 rosbag2 (MCAP) reading and writing with rosbags; no rclpy.
 
@@ -31,32 +43,44 @@ CONTROLLER_OTS_TOPIC = '/controller/ang_ots'
 JOINT_NAMES = ('q13', 'q23', 'q33', 'q42')
 
 
-def _pr_msgs_dir() -> pathlib.Path | None:
-    """
-    Return our pr_msgs .msg files.
+MSG_PACKAGES = {'pr_msgs': 'PROTS.msg', 'pr_singularity_monitor_msgs': 'SingularityStatus.msg'}
+"""Our interface packages and one file each holds: the builders' types, and our own."""
+LEGACY_STATUS_PACKAGE = 'pr_msgs'
+"""Before version 0.2 our SingularityStatus and SingularityLimits were in pr_msgs (the builders'
+package name): bags recorded then (incident recordings) name them pr_msgs/msg/...; they are
+registered under that name too, with the same definitions, so those bags stay readable."""
 
-    Installed (share/pr_msgs/msg on AMENT_PREFIX_PATH) or, in a source checkout, beside this
+
+def _msg_dir(package: str) -> pathlib.Path | None:
+    """
+    Return a package's .msg folder.
+
+    Installed (share/<package>/msg on AMENT_PREFIX_PATH) or, in a source checkout, beside this
     package.
     """
+    probe = MSG_PACKAGES[package]
     for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
-        if prefix and (pathlib.Path(prefix) / 'share/pr_msgs/msg/PROTS.msg').is_file():
-            return pathlib.Path(prefix) / 'share/pr_msgs/msg'
-    here = pathlib.Path(__file__).resolve().parents[2] / 'pr_msgs/msg'
-    return here if (here / 'PROTS.msg').is_file() else None
+        if prefix and (pathlib.Path(prefix) / f'share/{package}/msg/{probe}').is_file():
+            return pathlib.Path(prefix) / f'share/{package}/msg'
+    here = pathlib.Path(__file__).resolve().parents[2] / f'{package}/msg'
+    return here if (here / probe).is_file() else None
 
 
 def _register_pr_msgs() -> None:
     """
-    Teach rosbags our pr_msgs types (the builders' PROTS and friends, our status).
+    Teach rosbags our interface types (the builders' PROTS and friends, our status).
 
     So that bags holding them can be written and read without rclpy.
     """
-    folder = _pr_msgs_dir()
-    if folder is None:
-        return
     types: dict = {}
-    for path in sorted(folder.glob('*.msg')):
-        types.update(get_types_from_msg(path.read_text(), f'pr_msgs/msg/{path.stem}'))
+    for package in MSG_PACKAGES:
+        folder = _msg_dir(package)
+        if folder is None:
+            continue
+        names = [package] + ([LEGACY_STATUS_PACKAGE] if package != LEGACY_STATUS_PACKAGE else [])
+        for path in sorted(folder.glob('*.msg')):
+            for name in names:
+                types.update(get_types_from_msg(path.read_text(), f'{name}/msg/{path.stem}'))
     TYPESTORE.register(types)
 
 

@@ -1,5 +1,17 @@
 // Copyright 2026 pr-singularity-monitor maintainers
-// SPDX-License-Identifier: Apache-2.0
+//
+// Licensed under the Apache License, Version 2.0 (the "License");
+// you may not use this file except in compliance with the License.
+// You may obtain a copy of the License at
+//
+//     http://www.apache.org/licenses/LICENSE-2.0
+//
+// Unless required by applicable law or agreed to in writing, software
+// distributed under the License is distributed on an "AS IS" BASIS,
+// WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+// See the License for the specific language governing permissions and
+// limitations under the License.
+//
 // The robot builders' method written in C++ as a fair compiled baseline (bench only): per OTS,
 // Newton-Raphson on their 5-equation system (three reciprocity equations with the locked
 // actuators' TWS, |w| = 1 and the RPU constraint cos(theta) w_x = sin(theta) w_z), tolerance

@@ -1,5 +1,17 @@
 # Copyright 2026 pr-singularity-monitor maintainers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 Benchmarks (`bench`): the project's figure next to a baseline measured in the same run.
 
@@ -503,7 +515,7 @@ def bench_live(rates: typing.Sequence[float], duration_s: float,
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
 
-    from pr_msgs.msg import SingularityStatus
+    from pr_singularity_monitor_msgs.msg import SingularityStatus
 
     from ..nodes.monitor import DIAGNOSTICS_TOPIC, STATUS_TOPIC
     from ..nodes.qos import DIAGNOSTICS_QOS, STATUS_QOS

@@ -1,5 +1,17 @@
 # Copyright 2026 pr-singularity-monitor maintainers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 What the dashboard shows, pure (no ROS, no HTTP), never a stale OK.
 
@@ -238,7 +250,7 @@ class DashboardState:
 
 
 def status_fields(msg: typing.Any) -> dict[str, typing.Any]:
-    """pr_msgs/SingularityStatus -> the JSON fields of /api/status."""
+    """pr_singularity_monitor_msgs/SingularityStatus -> the JSON fields of /api/status."""
     pair = [int(v) for v in msg.dominant_pair]
     return {
         'stop': bool(msg.stop),

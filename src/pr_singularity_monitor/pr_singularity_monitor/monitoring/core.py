@@ -1,5 +1,17 @@
 # Copyright 2026 pr-singularity-monitor maintainers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 The monitor's per-sample state machine, pure.
 
@@ -29,7 +41,7 @@ from .pose_input import InputError, joint_lengths
 from .stamps import JointHistory, skew_problem, StampTracker
 from ..kinematics import Robot
 
-SOURCE_MOCAP, SOURCE_ENCODERS = 1, 2      # pr_msgs/SingularityStatus SOURCE_*
+SOURCE_MOCAP, SOURCE_ENCODERS = 1, 2      # pr_singularity_monitor_msgs/SingularityStatus SOURCE_*
 TRACK_TOL_M = 1e-6
 """An encoder-tracked pose whose leg lengths miss the encoders by more than this is not found."""
 FIRST_TRACK_ITERATIONS = 50
@@ -54,6 +66,9 @@ SEED_MARGIN = 4.0
 """pose_source encoders: a seed is ambiguous when another real forward-kinematics solution of
 the same lengths lies within this many branch tolerances of the seeded pose
 (docs/fail-safety.md)."""
+HOME_PATH_STEPS = 50
+"""pose_source encoders: a restored branch is believed only where initial_pose's solution,
+followed in this many steps along the straight path of the lengths, reaches it."""
 MIN_CLEAN_SAMPLES = 3
 """A reset needs at least this many clean samples of each required stream (two input periods)
 besides reset_window_s of them."""
@@ -74,7 +89,7 @@ def _max_abs_diff(a: typing.Sequence[float], b: typing.Sequence[float]) -> float
 
 
 class Status(typing.NamedTuple):
-    """One published sample (pr_msgs/SingularityStatus without the ROS types)."""
+    """One published sample (our SingularityStatus without the ROS types)."""
 
     stamp: float
     source: int
@@ -267,7 +282,33 @@ class MonitorCore:
                                               for sign in signs)):
             return ('holds a branch in another assembly mode (det_jd sign) than the one '
                     f'initial_pose selects (det_jd {home:+.4f} m^2 there)')
+        if saved.branch_pose is not None:
+            reached = self._branch_from_home(self.arith.inverse(tuple(saved.branch_pose)))
+            if reached is None or self._apart(reached, tuple(saved.branch_pose)) > 1.0:
+                return ('holds a branch that initial_pose does not select (another solution '
+                        'of the same lengths, or one not reached from initial_pose without '
+                        'coming near a singularity)')
         return ''
+
+    def _branch_from_home(self, q: typing.Sequence[float]) -> Pose | None:
+        """
+        Follow initial_pose's solution to the lengths q along the straight path in q.
+
+        HOME_PATH_STEPS Newton continuations; None when a step is lost or det_jd comes within
+        the det_jd limit (near a singularity the branches meet: the path decides nothing).
+        """
+        x = tuple(self.config.initial_pose)
+        q_home = self.arith.inverse(x)
+        limit = self.config.limits.det_jd_limit
+        for k in range(1, HOME_PATH_STEPS + 1):
+            f = k / HOME_PATH_STEPS
+            tracked = self.arith.track(x, tuple(a + (b - a) * f for a, b in zip(q_home, q)), 8)
+            if not tracked.residual_m <= TRACK_TOL_M:
+                return None
+            x = tracked.pose
+            if abs(self.arith.indices(*x).det_jd) < limit:
+                return None
+        return x
 
     # --- latch --------------------------------------------------------------------------
 

@@ -1,5 +1,17 @@
 # Copyright 2026 pr-singularity-monitor maintainers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 The stop decision: limits, levels, reasons and the latch.
 
@@ -21,7 +33,7 @@ _PAIR_LIMBS = tuple((int(lab[0]), int(lab[1])) for lab in PAIR_LABELS)
 
 
 class Level(enum.IntEnum):
-    """Severity of one sample; values equal pr_msgs/SingularityStatus LEVEL_*."""
+    """Severity of one sample; values equal SingularityStatus LEVEL_* (our msgs package)."""
 
     OK = 0
     WARN = 1
@@ -29,7 +41,7 @@ class Level(enum.IntEnum):
 
 
 class Reason(enum.IntFlag):
-    """Why a sample is not OK; bit values equal pr_msgs/SingularityStatus REASON_*."""
+    """Why a sample is not OK; bit values equal SingularityStatus REASON_* (our msgs package)."""
 
     NONE = 0
     DET_BELOW_LIMIT = 1

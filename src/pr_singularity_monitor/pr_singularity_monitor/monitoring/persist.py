@@ -1,5 +1,17 @@
 # Copyright 2026 pr-singularity-monitor maintainers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 The latch state on disk, so that a restart (or a crash and respawn) never clears a stop.
 
@@ -13,6 +25,7 @@ for (identity_digest): a file for another robot is never a clean start. Pure fil
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import hashlib
 import json
@@ -20,6 +33,7 @@ import math
 import os
 import pathlib
 import socket
+import stat
 import tempfile
 import time
 import typing
@@ -69,7 +83,7 @@ def load(path: pathlib.Path) -> tuple[LatchState | None, str]:
     latched.
     """
     try:
-        text = path.read_text(encoding='utf-8')
+        text = _read_regular(path)
     except FileNotFoundError:
         return None, ''
     except OSError as err:
@@ -106,6 +120,38 @@ def load(path: pathlib.Path) -> tuple[LatchState | None, str]:
         return LatchState(stopped, reason, sign, branch, armed, lost, digest), ''
     except (ValueError, KeyError, TypeError, AttributeError) as err:
         return None, f'{path} is corrupt: {err}'
+
+
+def _read_regular(path: pathlib.Path) -> str:
+    """
+    Read a state file that must be one regular file with one name.
+
+    Opened without blocking (a FIFO planted at the path would hang the start otherwise); a
+    file that is no regular file, or that has another name too (a hard link: another monitor
+    could use it under that name), is refused with OSError.
+    """
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise OSError(f'{path} is not a regular file')
+        if st.st_nlink > 1:
+            raise OSError(f'{path} has {st.st_nlink} hard links: another name of it could be '
+                          "another monitor's state file")
+        with os.fdopen(os.dup(fd), 'r', encoding='utf-8') as f:
+            return f.read(1 << 20)
+    finally:
+        os.close(fd)
+
+
+def resolve(path: pathlib.Path) -> pathlib.Path:
+    """
+    Return the state file's real path (symlinks resolved).
+
+    Two monitors that name one file through a symlink then lock the same lock file, and a save
+    (a rename) replaces the file itself, not the link.
+    """
+    return pathlib.Path(os.path.realpath(path))
 
 
 def make_dirs(folder: pathlib.Path) -> None:
@@ -184,9 +230,17 @@ class StateLock:
     def __init__(self, path: pathlib.Path) -> None:
         self.path = path.with_name(path.name + '.lock')
         self._fd: int | None = None
+        self._owner = ''
 
     def acquire(self, owner: str) -> None:
         """Take the lock or raise StateFileInUse naming the holder; OSError if it cannot."""
+        state = self.path.with_name(self.path.name[:-len('.lock')])
+        with contextlib.suppress(FileNotFoundError):
+            links = os.stat(state).st_nlink
+            if links > 1:
+                raise StateFileInUse(
+                    f'state file {state} has {links} hard links: under another name it can be '
+                    "another monitor's state file; give this monitor a file of its own")
         make_dirs(self.path.parent)
         fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
         try:
@@ -206,6 +260,34 @@ class StateLock:
         os.ftruncate(fd, 0)
         os.pwrite(fd, f'{owner}, pid {os.getpid()} on {socket.gethostname()}\n'.encode(), 0)
         self._fd = fd
+        self._owner = owner
+
+    def held(self) -> str:
+        """
+        Return '' while the lock file at the path is the one locked here, else what happened.
+
+        A lock file deleted or replaced by anyone would let a second monitor take a lock of its
+        own: it is taken again at once, and if another process holds the new one, that is said.
+        """
+        if self._fd is None:
+            return ''
+        try:
+            same = os.stat(self.path).st_ino == os.fstat(self._fd).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            return ''
+        old, self._fd = self._fd, None
+        try:
+            self.acquire(self._owner)
+        except StateFileInUse as err:
+            os.close(old)
+            return f'the lock file was replaced and is held by another process: {err}'
+        except OSError as err:
+            self._fd = old
+            return f'the lock file was removed and cannot be made again: {err}'
+        os.close(old)
+        return ''
 
     def release(self) -> None:
         if self._fd is not None:
@@ -218,17 +300,18 @@ class Written:
     """
     What this process last wrote to the state file, to notice anyone else's change.
 
-    The file's inode, size and modification time after each save: a deleted, replaced (another
-    inode) or altered (other size or time) file differs.
+    The file's inode, size, modification and change times after each save: a deleted, replaced
+    (another inode) or altered (other size or times; a hard link changes the change time) file
+    differs.
     """
 
     def __init__(self, path: pathlib.Path) -> None:
         self.path = path
-        self._stat: tuple[int, int, int] | None = None
+        self._stat: tuple[int, int, int, int] | None = None
 
     def record(self) -> None:
         st = os.stat(self.path)
-        self._stat = (st.st_ino, st.st_size, st.st_mtime_ns)
+        self._stat = (st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
 
     def changed(self) -> str:
         """Return '' while the file is as written, else what happened to it."""
@@ -242,6 +325,8 @@ class Written:
             return f'cannot be read ({err.strerror})'
         if st.st_ino != self._stat[0]:
             return 'replaced by another file'
-        if (st.st_size, st.st_mtime_ns) != self._stat[1:]:
+        if (st.st_size, st.st_mtime_ns, st.st_ctime_ns) != self._stat[1:]:
+            # ctime: no one can set it back (utime sets mtime only), so an edit that keeps
+            # size and modification time is seen too; so is a new hard link
             return 'altered'
         return ''

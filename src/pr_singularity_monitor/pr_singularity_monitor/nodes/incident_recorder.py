@@ -1,5 +1,17 @@
 # Copyright 2026 pr-singularity-monitor maintainers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 The incident recorder node: keeps the last seconds and writes them to a bag on every stop.
 
@@ -14,7 +26,7 @@ import pathlib
 import typing
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from pr_msgs.msg import SingularityStatus
+from pr_singularity_monitor_msgs.msg import SingularityStatus
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
@@ -35,10 +47,13 @@ NODE_NAME = 'incident_recorder'
 STOP_TOPIC = 'singularity/stop'         # relative: a namespace moves the recorder with its monitor
 STATUS_TOPIC = 'singularity/status'
 DIAGNOSTICS_TOPIC = 'diagnostics'
+STATUS_TYPES = ('pr_singularity_monitor_msgs/msg/SingularityStatus',
+                'pr_msgs/msg/SingularityStatus')
+"""Our status's type name, and the one it had before it left pr_msgs (older recordings)."""
 DEFAULT_RECORD = [
     'mocap/platform/pose=geometry_msgs/msg/PoseStamped',
     'joint_states=sensor_msgs/msg/JointState',
-    'singularity/status=pr_msgs/msg/SingularityStatus',
+    'singularity/status=pr_singularity_monitor_msgs/msg/SingularityStatus',
     'singularity/stop=std_msgs/msg/Bool',
     'singularity/speed_scale=std_msgs/msg/Float64',
     'diagnostics=diagnostic_msgs/msg/DiagnosticArray',
@@ -94,7 +109,7 @@ def incident_reason(samples: typing.Iterable[recorder.Sample], stop_ns: int,
     for s in samples:
         if s.t_ns < stop_ns - 50_000_000:
             continue
-        if s.topic == status_topic and s.msgtype == 'pr_msgs/msg/SingularityStatus':
+        if s.topic == status_topic and s.msgtype in STATUS_TYPES:
             status = deserialize_message(s.cdr, SingularityStatus)
             if status.stop and status.latched_reason:
                 return reason_text(Reason(status.latched_reason))

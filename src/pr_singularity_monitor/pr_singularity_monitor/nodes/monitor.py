@@ -1,5 +1,17 @@
 # Copyright 2026 pr-singularity-monitor maintainers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 The monitor node: mocap pose + joint states in, singularity status and latched stop flag out.
 
@@ -17,10 +29,10 @@ import typing
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
-from pr_msgs.msg import SingularityLimits, SingularityStatus
+from pr_singularity_monitor_msgs.msg import SingularityLimits, SingularityStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
-from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
@@ -278,8 +290,9 @@ class MonitorNode(Node):
         self.limits = self.core.config.limits
         self.base_frame_id = p['base_frame_id']
         self.episodes = EpisodeLog(self.get_logger())
-        self.state_path = (pathlib.Path(p['state_file']) if p['state_file']
-                           else persist.default_path(self.get_fully_qualified_name()))
+        self.state_path = persist.resolve(pathlib.Path(p['state_file']) if p['state_file']
+                                          else persist.default_path(
+                                              self.get_fully_qualified_name()))
         self.state_lock = persist.StateLock(self.state_path)
         self._take_state_lock()
         try:
@@ -293,6 +306,13 @@ class MonitorNode(Node):
         self._written = persist.Written(self.state_path)
         self._restore_state()
         self._save_state(self.core.state())     # ours from now on: watched, and writable?
+        if self.core.persist_error and not self.core.latch.armed:
+            # a file that cannot be written may be one that could not be read either (deleted
+            # while latched, then the folder made read-only): the start-up stop may hide a real
+            # one, so it is held as latched; resets stay refused until the file can be written
+            self.core.latch.restore(Reason.NONE)
+            self.core.latch_note = ('the state file cannot be written at start, so a stop '
+                                    'latched before this start cannot be ruled out')
         self.core.on_state_change = self._save_state
         self.core.on_stop_change = lambda _stopped: self.publish_stop()
         self.core.on_problem = self.episodes.set
@@ -306,8 +326,12 @@ class MonitorNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         input_qos = sensor_qos(p['sensor_qos_depth'], reliable=p['sensor_qos_reliable'])
         self.status_pub = self.create_publisher(SingularityStatus, STATUS_TOPIC, STATUS_QOS)
+        # a subscriber that joins hears the flag at once, not at the next republish: a
+        # generator started while a stop is latched must never run until then
+        matched = PublisherEventCallbacks(matched=self.on_stop_matched)
         self.stop_pub = self.create_publisher(
-            Bool, STOP_TOPIC, stop_qos(stop_deadline_s(p['stop_publish_rate_hz'])))
+            Bool, STOP_TOPIC, stop_qos(stop_deadline_s(p['stop_publish_rate_hz'])),
+            event_callbacks=matched)
         self.speed_pub = self.create_publisher(Float64, SPEED_SCALE_TOPIC, SPEED_SCALE_QOS)
         self._speed_msg = Float64()
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
@@ -322,7 +346,7 @@ class MonitorNode(Node):
             self.pr4dof = pr4dof_io.Pr4dofIo(
                 self, self.core, p, self._publish_status,
                 lambda: self._node_now(), lambda: self._steady_now(),  # noqa: E731 (tests swap)
-                pose_events, joint_events)
+                pose_events, joint_events, matched)
             self.pose_sub, self.joint_sub = self.pr4dof.pose_sub, self.pr4dof.joint_sub
             inputs = self.pr4dof.inputs
         else:
@@ -446,6 +470,11 @@ class MonitorNode(Node):
                 lost.append(f'{key} publisher gone')
         self.core.tick(self._steady_now(), lost)
 
+    def on_stop_matched(self, info: typing.Any) -> None:
+        """Tell a subscriber that joined a stop-carrying topic the flag now."""
+        if info.current_count_change > 0:
+            self.publish_stop()
+
     def _lost(self, stream: str, event: typing.Any) -> None:
         """
         Count, for /diagnostics, samples the middleware dropped before the callback.
@@ -525,6 +554,7 @@ class MonitorNode(Node):
 
     def _take_state_lock(self) -> None:
         """Own the state file (one latch, one monitor) or refuse to start naming the owner."""
+        self._lock_problem = ''
         try:
             self.state_lock.acquire(self.get_fully_qualified_name())
         except persist.StateFileInUse as err:
@@ -535,6 +565,14 @@ class MonitorNode(Node):
 
     def _watch_state_file(self) -> None:
         """Notice a state file deleted, replaced or altered by anyone else; write ours again."""
+        lost = self.state_lock.held()
+        if lost:
+            # another process owns the latch's file now: this monitor's latch is not one owner's
+            self._lock_problem = f'state file {self.state_path}: {lost}'
+            self.core.persist_error = self._lock_problem
+            self.episodes.set('state_lock', True, f'{self.core.persist_error}; stop latched, '
+                              'resets refused', error=True)
+            self.core.fault()
         change = self._written.changed()
         if not change:
             return
@@ -558,7 +596,7 @@ class MonitorNode(Node):
         try:
             persist.save(self.state_path, state)
             self._written.record()
-            self.core.persist_error = ''
+            self.core.persist_error = self._lock_problem      # sticky: another owns the lock
             self.episodes.set('state_file', False)
         except OSError as err:
             self.core.persist_error = f'cannot write the state file {self.state_path}: {err}'

@@ -1,5 +1,17 @@
 # Copyright 2026 pr-singularity-monitor maintainers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 The monitor's pr4dof input/output profile: the builders' own topics and types (pr_4dof).
 
@@ -126,7 +138,8 @@ class Pr4dofIo:
     def __init__(self, node: Node, core: MonitorCore, p: dict[str, typing.Any],
                  publish_status: typing.Callable[[Status, typing.Any], None],
                  node_now: typing.Callable[[], float], steady_now: typing.Callable[[], float],
-                 pose_events: typing.Any, joint_events: typing.Any) -> None:
+                 pose_events: typing.Any, joint_events: typing.Any,
+                 stop_events: typing.Any = None) -> None:
         self.core, self.publish_status = core, publish_status
         self.node_now, self.steady_now = node_now, steady_now
         qos = RCLCPP_DEFAULT_QOS
@@ -149,11 +162,14 @@ class Pr4dofIo:
         # the stop-like outputs offer the stop topic's deadline (docs/nodes.md): a subscriber
         # asking for it is told when the monitor dies; their rclcpp defaults still match
         stop_like = with_deadline(qos, stop_deadline_s(p['stop_publish_rate_hz']))
-        self.stop_pub = node.create_publisher(PRBoolH, p['pr4dof_stop_topic'], stop_like)
+        self.stop_pub = node.create_publisher(PRBoolH, p['pr4dof_stop_topic'], stop_like,
+                                              event_callbacks=stop_events)
         self.jac_pub = node.create_publisher(PRMatH, p['for_jac_topic'], qos)
         self.jac_inv_t_pub = node.create_publisher(PRMatH, p['for_jac_invT_topic'], qos)
-        self.external_pub = node.create_publisher(Bool, p['external_stop_topic'], stop_like)
-        self.ok_pub = node.create_publisher(PRBoolH, p['ok_topic'], stop_like)
+        self.external_pub = node.create_publisher(Bool, p['external_stop_topic'], stop_like,
+                                                  event_callbacks=stop_events)
+        self.ok_pub = node.create_publisher(PRBoolH, p['ok_topic'], stop_like,
+                                            event_callbacks=stop_events)
         self.armed_pub = node.create_publisher(Bool, p['armed_topic'], ARMED_QOS)
         self.logger = node.get_logger()
         self._base = core.robot.geometry.base_points.tolist()
