@@ -44,7 +44,9 @@ std::array<psc::Vec3, 4> points(const Array & a, const char * what)
   auto r = a.unchecked<2>();
   std::array<psc::Vec3, 4> out;
   for (int i = 0; i < 4; ++i) {
-    for (int k = 0; k < 3; ++k) {out[i][k] = r(i, k);}
+    for (int k = 0; k < 3; ++k) {
+      out[i][k] = r(i, k);
+    }
   }
   return out;
 }
@@ -61,7 +63,9 @@ template<std::size_t N>
 py::tuple tup(const std::array<double, N> & v)
 {
   py::tuple t(N);
-  for (std::size_t i = 0; i < N; ++i) {t[i] = py::float_(v[i]);}
+  for (std::size_t i = 0; i < N; ++i) {
+    t[i] = py::float_(v[i]);
+  }
   return t;
 }
 
@@ -214,20 +218,22 @@ public:
   /// Seconds per indices() call, each timed in C++ (steady_clock), in path order.
   Array time_indices(const Array & poses) const
   {
-    return time_each(poses, [this](const double * x) {
+    const auto call = [this](const double * x) {
         const psc::Indices ind = psc::indices(g_, {x[0], x[1], x[2], x[3]});
         return used(ind);
-      });
+      };
+    return time_each(poses, call);
   }
 
   /// Seconds per call of the legs and the adjugate of dq/dX alone, each timed in C++: what any
   /// method of this closed form computes before the OTS axes and the angles (bench ceiling).
   Array time_legs_adjugate(const Array & poses) const
   {
-    return time_each(poses, [this](const double * x) {
+    const auto call = [this](const double * x) {
         const psc::Adjugate adj = psc::adjugate(psc::leg_rows(g_, {x[0], x[1], x[2], x[3]}).rows);
         return adj.det + sum(adj.columns);
-      });
+      };
+    return time_each(poses, call);
   }
 
   /// Seconds per call of the least this closed form computes for what the builders' method
@@ -237,7 +243,7 @@ public:
   /// ceiling of x10.
   Array time_minimal(const Array & poses) const
   {
-    return time_each(poses, [this](const double * x) {
+    const auto call = [this](const double * x) {
         const psc::Adjugate adj = psc::adjugate(psc::leg_rows(g_, {x[0], x[1], x[2], x[3]}).rows);
         double n[4];
         for (int i = 0; i < 4; ++i) {
@@ -252,7 +258,8 @@ public:
           out += std::acos(std::min(1.0, dot));
         }
         return out;
-      });
+      };
+    return time_each(poses, call);
   }
 
   /// Seconds per call of the timer alone (a call that only adds two of the pose's values): what
@@ -357,8 +364,12 @@ psc::Transform transform(const Array & rotation, const Array & translation)
     throw std::invalid_argument("a transform needs a 3x3 rotation and 3 translations");
   }
   psc::Transform t;
-  for (int i = 0; i < 9; ++i) {t.rotation[i] = rotation.data()[i];}
-  for (int i = 0; i < 3; ++i) {t.translation[i] = translation.data()[i];}
+  for (int i = 0; i < 9; ++i) {
+    t.rotation[i] = rotation.data()[i];
+  }
+  for (int i = 0; i < 3; ++i) {
+    t.translation[i] = translation.data()[i];
+  }
   return t;
 }
 

@@ -46,7 +46,7 @@ psc::Pose pose_of(unsigned k)
   auto u = [&](unsigned salt) {
       unsigned h = (k + 1) * 2654435761u ^ (salt * 40503u);
       h ^= h >> 13; h *= 0x5bd1e995u; h ^= h >> 15;
-      return (h & 0xFFFFFF) / double(0xFFFFFF);
+      return (h & 0xFFFFFF) / static_cast<double>(0xFFFFFF);
     };
   return {-0.2 + 0.45 * u(1), 0.6 + 0.25 * u(2), -0.5 + 1.0 * u(3), -0.5 + 1.2 * u(4)};
 }
@@ -63,7 +63,9 @@ void check_geometry(const psc::Geometry & g, const char * name)
     for (int r = 0; r < 4; ++r) {
       for (int c = 0; c < 4; ++c) {
         double s = 0.0;
-        for (int m = 0; m < 4; ++m) {s += legs.rows[r][m] * adj.columns[c][m];}
+        for (int m = 0; m < 4; ++m) {
+          s += legs.rows[r][m] * adj.columns[c][m];
+        }
         worst = std::fmax(worst, std::fabs(s - (r == c ? adj.det : 0.0)));
       }
     }
@@ -89,7 +91,9 @@ void check_geometry(const psc::Geometry & g, const char * name)
     start[2] += 0.0087;
     const psc::Tracked t = psc::track(g, start, legs.q, 20);
     double off = 0.0;
-    for (int i = 0; i < 4; ++i) {off = std::fmax(off, std::fabs(t.pose[i] - x[i]));}
+    for (int i = 0; i < 4; ++i) {
+      off = std::fmax(off, std::fabs(t.pose[i] - x[i]));
+    }
     if (std::fabs(adj.det) > 1e-3) {
       std::snprintf(what, sizeof(what), "%s: track(inverse(x)) = x", name);
       check(t.residual_m < 1e-10 && off < 1e-8, what, off);
@@ -110,7 +114,9 @@ void check_geometry(const psc::Geometry & g, const char * name)
     const psc::Escape e = psc::escape(g, x, lim_det, lim_om, ind);
     if (std::isfinite(e.escape_q[0]) && std::fabs(adj.det) > 1e-2) {
       psc::Row4 q = ind.q;
-      for (int i = 0; i < 4; ++i) {q[i] += 1e-6 * e.escape_q[i];}
+      for (int i = 0; i < 4; ++i) {
+        q[i] += 1e-6 * e.escape_q[i];
+      }
       const psc::Tracked moved = psc::track(g, x, q, 20);
       const psc::Indices after = psc::indices(g, moved.pose);
       const double r0 = std::fmin(std::fabs(ind.det_jd) / lim_det, ind.omega_min_deg / lim_om);
@@ -154,8 +160,9 @@ int main()
     const psc::NewtonResult r = newton.indices(x);
     const psc::Indices ind = psc::indices(table1, x);
     check(r.det_jd == ind.det_jd, "Newton baseline det from the same closed form", r.det_jd);
-    for (int p = 0; p < 6; ++p) {worst = std::fmax(worst, std::fabs(r.omega_deg[p] -
-          ind.omega_deg[p]));}
+    for (int p = 0; p < 6; ++p) {
+      worst = std::fmax(worst, std::fabs(r.omega_deg[p] - ind.omega_deg[p]));
+    }
   }
   check(worst < 1e-3, "Newton baseline Omega = closed form", worst);
 
@@ -183,7 +190,9 @@ int main()
   // approach: r falling linearly at 1 per second reaches 1 in (r - 1) s
   psc::Approach approach(0.2);
   psc::ApproachResult res{};
-  for (int k = 0; k <= 50; ++k) {res = approach.update(k * 1e-3, 2.0 - k * 1e-3, 5.0, false);}
+  for (int k = 0; k <= 50; ++k) {
+    res = approach.update(k * 1e-3, 2.0 - k * 1e-3, 5.0, false);
+  }
   check(std::fabs(res.time_to_limit_s - (1.0 - 0.05)) < 1e-6, "time to limit",
     res.time_to_limit_s);
   check(res.speed_scale == 1.0, "speed scale 1 above the warn band", res.speed_scale);
@@ -198,7 +207,9 @@ int main()
   psc::polish(table1, seeds, q_exact, 8, residual);
   for (int k = 0; k < 2; ++k) {
     double off = 0.0;
-    for (int r = 0; r < 4; ++r) {off = std::max(off, std::fabs(seeds[k][r] - exact[r]));}
+    for (int r = 0; r < 4; ++r) {
+      off = std::max(off, std::fabs(seeds[k][r] - exact[r]));
+    }
     check(residual[k] < 1e-13 && off < 1e-10, "polish converges to the pose", off);
   }
   check(std::isnan(residual[2]), "polish: a NaN seed has a NaN residual", residual[2]);

@@ -26,14 +26,18 @@ int main(int argc, char ** argv)
   const psc::Geometry geometry = psc::Geometry::table1();
   psc::Pose pose{0.0, 0.70, 0.0, 0.0};
   if (argc == 5) {
-    for (int k = 0; k < 4; ++k) {pose[k] = std::strtod(argv[k + 1], nullptr);}
+    for (int k = 0; k < 4; ++k) {
+      pose[k] = std::strtod(argv[k + 1], nullptr);
+    }
   }
   const psc::Indices ind = psc::indices(geometry, pose);
   std::printf("det_jd %.9f omega_min_deg %.6f pair %d%d\n", ind.det_jd, ind.omega_min_deg,
     ind.dominant_pair[0], ind.dominant_pair[1]);
   // encoders move 1 mm: the forward kinematics on the same branch, warm-started from pose
   psc::Row4 q = ind.q;
-  for (double & qi : q) {qi += 1e-3;}
+  for (double & qi : q) {
+    qi += 1e-3;
+  }
   const psc::Tracked t = psc::track(geometry, pose, q);
   const psc::Escape e = psc::escape(geometry, t.pose, 0.015, 1.8);
   std::printf("tracked x %.6f z %.6f residual %.3g m; escape_q %.4f %.4f %.4f %.4f\n",

@@ -121,14 +121,20 @@ inline Escape escape(
     return out;
   }
   std::array<Row4, 4> own;
-  for (int m = 0; m < 4; ++m) {own[m] = detail::mat_vec(hess[m], cols[m]);}
+  for (int m = 0; m < 4; ++m) {
+    own[m] = detail::mat_vec(hess[m], cols[m]);
+  }
   Row4 d_det;
-  for (int k = 0; k < 4; ++k) {d_det[k] = own[0][k] + own[1][k] + own[2][k] + own[3][k];}
+  for (int k = 0; k < 4; ++k) {
+    d_det[k] = own[0][k] + own[1][k] + own[2][k] + own[3][k];
+  }
   if (r_det <= r_om) {
     const double sign = det > 0 ? 1.0 : -1.0;
     out.binding_det = true;
     out.ratio = r_det;
-    for (int k = 0; k < 4; ++k) {out.dr_dx[k] = sign * d_det[k] / det_jd_limit;}
+    for (int k = 0; k < 4; ++k) {
+      out.dr_dx[k] = sign * d_det[k] / det_jd_limit;
+    }
     out.escape_q = detail::to_q(out.dr_dx, cols, det);
     return out;
   }
@@ -141,7 +147,9 @@ inline Escape escape(
   for (int side = 0; side < 2; ++side) {
     const int n = ns[side];
     std::array<Row4, 4> h;
-    for (int m = 0; m < 4; ++m) {h[m] = detail::mat_vec(hess[m], cols[n]);}
+    for (int m = 0; m < 4; ++m) {
+      h[m] = detail::mat_vec(hess[m], cols[n]);
+    }
     const double t = cols[n][2], p = cols[n][3];
     for (int k = 0; k < 4; ++k) {
       const double dth = (d_det[k] * t - cols[0][2] * h[0][k] - cols[1][2] * h[1][k] -

@@ -22,6 +22,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "pr_singularity_core/kinematics.hpp"
 
@@ -112,7 +113,7 @@ public:
 
 private:
   /// Gaussian elimination with partial pivoting on the augmented 5x6 matrix.
-  static bool solve5(double (&m)[5][6], double (&x)[5])
+  static bool solve5(double (& m)[5][6], double (& x)[5])
   {
     constexpr int n = 5;
     for (int col = 0; col < n; ++col) {

@@ -63,7 +63,9 @@ inline void polish(
     bool done = true;
     for (std::size_t k = 0; k < n; ++k) {
       legs[k] = leg_rows(g, x[k]);
-      for (int i = 0; i < 4; ++i) {dq[k][i] = legs[k].q[i] - q[i];}
+      for (int i = 0; i < 4; ++i) {
+        dq[k][i] = legs[k].q[i] - q[i];
+      }
       residual[k] = detail::nan_max_abs(dq[k]);
       done = done && (!std::isfinite(residual[k]) || residual[k] < kPolishDoneResidual);
     }

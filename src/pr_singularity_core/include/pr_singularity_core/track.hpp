@@ -92,7 +92,9 @@ inline Tracked track(
       out.has_linear_step = true;
       out.linear_step = {-step[0], -step[1], -step[2], -step[3]};
     }
-    for (int r = 0; r < 4; ++r) {x[r] = x[r] - step[r];}
+    for (int r = 0; r < 4; ++r) {
+      x[r] = x[r] - step[r];
+    }
   }
   return out;   // not reached: k == iterations returns
 }
