@@ -98,7 +98,7 @@ def test_demo_runs_the_main_job(tmp_path: pathlib.Path,
     for name in ('VT1', 'VT2', 'VT3', 'ACT1', 'ACT2', 'ACT3'):
         assert name in out
     assert 'Verification **PASSED**' in out
-    assert 'stop raised at pose' in out and 'OMEGA_BELOW_LIMIT' in out
+    assert 'singular stop at pose' in out and 'OMEGA_BELOW_LIMIT' in out
     incidents = list((tmp_path / 'incidents').glob('incident_*'))     # the stop was kept
     assert len(incidents) == 1 and str(incidents[0]) in out
     report = (tmp_path / 'report.md').read_text()

@@ -16,4 +16,4 @@
       - singularity/status=pr_singularity_monitor_msgs/msg/SingularityStatus
       - singularity/stop=std_msgs/msg/Bool
       - singularity/speed_scale=std_msgs/msg/Float64
-      - diagnostics=diagnostic_msgs/msg/DiagnosticArray
+      - /diagnostics=diagnostic_msgs/msg/DiagnosticArray  # absolute, as diagnostic_updater

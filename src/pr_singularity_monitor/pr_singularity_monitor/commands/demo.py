@@ -37,6 +37,7 @@ from .common import add_geometry_argument, CliError, fmt, format_table, load_rob
 from .report import build_report
 from ..bagio import JOINT_STATES_TOPIC, POSE_TOPIC
 from ..kinematics import Robot
+from ..monitoring.decision import Reason
 from ..monitoring.pose_input import stamp_seconds
 from ..paper import PUBLISHED_END_POSES
 from ..paper import SAMPLE_PERIOD_S
@@ -111,12 +112,21 @@ def replay_demo(bag: pathlib.Path, rate: float, geometry: str | None,
     if k is None:
         lines.append('the monitor never raised the stop after start-up')
         return '\n'.join(lines)
-    s = statuses[k]
-    t = _stamp(s) - t0
-    lines.append(f'stop raised at pose {k} (t = {t:.3f} s, reference sample '
-                 f'{int(t / SAMPLE_PERIOD_S)}): det_jd {s.det_jd:.5f} (limit '
-                 f'{s.limits.det_jd_limit}), Omega_{s.dominant_pair[0]},{s.dominant_pair[1]} '
-                 f'{s.omega_min_deg:.3f} deg (limit {s.limits.omega_limit_deg}); {s.reason_text}')
+    singular = first_singular(statuses, k)
+    if singular != k:
+        lines.append(f'first stop at pose {k}, not a singular one: {statuses[k].reason_text} '
+                     "(a stall of this machine longer than the demo's input timeouts latches a "
+                     'stale-input stop, as the rules say it must)')
+    if singular is None:
+        lines.append('no pose after it was judged below the limits')
+    else:
+        s = statuses[singular]
+        t = _stamp(s) - t0
+        lines.append(f'singular stop at pose {singular} (t = {t:.3f} s, reference sample '
+                     f'{int(t / SAMPLE_PERIOD_S)}): det_jd {s.det_jd:.5f} (limit '
+                     f'{s.limits.det_jd_limit}), Omega_{s.dominant_pair[0]},'
+                     f'{s.dominant_pair[1]} {s.omega_min_deg:.3f} deg (limit '
+                     f'{s.limits.omega_limit_deg}); {s.reason_text}')
     lines.append(f'stop still latched at the last pose: {stops[-1]}')
     for folder in recorders[0].written:
         lines.append(f'incident bag (5 s before to 2 s after the stop; replay it with the '
@@ -124,6 +134,15 @@ def replay_demo(bag: pathlib.Path, rate: float, geometry: str | None,
     if not recorders[0].written:
         lines.append('no incident bag was written (see the log above)')
     return '\n'.join(lines)
+
+
+SINGULAR = int(Reason.DET_BELOW_LIMIT | Reason.OMEGA_BELOW_LIMIT | Reason.AC_POINT)
+"""Reason bits of a pose judged at or past the singularity limits."""
+
+
+def first_singular(statuses: typing.Sequence[typing.Any], start: int) -> int | None:
+    """Index of the first status from start on whose own sample was judged singular."""
+    return next((k for k in range(start, len(statuses)) if statuses[k].reason & SINGULAR), None)
 
 
 def first_latched_stop(stops: list[bool]) -> int | None:

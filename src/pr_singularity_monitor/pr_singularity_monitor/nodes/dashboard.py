@@ -36,8 +36,8 @@ from rclpy.node import Node
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from .monitor import (DIAGNOSTIC_SUFFIX, DIAGNOSTICS_TOPIC, RESET_SERVICE, STATUS_TOPIC,
-                      STOP_TOPIC)
+from .monitor import (DIAGNOSTIC_SUFFIX, DIAGNOSTICS_TOPIC, in_namespace, RESET_SERVICE,
+                      STATUS_TOPIC, STOP_TOPIC)
 from .parameters import declare_all, ParameterSpec
 from .qos import DEFAULT_STOP_RATE_HZ, DIAGNOSTICS_QOS, STATUS_QOS, stop_deadline_s, stop_qos
 from .runner import run_node
@@ -181,9 +181,11 @@ class DashboardNode(Node):
 
     def on_diagnostics(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
+            if not in_namespace(status.name, self.get_namespace()):
+                continue                        # /diagnostics is absolute: another robot's
             if status.name.endswith(DIAGNOSTIC_SUFFIX):
                 self.state.on_diagnostics({kv.key: kv.value for kv in status.values})
-            elif status.name.startswith(RECORDER_DIAGNOSTICS):
+            elif status.name.split(':', 1)[0].rsplit('/', 1)[-1] == RECORDER_DIAGNOSTICS:
                 level = status.level
                 level = level[0] if isinstance(level, (bytes, bytearray)) else int(level)
                 self.state.on_recorder(DIAGNOSTIC_LEVELS.get(level, 'ERROR'), status.message)

@@ -32,7 +32,7 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Bool
 
-from .monitor import DIAGNOSTIC_SUFFIX
+from .monitor import DIAGNOSTIC_SUFFIX, DIAGNOSTICS_TOPIC as MONITOR_DIAGNOSTICS, in_namespace
 from .parameters import declare_all, ParameterSpec
 from .qos import DEFAULT_STOP_RATE_HZ, DIAGNOSTICS_QOS, sensor_qos, stop_deadline_s, stop_qos
 from .replay import message_class
@@ -46,7 +46,7 @@ from ..monitoring.decision import Reason, reason_text
 NODE_NAME = 'incident_recorder'
 STOP_TOPIC = 'singularity/stop'         # relative: a namespace moves the recorder with its monitor
 STATUS_TOPIC = 'singularity/status'
-DIAGNOSTICS_TOPIC = 'diagnostics'
+DIAGNOSTICS_TOPIC = MONITOR_DIAGNOSTICS   # absolute: /diagnostics in every namespace
 STATUS_TYPES = ('pr_singularity_monitor_msgs/msg/SingularityStatus',
                 'pr_msgs/msg/SingularityStatus')
 """Our status's type name, and the one it had before it left pr_msgs (older recordings)."""
@@ -56,7 +56,7 @@ DEFAULT_RECORD = [
     'singularity/status=pr_singularity_monitor_msgs/msg/SingularityStatus',
     'singularity/stop=std_msgs/msg/Bool',
     'singularity/speed_scale=std_msgs/msg/Float64',
-    'diagnostics=diagnostic_msgs/msg/DiagnosticArray',
+    '/diagnostics=diagnostic_msgs/msg/DiagnosticArray',
 ]
 
 PARAMETERS = (
@@ -97,7 +97,7 @@ def parse_record(items: typing.Sequence[str]) -> list[tuple[str, str]]:
 
 def incident_reason(samples: typing.Iterable[recorder.Sample], stop_ns: int,
                     status_topic: str = '/' + STATUS_TOPIC,
-                    diagnostics_topic: str = '/' + DIAGNOSTICS_TOPIC) -> str:
+                    diagnostics_topic: str = DIAGNOSTICS_TOPIC, namespace: str = '/') -> str:
     """
     Why the monitor stopped: the latched reasons of its first stopped status at or after the stop.
 
@@ -115,13 +115,14 @@ def incident_reason(samples: typing.Iterable[recorder.Sample], stop_ns: int,
                 return reason_text(Reason(status.latched_reason))
         elif s.topic == diagnostics_topic and not from_diagnostics and \
                 s.msgtype == 'diagnostic_msgs/msg/DiagnosticArray':
-            from_diagnostics = _diagnostics_reason(deserialize_message(s.cdr, DiagnosticArray))
+            from_diagnostics = _diagnostics_reason(deserialize_message(s.cdr, DiagnosticArray),
+                                                   namespace)
     return from_diagnostics or 'UNKNOWN'
 
 
-def _diagnostics_reason(array: DiagnosticArray) -> str:
+def _diagnostics_reason(array: DiagnosticArray, namespace: str) -> str:
     for status in array.status:
-        if status.name.endswith(DIAGNOSTIC_SUFFIX):
+        if status.name.endswith(DIAGNOSTIC_SUFFIX) and in_namespace(status.name, namespace):
             values = {kv.key: kv.value for kv in status.values}
             reason = values.get('latched_reason', '')
             if values.get('stop') == 'True' and reason not in ('', 'NONE'):
@@ -155,7 +156,7 @@ class IncidentRecorderNode(Node):
                 qos.depth = RELIABLE.depth
                 kwargs['event_callbacks'] = SubscriptionEventCallbacks(
                     deadline=self.on_stop_deadline, incompatible_qos=self.on_stop_incompatible)
-            elif own.startswith('singularity/') or own == DIAGNOSTICS_TOPIC:
+            elif own.startswith('singularity/') or own == DIAGNOSTICS_TOPIC.lstrip('/'):
                 qos = RELIABLE
             else:
                 qos = BEST_EFFORT
@@ -166,7 +167,7 @@ class IncidentRecorderNode(Node):
         resolved = {t.lstrip('/'): self.resolve_topic_name(t) for t, _ in topics}
         self.stop_topic = resolved[STOP_TOPIC]
         self.status_topic = resolved.get(STATUS_TOPIC, self.resolve_topic_name(STATUS_TOPIC))
-        self.diagnostics_topic = resolved.get(DIAGNOSTICS_TOPIC,
+        self.diagnostics_topic = resolved.get(DIAGNOSTICS_TOPIC.lstrip('/'),
                                               self.resolve_topic_name(DIAGNOSTICS_TOPIC))
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
                                               DIAGNOSTICS_QOS)
@@ -215,7 +216,7 @@ class IncidentRecorderNode(Node):
     def _write(self, incident: recorder.Incident) -> None:
         samples = self.recorder.window(incident)
         reason = incident_reason(self.recorder.buffer, incident.stop_ns, self.status_topic,
-                                 self.diagnostics_topic)
+                                 self.diagnostics_topic, self.get_namespace())
         folder = self.root / recorder.incident_name(incident.stop_ns, reason)
         custom = {'stop_time_ns': str(incident.stop_ns), 'reason': reason,
                   'window': f'{self.recorder.pre_ns / 1e9} s before to '
@@ -244,7 +245,8 @@ class IncidentRecorderNode(Node):
 
     def publish_diagnostics(self) -> None:
         """incident_recorder: OK, WARN (the stop topic is silent), ERROR (an incident lost)."""
-        status = DiagnosticStatus(name=f'{NODE_NAME}: incidents', hardware_id='3UPS+RPU')
+        status = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: incidents',
+                                  hardware_id='3UPS+RPU')
         if self.lost:
             status.level = DiagnosticStatus.ERROR
             status.message = (f'{len(self.lost)} incident(s) LOST (not written; disk full or '

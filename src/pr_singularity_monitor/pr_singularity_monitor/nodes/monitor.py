@@ -181,9 +181,24 @@ STOP_TOPIC = 'singularity/stop'
 SPEED_SCALE_TOPIC = 'singularity/speed_scale'
 RESET_SERVICE = 'singularity/reset'
 ACCEPT_ASSEMBLY_MODE_SERVICE = 'singularity/accept_assembly_mode'
-DIAGNOSTICS_TOPIC = 'diagnostics'
+DIAGNOSTICS_TOPIC = '/diagnostics'
+"""Absolute, as diagnostic_updater publishes it: the standard aggregator listens there, whatever
+the namespace; each status's name carries the node's fully qualified name."""
 DIAGNOSTIC_SUFFIX = ': Type II singularity'
 """The status name is the node's fully qualified name + this: two monitors never collide."""
+
+
+def in_namespace(status_name: str, namespace: str) -> bool:
+    """
+    Tell whether a /diagnostics status ('<fully qualified node>: ...') is of a node in namespace.
+
+    Directly in it, not below: a namespaced dashboard or recorder reads its own monitor only.
+    """
+    node = status_name.split(':', 1)[0]
+    prefix = namespace.rstrip('/') + '/'
+    return node.startswith(prefix) and '/' not in node[len(prefix):]
+
+
 LIMIT_PARAMETERS = ('det_jd_limit', 'omega_limit_deg', 'warn_margin', 'calibration_source')
 
 

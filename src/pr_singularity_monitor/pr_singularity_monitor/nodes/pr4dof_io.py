@@ -115,9 +115,15 @@ def robot_from_params(robot: Robot, p: dict[str, typing.Any], logger: typing.Any
         raise ConfigError('robot_config_params is read in input_profile pr4dof only; use '
                           'geometry_file (e.g. from import-geometry) in the ros profile')
     geometry = geometry_from_vector(vector, base=robot.geometry, name='robot_config_params')
-    logger.info(f'geometry from robot_config_params {list(vector)} (wins over geometry_file '
-                f"{p['geometry_file'] or '(Table 1)'}; strokes {list(geometry.q_min)}.."
-                f'{list(geometry.q_max)} m from it)')
+    text = (f'geometry from robot_config_params {list(vector)} (wins over geometry_file '
+            f"{p['geometry_file'] or '(Table 1)'}); strokes {list(geometry.q_min)}.."
+            f"{list(geometry.q_max)} m from {p['geometry_file'] or 'the Table 1 defaults'}")
+    if p['geometry_file']:
+        logger.info(text)
+    else:
+        # their 11-vector has no strokes: say loudly that these are not the build's
+        logger.warning(text + ", NOT this build's: pass geometry_file from import-geometry "
+                       "(their q_lim) for the build's strokes")
     return Robot(geometry)
 
 
