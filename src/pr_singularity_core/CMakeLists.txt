@@ -53,19 +53,25 @@ if(BUILD_TESTING)
   add_test(NAME core_selftest COMMAND core_selftest)
 endif()
 
-# Python bindings, installed where colcon's setup puts Python modules on PYTHONPATH.
+# Python bindings, installed where colcon's setup puts Python modules on PYTHONPATH. pybind11
+# through its CMake config first (ROS's pybind11_vendor, Debian's pybind11-dev, a prefix on
+# CMAKE_PREFIX_PATH or -Dpybind11_DIR=...), else the pip wheel of this interpreter
+# (python -m pybind11 --cmakedir: the pinned wheel that make setup installs in the venv).
 find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
-if(NOT pybind11_DIR)
+find_package(pybind11_vendor QUIET)
+find_package(pybind11 CONFIG QUIET)
+if(NOT pybind11_FOUND)
   execute_process(
     COMMAND "${Python3_EXECUTABLE}" -m pybind11 --cmakedir
     OUTPUT_VARIABLE _pybind11_dir OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE _rc)
   if(NOT _rc EQUAL 0)
-    message(FATAL_ERROR "pybind11 not found for ${Python3_EXECUTABLE}: install the pinned "
-      "wheel (make setup) or pass -Dpybind11_DIR=$(python -m pybind11 --cmakedir)")
+    message(FATAL_ERROR "pybind11 not found: no CMake config (pybind11_vendor, pybind11-dev, "
+      "-Dpybind11_DIR=...) and no pybind11 module for ${Python3_EXECUTABLE} (make setup "
+      "installs the pinned wheel)")
   endif()
-  set(pybind11_DIR "${_pybind11_dir}")
+  find_package(pybind11 CONFIG REQUIRED PATHS "${_pybind11_dir}" NO_DEFAULT_PATH)
 endif()
-find_package(pybind11 CONFIG REQUIRED)
+message(STATUS "pybind11 ${pybind11_VERSION}: ${pybind11_DIR}")
 find_package(ament_cmake_python REQUIRED)
 _ament_cmake_python_get_python_install_dir()
 
@@ -75,5 +81,19 @@ find_package(Threads REQUIRED)
 target_link_libraries(${PROJECT_NAME}_python PRIVATE ${PROJECT_NAME} Threads::Threads)
 target_compile_options(${PROJECT_NAME}_python PRIVATE ${PSC_STRICT_FP})
 install(TARGETS ${PROJECT_NAME}_python LIBRARY DESTINATION "${PYTHON_INSTALL_DIR}")
+
+install(FILES LICENSE DESTINATION share/${PROJECT_NAME})
+
+# Jazzy's ament_lint_common linters (copyright, cppcheck, cpplint, flake8, lint_cmake, pep257,
+# uncrustify, xmllint) as a ROS install runs them. The ROS wheels on PyPI have no
+# ament_lint_auto: there the suite runs the same linters (test/test_lint.py).
+if(BUILD_TESTING)
+  find_package(ament_lint_auto QUIET)
+  if(ament_lint_auto_FOUND)
+    ament_lint_auto_find_test_dependencies()
+  else()
+    message(STATUS "ament_lint_auto not found: no linter tests here (test/test_lint.py)")
+  endif()
+endif()
 
 ament_package()

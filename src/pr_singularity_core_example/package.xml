@@ -10,6 +10,10 @@
   <buildtool_depend>ament_cmake</buildtool_depend>
   <depend>pr_singularity_core</depend>
 
+  <!-- ament_lint_auto with Jazzy's ament_lint_common set, when CMake finds it (CMakeLists.txt) -->
+  <test_depend>ament_lint_auto</test_depend>
+  <test_depend>ament_lint_common</test_depend>
+
   <export>
     <build_type>ament_cmake</build_type>
   </export>

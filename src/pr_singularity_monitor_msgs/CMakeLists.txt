@@ -27,5 +27,18 @@ rosidl_generate_interfaces(${PROJECT_NAME}
 
 install(FILES LICENSE DESTINATION share/${PROJECT_NAME})
 
+# Jazzy's ament_lint_common linters (copyright, cppcheck, cpplint, flake8, lint_cmake, pep257,
+# uncrustify, xmllint) as a ROS install runs them (colcon.meta builds this package with
+# BUILD_TESTING=OFF). The ROS wheels on PyPI have no ament_lint_auto: there the suite runs the
+# same linters (test/test_lint.py).
+if(BUILD_TESTING)
+  find_package(ament_lint_auto QUIET)
+  if(ament_lint_auto_FOUND)
+    ament_lint_auto_find_test_dependencies()
+  else()
+    message(STATUS "ament_lint_auto not found: no linter tests here (test/test_lint.py)")
+  endif()
+endif()
+
 ament_export_dependencies(rosidl_default_runtime)
 ament_package()

@@ -16,6 +16,10 @@
 
   <exec_depend>rosidl_default_runtime</exec_depend>
 
+  <!-- ament_lint_auto with Jazzy's ament_lint_common set, when CMake finds it (CMakeLists.txt) -->
+  <test_depend>ament_lint_auto</test_depend>
+  <test_depend>ament_lint_common</test_depend>
+
   <member_of_group>rosidl_interface_packages</member_of_group>
 
   <export>
