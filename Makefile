@@ -8,13 +8,17 @@ VENV_STAMP := $(VENV)/.installed
 BUILD_STAMP := install/.built
 SRC_FILES := $(shell find src -type f -not -path '*/__pycache__/*' -not -name '*.pyc' 2>/dev/null)
 
-.PHONY: setup browser test fuzz demo bench lock clean
+.PHONY: setup browser linters test fuzz demo bench lock clean
 
-setup: $(BUILD_STAMP) browser
+setup: $(BUILD_STAMP) browser linters
 
 # Headless Chromium + chromedriver for the dashboard's browser tests (Debian packages).
 browser:
 	@tools/ensure-browser
+
+# cppcheck and xmllint, the programs ament_cppcheck and ament_xmllint run (Debian packages).
+linters:
+	@tools/ensure-linters
 
 $(VENV_STAMP): requirements.lock tools/repair_ros_wheels.py tools/venv_activation.py
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
