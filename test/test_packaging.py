@@ -24,9 +24,11 @@ from __future__ import annotations
 
 import ast
 import configparser
+import importlib.util
 import pathlib
 import re
 import sys
+import types
 
 from catkin_pkg.package import parse_package
 import pytest
@@ -35,6 +37,8 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 PKG = ROOT / 'src' / 'pr_singularity_monitor'
 MSGS = ROOT / 'src' / 'pr_msgs'
 OWN_MSGS = ROOT / 'src' / 'pr_singularity_monitor_msgs'
+CORE = ROOT / 'src' / 'pr_singularity_core'
+PACKAGES = sorted(p.parent for p in (ROOT / 'src').glob('*/package.xml'))
 LAUNCH = PKG / 'launch' / 'singularity_monitor.launch.py'
 
 # Import name -> rosdep key. '(pip)' marks the keys that resolve to pip only (README lists
@@ -58,10 +62,14 @@ ROS_PACKAGES = {
     'sensor_msgs', 'diagnostic_msgs', 'rosgraph_msgs', 'pr_msgs', 'pr_singularity_monitor_msgs',
     'launch', 'launch_ros',
     'ament_index_python', 'ament_flake8', 'ament_pep257', 'pr_singularity_core',
+    'ament_copyright', 'ament_cpplint', 'ament_uncrustify', 'ament_cppcheck', 'ament_lint_cmake',
+    'ament_xmllint',
 }
 OWN = {'pr_singularity_monitor'}
-RUN_BY_THE_SUITE = {'pr_singularity_core_example'}
-"""Packages the suite runs a program of (test_core_cpp.py), without importing them."""
+RUN_BY_THE_SUITE = {'pr_singularity_core_example', 'ament_cpplint', 'ament_uncrustify',
+                    'ament_cppcheck', 'ament_lint_cmake', 'ament_xmllint'}
+"""Packages the suite runs a program of without importing them: the example consumer
+(test_core_cpp.py) and the linters run as `python -m <linter>.main` (test_lint.py)."""
 THIS = pathlib.Path(__file__).name
 
 
@@ -189,13 +197,98 @@ def test_msg_packages_declare_the_packages_their_interfaces_use(msgs: pathlib.Pa
     assert 'rosidl_default_runtime' in {d.name for d in package.exec_depends}
 
 
-@pytest.mark.parametrize('folder', [ROOT, PKG, MSGS, OWN_MSGS])
+@pytest.mark.parametrize('folder', [ROOT, *PACKAGES], ids=lambda p: p.name)
 def test_licence_files_are_the_declared_apache_2(folder: pathlib.Path) -> None:
     text = (folder / 'LICENSE').read_text()
     assert 'Apache License' in text and 'Version 2.0, January 2004' in text
     assert 'END OF TERMS AND CONDITIONS' in text
-    for xml in (PKG / 'package.xml', MSGS / 'package.xml'):
-        assert parse_package(str(xml)).licenses == ['Apache-2.0']
+    if folder != ROOT:
+        assert text == (ROOT / 'LICENSE').read_text()
+        assert parse_package(str(folder / 'package.xml')).licenses == ['Apache-2.0']
+        if (folder / 'CMakeLists.txt').is_file():              # installed beside package.xml
+            assert 'install(FILES LICENSE DESTINATION share/${PROJECT_NAME})' in \
+                (folder / 'CMakeLists.txt').read_text()
+    assert len(PACKAGES) == 5
+
+
+def rosdep_tool() -> types.ModuleType:
+    """tools/rosdep_keys.py, the key check (a script, not a package)."""
+    spec = importlib.util.spec_from_file_location('rosdep_keys', ROOT / 'tools' / 'rosdep_keys.py')
+    module = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault(spec.name, module)       # its dataclass looks its module up
+    spec.loader.exec_module(sys.modules[spec.name])
+    return sys.modules[spec.name]
+
+
+def test_every_dependency_is_a_rosdep_key_that_exists_for_jazzy() -> None:
+    """
+    Every build, exec and test dependency of every package resolves for Jazzy.
+
+    Offline, against tools/rosdep-keys-jazzy.tsv: the keys as looked up in rosdistro (its
+    commit in the file) by `python tools/rosdep_keys.py --rosdistro DIR --write`. The record
+    lists exactly the keys in use, so a new dependency fails here until it is looked up.
+    """
+    tool = rosdep_tool()
+    record = tool.read_record()
+    assert tool.offline_problems(tool.package_files(), record) == []
+    assert re.fullmatch(r'[0-9a-f]{40} \d{4}-\d{2}-\d{2}', tool.record_commit())
+    for key, (where, detail) in record.items():
+        assert where in (*tool.ROSDEP_FILES, tool.DISTRIBUTION_FILE), key
+        assert detail.startswith('repository ') if where == tool.DISTRIBUTION_FILE else \
+            re.fullmatch(r'ubuntu noble: (apt|pip|source)', detail), (key, detail)
+    assert {key for key, (_, detail) in record.items() if detail.endswith(': pip')} == PIP_ONLY
+
+
+def test_the_key_check_flags_what_it_should(tmp_path: pathlib.Path) -> None:
+    """An unknown or unused key offline; a key without a Noble rule against rosdistro."""
+    tool = rosdep_tool()
+    package = tmp_path / 'src' / 'demo_pkg' / 'package.xml'
+    package.parent.mkdir(parents=True)
+    package.write_text(
+        '<?xml version="1.0"?>\n<package format="3">\n  <name>demo_pkg</name>\n'
+        '  <version>0.1.0</version>\n  <description>d</description>\n'
+        '  <maintainer email="m@example.com">m</maintainer>\n  <license>Apache-2.0</license>\n'
+        '  <depend>rclpy</depend>\n  <test_depend>no_such_key</test_depend>\n'
+        '  <exec_depend condition="$ROS_VERSION == 1">rospy</exec_depend>\n</package>\n')
+    record = {'rclpy': ('jazzy/distribution.yaml', 'repository rclpy'),
+              'python3-gone': ('rosdep/python.yaml', 'ubuntu noble: apt')}
+    problems = tool.offline_problems([package], record)
+    assert len(problems) == 2, problems
+    assert problems[0].startswith('no_such_key: not in') and 'demo_pkg test_depend' in problems[0]
+    assert problems[1].startswith('python3-gone: in')
+    (tmp_path / 'rosdep').mkdir()
+    (tmp_path / 'jazzy').mkdir()
+    (tmp_path / 'jazzy' / 'distribution.yaml').write_text(
+        'repositories:\n  rclpy:\n    release:\n      version: 7.1.6-1\n'
+        '  common_interfaces:\n    release:\n      packages: [std_msgs]\n      version: 5.3.6-1\n'
+        '  unreleased:\n    source:\n      version: jazzy\n')
+    (tmp_path / 'rosdep' / 'base.yaml').write_text(
+        'cppcheck:\n  debian: [cppcheck]\n  ubuntu: [cppcheck]\n'
+        'old-only:\n  ubuntu:\n    focal: [old]\n    noble: null\n')
+    (tmp_path / 'rosdep' / 'python.yaml').write_text(
+        'python3-x-pip:\n  ubuntu:\n    pip:\n      packages: [x]\n'
+        'python3-debian-only:\n  debian: [python3-y]\n')
+    found = tool.lookup(tmp_path, {'rclpy', 'std_msgs', 'unreleased', 'cppcheck', 'old-only',
+                                   'python3-x-pip', 'python3-debian-only', 'common_interfaces'})
+    assert found == {
+        'rclpy': ('jazzy/distribution.yaml', 'repository rclpy'),
+        'std_msgs': ('jazzy/distribution.yaml', 'repository common_interfaces'),
+        'common_interfaces': None, 'unreleased': None, 'old-only': None,
+        'python3-debian-only': None,
+        'cppcheck': ('rosdep/base.yaml', 'ubuntu noble: apt'),
+        'python3-x-pip': ('rosdep/python.yaml', 'ubuntu noble: pip'),
+    }
+
+
+def test_the_core_declares_pybind11_and_the_python_headers_and_finds_pybind11_config_first() \
+        -> None:
+    package = parse_package(str(CORE / 'package.xml'))
+    assert {'pybind11_vendor', 'python3-dev'} <= {d.name for d in package.build_depends}
+    cmake = (CORE / 'CMakeLists.txt').read_text()
+    config = cmake.index('find_package(pybind11 CONFIG QUIET)')
+    assert cmake.index('find_package(pybind11_vendor QUIET)') < config
+    fallback = cmake.index('COMMAND "${Python3_EXECUTABLE}" -m pybind11 --cmakedir')
+    assert config < cmake.index('if(NOT pybind11_FOUND)') < fallback
 
 
 def test_colcon_runs_this_suite_with_the_same_options() -> None:

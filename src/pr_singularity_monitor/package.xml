@@ -42,6 +42,13 @@
   <test_depend>ament_index_python</test_depend>
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
+  <!-- the rest of Jazzy's ament_lint_common set, run on the whole repository (test_lint.py) -->
+  <test_depend>ament_copyright</test_depend>
+  <test_depend>ament_cpplint</test_depend>
+  <test_depend>ament_uncrustify</test_depend>
+  <test_depend>ament_cppcheck</test_depend>
+  <test_depend>ament_lint_cmake</test_depend>
+  <test_depend>ament_xmllint</test_depend>
   <test_depend>python3-catkin-pkg</test_depend>
   <!-- the suite runs its program (test_core_cpp.py): the example consumer of the C++ core -->
   <test_depend>pr_singularity_core_example</test_depend>
