@@ -30,8 +30,8 @@ HEADER = "# Generated from requirements.in by 'make lock'. Do not edit by hand."
 def main() -> int:
     pins = set()
     for dist in importlib.metadata.distributions():
-        path = getattr(dist, "_path", None)
-        if path is None or not str(path).endswith(".dist-info"):
+        path = getattr(dist, '_path', None)
+        if path is None or not str(path).endswith('.dist-info'):
             continue
         pins.add(f"{dist.metadata['Name']}=={dist.version}")
     print(HEADER)
@@ -40,5 +40,5 @@ def main() -> int:
     return 0
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(main())

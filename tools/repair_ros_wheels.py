@@ -28,19 +28,19 @@ import sysconfig
 
 import numpy
 
-BUILD_PREFIX = "/opt/python/cp311-cp311"
-BUILD_PY_INCLUDE = f"{BUILD_PREFIX}/include/python3.11"
-BUILD_NUMPY_INCLUDE = f"{BUILD_PREFIX}/lib/python3.11/site-packages/numpy/_core/include"
+BUILD_PREFIX = '/opt/python/cp311-cp311'
+BUILD_PY_INCLUDE = f'{BUILD_PREFIX}/include/python3.11'
+BUILD_NUMPY_INCLUDE = f'{BUILD_PREFIX}/lib/python3.11/site-packages/numpy/_core/include'
 
 
 def repair(prefix: pathlib.Path) -> int:
     """Rewrite the build-machine paths in every exported CMake file below prefix/share."""
     replacements = {
         BUILD_NUMPY_INCLUDE: numpy.get_include(),
-        BUILD_PY_INCLUDE: sysconfig.get_paths()["include"],
+        BUILD_PY_INCLUDE: sysconfig.get_paths()['include'],
     }
     changed = 0
-    for path in sorted((prefix / "share").glob("*/cmake/*.cmake")):
+    for path in sorted((prefix / 'share').glob('*/cmake/*.cmake')):
         text = path.read_text()
         if BUILD_PREFIX not in text:
             continue
@@ -55,14 +55,15 @@ def repair(prefix: pathlib.Path) -> int:
 
 def main() -> int:
     prefix = pathlib.Path(sys.prefix)
-    for include in (sysconfig.get_paths()["include"], numpy.get_include()):
+    for include in (sysconfig.get_paths()['include'], numpy.get_include()):
         if not pathlib.Path(include).is_dir():
-            print(f"repair_ros_wheels: include directory {include} does not exist", file=sys.stderr)
+            print(f'repair_ros_wheels: include directory {include} does not exist',
+                  file=sys.stderr)
             return 1
     changed = repair(prefix)
     print(f"repair_ros_wheels: rewrote {changed} CMake export file(s) under {prefix / 'share'}")
     return 0
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(main())

@@ -28,7 +28,7 @@ import sys
 
 BEGIN = '# >>> pr-singularity-monitor: the venv is the ROS 2 underlay prefix >>>'
 END = '# <<< pr-singularity-monitor <<<'
-BLOCK = f'''{BEGIN}
+BLOCK = f"""{BEGIN}
 # written by make setup (tools/venv_activation.py): colcon, ament and CMake find the ROS 2
 # packages installed in this venv; deactivate restores the two variables
 _PSM_OLD_AMENT_PREFIX_PATH="${{AMENT_PREFIX_PATH-}}"
@@ -55,7 +55,7 @@ _psm_restore_prefixes () {{
     unset _PSM_OLD_AMENT_PREFIX_PATH _PSM_OLD_CMAKE_PREFIX_PATH
 }}
 {END}
-'''
+"""
 HOOK = '    _psm_restore_prefixes 2>/dev/null || true\n'
 """Called first thing in the venv's deactivate() (a line this script inserts)."""
 
