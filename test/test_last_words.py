@@ -48,8 +48,9 @@ PATIENT = ['-p', 'pose_timeout_s:=60.0', '-p', 'joint_state_timeout_s:=60.0',
            '-p', 'max_stamp_skew_s:=0.5', '-p', 'max_repeated_poses:=0']
 """Start-up and input rules that no stall of this machine shorter than 1 s can trip."""
 LISTED = ('SIGINT', 'SIGTERM', 'SIGHUP', 'SIGQUIT', 'SIGUSR1', 'SIGUSR2', 'SIGABRT', 'SIGPIPE',
-          'SIGALRM')
-"""The signals the issue names; TERMINATING_SIGNALS holds more."""
+          'SIGALRM', 'SIGRTMIN', 'SIGSTKFLT')
+"""The signals the issue names, and two of those an outside review added; TERMINATING_SIGNALS
+holds more (all real-time signals, SIGTRAP, SIGSYS, ...)."""
 
 
 class TheirSide(Node):
@@ -76,9 +77,13 @@ STOP_STATE = {'singularity/stop': True, 'singularity_stop': True,
               'singularity_external_stop': True, 'singularity_ok': False}
 
 
-def test_the_named_signals_are_all_handled() -> None:
-    assert {s.name for s in TERMINATING_SIGNALS} >= set(LISTED)
-    assert signal.SIGKILL not in TERMINATING_SIGNALS and signal.SIGSEGV not in TERMINATING_SIGNALS
+def test_every_catchable_terminating_signal_is_handled() -> None:
+    handled = set(TERMINATING_SIGNALS)
+    assert {getattr(signal, name) for name in LISTED} <= handled
+    assert {signal.SIGSTKFLT, signal.SIGTRAP, signal.SIGSYS} <= handled       # sent by others
+    assert set(range(signal.SIGRTMIN, signal.SIGRTMAX + 1)) <= handled     # the real-time ones
+    assert signal.SIGKILL not in handled and signal.SIGSEGV not in handled
+    assert signal.SIGCHLD not in handled and signal.SIGWINCH not in handled  # these end nothing
 
 
 @pytest.mark.parametrize('name', LISTED)

@@ -388,3 +388,65 @@ def test_a_subscriber_that_joins_a_latched_stop_hears_it_at_once(driven, ros_con
         executor.remove_node(m.node)
         executor.shutdown()
         their.destroy_node()
+
+
+# --- the second outside attack --------------------------------------------------------------
+
+def test_a_lock_that_cannot_be_taken_is_a_latched_stop_with_resets_refused(driven,
+                                                                           tmp_path) -> None:
+    """A directory planted at <state>.lock: no lock, so no monitor may act as the one owner."""
+    state = tmp_path / 'a.json'
+    (tmp_path / 'a.json.lock').mkdir()
+    a = driven(state_file=str(state))
+    b = driven(state_file=str(state))
+    for m in (a, b):
+        run(m, SAFE, 40)
+        assert m.stop and 'cannot lock' in m.node.core.persist_error
+        assert not m.reset().success
+
+
+@pytest.mark.parametrize('content', [b'\xff\xfe{', b'[' * 100000,
+                                     b'{"format": "x", "format": "y"}'],
+                         ids=['not utf-8', 'nested', 'duplicate keys'])
+def test_a_corrupt_state_file_never_stops_the_start(driven, tmp_path, content: bytes) -> None:
+    state = tmp_path / 'bad.json'
+    state.write_bytes(content)
+    m = driven(state_file=str(state))
+    run(m, SAFE)
+    assert m.stop and 'corrupt' in m.node.core.latch_note
+    assert m.node.core.latch.armed                       # the external stop says it at once
+
+
+def test_an_unarmed_file_with_a_judged_reason_is_corrupt(driven, tmp_path) -> None:
+    """Treat armed false with a judged reason as forged: only the start-up stop is unarmed."""
+    first = driven()
+    digest = first.node.core.digest
+    first.destroy()
+    state = tmp_path / 'state.json'
+    state.write_text(json.dumps({
+        'format': persist.FORMAT, 'version': persist.VERSION, 'stopped': True,
+        'latched_reason': int(Reason.DET_BELOW_LIMIT), 'armed': False, 'assembly_mode_sign': 0,
+        'branch_pose': None, 'identity_digest': digest}))
+    m = driven()
+    run(m, SAFE)
+    assert m.stop and 'corrupt' in m.node.core.latch_note
+
+
+def test_a_directory_at_the_state_file_path_holds_the_stop(driven, tmp_path) -> None:
+    state = tmp_path / 'd.json'
+    state.mkdir()
+    m = driven(state_file=str(state))                    # starts (no misleading refusal)
+    run(m, SAFE, 40)
+    assert m.stop and not m.reset().success
+
+
+def test_a_file_replaced_right_after_our_write_is_not_taken_for_ours(tmp_path) -> None:
+    """Written.record gets the inode save wrote: another file in between is seen as replaced."""
+    path = tmp_path / 's.json'
+    written = persist.Written(path)
+    inode = persist.save(path, persist.LatchState(True, 2, 1, None))
+    other = tmp_path / 'other.json'
+    other.write_text('{}')
+    os.replace(other, path)                              # between the rename and the stat
+    written.record(inode)
+    assert written.changed() == 'replaced by another file'

@@ -88,8 +88,12 @@ def load(path: pathlib.Path) -> tuple[LatchState | None, str]:
         return None, ''
     except OSError as err:
         return None, f'cannot read {path}: {err}'
+    except ValueError as err:                  # not UTF-8 (UnicodeDecodeError)
+        return None, f'{path} is corrupt: {err}'
     try:
-        data = json.loads(text)
+        data = json.loads(text, object_pairs_hook=_no_duplicates)
+        if not isinstance(data, dict):
+            raise ValueError('not a JSON object')
         if data.get('format') != FORMAT or data.get('version') not in (1, 2, VERSION):
             raise ValueError(f'not a version-1 to -{VERSION} {FORMAT} file')
         stopped, reason, sign = data['stopped'], data['latched_reason'], data['assembly_mode_sign']
@@ -114,12 +118,25 @@ def load(path: pathlib.Path) -> tuple[LatchState | None, str]:
             armed = data['armed']
             if not isinstance(armed, bool):
                 raise ValueError('armed is not true or false')
+            if not armed and (not stopped or reason != 64):
+                # only the start-up stop (NO_DATA, nothing judged) is written unarmed
+                raise ValueError('armed is false with a state no start-up has')
         lost = data.get('identity_lost', False)
         if not isinstance(lost, bool):
             raise ValueError('identity_lost is not true or false')
         return LatchState(stopped, reason, sign, branch, armed, lost, digest), ''
-    except (ValueError, KeyError, TypeError, AttributeError) as err:
+    except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as err:
         return None, f'{path} is corrupt: {err}'
+
+
+def _no_duplicates(pairs: list[tuple[str, typing.Any]]) -> dict[str, typing.Any]:
+    """JSON object hook: a key given twice (which one would count?) makes the file corrupt."""
+    out: dict[str, typing.Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise ValueError(f'key {key!r} appears twice')
+        out[key] = value
+    return out
 
 
 def _read_regular(path: pathlib.Path) -> str:
@@ -173,8 +190,8 @@ def make_dirs(folder: pathlib.Path) -> None:
         os.chmod(part, 0o755)
 
 
-def save(path: pathlib.Path, state: LatchState) -> None:
-    """Replace the file atomically; raises OSError when it cannot be written."""
+def save(path: pathlib.Path, state: LatchState) -> int:
+    """Replace the file atomically and return its inode; raises OSError when it cannot."""
     make_dirs(path.parent)
     payload = {'format': FORMAT, 'version': VERSION, 'stopped': state.stopped,
                'latched_reason': int(state.latched_reason),
@@ -190,6 +207,7 @@ def save(path: pathlib.Path, state: LatchState) -> None:
             json.dump(payload, f)
             f.flush()
             os.fsync(f.fileno())
+            inode = os.fstat(f.fileno()).st_ino
         os.replace(tmp, path)
     except BaseException:
         pathlib.Path(tmp).unlink(missing_ok=True)
@@ -199,6 +217,7 @@ def save(path: pathlib.Path, state: LatchState) -> None:
         os.fsync(dir_fd)
     finally:
         os.close(dir_fd)
+    return inode
 
 
 def identity_digest(numbers: typing.Mapping[str, typing.Any]) -> str:
@@ -236,8 +255,9 @@ class StateLock:
         """Take the lock or raise StateFileInUse naming the holder; OSError if it cannot."""
         state = self.path.with_name(self.path.name[:-len('.lock')])
         with contextlib.suppress(FileNotFoundError):
-            links = os.stat(state).st_nlink
-            if links > 1:
+            st = os.stat(state)
+            links = st.st_nlink
+            if stat.S_ISREG(st.st_mode) and links > 1:
                 raise StateFileInUse(
                     f'state file {state} has {links} hard links: under another name it can be '
                     "another monitor's state file; give this monitor a file of its own")
@@ -261,6 +281,11 @@ class StateLock:
         os.pwrite(fd, f'{owner}, pid {os.getpid()} on {socket.gethostname()}\n'.encode(), 0)
         self._fd = fd
         self._owner = owner
+
+    @property
+    def locked(self) -> bool:
+        """Tell whether this process holds the lock now."""
+        return self._fd is not None
 
     def held(self) -> str:
         """
@@ -309,8 +334,13 @@ class Written:
         self.path = path
         self._stat: tuple[int, int, int, int] | None = None
 
-    def record(self) -> None:
+    def record(self, inode: int) -> None:
+        """Remember the file just written (inode: what save returned)."""
         st = os.stat(self.path)
+        if st.st_ino != inode:
+            # replaced between our rename and this stat: not ours; the next watch rewrites it
+            self._stat = (inode, -1, -1, -1)
+            return
         self._stat = (st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
 
     def changed(self) -> str:

@@ -321,7 +321,11 @@ class MonitorNode(Node):
         self._written = persist.Written(self.state_path)
         self._restore_state()
         self._save_state(self.core.state())     # ours from now on: watched, and writable?
-        if self.core.persist_error and not self.core.latch.armed:
+        if self._lock_problem:
+            self.core.persist_error = self._lock_problem
+            self.core.latch.restore(Reason.NONE)
+            self.core.latch_note = self._lock_problem
+        elif self.core.persist_error and not self.core.latch.armed:
             # a file that cannot be written may be one that could not be read either (deleted
             # while latched, then the folder made read-only): the start-up stop may hide a real
             # one, so it is held as latched; resets stay refused until the file can be written
@@ -575,8 +579,11 @@ class MonitorNode(Node):
         except persist.StateFileInUse as err:
             raise ConfigError(str(err)) from err
         except OSError as err:
-            # the file cannot be written either: _save_state reports it, resets are refused
-            self.get_logger().error(f'cannot lock {self.state_lock.path}: {err}')
+            # no lock, no owner: held as a latched stop with resets refused (sticky), even if
+            # the state file itself can be written (a directory planted at the lock's path)
+            self._lock_problem = (f'cannot lock the state file ({self.state_lock.path}: {err}): '
+                                  'another monitor could share the latch')
+            self.get_logger().error(self._lock_problem)
 
     def _watch_state_file(self) -> None:
         """Notice a state file deleted, replaced or altered by anyone else; write ours again."""
@@ -609,8 +616,7 @@ class MonitorNode(Node):
 
     def _save_state(self, state: persist.LatchState) -> None:
         try:
-            persist.save(self.state_path, state)
-            self._written.record()
+            self._written.record(persist.save(self.state_path, state))
             self.core.persist_error = self._lock_problem      # sticky: another owns the lock
             self.episodes.set('state_file', False)
         except OSError as err:

@@ -45,13 +45,17 @@ from rclpy.signals import SignalHandlerOptions
 from ..errors import ConfigError
 
 
-TERMINATING_SIGNALS: tuple[signal.Signals, ...] = tuple(
+TERMINATING_SIGNALS: tuple[int, ...] = tuple(
     getattr(signal, name) for name in (
         'SIGINT', 'SIGTERM', 'SIGHUP', 'SIGQUIT', 'SIGUSR1', 'SIGUSR2', 'SIGABRT', 'SIGPIPE',
-        'SIGALRM', 'SIGVTALRM', 'SIGPROF', 'SIGXCPU', 'SIGXFSZ', 'SIGPOLL', 'SIGPWR')
-    if hasattr(signal, name))
-"""Asynchronous signals that end a process by default and can be caught (POSIX, Linux). The
-synchronous fault signals (SIGSEGV, SIGBUS, SIGFPE, SIGILL) are left to the interpreter."""
+        'SIGALRM', 'SIGVTALRM', 'SIGPROF', 'SIGXCPU', 'SIGXFSZ', 'SIGPOLL', 'SIGPWR',
+        'SIGSTKFLT', 'SIGTRAP', 'SIGSYS')
+    if hasattr(signal, name)) + (
+    tuple(range(signal.SIGRTMIN, signal.SIGRTMAX + 1)) if hasattr(signal, 'SIGRTMIN') else ())
+"""Signals that end a process by default and can be caught when another process sends them
+(POSIX, Linux; the real-time ones included). The fault signals a process raises itself
+(SIGSEGV, SIGBUS, SIGFPE, SIGILL) are left to the interpreter: after one, nothing can be trusted
+to publish (the stop topic's deadline tells a subscriber)."""
 
 
 class _Stop:
