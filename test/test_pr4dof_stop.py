@@ -142,6 +142,19 @@ def sample(m, robot: Robot, x, pose_source: str, bad: bool = False) -> None:
         m.pr_pair(robot, x, pose=[0.1, math.nan, 0.0, 0.0] if bad else None)
 
 
+RAMP = [SAFE + (UNSAFE - SAFE) * s for s in np.linspace(0.0, 1.0, 40)]
+"""From a safe pose to a singular one in 0.4 s."""
+
+
+def latch_on_a_ramp(m, robot: Robot, pose_source: str) -> None:
+    """Run clean, then along RAMP until the stop latches (asserted)."""
+    for _ in range(40):
+        sample(m, robot, SAFE, pose_source)
+    for x in RAMP:
+        sample(m, robot, x, pose_source)
+    assert m.stop
+
+
 def their_generator_stops(m, their: TheirStack, executor, periods: int = 0,
                           robot: Robot | None = None, x=SAFE, pose_source: str = 'both') -> bool:
     """Run `periods` more samples (or none), as the republish timer would; then wait for them."""
@@ -198,13 +211,8 @@ def test_a_stop_after_a_reset_reaches_their_generator(pr4dof, stack, robot: Robo
                                                       pose_source: str) -> None:
     """A reset never disarms: the next stop goes out at once, to a generator started anew."""
     m = their_monitor(pr4dof, pose_source)
-    for _ in range(40):
-        sample(m, robot, SAFE, pose_source)
-    ramp = [SAFE + (UNSAFE - SAFE) * s for s in np.linspace(0.0, 1.0, 40)]
-    for x in ramp:
-        sample(m, robot, x, pose_source)
-    assert m.stop
-    for x in reversed(ramp):
+    latch_on_a_ramp(m, robot, pose_source)
+    for x in reversed(RAMP):
         sample(m, robot, x, pose_source)
     for _ in range(40):
         sample(m, robot, SAFE, pose_source)
@@ -224,7 +232,7 @@ def test_a_stop_after_a_reset_reaches_their_generator(pr4dof, stack, robot: Robo
     sent = []
     publish = m.node.pr4dof.external_pub.publish
     m.node.pr4dof.external_pub.publish = lambda msg: (sent.append(msg.data), publish(msg))
-    for x in ramp:
+    for x in RAMP:
         sample(m, robot, x, pose_source)
         if m.stop:
             assert sent[-1] is True              # on the crossing itself
@@ -237,12 +245,7 @@ def test_a_stop_after_a_reset_reaches_their_generator(pr4dof, stack, robot: Robo
 def test_restart_with_a_latched_state_is_true_at_once(pr4dof, stack, robot: Robot,
                                                       pose_source: str) -> None:
     first = their_monitor(pr4dof, pose_source)
-    for _ in range(30):
-        sample(first, robot, SAFE, pose_source)
-    ramp = [SAFE + (UNSAFE - SAFE) * s for s in np.linspace(0.0, 1.0, 40)]
-    for x in ramp:
-        sample(first, robot, x, pose_source)
-    assert first.stop
+    latch_on_a_ramp(first, robot, pose_source)
     first.destroy()
     their, executor = stack()
     second = their_monitor(pr4dof, pose_source)     # same state file, no input at all
