@@ -39,6 +39,28 @@ this shared machine's stalls (up to ~0.3 s seen under the full suite; more than 
 CI), with the node-clock age check off (its bound is 1 s; the pairing and lag checks stay). The
 timing rules have tests of their own (test_failsafe*.py)."""
 
+PATIENT = {'pose_timeout_s': 60.0, 'joint_state_timeout_s': 60.0, 'max_sample_age_s': 0.0,
+           'max_future_s': 1.0, 'max_stamp_skew_s': 0.5}
+"""Input rules that no stall of a saturated machine can trip before a test's step: for tests of
+real processes (or real executors) that need the monitor clean first and are about values,
+latching, resets, names or data flow, not about timing. 60 s input timeouts, the node-clock age
+check off (the stream's stamps are read from the same host clock), a pose may be up to 0.5 s
+from its joint state (the lag check sees the order in which two subscriptions were served).
+Run beside tools/cpu-load (8 busy processes on 2 cores). Tests about the timeouts run on the
+fake clock (DrivenMonitor) or assert only what holds however late the scheduler runs."""
+
+WAIT_S = 60.0
+"""Bound of a wait for something that follows at once from what a test did (a message delivered
+and judged, a service answered, a subscription matched, a process started): never reached
+unless the step failed, so long that no saturated 2-core machine reaches it by slowness alone
+(beside tools/cpu-load a monitor process starts in seconds, not a minute)."""
+
+
+def patient_args(params: dict[str, typing.Any] | None = None) -> list[str]:
+    """PATIENT (and params over it) as -p arguments, for a monitor process."""
+    return ros_params({**PATIENT, **(params or {})})
+
+
 JUMPY = {'max_actuator_speed_m_s': 100.0}
 """For tests whose samples jump between far poses (a safe pose, then a singular one 8 ms later)
 to test something else than the glitch rule, which has tests of its own."""

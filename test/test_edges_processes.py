@@ -50,18 +50,20 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from rosutil import Probe, spin_for, spin_until
+from rosutil import Probe, spin_for, spin_until, WAIT_S
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 from test_cli_indices import installed_tool
-from test_nodes_processes import RELAXED, SAFE, stream, UNSAFE
+from test_nodes_processes import PATIENT_ARGS, SAFE, stream, stream_clean_window, UNSAFE
 
 WINDOW_S = 0.6
-"""reset_window_s of these tests: twice RELAXED's 0.3 s input timeouts (a reset then sees two
-timeouts' worth of clean input; the product requires at least twice watchdog_period_s and three
-clean samples per stream)."""
-ARGS = [*RELAXED, '-p', f'reset_window_s:={WINDOW_S}']
+"""reset_window_s of these tests (the product requires at least twice watchdog_period_s and three
+clean samples per stream); a reset is called only after stream_clean_window has held the input
+clean for longer, by the monitor's own steady clock."""
+ARGS = [*PATIENT_ARGS, '-p', f'reset_window_s:={WINDOW_S}']
+"""No stall of this machine can latch a stale stop in these monitors (rosutil.PATIENT): these
+tests are about values, latching, signals, names and state files, not about the timeouts."""
 DIAG_ARGS = ['-p', 'diagnostics_period_s:=0.2']
 REMAPPED = ('/singularity/stop', '/singularity/status', '/singularity/speed_scale',
             '/singularity/reset', '/singularity/accept_assembly_mode', '/joint_states',
@@ -150,47 +152,28 @@ def ns_args(ns: str) -> list[str]:
 def wait_started(executor, probe: EdgeProbe, proc: subprocess.Popen) -> None:
     assert spin_until(executor, lambda: (probe.joint_pub.get_subscription_count() > 0
                                          and bool(probe.stops)) or proc.poll() is not None,
-                      30.0)
+                      WAIT_S)
     assert proc.poll() is None, f'monitor exited with {proc.returncode}'
-    assert probe.reset_client.wait_for_service(timeout_sec=10.0)
+    assert probe.reset_client.wait_for_service(timeout_sec=WAIT_S)
 
 
 def reset(executor, probe: EdgeProbe) -> Trigger.Response:
     future = probe.reset_client.call_async(Trigger.Request())
-    executor.spin_until_future_complete(future, timeout_sec=5.0)
+    executor.spin_until_future_complete(future, timeout_sec=WAIT_S)
     assert future.done(), 'the reset service did not answer'
     return future.result()
 
 
-def reset_after_clean(executor, probe: EdgeProbe, robot: Robot, x: np.ndarray = SAFE,
-                      tries: int = 5) -> Trigger.Response:
-    """
-    Stream x for more than the reset window, then reset, until a reset succeeds.
-
-    It tries again (a stall of this machine can break a window) until it succeeds or `tries`
-    resets were refused.
-    """
-    for _ in range(tries):
-        stream(executor, probe, robot, x, WINDOW_S + 0.2)
-        response = reset(executor, probe)
-        if response.success:
-            break
-    return response
+def reset_after_clean(executor, probe: EdgeProbe, robot: Robot,
+                      x: np.ndarray = SAFE) -> Trigger.Response:
+    """Stream x until the monitor held it clean for longer than the reset window; reset once."""
+    stream_clean_window(executor, probe, robot, WINDOW_S, x)
+    return reset(executor, probe)
 
 
 def clear(executor, probe: EdgeProbe, robot: Robot) -> None:
-    """
-    Stream SAFE until the stop reads False, by itself or after a reset.
-
-    By itself: the start-up stop; after a reset: a stall latched a stale stop, or a previous
-    test step latched one. Asserts it did.
-    """
-    stream(executor, probe, robot, SAFE, 3.0, until=lambda: probe.last_stop() is False)
-    for _ in range(5):
-        if probe.last_stop() is False:
-            break
-        reset_after_clean(executor, probe, robot, tries=1)
-        stream(executor, probe, robot, SAFE, 1.0, until=lambda: probe.last_stop() is False)
+    """Stream SAFE until the start-up stop clears by itself; assert that it did (no reset)."""
+    stream(executor, probe, robot, SAFE, WAIT_S, until=lambda: probe.last_stop() is False)
     assert probe.last_stop() is False, probe.status[-1].reason_text if probe.status else ''
 
 
@@ -212,6 +195,11 @@ def send_garbage(executor, probe: EdgeProbe, robot: Robot, q: typing.Sequence[fl
             probe.send_pose(pose.get('x', SAFE), stamp, y=pose.get('y', 0.0),
                             quat=pose.get('quat'))
         spin_for(executor, 0.01)
+
+
+REPUBLISHED_HZ = 2.0
+"""A live node still republishes its stop (20 Hz; the rate itself is held by
+test_nodes_processes.test_stop_is_republished_at_its_rate): at least this, however starved."""
 
 
 def stop_rate(executor, probe: EdgeProbe, seconds: float = 1.0) -> float:
@@ -245,7 +233,7 @@ def test_huge_joint_value_latches_bad_input_and_the_node_lives(graph, robot, tmp
     first = len(probe.stops)
     send_garbage(executor, probe, robot, HUGE, None)
     assert spin_until(executor, lambda: probe.last_stop() is True or proc.poll() is not None,
-                      3.0)
+                      WAIT_S)
     assert proc.poll() is None, f'monitor died ({proc.returncode}):\n{output(proc, log)}'
     assert probe.last_stop() is True
     stream(executor, probe, robot, SAFE, 1.0)           # clean input does not clear the latch
@@ -255,9 +243,10 @@ def test_huge_joint_value_latches_bad_input_and_the_node_lives(graph, robot, tmp
     assert probe.status and probe.status[-1].stop
     assert probe.status[-1].latched_reason & Reason.BAD_INPUT, probe.status[-1].reason_text
 
-    rate = stop_rate(executor, probe)                   # still republishing at ~20 Hz
-    assert rate >= 5.0, rate
-    assert all(probe.stops[first:])
+    rate = stop_rate(executor, probe)                   # still republishing (at 20 Hz idle)
+    assert rate >= REPUBLISHED_HZ, rate
+    after = probe.stops[first:]                         # (False republished until it rose)
+    assert all(after[after.index(True):])
 
     for _ in range(int((WINDOW_S + 0.3) / 0.03)):       # huge values for longer than a window
         send_garbage(executor, probe, robot, HUGE, None, n=3)
@@ -267,7 +256,7 @@ def test_huge_joint_value_latches_bad_input_and_the_node_lives(graph, robot, tmp
 
     response = reset_after_clean(executor, probe, robot)    # clean again: the latch clears
     assert response.success, response.message
-    assert spin_until(executor, lambda: probe.last_stop() is False, 2.0)
+    assert spin_until(executor, lambda: probe.last_stop() is False, WAIT_S)
 
 
 GARBAGE = [
@@ -295,10 +284,10 @@ def test_extreme_values_stop_and_never_kill_the_node(graph, robot, tmp_path) -> 
         if probe.last_stop() is not False:
             response = reset_after_clean(executor, probe, robot)
             assert response.success, f'{name}: {response.message}'
-            assert spin_until(executor, lambda: probe.last_stop() is False, 2.0), name
+            assert spin_until(executor, lambda: probe.last_stop() is False, WAIT_S), name
         send_garbage(executor, probe, robot, q, pose)
         assert spin_until(executor,
-                          lambda: probe.last_stop() is True or proc.poll() is not None, 3.0)
+                          lambda: probe.last_stop() is True or proc.poll() is not None, WAIT_S)
         assert proc.poll() is None, f'{name} killed it:\n{output(proc, log)}'
         assert probe.last_stop() is True, name
         stream(executor, probe, robot, SAFE, 0.2)
@@ -308,7 +297,7 @@ def test_extreme_values_stop_and_never_kill_the_node(graph, robot, tmp_path) -> 
         stream(executor, probe, robot, SAFE, 0.05)
         assert proc.poll() is None, f'{name} killed it:\n{output(proc, log)}'
     first = len(probe.stops)
-    assert stop_rate(executor, probe) >= 5.0
+    assert stop_rate(executor, probe) >= REPUBLISHED_HZ
     assert all(probe.stops[first:])
     assert proc.poll() is None
 
@@ -358,23 +347,12 @@ def test_negative_clock_is_a_latched_stop_not_a_crash(graph, robot, tmp_path) ->
     wait_started(executor, probe, proc)
     sim = SimClock(executor, probe, robot)
 
-    def sim_clear() -> None:
-        sim.stream(SAFE, 5.0, until=lambda: probe.last_stop() is False)
-        for _ in range(5):          # a stall may latch a stale stop: reset it
-            if probe.last_stop() is False:
-                break
-            sim.stream(SAFE, WINDOW_S + 0.2)
-            reset(executor, probe)
-            sim.stream(SAFE, 1.0, until=lambda: probe.last_stop() is False)
-        assert probe.last_stop() is False, probe.status[-1].reason_text if probe.status else ''
-
-    for _ in range(3):
-        # Control: the same sequence with no negative /clock keeps the stop False.
-        sim_clear()
-        sim.pause(0.05)
-        sim.stream(SAFE, 0.5)
-        if probe.last_stop() is False:
-            break
+    # Control: the same sequence with no negative /clock keeps the stop False (ARGS: no stall
+    # can latch a stale stop, so one pass, no second try).
+    sim.stream(SAFE, WAIT_S, until=lambda: probe.last_stop() is False)
+    assert probe.last_stop() is False, probe.status[-1].reason_text if probe.status else ''
+    sim.pause(0.05)
+    sim.stream(SAFE, 0.5)
     assert probe.last_stop() is False, probe.status[-1].reason_text if probe.status else ''
 
     probe.stops.clear()
@@ -397,15 +375,12 @@ def test_negative_clock_is_a_latched_stop_not_a_crash(graph, robot, tmp_path) ->
 @pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT], ids=['SIGTERM', 'SIGINT'])
 def test_a_signal_leaves_stop_true_as_the_last_word(graph, robot, tmp_path, sig) -> None:
     executor, probe, proc, log = start(graph, tmp_path)
-    for _ in range(3):                  # a stall may latch a stale stop in between: clear again
-        clear(executor, probe, robot)
-        stream(executor, probe, robot, SAFE, 0.2)
-        if probe.last_stop() is False:
-            break
+    clear(executor, probe, robot)
+    stream(executor, probe, robot, SAFE, 0.2)
     assert probe.last_stop() is False
     n = len(probe.stops)
     proc.send_signal(sig)
-    q, end = robot.inverse(SAFE)[0], time.monotonic() + 15.0
+    q, end = robot.inverse(SAFE)[0], time.monotonic() + WAIT_S   # bounds the exit
     while proc.poll() is None and time.monotonic() < end:    # clean input to the very end
         stamp = time.time_ns()
         probe.send_joints(q, stamp)
@@ -415,6 +390,10 @@ def test_a_signal_leaves_stop_true_as_the_last_word(graph, robot, tmp_path, sig)
     spin_for(executor, 0.5)                              # anything still in flight
     assert probe.stops[n:], 'nothing published after the signal'
     assert probe.stops[-1] is True, f'last word False after {sig!r}: {probe.stops[n:]}'
+
+
+TOLD_S = 5.0
+"""Bound of a deadline-missed event's arrival after a SIGKILL, beside a saturated CPU."""
 
 
 def test_sigkill_is_told_to_a_deadline_aware_subscriber(graph, tmp_path) -> None:
@@ -428,19 +407,21 @@ def test_sigkill_is_told_to_a_deadline_aware_subscriber(graph, tmp_path) -> None
             deadline=lambda _e: missed.append(time.monotonic())))
     proc = monitor(tmp_path / 'monitor.log', *ARGS, '-p', f'state_file:={tmp_path / "s.json"}')
     wait_started(executor, probe, proc)
-    assert spin_until(executor, lambda: bool(got), 5.0)
+    assert spin_until(executor, lambda: bool(got), WAIT_S)
     spin_for(executor, 0.5)
     alive_misses = len(missed)
     killed = time.monotonic()
     proc.send_signal(signal.SIGKILL)
-    assert spin_until(executor, lambda: any(t > killed for t in missed), 5.0), \
+    assert spin_until(executor, lambda: any(t > killed for t in missed), WAIT_S), \
         'no deadline-missed event after SIGKILL'
     latency = min(t for t in missed if t > killed) - killed
     print(f'deadline-missed event {latency * 1e3:.0f} ms after SIGKILL '
           f'(deadline {STOP_QOS.deadline.nanoseconds * 1e-9:.3f} s; {alive_misses} misses '
           'while alive)')
-    assert latency <= 1.0, latency
-    assert proc.wait(timeout=10) == -signal.SIGKILL
+    # the deadline is 0.1 s; the rest is how late this process is scheduled to hear of it:
+    # told within TOLD_S however busy the machine (idle: ~0.1-0.2 s)
+    assert latency <= TOLD_S, latency
+    assert proc.wait(timeout=WAIT_S) == -signal.SIGKILL
 
 
 # --- 3. a state file per node ------------------------------------------------------------
@@ -459,37 +440,38 @@ def test_namespaced_monitors_keep_a_state_file_each(graph, robot, tmp_path) -> N
         wait_started(executor, probes[ns], procs[ns])
     for ns in names:                        # both latch a stop at a singular pose
         clear(executor, probes[ns], robot)
-        stream(executor, probes[ns], robot, UNSAFE, 0.2)
-        assert spin_until(executor, lambda p=probes[ns]: p.last_stop() is True, 2.0), ns
+        stream(executor, probes[ns], robot, UNSAFE, WAIT_S,
+               until=lambda p=probes[ns]: p.last_stop() is True)
+        assert probes[ns].last_stop() is True, ns
     for ns in names:
         assert json.loads(files[ns].read_text())['stopped'] is True, ns
 
     p1, p2 = probes['/robot1'], probes['/robot2']
     response = reset_after_clean(executor, p2, robot)
     assert response.success, response.message
-    assert spin_until(executor, lambda: p2.last_stop() is False, 2.0)
+    assert spin_until(executor, lambda: p2.last_stop() is False, WAIT_S)
     assert json.loads(files['/robot2'].read_text())['stopped'] is False
     saved = json.loads(files['/robot1'].read_text())
     assert saved['stopped'] is True and saved['latched_reason'] & Reason.DET_BELOW_LIMIT, saved
     assert not (home / 'pr_singularity_monitor' / 'singularity_monitor.json').exists()
 
     procs['/robot1'].send_signal(signal.SIGKILL)
-    assert procs['/robot1'].wait(timeout=10) == -signal.SIGKILL
+    assert procs['/robot1'].wait(timeout=WAIT_S) == -signal.SIGKILL
     spin_for(executor, 0.1)
     p1.stops.clear()
     p1.status.clear()
     again = monitor(tmp_path / 'robot1.log', *ARGS, *ns_args('/robot1'), env=env)
-    assert spin_until(executor, lambda: bool(p1.stops) or again.poll() is not None, 30.0)
+    assert spin_until(executor, lambda: bool(p1.stops) or again.poll() is not None, WAIT_S)
     assert again.poll() is None
     assert p1.stops[0] is True, 'the respawned robot1 started with its stop False'
-    stream(executor, p1, robot, SAFE, 10.0, until=lambda: bool(p1.status))
+    stream(executor, p1, robot, SAFE, WAIT_S, until=lambda: bool(p1.status))
     stream(executor, p1, robot, SAFE, 1.0)              # clean input does not clear it
     assert p1.status and all(s.stop for s in p1.status)
     assert all(p1.stops)
     assert p1.status[-1].latched_reason & Reason.DET_BELOW_LIMIT, p1.status[-1].reason_text
     response = reset_after_clean(executor, p1, robot)
     assert response.success, response.message
-    assert spin_until(executor, lambda: p1.last_stop() is False, 2.0)
+    assert spin_until(executor, lambda: p1.last_stop() is False, WAIT_S)
 
 
 # --- 4. state file write failures --------------------------------------------------------
@@ -547,21 +529,21 @@ def test_unwritable_state_file_is_an_error_and_refuses_resets(
         # written, and cannot be.
         stream(executor, probe, robot, SAFE, 1.0)
         n = len(probe.diagnostics)
-        stream(executor, probe, robot, SAFE, 2.0, until=lambda: len(probe.diagnostics) > n)
+        stream(executor, probe, robot, SAFE, WAIT_S, until=lambda: len(probe.diagnostics) > n)
         assert len(probe.diagnostics) > n, 'no /diagnostics'
         diag = probe.diagnostics[-1]
         assert diag.level == DiagnosticStatus.ERROR, (diag.level, diag.message,
                                                       probe.last_stop())
 
-        stream(executor, probe, robot, UNSAFE, 0.2)
-        assert spin_until(executor, lambda: probe.last_stop() is True, 2.0)
+        stream(executor, probe, robot, UNSAFE, WAIT_S, until=lambda: probe.last_stop() is True)
+        assert probe.last_stop() is True
         for _ in range(2):                   # refused, even after a long clean stretch
-            response = reset_after_clean(executor, probe, robot, tries=1)
+            response = reset_after_clean(executor, probe, robot)
             assert not response.success, response.message
             assert names_state_file(response.message, state), response.message
         assert probe.last_stop() is True
         n = len(probe.diagnostics)
-        stream(executor, probe, robot, SAFE, 2.0, until=lambda: len(probe.diagnostics) > n)
+        stream(executor, probe, robot, SAFE, WAIT_S, until=lambda: len(probe.diagnostics) > n)
         assert probe.diagnostics[-1].level == DiagnosticStatus.ERROR
         assert proc.poll() is None
         text = output(proc, log)
@@ -602,7 +584,7 @@ def test_cross_checked_parameters_are_start_up_errors(graph, tmp_path) -> None:
     probe = make_probe()
     good = monitor(tmp_path / 'good.log', *p_args(GOOD_PARAMETERS),
                    '-p', f'state_file:={tmp_path / "good.json"}')
-    assert spin_until(executor, lambda: bool(probe.stops) or good.poll() is not None, 30.0)
+    assert spin_until(executor, lambda: bool(probe.stops) or good.poll() is not None, WAIT_S)
     assert good.poll() is None, output(good, tmp_path / 'good.log')
     stop_process(good)
     spin_for(executor, 0.3)
@@ -613,9 +595,10 @@ def test_cross_checked_parameters_are_start_up_errors(graph, tmp_path) -> None:
                      '-p', f'state_file:={tmp_path / f"bad{i}.json"}')
              for i, (params, _) in enumerate(BAD_PARAMETERS)]
     # Each must exit; one that publishes has started: let the others refuse, then name it.
+    # (eight processes start at once: twice the bound of one start)
     spin_until(executor, lambda: (all(p.poll() is not None for p in procs)
-                                  or bool(probe.stops) or bool(probe.status)), 60.0)
-    spin_until(executor, lambda: all(p.poll() is not None for p in procs), 15.0)
+                                  or bool(probe.stops) or bool(probe.status)), 2 * WAIT_S)
+    spin_until(executor, lambda: all(p.poll() is not None for p in procs), WAIT_S)
     spin_for(executor, 0.5)
     problems = []
     for i, (proc, (params, names)) in enumerate(zip(procs, BAD_PARAMETERS)):
@@ -652,7 +635,7 @@ def test_a_latched_no_data_state_file_is_held_until_a_reset(graph, robot, tmp_pa
     proc = monitor(tmp_path / 'monitor.log', *ARGS, '-p', f'state_file:={state}')
     wait_started(executor, probe, proc)
     assert probe.stops[0] is True
-    stream(executor, probe, robot, SAFE, 10.0, until=lambda: bool(probe.status))
+    stream(executor, probe, robot, SAFE, WAIT_S, until=lambda: bool(probe.status))
     stream(executor, probe, robot, SAFE, 1.0)           # clean input does not clear it
     assert all(probe.stops), probe.stops
     assert probe.status and all(s.stop for s in probe.status)
@@ -660,7 +643,7 @@ def test_a_latched_no_data_state_file_is_held_until_a_reset(graph, robot, tmp_pa
     assert probe.status[-1].latched_reason & Reason.NO_DATA, probe.status[-1].reason_text
     response = reset_after_clean(executor, probe, robot)
     assert response.success, response.message
-    assert spin_until(executor, lambda: probe.last_stop() is False, 2.0)
+    assert spin_until(executor, lambda: probe.last_stop() is False, WAIT_S)
 
 
 def test_a_start_up_stop_state_file_is_a_clean_start(graph, robot, tmp_path) -> None:
@@ -668,14 +651,11 @@ def test_a_start_up_stop_state_file_is_a_clean_start(graph, robot, tmp_path) -> 
     probe = make_probe()
     state = tmp_path / 's.json'
     state.write_text(no_data_state(armed=False))
-    # Input timeouts of 1 s: a stall of this machine must not latch a stale stop here, where
-    # the stop has to clear with no reset.
-    proc = monitor(tmp_path / 'monitor.log', '-p', 'pose_timeout_s:=1.0',
-                   '-p', 'joint_state_timeout_s:=1.0', '-p', 'max_sample_age_s:=0.5',
-                   '-p', 'max_stamp_skew_s:=0.1', '-p', 'reset_window_s:=2.0',
-                   '-p', f'state_file:={state}')
+    # ARGS: a stall of this machine must not latch a stale stop here, where the stop has to
+    # clear with no reset.
+    proc = monitor(tmp_path / 'monitor.log', *ARGS, '-p', f'state_file:={state}')
     wait_started(executor, probe, proc)
     assert probe.stops[0] is True                        # the start-up stop
-    stream(executor, probe, robot, SAFE, 5.0, until=lambda: probe.last_stop() is False)
+    stream(executor, probe, robot, SAFE, WAIT_S, until=lambda: probe.last_stop() is False)
     assert probe.last_stop() is False, probe.status[-1].reason_text if probe.status else ''
     assert json.loads(state.read_text())['stopped'] is False

@@ -37,10 +37,9 @@ from pr_singularity_monitor.nodes.qos import DIAGNOSTICS_QOS
 import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
-from rosutil import Probe, spin_for, spin_until
-from std_srvs.srv import Trigger
+from rosutil import Probe, spin_for, spin_until, WAIT_S
 from test_cli_indices import installed_tool
-from test_nodes_processes import RELAXED
+from test_nodes_processes import PATIENT_ARGS
 import yaml
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])                 # |det_jd| 0.0209, Omega_min 2.67 deg
@@ -118,7 +117,7 @@ def test_a_namespaced_node_runs_on_its_files_limits(ros_context_factory,
         assert f'det_jd_limit 0.0234 [file {path}]' in line and 'bench 7' in line
         assert node.status_pub.topic_name == '/robot1/singularity/status'
         assert node.stop_pub.topic_name == '/robot1/singularity/stop'
-        assert node.diag_pub.topic_name == '/robot1/diagnostics'
+        assert node.diag_pub.topic_name == '/diagnostics'      # absolute, as diagnostic_updater
         assert node.pose_sub.topic_name == '/robot1/mocap/platform/pose'
     finally:
         node.destroy_node()
@@ -181,7 +180,9 @@ def test_the_dashboard_and_the_recorder_move_with_the_namespace(
             assert recorder.status_topic == f'{prefix}singularity/status'
             assert f'{prefix}singularity/stop' in names(recorder)
             assert {f'{prefix}singularity/status', f'{prefix}singularity/stop',
-                    f'{prefix}diagnostics', f'{prefix}singularity/reset'} <= names(dashboard)
+                    '/diagnostics', f'{prefix}singularity/reset'} <= names(dashboard)
+            assert recorder.diagnostics_topic == '/diagnostics'      # absolute in any namespace
+            assert recorder.diag_pub.topic_name == '/diagnostics'
         finally:
             dashboard.destroy_node()
             recorder.destroy_node()
@@ -228,7 +229,7 @@ def test_a_configuration_error_goes_through_the_nodes_ros_logger(tmp_path: pathl
 
 def start(ns: str, params: pathlib.Path) -> subprocess.Popen:
     return subprocess.Popen([str(installed_tool('monitor')), '--ros-args', '-r', f'__ns:=/{ns}',
-                             *RELAXED, '--params-file', str(params)],
+                             *PATIENT_ARGS, '--params-file', str(params)],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
@@ -244,13 +245,6 @@ def stream(executor, probes: dict, robot: Robot, poses: dict, seconds: float, un
         spin_for(executor, 0.01)
 
 
-def reset(executor, probe: Probe, ns: str) -> None:
-    client = probe.create_client(Trigger, f'/{ns}/singularity/reset')
-    assert client.wait_for_service(timeout_sec=10.0)
-    future = client.call_async(Trigger.Request())
-    executor.spin_until_future_complete(future, timeout_sec=5.0)
-
-
 def test_two_namespaced_monitors_keep_their_own_limits_state_and_stop(
         ros_context, robot: Robot, tmp_path: pathlib.Path) -> None:
     files, states = {}, {}
@@ -263,30 +257,26 @@ def test_two_namespaced_monitors_keep_their_own_limits_state_and_stop(
     diagnostics = {ns: [] for ns in LIMITS}
     for ns, probe in probes.items():
         executor.add_node(probe)
-        probe.create_subscription(DiagnosticArray, 'diagnostics', diagnostics[ns].append,
-                                  DIAGNOSTICS_QOS)
+        # /diagnostics is absolute: both monitors publish there, each status named by its node
+        probe.create_subscription(
+            DiagnosticArray, '/diagnostics',
+            lambda msg, ns=ns: diagnostics[ns].append(msg) if any(
+                s.name.startswith(f'/{ns}/') for s in msg.status) else None, DIAGNOSTICS_QOS)
     procs = {ns: start(ns, files[ns]) for ns in LIMITS}
     try:
         assert spin_until(executor, lambda: all(
-            p.pose_pub.get_subscription_count() > 0 for p in probes.values()), 30.0)
+            p.pose_pub.get_subscription_count() > 0 for p in probes.values()), WAIT_S)
         safe = {ns: SAFE for ns in LIMITS}
 
         def clear() -> bool:
             return all(p.last_stop() is False for p in probes.values())
-        stream(executor, probes, robot, safe, 3.0, until=clear)
-        for _ in range(5):                 # a stall of this machine may latch a stale stop
-            if clear():
-                break
-            stream(executor, probes, robot, safe, 0.3)
-            for ns, probe in probes.items():
-                if probe.last_stop() is not False:
-                    reset(executor, probe, ns)
-            stream(executor, probes, robot, safe, 1.0, until=clear)
+        # PATIENT_ARGS: no stall can latch a stale stop, the start-up stops clear by themselves
+        stream(executor, probes, robot, safe, WAIT_S, until=clear)
         assert clear(), {ns: p.status[-1].reason_text for ns, p in probes.items() if p.status}
 
         for probe in probes.values():
             probe.status.clear()
-        stream(executor, probes, robot, {ns: BETWEEN for ns in LIMITS}, 1.0,
+        stream(executor, probes, robot, {ns: BETWEEN for ns in LIMITS}, WAIT_S,
                until=lambda: probes['robot1'].last_stop() is True)
         stream(executor, probes, robot, {ns: BETWEEN for ns in LIMITS}, 0.3)
         assert probes['robot1'].last_stop() is True
@@ -297,7 +287,7 @@ def test_two_namespaced_monitors_keep_their_own_limits_state_and_stop(
         assert json.loads(states['robot1'].read_text())['stopped'] is True
         assert json.loads(states['robot2'].read_text())['stopped'] is False
 
-        assert spin_until(executor, lambda: all(diagnostics.values()), 5.0)
+        assert spin_until(executor, lambda: all(diagnostics.values()), WAIT_S)
         for ns in LIMITS:
             status = diagnostics[ns][-1].status[0]
             assert status.name == f'/{ns}/singularity_monitor: Type II singularity'
@@ -316,3 +306,13 @@ def test_two_namespaced_monitors_keep_their_own_limits_state_and_stop(
     for ns, proc in procs.items():
         out = proc.stdout.read()
         assert f'det_jd_limit {LIMITS[ns][0]} [file {files[ns]}]' in out, out[-2000:]
+
+
+def test_a_diagnostics_status_belongs_to_the_namespace_its_name_says() -> None:
+    from pr_singularity_monitor.nodes.monitor import in_namespace
+    name = '/robot1/singularity_monitor: Type II singularity'
+    assert in_namespace(name, '/robot1') and in_namespace(name, '/robot1/')
+    assert not in_namespace(name, '/') and not in_namespace(name, '/robot2')
+    assert not in_namespace('/robot1/arm/singularity_monitor: x', '/robot1')   # below, not in
+    assert in_namespace('/singularity_monitor: Type II singularity', '/')
+    assert not in_namespace('singularity_monitor: forged, no namespace', '/')

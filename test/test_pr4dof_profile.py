@@ -36,9 +36,9 @@ from pr_singularity_monitor.nodes.qos import RCLCPP_DEFAULT_QOS
 import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rosutil import array_h, DrivenMonitor, spin_for, spin_until
+from rosutil import array_h, DrivenMonitor, spin_for, spin_until, WAIT_S
 from test_cli_indices import installed_tool
-from test_nodes_processes import RELAXED, reset
+from test_nodes_processes import PATIENT_ARGS
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])
 SAFE_B = np.array([0.05, 0.68, math.radians(4.0), math.radians(-6.0)])
@@ -299,12 +299,13 @@ def test_pr4dof_profile_end_to_end_over_dds(ros_context, robot: Robot, tmp_path)
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(lab)
     monitor = subprocess.Popen(
-        [str(installed_tool('monitor')), '--ros-args', *RELAXED, '-p', 'input_profile:=pr4dof',
+        [str(installed_tool('monitor')), '--ros-args', *PATIENT_ARGS,
+         '-p', 'input_profile:=pr4dof',
          '-p', f"state_file:={tmp_path / 'state.json'}"],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         assert spin_until(executor, lambda: lab.pose_pub.get_subscription_count() > 0
-                          and lab.count_publishers('ang_ots_med') > 0, 20.0)
+                          and lab.count_publishers('ang_ots_med') > 0, WAIT_S)
         k = 0
 
         def run(x, seconds: float, until=None) -> None:
@@ -320,13 +321,7 @@ def test_pr4dof_profile_end_to_end_over_dds(ros_context, robot: Robot, tmp_path)
             # every output seen (they are separate topics: one can arrive before another)
             return bool(lab.stops) and lab.stops[-1] is False and bool(lab.ots) and bool(lab.dets)
 
-        run(SAFE, 5.0, until=cleared)
-        for _ in range(5):     # a stall of this machine during start-up latches a stale stop,
-            if cleared():      # as the rules say it must: a reset after clean input clears it
-                break
-            run(SAFE, 0.4)
-            reset(executor, lab)
-            run(SAFE, 1.0, until=cleared)
+        run(SAFE, WAIT_S, until=cleared)      # PATIENT_ARGS: no stall latches a stale stop
         assert cleared(), 'the start-up stop did not clear'
         ots = lab.ots[-1]
         np.testing.assert_allclose(np.array(ots.ots.data).reshape(ots.ots.rows, ots.ots.cols),
@@ -335,7 +330,7 @@ def test_pr4dof_profile_end_to_end_over_dds(ros_context, robot: Robot, tmp_path)
         assert ots.current_time.sec + ots.current_time.nanosec * 1e-9 >= \
             ots.init_time.sec + ots.init_time.nanosec * 1e-9
         assert lab.dets[-1].data == pytest.approx(numeric_det(robot, SAFE), rel=1e-4)  # jitter
-        run(UNSAFE, 2.0, until=lambda: lab.stops[-1] is True and lab.dets[-1].data < 0.015)
+        run(UNSAFE, WAIT_S, until=lambda: lab.stops[-1] is True and lab.dets[-1].data < 0.015)
         assert lab.stops[-1] is True
         assert lab.dets[-1].data < 0.015
         run(SAFE, 0.5)
