@@ -80,7 +80,9 @@ def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
     (restamp) so that the monitor's sample-age check applies as it does live; the monitor's
     latch state goes to a state file of this run only (state_file), never the user's.
     extra_nodes(context) adds nodes to the same executor (e.g. the incident recorder); after
-    the bag, the graph spins drain_s more, then on_end() runs before the nodes are destroyed.
+    the bag, the graph spins drain_s more, and on until the monitor has taken every input
+    message sent and the collector holds every status it published (a busy machine leaves a
+    backlog; within timeout_s in all), then on_end() runs before the nodes are destroyed.
     """
     default_local_discovery()                # before init: the middleware reads it there
     context = Context()
@@ -94,6 +96,13 @@ def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
         params = [Parameter(k, value=v) for k, v in settings.items()]
         monitor = MonitorNode(context=context, parameter_overrides=params)
         nodes.append(monitor)
+        published = [0]                        # statuses the monitor published (the drain)
+        publish_status = monitor.status_pub.publish
+
+        def count_status(msg: SingularityStatus) -> None:
+            published[0] += 1
+            publish_status(msg)
+        monitor.status_pub.publish = count_status
         collector = Node('status_collector', context=context)
         nodes.append(collector)
         run = PipelineRun([], [], [], [])
@@ -130,8 +139,15 @@ def replay_through_monitor(bag: str | pathlib.Path, *, rate: float = 1.0,
             executor.spin_once(timeout_sec=0.01)
         stop.set()
         player.join()
+        inputs = {sub.topic_name for sub in (monitor.pose_sub, monitor.joint_sub) if sub}
+
+        def judged() -> bool:
+            sent = sum(1 for _, m in run.sent if m.topic in inputs)
+            return (monitor.core.pose.received + monitor.core.joints.received >= sent
+                    and len(run.statuses) >= published[0])
         drain = time.monotonic() + drain_s
-        while time.monotonic() < drain:
+        deadline = max(deadline, drain)
+        while (time.monotonic() < drain or not judged()) and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.01)
         if on_end is not None:
             on_end()
