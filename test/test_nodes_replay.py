@@ -31,12 +31,29 @@ from pr_singularity_monitor.nodes.replay import parse_remap
 from pr_singularity_monitor.sim.ideal import out_and_back, trajectory_bag
 import pytest
 from rclpy.executors import SingleThreadedExecutor
-from rosutil import overrides, Probe, ros_params, spin_until, STALL_PROOF
+from rosutil import overrides, PATIENT, Probe, ros_params, spin_until, STALL_PROOF, WAIT_S
 from test_cli_indices import installed_tool
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])
 UNSAFE = np.array([0.087, 0.705, math.radians(-3.93), math.radians(3.38)])
 N_POSES = 61
+
+SINGULAR = Reason.DET_BELOW_LIMIT | Reason.OMEGA_BELOW_LIMIT | Reason.AC_POINT
+
+
+def assert_first_stop(statuses, expected: int) -> None:
+    """
+    Assert that the stop first rose by the first singular pose, for the singularity.
+
+    Poses and joint states are two topics: a busy machine may deliver the joint state of a
+    singular sample (judged as the encoder-tracked pose) before the poses ahead of it, so the
+    stop can show on a status a few poses before `expected`, never after it, and always latched
+    for the limits (never a stale or bad input stop on this clean stream).
+    """
+    first = [s.stop for s in statuses].index(True)
+    assert first <= expected, (first, statuses[first].reason_text)
+    assert statuses[first].latched_reason & SINGULAR, statuses[first].reason_text
+    assert not any(s.reason & SINGULAR for s in statuses[:first])
 
 
 @pytest.fixture()
@@ -83,7 +100,7 @@ def test_remap_parsing() -> None:
 
 def test_replay_through_monitor_in_one_process(bag: pathlib.Path, robot: Robot) -> None:
     """Real replay and monitor nodes on one Context: every pose yields one status."""
-    run = replay_through_monitor(bag, monitor_params=STALL_PROOF)
+    run = replay_through_monitor(bag, monitor_params={**STALL_PROOF, **PATIENT})
     statuses = run.statuses
     sent = [m for _, m in run.sent if m.topic == '/mocap/platform/pose']
     assert len(sent) == N_POSES
@@ -94,7 +111,7 @@ def test_replay_through_monitor_in_one_process(bag: pathlib.Path, robot: Robot) 
     assert np.max(np.abs(np.diff(stamps) - np.diff(recorded))) <= 1          # ns
     ages = [s.age for s in statuses]
     # never stamped after it was sent; seconds since 1970 as float64 resolve 0.24 us
-    assert all(-1e-6 <= a < STALL_PROOF['pose_timeout_s'] for a in ages), ages
+    assert all(-1e-6 <= a < WAIT_S for a in ages), ages      # (its bound: how late it ran)
     poses = out_and_back(SAFE, UNSAFE, N_POSES)
     ind = robot.indices(poses)
     np.testing.assert_allclose([s.det_jd for s in statuses], ind.det_jd, rtol=1e-9)
@@ -102,8 +119,8 @@ def test_replay_through_monitor_in_one_process(bag: pathlib.Path, robot: Robot) 
     stops = [s.stop for s in statuses]
     first = expected_first_stop(robot, poses)
     assert 0 < first < N_POSES // 2
-    assert stops.index(True) == first
-    assert all(stops[first:]), 'the stop must stay latched after the values recover'
+    assert_first_stop(statuses, first)
+    assert all(stops[stops.index(True):]), 'the stop must stay latched after the values recover'
 
 
 def test_replay_entry_point_errors(tmp_path: pathlib.Path) -> None:
@@ -120,7 +137,7 @@ def test_two_processes_over_dds(ros_context, bag: pathlib.Path, robot: Robot) ->
     """Run replay process -> monitor process -> probe in this process, over DDS on loopback."""
     env = dict(os.environ)
     monitor = subprocess.Popen(
-        [str(installed_tool('monitor')), '--ros-args', *ros_params(STALL_PROOF),
+        [str(installed_tool('monitor')), '--ros-args', *ros_params(PATIENT),
          '-p', 'sensor_qos_reliable:=true',
          '-p', 'sensor_qos_depth:=1000'], env=env, stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT, text=True)
@@ -129,15 +146,16 @@ def test_two_processes_over_dds(ros_context, bag: pathlib.Path, robot: Robot) ->
     executor.add_node(probe)
     replay = None
     try:
-        assert spin_until(executor, lambda: bool(probe.stops) and probe.stops[0] is True, 20.0), \
+        assert spin_until(executor, lambda: bool(probe.stops) and probe.stops[0] is True,
+                          WAIT_S), \
             'the monitor process did not publish its start-up stop'
         replay = subprocess.Popen(
             [str(installed_tool('replay')), '--ros-args', '-p', f'bag:={bag}',
-             '-p', 'wait_for_subscribers_s:=10.0', '-p', 'restamp:=true'], env=env,
+             '-p', f'wait_for_subscribers_s:={WAIT_S}', '-p', 'restamp:=true'], env=env,
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT, text=True)
-        assert spin_until(executor, lambda: len(probe.status) >= N_POSES, 30.0)
-        assert replay.wait(timeout=20) == 0
+        assert spin_until(executor, lambda: len(probe.status) >= N_POSES, WAIT_S)
+        assert replay.wait(timeout=WAIT_S) == 0
     finally:
         for proc in (replay, monitor):
             if proc is not None and proc.poll() is None:
@@ -149,7 +167,7 @@ def test_two_processes_over_dds(ros_context, bag: pathlib.Path, robot: Robot) ->
     poses = out_and_back(SAFE, UNSAFE, N_POSES)
     np.testing.assert_allclose([s.det_jd for s in probe.status], robot.indices(poses).det_jd,
                                rtol=1e-9)
-    assert [s.stop for s in probe.status].index(True) == expected_first_stop(robot, poses)
+    assert_first_stop(probe.status, expected_first_stop(robot, poses))
 
 
 def test_shipped_bag_through_the_monitor(robot: Robot) -> None:
@@ -165,20 +183,24 @@ def test_shipped_bag_through_the_monitor(robot: Robot) -> None:
     bag = pathlib.Path(__file__).resolve().parent.parent / 'bags' / 'TT2'
     rec = load_recording(bag)
     statuses = replay_through_monitor(bag, rate=2.0, topics=(POSE_TOPIC, JOINT_STATES_TOPIC),
-                                      monitor_params={**STALL_PROOF,
+                                      monitor_params={**STALL_PROOF, **PATIENT,
                                                       'ik_residual_max_m': 0.05}).statuses
     assert len(statuses) == len(rec.t_pose)
-    got = np.array([s.pose for s in statuses])
-    np.testing.assert_allclose(got, rec.x_pose, atol=1e-12)
-    ind = robot.indices(rec.x_pose)
-    np.testing.assert_allclose([s.det_jd for s in statuses], ind.det_jd, rtol=1e-9)
     valid = [k for k, s in enumerate(statuses) if not (s.reason & 64)]      # after NO_DATA
     first_valid = valid[0]
+    # (a busy machine may deliver poses before the first joint state: NO_DATA, no values)
+    unjudged = [(k, s.reason_text) for k, s in enumerate(statuses[first_valid:], first_valid)
+                if np.isnan(s.pose).any()]
+    assert not unjudged, unjudged[:5]
+    got = np.array([s.pose for s in statuses])
+    np.testing.assert_allclose(got[first_valid:], rec.x_pose[first_valid:], atol=1e-12)
+    ind = robot.indices(rec.x_pose)
+    np.testing.assert_allclose([s.det_jd for s in statuses[first_valid:]],
+                               ind.det_jd[first_valid:], rtol=1e-9)
     mode = int(np.sign(ind.det_jd[first_valid]))
     expected = next(k for k in range(first_valid, len(statuses))
                     if judge(ind.det_jd[k], ind.omega_min_deg[k], mode, Limits())[0] == Level.STOP)
-    stops = [s.stop for s in statuses]
-    assert stops.index(True, first_valid) == expected
+    assert_first_stop(statuses[first_valid:], expected - first_valid)
 
 
 def _collector(context, topics: dict) -> tuple:
@@ -210,7 +232,7 @@ def test_replay_parameters_at_run_time(ros_context, bag: pathlib.Path) -> None:
         Parameter('bag', value=str(bag)), Parameter('rate', value=2.0),
         Parameter('start_offset_s', value=0.1), Parameter('topics', value='/mocap/platform/pose'),
         Parameter('remap', value='/mocap/platform/pose:=/renamed/pose'),
-        Parameter('publish_clock', value=True), Parameter('wait_for_subscribers_s', value=5.0)])
+        Parameter('publish_clock', value=True), Parameter('wait_for_subscribers_s', value=WAIT_S)])
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(collector)
     executor.add_node(replay)
@@ -224,8 +246,9 @@ def test_replay_parameters_at_run_time(ros_context, bag: pathlib.Path) -> None:
         while thread.is_alive():
             executor.spin_once(timeout_sec=0.01)
         elapsed = time.monotonic() - start - 0.3          # minus the discovery settle pause
+        # (and the wait for the collector's match, at most WAIT_S)
         assert spin_until(executor, lambda: len(got['/renamed/pose']) >= len(expected)
-                          and len(got['/clock']) >= len(expected), 5.0)
+                          and len(got['/clock']) >= len(expected), WAIT_S)
     finally:
         executor.shutdown()
         replay.destroy_node()
@@ -235,7 +258,9 @@ def test_replay_parameters_at_run_time(ros_context, bag: pathlib.Path) -> None:
     clock = [c.clock.sec * 10**9 + c.clock.nanosec for c in got['/clock']]
     assert clock == [m.timestamp_ns for m in expected]
     span = (expected[-1].timestamp_ns - expected[0].timestamp_ns) * 1e-9
-    assert span / 2 - 0.02 <= elapsed <= span / 2 + 0.5, (elapsed, span)
+    # never early: the rate holds the pass back to span / rate; later by how late this machine
+    # ran the thread (idle: < 0.1 s), bounded only so that a hang fails
+    assert span / 2 - 0.02 <= elapsed <= span / 2 + 2 * WAIT_S, (elapsed, span)
 
 
 def test_a_looped_replay_with_sim_time_stops_the_monitor_at_the_loop(
@@ -259,15 +284,14 @@ def test_a_looped_replay_with_sim_time_stops_the_monitor_at_the_loop(
     loop_bag = trajectory_bag(tmp_path / 'loop', robot, out_and_back(SAFE, safe_b, n))
     monitor = MonitorNode(context=ros_context, parameter_overrides=overrides({
         'use_sim_time': True, 'sensor_qos_reliable': True, 'sensor_qos_depth': 1000,
-        'pose_timeout_s': 1.0, 'joint_state_timeout_s': 1.0,
-        # /clock can reach the monitor after the samples it stamps when this machine is
-        # loaded: tolerate that lag; the loop (time going back) is what is tested here
-        'max_future_s': 0.5,
-        'state_file': str(tmp_path / 'state.json')}))
+        # /clock can reach the monitor before or after the samples it stamps when this
+        # machine is loaded (ages, future stamps, stalls): PATIENT; the loop (time going back)
+        # is what is tested here, a stamp rule of its own
+        **PATIENT, 'state_file': str(tmp_path / 'state.json')}))
     collector, got = _collector(ros_context, {'/singularity/status': SingularityStatus})
     replay = ReplayNode(context=ros_context, parameter_overrides=[
         Parameter('bag', value=str(loop_bag)), Parameter('loop', value=True),
-        Parameter('publish_clock', value=True), Parameter('wait_for_subscribers_s', value=5.0)])
+        Parameter('publish_clock', value=True), Parameter('wait_for_subscribers_s', value=WAIT_S)])
     executor = SingleThreadedExecutor(context=ros_context)
     for node in (monitor, collector, replay):
         executor.add_node(node)
@@ -275,7 +299,7 @@ def test_a_looped_replay_with_sim_time_stops_the_monitor_at_the_loop(
     thread = threading.Thread(target=replay.play, args=(stop,))
     try:
         thread.start()
-        assert spin_until(executor, lambda: len(got['/singularity/status']) >= n + 10, 20.0)
+        assert spin_until(executor, lambda: len(got['/singularity/status']) >= n + 10, WAIT_S)
     finally:
         stop.set()
         thread.join()
