@@ -33,7 +33,7 @@ from pr_singularity_monitor.errors import ConfigError
 from pr_singularity_monitor.monitoring import arithmetic
 from pr_singularity_monitor.nodes.monitor import MonitorNode
 import pytest
-from rosutil import overrides
+from rosutil import overrides, WAIT_S
 from test_cli_indices import installed_tool
 
 
@@ -76,14 +76,14 @@ def test_missing_compiled_module_is_refused_unless_python(ros_context, tmp_path,
 
 def _run(tmp_path: pathlib.Path, env: dict, *params: str) -> tuple[int | None, str]:
     """
-    Start the installed monitor until it exits or logs its start-up line (at most 15 s).
+    Start the installed monitor until it exits or logs its start-up line (at most WAIT_S).
 
     Returns (exit code, or None while it runs; its output so far); the process is stopped.
     """
     proc = subprocess.Popen([str(installed_tool('monitor')), '--ros-args',
                              '-p', f"state_file:={tmp_path / 'state.json'}", *params],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
-    out, end = [], time.monotonic() + 15.0
+    out, end = [], time.monotonic() + WAIT_S     # bounds the start-up (or the exit) only
     with selectors.DefaultSelector() as sel:
         sel.register(proc.stdout, selectors.EVENT_READ)
         while time.monotonic() < end:
@@ -95,7 +95,7 @@ def _run(tmp_path: pathlib.Path, env: dict, *params: str) -> tuple[int | None, s
                 if 'monitoring ' in line:
                     break                                 # started
     started = any('monitoring ' in line for line in out)
-    code = None if started else proc.wait(timeout=5)
+    code = None if started else proc.wait(timeout=WAIT_S)   # its output ended: exiting
     stop_process(proc)
     return code, ''.join(out)
 

@@ -39,14 +39,18 @@ from pr_singularity_monitor.nodes.qos import STOP_QOS
 import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rosutil import overrides, Probe
+from rosutil import overrides, Probe, WAIT_S
 from std_msgs.msg import Bool
-from std_srvs.srv import Trigger
 import yaml
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])
-RELAXED = {'pose_timeout_s': 0.3, 'joint_state_timeout_s': 0.3, 'max_sample_age_s': 0.3,
-           'max_stamp_skew_s': 0.2, 'reset_window_s': 0.2}
+TIMEOUT_S = 2.0
+"""Input timeouts of the stale-input test: the stop it is about comes from them once the inputs
+fall silent; a stall of this process that long is not to be expected even beside
+tools/cpu-load's 8 busy processes on 2 cores, so the start-up stop clears by itself first (no
+reset to fall back on: a stale stop there fails the test)."""
+RELAXED = {'pose_timeout_s': TIMEOUT_S, 'joint_state_timeout_s': TIMEOUT_S,
+           'max_sample_age_s': 0.0, 'max_stamp_skew_s': 0.5, 'reset_window_s': 0.2}
 
 
 def metadata_reason(folder: pathlib.Path) -> str:
@@ -68,23 +72,18 @@ def test_a_stale_input_stop_is_named_stale_input(ros_context, tmp_path, robot: R
     try:
         cleared = False
         next_send = time.monotonic()
-        next_reset = next_send + 3.0
-        end = time.monotonic() + 15.0
+        end = time.monotonic() + WAIT_S
         while time.monotonic() < end and not cleared:       # a clean stretch clears the stop
             executor.spin_once(timeout_sec=0.002)
             if time.monotonic() >= next_send:
                 stamp = time.time_ns()
                 probe.send_joints(q, stamp)
                 probe.send_pose(SAFE, stamp)
-                next_send += 0.01
-            if probe.last_stop() is False and rec.recorder.stopped is False:
-                cleared = True
-            elif probe.last_stop() is True and time.monotonic() > next_reset:
-                monitor.on_reset(Trigger.Request(), Trigger.Response())  # a stall latched one
-                next_reset += 1.0
+                next_send = time.monotonic() + 0.01
+            cleared = probe.last_stop() is False and rec.recorder.stopped is False
         assert cleared, 'the monitor never cleared its start-up stop'
         stopped_at = time.monotonic()                       # the inputs fall silent
-        while time.monotonic() < stopped_at + 6.0 and not rec.written:
+        while time.monotonic() < stopped_at + TIMEOUT_S + WAIT_S and not rec.written:
             executor.spin_once(timeout_sec=0.01)
         assert len(rec.written) == 1, rec.written
         folder = rec.written[0]
@@ -190,20 +189,20 @@ def test_a_silent_stop_topic_is_noted(ros_context, tmp_path) -> None:
     executor.add_node(fake)
     executor.add_node(rec)
     try:
-        end = time.monotonic() + 5.0
+        end = time.monotonic() + WAIT_S
         while rec.recorder.stopped is None and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.01)
         rec.stop_silent = False
         assert rec.recorder.stopped is False
         fake.sending = False
-        end = time.monotonic() + 3.0
+        end = time.monotonic() + WAIT_S
         while not rec.stop_silent and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.01)
         assert rec.stop_silent and rec.stop_deadline_missed >= 1
         rec.publish_diagnostics()
         assert 'silent' in published[-1].status[0].message
         fake.sending = True
-        end = time.monotonic() + 3.0
+        end = time.monotonic() + WAIT_S
         while rec.stop_silent and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.01)
         assert not rec.stop_silent
