@@ -56,6 +56,12 @@ unless the step failed, so long that no saturated 2-core machine reaches it by s
 (beside tools/cpu-load a monitor process starts in seconds, not a minute)."""
 
 
+DEEP = {'sensor_qos_depth': 10000}
+"""Input queues deeper than a whole replayed bag (TT2: 2,990 messages): a monitor that falls
+behind on a busy machine judges every sample late instead of losing the oldest (a loss is
+counted as stale input)."""
+
+
 def patient_args(params: dict[str, typing.Any] | None = None) -> list[str]:
     """PATIENT (and params over it) as -p arguments, for a monitor process."""
     return ros_params({**PATIENT, **(params or {})})

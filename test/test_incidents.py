@@ -32,10 +32,10 @@ from pr_singularity_monitor.nodes.incident_recorder import IncidentRecorderNode
 from pr_singularity_monitor.nodes.pipeline import replay_through_monitor
 import pytest
 from rclpy.parameter import Parameter
-from rosutil import PATIENT, STALL_PROOF
+from rosutil import DEEP, PATIENT, STALL_PROOF
 
 BAGS = pathlib.Path(__file__).resolve().parents[1] / 'bags'
-RELAXED = {**STALL_PROOF, **PATIENT}   # no stall (or slow discovery) is a stale stop
+RELAXED = {**STALL_PROOF, **PATIENT, **DEEP}   # no stall, slow discovery or backlog is stale
 """A stall of this shared machine must not stop the replay first: the stop under test is the
 trajectory's own."""
 

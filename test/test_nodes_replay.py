@@ -31,7 +31,7 @@ from pr_singularity_monitor.nodes.replay import parse_remap
 from pr_singularity_monitor.sim.ideal import out_and_back, trajectory_bag
 import pytest
 from rclpy.executors import SingleThreadedExecutor
-from rosutil import overrides, PATIENT, Probe, ros_params, spin_until, STALL_PROOF, WAIT_S
+from rosutil import DEEP, overrides, PATIENT, Probe, ros_params, spin_until, STALL_PROOF, WAIT_S
 from test_cli_indices import installed_tool
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])
@@ -183,7 +183,7 @@ def test_shipped_bag_through_the_monitor(robot: Robot) -> None:
     bag = pathlib.Path(__file__).resolve().parent.parent / 'bags' / 'TT2'
     rec = load_recording(bag)
     statuses = replay_through_monitor(bag, rate=2.0, topics=(POSE_TOPIC, JOINT_STATES_TOPIC),
-                                      monitor_params={**STALL_PROOF, **PATIENT,
+                                      monitor_params={**STALL_PROOF, **PATIENT, **DEEP,
                                                       'ik_residual_max_m': 0.05}).statuses
     assert len(statuses) == len(rec.t_pose)
     valid = [k for k, s in enumerate(statuses) if not (s.reason & 64)]      # after NO_DATA
@@ -298,6 +298,9 @@ def test_a_looped_replay_with_sim_time_stops_the_monitor_at_the_loop(
     stop = threading.Event()
     thread = threading.Thread(target=replay.play, args=(stop,))
     try:
+        # the collector hears the first status: matched before the first sample is sent
+        assert spin_until(executor, lambda: monitor.status_pub.get_subscription_count() > 0,
+                          WAIT_S)
         thread.start()
         assert spin_until(executor, lambda: len(got['/singularity/status']) >= n + 10, WAIT_S)
     finally:
