@@ -88,7 +88,7 @@ class Forger(Node):
         monitor = DiagnosticStatus(name='/singularity_monitor: Type II singularity', values=[
             KeyValue(key=MARKUP_KEY, value=MARKUP_VALUE),
             KeyValue(key='pose_rate_hz', value='100.0')])
-        rec = DiagnosticStatus(name='incident_recorder: x', level=DiagnosticStatus.ERROR,
+        rec = DiagnosticStatus(name='/incident_recorder: x', level=DiagnosticStatus.ERROR,
                                message='<img src=x onerror="window.__xss=6">1 incident LOST')
         self.diag_pub.publish(DiagnosticArray(status=[monitor, rec]))
 
