@@ -237,17 +237,16 @@ class MonitorCore:
         None and no error: clean start.
         """
         if error:
-            self.latch.restore(Reason.NONE)
-            self.latch_note = f'state file unreadable, treated as latched: {error}'
+            self.hold_latched(f'state file unreadable, treated as latched: {error}')
             return
         if saved is None:
             return
         foreign = self._foreign_state(saved)
         if foreign:
             # never a clean start, and nothing of the file (branch, assembly mode) is used
-            self.latch.restore(Reason(saved.latched_reason) if saved.stopped and saved.armed
-                               else Reason.NONE)
-            self.latch_note = f'state file {foreign}: held as latched until a reset'
+            self.hold_latched(f'state file {foreign}: held as latched until a reset',
+                              Reason(saved.latched_reason) if saved.stopped and saved.armed
+                              else Reason.NONE)
             return
         if self.config.assembly_mode == 0 and saved.assembly_mode_sign:
             self.mode_sign = saved.assembly_mode_sign
@@ -261,6 +260,11 @@ class MonitorCore:
             elif saved.branch_pose is not None:
                 self.branch = tuple(saved.branch_pose)
                 self._branch_far = True
+
+    def hold_latched(self, note: str, reason: Reason = Reason.NONE) -> None:
+        """Start in a latched stop (reason + LATCHED) that only a reset clears; say why."""
+        self.latch.restore(reason)
+        self.latch_note = note
 
     def _foreign_state(self, saved: LatchState) -> str:
         """Why a state file is not this monitor's to restore from ('' when it is)."""

@@ -282,11 +282,6 @@ class StateLock:
         self._fd = fd
         self._owner = owner
 
-    @property
-    def locked(self) -> bool:
-        """Tell whether this process holds the lock now."""
-        return self._fd is not None
-
     def held(self) -> str:
         """
         Return '' while the lock file at the path is the one locked here, else what happened.

@@ -323,15 +323,13 @@ class MonitorNode(Node):
         self._save_state(self.core.state())     # ours from now on: watched, and writable?
         if self._lock_problem:
             self.core.persist_error = self._lock_problem
-            self.core.latch.restore(Reason.NONE)
-            self.core.latch_note = self._lock_problem
+            self.core.hold_latched(self._lock_problem)
         elif self.core.persist_error and not self.core.latch.armed:
             # a file that cannot be written may be one that could not be read either (deleted
             # while latched, then the folder made read-only): the start-up stop may hide a real
             # one, so it is held as latched; resets stay refused until the file can be written
-            self.core.latch.restore(Reason.NONE)
-            self.core.latch_note = ('the state file cannot be written at start, so a stop '
-                                    'latched before this start cannot be ruled out')
+            self.core.hold_latched('the state file cannot be written at start, so a stop '
+                                   'latched before this start cannot be ruled out')
         self.core.on_state_change = self._save_state
         self.core.on_stop_change = lambda _stopped: self.publish_stop()
         self.core.on_problem = self.episodes.set
