@@ -1,5 +1,7 @@
 // The dashboard page: server-sent events from /api/events, drawn into the page. No library,
 // no network beyond this host. A lost connection or no event for 1 s shows NO DATA.
+// Every age in the page is measured on performance.now(), the browser's monotonic clock: a step
+// of the wall clock (NTP, a manual change) can neither hold an OK nor cause one.
 // Every value from the ROS graph or the file system reaches the page as text (textContent,
 // created elements), never as markup: the Content-Security-Policy forbids inline script too.
 "use strict";
@@ -9,8 +11,10 @@ const HISTORY_S = 30;
 const RETRY_MS = 1000;
 const POLL_MS = 250;                        // the fallback's period (within the 1 s silence rule)
 const PAIRS = ["12", "13", "14", "23", "24", "34"];
-let history = [];          // [t_ms (client clock), det_ratio, omega_ratio]
-let lastEvent = 0;
+let history = [];          // [t_ms (performance.now), det_ratio, omega_ratio]
+let lastEvent = -Infinity; // performance.now() of the newest event or poll answer
+
+function monoNow() { return performance.now(); }   // monotonic ms, never the wall clock
 let lastSnapshot = null;
 
 function $(id) { return document.getElementById(id); }
@@ -109,7 +113,7 @@ function render(s) {
   $("bars").replaceChildren(...bars);
   const inputs = Object.entries(s.inputs || {}).map(([k, v]) => row(["th", k], ["td", v]));
   $("inputs").replaceChildren(...(inputs.length ? inputs : [row(["td", "no diagnostics yet"])]));
-  const now = Date.now();
+  const now = monoNow();
   if (s.history) {
     history = s.history.map(([dt, d, o]) => [now + dt * 1000, ratio(d, detLimit), ratio(o, omegaLimit)]);
   } else {
@@ -133,7 +137,7 @@ function showRecorder(r) {
 function ratio(value, limit) { return value === null ? null : Math.abs(value) / limit; }
 
 function draw() {
-  const c = $("plot"), g = c.getContext("2d"), w = c.width, h = c.height, now = Date.now();
+  const c = $("plot"), g = c.getContext("2d"), w = c.width, h = c.height, now = monoNow();
   g.clearRect(0, 0, w, h);
   const top = 3;                                 // y axis: index / limit, 0..3
   const y = (v) => h - Math.min(v, top) / top * h;
@@ -163,7 +167,7 @@ async function poll() {
     if (!r.ok) return;
     const snapshot = await r.json();
     if (polling === null) return;           // the stream came back meanwhile
-    lastEvent = Date.now();
+    lastEvent = monoNow();
     render(snapshot);
     $("connection").textContent = "connected (polling: no event stream free)";
   } catch (err) {
@@ -184,7 +188,7 @@ function connect() {
   const events = new EventSource("/api/events");
   window.dashboardEvents = events;          // (tests close it to check the silence rule)
   events.onopen = () => { stopPolling(); $("connection").textContent = "connected"; };
-  events.onmessage = (e) => { stopPolling(); lastEvent = Date.now(); render(JSON.parse(e.data)); };
+  events.onmessage = (e) => { stopPolling(); lastEvent = monoNow(); render(JSON.parse(e.data)); };
   events.onerror = () => {
     $("connection").textContent = "connection lost";
     noData("connection to the dashboard lost");
@@ -196,9 +200,11 @@ function connect() {
   };
 }
 
-setInterval(() => {
-  if (Date.now() - lastEvent > SILENCE_MS) noData("no update from the dashboard for over 1 s");
-}, 250);
+function checkSilence() {
+  // !(age <= limit): also NO DATA if the age were ever NaN
+  if (!(monoNow() - lastEvent <= SILENCE_MS)) noData("no update from the dashboard for over 1 s");
+}
+setInterval(checkSilence, 250);
 
 async function loadIncidents() {
   try {
