@@ -244,3 +244,122 @@ def _copy_status(msg: SingularityStatus) -> SingularityStatus:
     """Copy what was published: the node reuses its status message object."""
     from rclpy.serialization import deserialize_message, serialize_message
     return deserialize_message(serialize_message(msg), SingularityStatus)
+
+
+def replay_on_fake_clock(bag: typing.Any, *, rate: float = 1.0,
+                         monitor_params: dict[str, typing.Any] | None = None,
+                         topics: typing.Sequence[str] = (), faults: str = '',
+                         duration_s: float = 0.0,
+                         extra_nodes: typing.Callable[[typing.Any], typing.Sequence[Node]]
+                         | None = None,
+                         drain_s: float = 0.5,
+                         on_end: typing.Callable[[], None] | None = None,
+                         **_ignored: typing.Any) -> typing.Any:
+    """
+    Run the graph of pipeline.replay_through_monitor on a fake clock: no scheduler involved.
+
+    The same real nodes (a ReplayNode re-stamping the bag, a MonitorNode, the extra nodes, e.g.
+    the incident recorder), the same parameters and the same PipelineRun back, but nothing
+    goes over DDS and no executor spins: every message the replay sends reaches every
+    subscription of the graph at its due time (recorded offset / rate), in order, and every
+    node's timers (the monitor's watchdog, stop and diagnostics timers, the recorder's) run at
+    their periods between the messages, all on one fake clock (the monitor's node and steady
+    clocks, the other nodes' ROS clocks), which starts at BASE_S. Publishing delivers at once,
+    as a lossless, zero-latency transport would; the graph runs drain_s (fake) more after the
+    last message, then on_end(). A test on this clock asserts the rules' own timing exactly,
+    however late this machine runs the process. The times in the PipelineRun are fake-clock
+    seconds.
+    """
+    import heapq
+    import pathlib
+    import tempfile
+
+    from pr_singularity_monitor.nodes.monitor import MonitorNode
+    from pr_singularity_monitor.nodes.pipeline import PipelineRun
+    from pr_singularity_monitor.nodes.replay import ReplayNode
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.serialization import deserialize_message, serialize_message
+    from rclpy.time import Time
+
+    context = Context()
+    rclpy.init(context=context)
+    nodes: list[Node] = []
+    state_dir = tempfile.TemporaryDirectory(prefix='pr-monitor-fake-clock-')
+    now = [BASE_S]
+    try:
+        settings = {'sensor_qos_reliable': True, 'sensor_qos_depth': 1000,
+                    'state_file': str(pathlib.Path(state_dir.name) / 'state.json'),
+                    **(monitor_params or {})}
+        monitor = MonitorNode(context=context, parameter_overrides=overrides(settings))
+        nodes.append(monitor)
+        monitor._node_now = lambda: now[0]
+        monitor._steady_now = lambda: now[0]
+        nodes.extend(extra_nodes(context) if extra_nodes is not None else ())
+        replay = ReplayNode(context=context, parameter_overrides=overrides({
+            'bag': str(bag), 'rate': float(rate), 'wait_for_subscribers_s': 0.0,
+            'topics': ','.join(topics), 'faults': faults, 'duration_s': float(duration_s),
+            'restamp': True}))
+        nodes.append(replay)
+        clocks = [node.get_clock() for node in nodes if node is not monitor]
+        for clock in clocks:
+            clock._set_ros_time_is_active(True)
+
+        def set_now(t: float) -> None:
+            now[0] = t
+            for clock in clocks:
+                clock.set_ros_time_override(Time(nanoseconds=int(round(t * 1e9))))
+        set_now(BASE_S)
+        run = PipelineRun([], [], [], [])
+        subscribers: dict[str, list[typing.Any]] = {}
+        for node in nodes:
+            for sub in node.subscriptions:
+                subscribers.setdefault(sub.topic_name, []).append(sub)
+
+        def publisher(topic: str, msgtype: typing.Any) -> typing.Callable[[typing.Any], None]:
+            def publish(msg: typing.Any) -> None:
+                raw = msg if isinstance(msg, bytes) else serialize_message(msg)
+                if topic == monitor.status_pub.topic_name:
+                    run.statuses.append(deserialize_message(raw, msgtype))
+                    run.status_rx.append(now[0])
+                elif topic == monitor.stop_pub.topic_name:
+                    run.stops.append((now[0], deserialize_message(raw, msgtype).data))
+                for sub in subscribers.get(topic, ()):
+                    sub.callback(raw if sub.raw else deserialize_message(raw, sub.msg_type))
+            return publish
+        for node in nodes:
+            for pub in node.publishers:
+                pub.publish = publisher(pub.topic_name, pub.msg_type)
+        replay.restamp_base_ns = int(round(BASE_S * 1e9))    # the pass starts at the fake now
+        replay.on_sent = lambda msg: run.sent.append((now[0], msg))
+        # (due, order, k, item): a timer's n-th run at BASE_S + n periods, before a message
+        # due at the same time (as the fault cases' watchdog runs)
+        queue: list[tuple[float, int, int, typing.Any]] = []
+        for k, msg in enumerate(replay.messages):
+            due = BASE_S + (msg.timestamp_ns - replay.t0) * 1e-9 / replay.rate
+            queue.append((due, 1, k, msg))
+        end = (queue[-1][0] if queue else BASE_S) + drain_s
+        timers = [timer for node in nodes for timer in node.timers]
+        for k, timer in enumerate(timers):
+            queue.append((BASE_S + timer.timer_period_ns * 1e-9, 0, k, (timer, 1)))
+        heapq.heapify(queue)
+        while queue and queue[0][0] <= end:
+            due, order, k, item = heapq.heappop(queue)
+            set_now(due)
+            if order == 1:
+                replay._publish(item)
+            else:
+                timer, n = item
+                timer.callback()
+                heapq.heappush(queue, (BASE_S + (n + 1) * timer.timer_period_ns * 1e-9, 0, k,
+                                       (timer, n + 1)))
+        set_now(end)
+        replay.done = True
+        if on_end is not None:
+            on_end()
+        return run
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        context.try_shutdown()
+        state_dir.cleanup()

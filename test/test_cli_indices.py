@@ -90,8 +90,21 @@ def test_missing_csv_and_bad_geometry(tmp_path: pathlib.Path,
     assert code == 2 and 'geometry' in err
 
 
-def test_demo_runs_the_main_job(tmp_path: pathlib.Path,
-                                capsys: pytest.CaptureFixture[str]) -> None:
+def test_demo_runs_the_main_job(tmp_path: pathlib.Path, capsys: pytest.CaptureFixture[str],
+                                monkeypatch: pytest.MonkeyPatch) -> None:
+    """
+    The demo's three parts, its replay on the fake clock.
+
+    The demo's graph (replay, monitor on the demo's 0.25 s input timeouts, incident recorder)
+    runs on rosutil.replay_on_fake_clock instead of the wall-clock pipeline, so that no stall
+    of this machine can latch a stale-input stop first: the stop is the trajectory's own, the
+    only one. (The wall-clock pipeline has tests of its own, test_nodes_replay.py; `make demo`
+    runs it.)
+    """
+    from pr_singularity_monitor.nodes import pipeline
+    from rosutil import replay_on_fake_clock
+
+    monkeypatch.setattr(pipeline, 'replay_through_monitor', replay_on_fake_clock)
     bags = pathlib.Path(__file__).resolve().parent.parent / 'bags'
     code, out, _ = run_cli(capsys, 'demo', '--bags', str(bags), '--out', str(tmp_path))
     assert code == 0
@@ -99,6 +112,8 @@ def test_demo_runs_the_main_job(tmp_path: pathlib.Path,
         assert name in out
     assert 'Verification **PASSED**' in out
     assert 'singular stop at pose' in out and 'OMEGA_BELOW_LIMIT' in out
+    assert 'not a singular one' not in out, out        # no stale-input stop came first
+    assert 'stop still latched at the last pose: True' in out
     incidents = list((tmp_path / 'incidents').glob('incident_*'))     # the stop was kept
     assert len(incidents) == 1 and str(incidents[0]) in out
     report = (tmp_path / 'report.md').read_text()

@@ -29,10 +29,9 @@ import numpy as np
 from pr_singularity_monitor.bagio import deserialize, read_bag
 from pr_singularity_monitor.incidents import recorder
 from pr_singularity_monitor.nodes.incident_recorder import IncidentRecorderNode
-from pr_singularity_monitor.nodes.pipeline import replay_through_monitor
 import pytest
 from rclpy.parameter import Parameter
-from rosutil import DEEP, PATIENT, STALL_PROOF
+from rosutil import DEEP, PATIENT, replay_on_fake_clock, STALL_PROOF
 
 BAGS = pathlib.Path(__file__).resolve().parents[1] / 'bags'
 RELAXED = {**STALL_PROOF, **PATIENT, **DEEP}   # no stall, slow discovery or backlog is stale
@@ -89,7 +88,9 @@ def record_replay(bag: pathlib.Path, incident_dir: pathlib.Path) -> list[pathlib
     """
     Replay bag (restamped) through a monitor with the incident recorder beside it.
 
-    It runs until the post window has passed; returns the incident folders written.
+    On the fake clock (rosutil.replay_on_fake_clock: every message at its due time, every
+    timer at its period, however busy this machine is). It runs until the post window has
+    passed; returns the incident folders written.
     """
     made: list[IncidentRecorderNode] = []
 
@@ -98,9 +99,9 @@ def record_replay(bag: pathlib.Path, incident_dir: pathlib.Path) -> list[pathlib
             Parameter('incident_dir', value=str(incident_dir))]))
         return made
 
-    replay_through_monitor(bag, monitor_params=RELAXED, extra_nodes=recorder_node,
-                           topics=('/mocap/platform/pose', '/joint_states'), drain_s=2.5,
-                           on_end=lambda: made[0].on_timer(flush=True))
+    replay_on_fake_clock(bag, monitor_params=RELAXED, extra_nodes=recorder_node,
+                         topics=('/mocap/platform/pose', '/joint_states'), drain_s=2.5,
+                         on_end=lambda: made[0].on_timer(flush=True))
     return list(made[0].written)
 
 
@@ -134,8 +135,8 @@ def test_a_replayed_stop_leaves_one_incident_that_replays_to_the_same_stop(tmp_p
         assert sum(1 for _ in make_reader(fh).iter_messages()) == len(bag.messages)
     recorded = first_stop_after_clear(
         [deserialize(m) for m in bag.messages if m.topic == '/singularity/status'])
-    again = replay_through_monitor(folder, monitor_params=RELAXED,
-                                   topics=('/mocap/platform/pose', '/joint_states'))
+    again = replay_on_fake_clock(folder, monitor_params=RELAXED,
+                                 topics=('/mocap/platform/pose', '/joint_states'))
     replayed = first_stop_after_clear(again.statuses)
     np.testing.assert_allclose(replayed.pose, recorded.pose, atol=1e-12)  # the same sample
     assert replayed.reason == recorded.reason and replayed.reason & 3

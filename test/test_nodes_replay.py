@@ -31,7 +31,8 @@ from pr_singularity_monitor.nodes.replay import parse_remap
 from pr_singularity_monitor.sim.ideal import out_and_back, trajectory_bag
 import pytest
 from rclpy.executors import SingleThreadedExecutor
-from rosutil import DEEP, overrides, PATIENT, Probe, ros_params, spin_until, STALL_PROOF, WAIT_S
+from rosutil import (overrides, PATIENT, Probe, replay_on_fake_clock, ros_params, spin_until,
+                     STALL_PROOF, WAIT_S)
 from test_cli_indices import installed_tool
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])
@@ -172,23 +173,24 @@ def test_two_processes_over_dds(ros_context, bag: pathlib.Path, robot: Robot) ->
 
 def test_shipped_bag_through_the_monitor(robot: Robot) -> None:
     """
-    Run a shipped (SYNTHETIC) bag through the monitor.
+    Run a shipped (SYNTHETIC) bag through the monitor, on the fake clock.
 
-    One status per pose, values of the core on the same pose, and the stop at the first pose
-    whose values cross the limits.
+    A real ReplayNode re-stamps TT2 at 2x and a real MonitorNode, on its default input rules,
+    takes every message at its due time (rosutil.replay_on_fake_clock: no scheduler, so the
+    order and the timing are the recording's however busy this machine is). One status per
+    pose, values of the core on the same pose, and the stop at the first pose whose values
+    cross the limits, for the limits.
     """
     from pr_singularity_monitor.analysis.recording import load_recording
     from pr_singularity_monitor.sim.bags import JOINT_STATES_TOPIC, POSE_TOPIC
 
     bag = pathlib.Path(__file__).resolve().parent.parent / 'bags' / 'TT2'
     rec = load_recording(bag)
-    statuses = replay_through_monitor(bag, rate=2.0, topics=(POSE_TOPIC, JOINT_STATES_TOPIC),
-                                      monitor_params={**STALL_PROOF, **PATIENT, **DEEP,
-                                                      'ik_residual_max_m': 0.05}).statuses
+    statuses = replay_on_fake_clock(bag, rate=2.0, topics=(POSE_TOPIC, JOINT_STATES_TOPIC),
+                                    monitor_params={'ik_residual_max_m': 0.05}).statuses
     assert len(statuses) == len(rec.t_pose)
     valid = [k for k, s in enumerate(statuses) if not (s.reason & 64)]      # after NO_DATA
     first_valid = valid[0]
-    # (a busy machine may deliver poses before the first joint state: NO_DATA, no values)
     unjudged = [(k, s.reason_text) for k, s in enumerate(statuses[first_valid:], first_valid)
                 if np.isnan(s.pose).any()]
     assert not unjudged, unjudged[:5]
@@ -201,6 +203,9 @@ def test_shipped_bag_through_the_monitor(robot: Robot) -> None:
     expected = next(k for k in range(first_valid, len(statuses))
                     if judge(ind.det_jd[k], ind.omega_min_deg[k], mode, Limits())[0] == Level.STOP)
     assert_first_stop(statuses[first_valid:], expected - first_valid)
+    # in the recording's order (no scheduler): at that very pose, clear before it
+    assert [s.stop for s in statuses[first_valid:]].index(True) == expected - first_valid
+    assert all(s.stop for s in statuses[expected:]), 'the stop must stay latched'
 
 
 def _collector(context, topics: dict) -> tuple:
