@@ -33,6 +33,7 @@ from .commands import (
     check_trajectory,
     demo,
     design_check,
+    fit_plant,
     fk,
     import_geometry,
     import_motive,
@@ -41,6 +42,7 @@ from .commands import (
     make_bags,
     plot,
     report,
+    simulate,
     verify,
 )
 from .commands.common import CliError
@@ -65,6 +67,8 @@ COMMANDS: dict[str, typing.Any] = {
     'import-pr4dof': import_pr4dof,
     'import-geometry': import_geometry,
     'design-check': design_check,
+    'simulate': simulate,
+    'fit-plant': fit_plant,
 }
 
 

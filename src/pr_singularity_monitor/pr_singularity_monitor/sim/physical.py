@@ -110,6 +110,79 @@ def _saturate(dx: np.ndarray, model: PhysicalModel) -> np.ndarray:
     return dx / worst
 
 
+class Platform:
+    """
+    The physical platform, one 10 ms tick at a time: the pose the actuators hold, plus play.
+
+    The pose solving the actuators' lengths on the branch it is on (Newton from the previous
+    pose), moved by the joint clearance (an actuator-space Ornstein-Uhlenbeck play mapped
+    through dX/dq, saturated at the paper's 2 mm / 2.5 deg). Below the hidden loss thresholds
+    at the physical pose control is lost: from then on the platform drifts along its
+    least-constrained direction whatever the actuators do. `judged` (6 bools, pairs 12 ... 34)
+    leaves pairs out of the loss model, as a build's limits leave them out of the monitor.
+
+    `kin` (a monitoring.arithmetic object) runs the per-pose arithmetic in plain floats or the
+    compiled core, ~20x faster than numpy on one pose (the closed-loop simulator); without it the
+    numpy Robot does (the batch simulator, whose numbers made the shipped bags).
+    """
+
+    def __init__(self, robot: Robot, model: PhysicalModel, start: np.ndarray,
+                 rng: np.random.Generator, judged: typing.Sequence[bool] = (True,) * 6,
+                 kin: typing.Any = None) -> None:
+        self.robot, self.model, self.rng, self.kin = robot, model, rng, kin
+        self.x_true = np.array(start, dtype=float)
+        self.x_phys = self.x_true.copy()
+        self.play = np.zeros(4)
+        self.beta = math.exp(-CONTROL_PERIOD_S / model.clearance_time_constant_s)
+        self.judged = np.asarray(judged, dtype=bool)
+        self.loss_time: float | None = None
+        self.loss_cause: str | None = None
+        self.det_jd = math.nan                # indices of the last physical pose
+        self.omega_deg: tuple = (math.nan,) * 6
+        self._drift: np.ndarray | None = None
+
+    def _solve(self, q_act: np.ndarray) -> np.ndarray:
+        """Solve the pose at q_act on the branch, moved by this tick's play; set the indices."""
+        if self.kin is None:
+            self.x_true = _pose_step(self.robot, self.x_true, q_act)
+            a = self.robot.dq_dx(self.x_true)[0]
+            x_phys = self.x_true + _saturate(np.linalg.solve(a, self.play), self.model)
+            ind = self.robot.indices(x_phys)
+            self.det_jd, self.omega_deg = float(ind.det_jd[0]), tuple(ind.omega_deg[0].tolist())
+            return x_phys
+        tracked = self.kin.track(tuple(self.x_true.tolist()), q_act.tolist(), 4)
+        self.x_true = np.array(tracked.pose)
+        # one Newton step towards q_act + play from the solved pose is A^-1 play
+        moved = self.kin.track(tracked.pose, (q_act + self.play).tolist(), 1).linear_step
+        x_phys = self.x_true + _saturate(np.array(moved if moved is not None else (0.0,) * 4),
+                                         self.model)
+        ind = self.kin.indices(*x_phys.tolist())
+        self.det_jd, self.omega_deg = ind.det_jd, tuple(ind.omega_deg)
+        return x_phys
+
+    def step(self, q_act: np.ndarray, t: float) -> np.ndarray:
+        """Return the physical pose at time t with the actuators at q_act (m)."""
+        model = self.model
+        if self.loss_time is not None:
+            self.x_phys = self.x_phys + self._drift * model.drift_speed * CONTROL_PERIOD_S
+            if self.kin is not None:
+                ind = self.kin.indices(*self.x_phys.tolist())
+                self.det_jd, self.omega_deg = ind.det_jd, tuple(ind.omega_deg)
+            return self.x_phys
+        self.play = (self.beta * self.play + math.sqrt(1 - self.beta ** 2)
+                     * model.clearance_sigma_m * self.rng.normal(size=4))
+        self.x_phys = self._solve(np.asarray(q_act, dtype=float))
+        omega = np.array(self.omega_deg)[self.judged]
+        det = abs(self.det_jd)
+        omega_min = float(np.min(omega)) if len(omega) else math.inf
+        if not (det >= model.loss_det_jd and omega_min >= model.loss_omega_deg):
+            self.loss_time = t
+            self.loss_cause = 'det_jd' if not det >= model.loss_det_jd else 'omega'
+            _, _, vt = np.linalg.svd(self.robot.dq_dx(self.x_phys)[0])
+            self._drift = vt[-1] * (1 if vt[-1][1] <= 0 else -1)   # the platform sags
+        return self.x_phys
+
+
 def simulate(robot: Robot, x_ref: np.ndarray, model: PhysicalModel, seed: int) -> Simulated:
     """Run one reference trajectory (poses every 0.1 s) through the model."""
     rng = np.random.default_rng(seed)
@@ -122,37 +195,23 @@ def simulate(robot: Robot, x_ref: np.ndarray, model: PhysicalModel, seed: int) -
     q_ref_ctl = np.column_stack([np.interp(t_ctl, t_cmd, q_cmd[:, i]) for i in range(4)])
 
     alpha = CONTROL_PERIOD_S / model.actuator_time_constant_s
-    beta = math.exp(-CONTROL_PERIOD_S / model.clearance_time_constant_s)
     q_act = q_ref_ctl[0].copy()
-    x_true = x_cmd[0].copy()
-    play = np.zeros(4)
+    platform = Platform(robot, model, x_cmd[0], rng)
     xs, qs = [], []
-    loss_time = None
-    cause = None
-    drift_dir = None
     stop_time = t_ctl[-1]
     for k, t in enumerate(t_ctl):
-        if loss_time is None:
+        if platform.loss_time is None:
             q_act = q_act + alpha * (q_ref_ctl[k] - q_act)
-            x_true = _pose_step(robot, x_true, q_act)
-            play = (beta * play
-                    + math.sqrt(1 - beta ** 2) * model.clearance_sigma_m * rng.normal(size=4))
-            a = robot.dq_dx(x_true)[0]
-            x_phys = x_true + _saturate(np.linalg.solve(a, play), model)
-            ind = robot.indices(x_phys)
-            det, omega = abs(ind.det_jd[0]), ind.omega_min_deg[0]
-            if det < model.loss_det_jd or omega < model.loss_omega_deg:
-                loss_time = t
-                cause = 'det_jd' if det < model.loss_det_jd else 'omega'
+            x_phys = platform.step(q_act, t)
+            if platform.loss_time is not None:
                 stop_time = min(t + model.stop_delay_s, t_ctl[-1])
-                _, _, vt = np.linalg.svd(robot.dq_dx(x_phys)[0])
-                drift_dir = vt[-1] * (1 if vt[-1][1] <= 0 else -1)   # the platform sags
         else:
             if t > stop_time + 1e-9:
                 break
-            x_phys = x_phys + drift_dir * model.drift_speed * CONTROL_PERIOD_S
+            x_phys = platform.step(q_act, t)
         xs.append(x_phys.copy())
         qs.append(q_act.copy())
+    loss_time, cause = platform.loss_time, platform.loss_cause
     t_phys = t_ctl[:len(xs)]
     x_phys_arr = np.array(xs)
     q_arr = np.array(qs)
