@@ -73,7 +73,7 @@ def node(ros_context):
         executor = SingleThreadedExecutor(context=ros_context)
         executor.add_node(monitor)
         executor.add_node(probe)
-        assert spin_until(executor, lambda: probe.pose_pub.get_subscription_count() > 0, 5.0)
+        assert spin_until(executor, lambda: probe.pose_pub.get_subscription_count() > 0, WAIT_S)
         made.append((executor, monitor, probe))
         return executor, monitor, probe
     yield build
@@ -87,7 +87,7 @@ def feed(executor, monitor, probe, robot: Robot, stamps_ns, x: np.ndarray = SAFE
     for stamp in stamps_ns:
         n = monitor.core.joints.received
         probe.send_joints(robot.inverse(x)[0], stamp)
-        spin_until(executor, lambda: monitor.core.joints.received > n, 1.0)
+        spin_until(executor, lambda: monitor.core.joints.received > n, WAIT_S)
         probe.send_pose(x, stamp)
         spin_for(executor, 0.01)
 
@@ -142,16 +142,16 @@ def test_future_stamps_are_rejected_under_sim_time(node, robot: Robot) -> None:
     executor, monitor, probe = node({'use_sim_time': True, 'pose_timeout_s': 5.0,
                                      'joint_state_timeout_s': 5.0})
     feed(executor, monitor, probe, robot, [1_000_000_000])      # /clock never published: now = 0
-    assert spin_until(executor, lambda: bool(probe.status), 2.0)
+    assert spin_until(executor, lambda: bool(probe.status), WAIT_S)
     assert probe.status[-1].stop and 'no /clock' in probe.status[-1].reason_text
     assert not monitor.core.latch.latched & Reason.BAD_INPUT    # not judged: nothing latched
     clock_pub = probe.create_publisher(ClockMsg, '/clock', 10)
     clock = ClockMsg()
     clock.clock.sec = 2
     assert spin_until(executor, lambda: (clock_pub.publish(clock),
-                                         monitor.get_clock().now().nanoseconds > 0)[1], 2.0)
+                                         monitor.get_clock().now().nanoseconds > 0)[1], WAIT_S)
     feed(executor, monitor, probe, robot, [3_000_000_000])      # 1 s after /clock
-    assert spin_until(executor, lambda: 'in the future' in probe.status[-1].reason_text, 2.0)
+    assert spin_until(executor, lambda: 'in the future' in probe.status[-1].reason_text, WAIT_S)
     assert probe.status[-1].stop and monitor.core.latch.latched & Reason.BAD_INPUT
 
 
@@ -160,7 +160,7 @@ def test_publisher_gone_raises_the_stop(node, robot: Robot) -> None:
     feed(executor, monitor, probe, robot, [time.time_ns() + k * 10_000_000 for k in range(3)])
     assert probe.status[-1].stop is False
     probe.destroy_publisher(probe.pose_pub)
-    assert spin_until(executor, lambda: probe.last_stop() is True, 3.0)
+    assert spin_until(executor, lambda: probe.last_stop() is True, WAIT_S)
     assert monitor.core.latch.latched & Reason.STALE_INPUT
 
 

@@ -46,7 +46,7 @@ def graph(ros_context):
         executor.add_node(monitor)
         executor.add_node(probe)
         assert spin_until(executor, lambda: probe.pose_pub.get_subscription_count() > 0
-                          and probe.joint_pub.get_subscription_count() > 0, 5.0)
+                          and probe.joint_pub.get_subscription_count() > 0, WAIT_S)
         built.append((executor, monitor, probe))
         return executor, monitor, probe
     built: list = []
@@ -64,28 +64,28 @@ def send(executor, monitor: MonitorNode, probe: Probe, robot: Robot, x: np.ndarr
     joints = monitor.core.joints.received
     stamp = time.time_ns()
     probe.send_joints(robot.inverse(x)[0] if q is None else q, stamp)
-    assert spin_until(executor, lambda: monitor.core.joints.received > joints, 2.0)
+    assert spin_until(executor, lambda: monitor.core.joints.received > joints, WAIT_S)
     probe.send_pose(x, stamp, **kwargs)
-    assert spin_until(executor, lambda: len(probe.status) > n, 2.0), 'no status for the pose'
+    assert spin_until(executor, lambda: len(probe.status) > n, WAIT_S), 'no status for the pose'
     return probe.status[-1]
 
 
 def call_reset(executor, probe: Probe) -> Trigger.Response:
     client = probe.create_client(Trigger, RESET_SERVICE)
-    assert client.wait_for_service(timeout_sec=2.0)
+    assert client.wait_for_service(timeout_sec=WAIT_S)
     future = client.call_async(Trigger.Request())
-    executor.spin_until_future_complete(future, timeout_sec=2.0)
+    executor.spin_until_future_complete(future, timeout_sec=WAIT_S)
     assert future.done()
     return future.result()
 
 
 def test_stop_is_asserted_until_data_and_latched_for_late_joiners(graph, robot: Robot) -> None:
     executor, monitor, probe = graph()
-    assert spin_until(executor, lambda: bool(probe.stops), 2.0)
+    assert spin_until(executor, lambda: bool(probe.stops), WAIT_S)
     assert probe.stops[0] is True
     status = send(executor, monitor, probe, robot, SAFE)
     assert status.stop is False and status.level == SingularityStatus.LEVEL_OK
-    assert spin_until(executor, lambda: probe.last_stop() is False, 2.0)
+    assert spin_until(executor, lambda: probe.last_stop() is False, WAIT_S)
 
 
 def test_status_values_equal_the_core(graph, robot: Robot) -> None:
@@ -118,10 +118,12 @@ def send_for(executor, monitor, probe, robot: Robot, x: np.ndarray,
 
 
 def test_latch_and_reset(graph, robot: Robot) -> None:
-    # reset_window_s 1 s: the early reset below comes right after the first clean sample, and
-    # only a stall of this process longer than the window could let it through (the window's
-    # exact length is held on the fake clock, test_failsafe_sequences.py)
+    # the reset window is read on the monitor's steady clock, injected here: it moves only
+    # when the test moves it, so no stall of this process can let the early reset through or
+    # make the window pass (the same on the fake clock, test_failsafe_sequences.py)
     executor, monitor, probe = graph({'reset_window_s': 1.0})
+    steady = [time.monotonic()]
+    monitor._steady_now = lambda: steady[0]
     assert not send(executor, monitor, probe, robot, SAFE).stop
     bad = send(executor, monitor, probe, robot, UNSAFE)
     assert (bad.stop and bad.reason & Reason.DET_BELOW_LIMIT
@@ -134,8 +136,9 @@ def test_latch_and_reset(graph, robot: Robot) -> None:
     assert 'latched: DET_BELOW_LIMIT|OMEGA_BELOW_LIMIT' in back.reason_text
     response = call_reset(executor, probe)                      # safe, but not for 1 s yet
     assert not response.success and '1.0 s' in response.message
-    # every send waits for its status: the first clean sample was judged before this stretch
-    send_for(executor, monitor, probe, robot, SAFE, 1.1)
+    for _ in range(11):             # 1.1 s of clean pairs, each judged, on the steady clock
+        steady[0] += 0.1
+        send(executor, monitor, probe, robot, SAFE)
     response = call_reset(executor, probe)
     assert response.success, response.message
     assert spin_until(executor, lambda: probe.last_stop() is False, WAIT_S)
@@ -181,7 +184,7 @@ def test_ik_mismatch_stops(graph, robot: Robot) -> None:
 def test_pose_without_joint_states_is_not_safe(graph) -> None:
     executor, monitor, probe = graph()
     probe.send_pose(SAFE, time.time_ns())
-    assert spin_until(executor, lambda: bool(probe.status), 2.0)
+    assert spin_until(executor, lambda: bool(probe.status), WAIT_S)
     assert probe.status[-1].stop and probe.status[-1].reason & Reason.NO_DATA
 
 
