@@ -92,7 +92,7 @@ class PlantBParams:
     """
 
     gains: str = '3ups'
-    m_eff_kg: float = 10.0
+    m_eff_kg: float = 10.0       # legs 1-3; leg 4 is geared: this times LEG4_GEAR**2
     viscous_n_s_m: tuple[float, ...] = (200.0, 200.0, 200.0, 2000.0)
     coulomb_n: tuple[float, ...] = (5.0, 5.0, 5.0, 40.0)
     vp_conversion_n_v: tuple[float, ...] = (28.4628, 28.4628, 28.4628, 246.6779)
@@ -101,6 +101,9 @@ class PlantBParams:
     oscillation_var_v2: float = 5.0
     substeps: int = 20
 
+
+LEG4_GEAR = 13.0 / 3.0
+"""Leg 4's gearbox (their encoders' factor 3/13): its reflected inertia is 18.8 times a leg's."""
 
 GAINS = {  # (Kp N/m, Kv N s/m, Ki N/(m s)) for legs 1-3, leg 4 (pdg_pid.yaml)
     '3ups': ((27394.2003, 109.7532, 5000.0), (255168.2203, 17927.4511, 50000.0)),
@@ -134,6 +137,7 @@ class PlantB:
         self.kp, self.kv, self.ki = (np.array([legs[j]] * 3 + [leg4[j]]) for j in range(3))
         self.vp = np.asarray(params.vp_conversion_n_v, dtype=float)
         self.fmax = params.v_sat_v * self.vp
+        self.mass = np.array([params.m_eff_kg] * 3 + [params.m_eff_kg * LEG4_GEAR ** 2])
         self.c = np.asarray(params.viscous_n_s_m, dtype=float)
         self.fc = np.asarray(params.coulomb_n, dtype=float)
         self.res = np.asarray(resolution_m, dtype=float)
@@ -186,7 +190,7 @@ class PlantB:
             moving = np.abs(self.vel) > 1e-9
             stuck = ~moving & (np.abs(drive) <= self.fc)
             friction = np.where(moving, self.fc * np.sign(self.vel), self.fc * np.sign(drive))
-            new_vel = self.vel + h * (drive - friction) / p.m_eff_kg
+            new_vel = self.vel + h * (drive - friction) / self.mass
             # Coulomb friction stops a moving actuator; it never reverses it
             reversed_ = moving & (np.sign(new_vel) != np.sign(self.vel))
             self.vel = np.where(stuck | reversed_, 0.0, new_vel)

@@ -19,7 +19,8 @@ Four kinds, told apart by the file: the builders' `ref_cart_*` (x z theta psi, m
 `ref_qinde_*` (q13 q23 q33 q42, m) files, headerless, one row per 10 ms; a bag of ours (its
 `/reference/pose` plan, or its `/joint_states` when it has none, resampled to 10 ms); a CSV with
 a header `t_s,x_m,z_m,theta_rad,psi_rad` or `t_s,q13_m,q23_m,q33_m,q42_m` and 10 ms rows.
-Every error names the file and, where there is one, the row (BadReference). No ROS imports.
+Every error names the file and, where there is one, the row (BadReference; rows are counted
+as the file's lines, from 1). No ROS imports.
 """
 
 from __future__ import annotations
@@ -84,7 +85,7 @@ def read_reference(path: str | pathlib.Path, robot: Robot,
                                'with a header, or a bag)')
     except pr4dof_refs.RefFileError as err:
         raise BadReference(str(err) if str(path) in str(err) else f'{path}: {err}') from err
-    _check_rows(path, robot, q, poses, max_row_step_m)
+    _check_rows(path, robot, q, poses, max_row_step_m, 2 if kind.startswith('csv') else 1)
     return Reference(stem, str(path), np.ascontiguousarray(q, dtype=float),
                      np.ascontiguousarray(poses, dtype=float), kind)
 
@@ -94,25 +95,26 @@ def _poses_of(robot: Robot, q: np.ndarray) -> np.ndarray:
 
 
 def _check_rows(path: pathlib.Path, robot: Robot, q: np.ndarray, poses: np.ndarray,
-                max_step: float) -> None:
-    """Finite, reachable rows that do not jump (rows are 1-based in the messages)."""
+                max_step: float, line: int) -> None:
+    """Check for finite, reachable rows that do not jump (line: the first row's line)."""
     if len(q) < 2:
         raise BadReference(f'{path}: {len(q)} row(s); a reference needs at least 2')
     bad = ~(np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(poses), axis=1))
     if np.any(bad):
-        raise BadReference(f'{path}: row {int(np.argmax(bad)) + 1}: not a finite pose')
+        raise BadReference(f'{path}: row {int(np.argmax(bad)) + line}: not a finite pose')
     g = robot.geometry
     low = (poses[:, 1] < g.z_min) | (np.abs(poses[:, 2]) > g.theta_max) \
         | (np.abs(poses[:, 3]) > g.psi_max)
     if np.any(low):
         k = int(np.argmax(low))
-        raise BadReference(f'{path}: row {k + 1}: pose {np.round(poses[k], 6).tolist()} is '
+        raise BadReference(f'{path}: row {k + line}: pose {np.round(poses[k], 6).tolist()} is '
                            'outside the workspace bounds of the geometry')
     step = np.max(np.abs(np.diff(q, axis=0)), axis=1)
     if np.any(step > max_step):
         k = int(np.argmax(step > max_step))
-        raise BadReference(f'{path}: row {k + 2}: the reference jumps {step[k] * 1000:.3g} mm '
-                           f'in one 10 ms row (more than {max_step * 1000:g} mm)')
+        raise BadReference(f'{path}: row {k + 1 + line}: the reference jumps '
+                           f'{step[k] * 1000:.3g} mm in one 10 ms row (more than '
+                           f'{max_step * 1000:g} mm)')
 
 
 def _from_csv(path: pathlib.Path, robot: Robot) -> tuple[str, np.ndarray, np.ndarray]:
@@ -120,6 +122,9 @@ def _from_csv(path: pathlib.Path, robot: Robot) -> tuple[str, np.ndarray, np.nda
         with path.open(newline='') as fh:
             reader = csv.reader(fh)
             header = [h.strip() for h in next(reader, [])]
+            if tuple(header) not in (POSE_COLUMNS, Q_COLUMNS):
+                raise BadReference(f"{path}: header {','.join(header)!r}; need "
+                                   f"{','.join(POSE_COLUMNS)} or {','.join(Q_COLUMNS)}")
             rows = []
             for row in reader:
                 if not row or not ''.join(row).strip():
@@ -135,9 +140,6 @@ def _from_csv(path: pathlib.Path, robot: Robot) -> tuple[str, np.ndarray, np.nda
         raise BadReference(f'cannot read {path}: {err.strerror}') from err
     except (csv.Error, UnicodeDecodeError) as err:
         raise BadReference(f'{path}: not a readable CSV file ({err})') from err
-    if tuple(header) not in (POSE_COLUMNS, Q_COLUMNS):
-        raise BadReference(f"{path}: header {','.join(header)!r}; need "
-                           f"{','.join(POSE_COLUMNS)} or {','.join(Q_COLUMNS)}")
     if not rows:
         raise BadReference(f'{path}: no rows')
     arr = np.array(rows)
