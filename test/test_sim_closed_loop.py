@@ -47,7 +47,7 @@ TICK = 0.01
 
 def write_pose_csv(path: pathlib.Path, name: str, start_s: float = 0.0,
                    end_s: float | None = None) -> pathlib.Path:
-    """A paper-style trajectory (0.1 s samples) as a 10 ms pose CSV (linear in between)."""
+    """Write a paper-style trajectory (0.1 s samples) as a 10 ms pose CSV (linear between)."""
     poses = BY_NAME[name].poses()
     t = np.arange(len(poses)) * SAMPLE_PERIOD_S
     end_s = t[-1] if end_s is None else end_s
@@ -216,7 +216,7 @@ def test_a_clear_reference_runs_through_untouched(robot: Robot, tmp_path: pathli
 
 
 def test_a_singular_reference_is_stopped_by_the_monitor(robot: Robot,
-                                                         tmp_path: pathlib.Path) -> None:
+                                                        tmp_path: pathlib.Path) -> None:
     """TT2 crosses det_jd = 0: under `none` the monitor's latched stop ends the session."""
     path = write_pose_csv(tmp_path / 'tt2.csv', 'TT2')
     session, rows, s = run_session(robot, path)
@@ -249,7 +249,7 @@ def test_the_same_seed_gives_the_same_run(robot: Robot, tmp_path: pathlib.Path) 
 
 
 def test_scaling_follows_the_path_and_halts_at_the_limit(robot: Robot,
-                                                          tmp_path: pathlib.Path) -> None:
+                                                         tmp_path: pathlib.Path) -> None:
     path = write_pose_csv(tmp_path / 'tt2.csv', 'TT2')
     ref = read_reference(path, robot)
     _, rows, s = run_session(robot, path, 'scaling')
@@ -316,8 +316,8 @@ def test_simulate_writes_every_run_and_the_summary(tmp_path: pathlib.Path,
     ('time,x,z\n0,0,0.7\n', 'header'),
 ])
 def test_a_bad_reference_is_refused_and_nothing_is_written(tmp_path: pathlib.Path,
-                                                          capsys: pytest.CaptureFixture,
-                                                          content: str, expected: str) -> None:
+                                                           capsys: pytest.CaptureFixture,
+                                                           content: str, expected: str) -> None:
     good = write_pose_csv(tmp_path / 'good.csv', 'TT7', 0, 1)
     bad = tmp_path / 'bad.csv'
     bad.write_text(content)
