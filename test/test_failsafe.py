@@ -313,6 +313,26 @@ def independent_validity(robot: Robot, pos, quat) -> bool:
     return abs(ind.det_jd[0]) >= 0.015 and ind.omega_min_deg[0] >= 1.8
 
 
+def fresh_monitor(context) -> MonitorNode:
+    """
+    Make a monitor for one example: its own state file, nothing latched from an earlier one.
+
+    (The examples of one test share its ROS_HOME: on the default state file each monitor would
+    restore the stop the example before latched.) No parameter services and no /rosout: they
+    cost most of a node's start-up time and no example uses them.
+    """
+    import tempfile
+
+    state = tempfile.TemporaryDirectory(dir='/dev/shm' if os.path.isdir('/dev/shm') else None)
+    monitor = MonitorNode(context=context, parameter_overrides=overrides(
+        {'pose_timeout_s': 60.0, 'joint_state_timeout_s': 60.0, 'max_sample_age_s': 0.0,
+         'state_file': os.path.join(state.name, 'state.json')}),
+        start_parameter_services=False, enable_rosout=False)
+    monitor.example_state_dir = state               # removed with the monitor's last reference
+    assert not monitor.core.latch.latched & ~Reason.NO_DATA, repr(monitor.core.latch.latched)
+    return monitor
+
+
 @settings(max_examples=150 * SCALE, deadline=None, derandomize=DERANDOMIZE,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(pos=st.tuples(anything, anything, anything),
@@ -323,8 +343,7 @@ def test_fuzzed_poses_never_kill_the_node_nor_read_safe_when_invalid(
     if near:   # also explore poses close to valid ones
         pos = (0.1 + 0.01 * np.tanh(pos[0]), 0.002 * np.tanh(pos[1]), 0.7 + 0.01 * np.tanh(pos[2]))
         quat = tuple(0.02 * np.tanh(v) for v in quat[:3]) + (1.0,)
-    monitor = MonitorNode(context=ros_context, parameter_overrides=overrides(
-        {'pose_timeout_s': 60.0, 'joint_state_timeout_s': 60.0, 'max_sample_age_s': 0.0}))
+    monitor = fresh_monitor(ros_context)
     published = []
     monitor.status_pub.publish = published.append
     try:
@@ -357,8 +376,7 @@ def test_fuzzed_poses_never_kill_the_node_nor_read_safe_when_invalid(
     positions=st.lists(anything, max_size=6))
 def test_fuzzed_joint_states_never_kill_the_node(ros_context, robot: Robot, names,
                                                  positions) -> None:
-    monitor = MonitorNode(context=ros_context, parameter_overrides=overrides(
-        {'pose_timeout_s': 60.0, 'joint_state_timeout_s': 60.0, 'max_sample_age_s': 0.0}))
+    monitor = fresh_monitor(ros_context)
     try:
         js = JointState()
         js.header.stamp.sec = 1
