@@ -17,7 +17,8 @@ What sits between the reference and the controller: one `step(reference, measure
 
 `none` passes the reference through; `scaling` slows the reference's progress as MoveIt Servo
 does near a singularity; `evader` and `evader-paper` are the builders' SingEvader re-implemented
-from its documented behaviour (their limits, and the paper's). Pure Python, no ROS.
+from its documented behaviour (their limits, and the paper's); `governor` is ours (governor/).
+Pure Python, no ROS.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import typing
 
 from .base import Command, Contender, Context, PassThrough, RefSample
 from .evader import Evader
+from .governor import GovernorContender
 from .scaling import Scaling
 
 FACTORIES: dict[str, typing.Callable[[Context], Contender]] = {
@@ -33,8 +35,9 @@ FACTORIES: dict[str, typing.Callable[[Context], Contender]] = {
     'scaling': Scaling,
     'evader': lambda ctx: Evader(ctx, omega_limit_deg=2.0, det_jd_limit=0.015),
     'evader-paper': lambda ctx: Evader(ctx, omega_limit_deg=1.80, det_jd_limit=0.015),
+    'governor': GovernorContender,
 }
-"""Contenders by name; the governor registers itself here too (make)."""
+"""Contenders by name (make)."""
 
 
 def make(name: str, ctx: Context) -> Contender:

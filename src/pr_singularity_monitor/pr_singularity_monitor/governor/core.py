@@ -1,0 +1,322 @@
+# Copyright 2026 pr-singularity-monitor maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The governor's step: follow the reference where it is admissible, else the least deviation.
+
+Modes: FOLLOWING (the command IS the reference, bit for bit), DEVIATING (the reference would
+break a margin, or moves faster than allowed: the command is the admissible point nearest the
+reference, reached at bounded speed and acceleration), REJOINING (the reference is admissible
+again by the hysteresis band: the command returns to it at bounded speed), HOLDING (no
+admissible command within reach_m of the reference, the reference leaves the assembly mode or
+cannot be solved, or the caller says hold: the last admissible command stays, and why is said).
+
+Admissible: on the tracked branch (det_jd keeps its sign, the forward kinematics solves), every
+judged r_j >= 1 + m_j (margin.py), inside the strokes by stroke_margin_m. The nearest point is
+the Euclidean projection, in actuator space (all four actuators), of the reference onto the
+constraints linearised at the current command (Dykstra's alternating projections, a fixed
+count); the step towards it is clipped to max_speed / max_accel and then checked exactly (at
+most three candidates, each one Newton solve and one closed-form evaluation); none admissible:
+hold. Work per step is bounded: 5 evaluations for the gradients, at most 3 checks, 40
+projection sweeps.
+"""
+
+from __future__ import annotations
+
+import collections
+import enum
+import math
+import typing
+
+import numpy as np
+
+from .config import GovernorConfig
+from .margin import local, margins, ratios
+
+TRACK_TOL_M = 1e-9
+DYKSTRA_SWEEPS = 40
+LINEAR_SLACK = 0.02          # extra r asked of the linearised constraints (the check is exact)
+
+
+class Mode(enum.IntEnum):
+    FOLLOWING = 0
+    DEVIATING = 1
+    REJOINING = 2
+    HOLDING = 3
+
+
+class GovernorOutput(typing.NamedTuple):
+    q: tuple                 # the command (m)
+    mode: Mode
+    reason: str              # why it deviates or holds ('' while following)
+    deviation_m: float       # max |q_cmd - q_ref| over the actuators
+    r_ref: float             # min r_j of the reference (on the tracked branch; nan: unknown)
+    r_cmd: float             # min r_j of the command
+    margin: float            # the margin of the command's binding index (nan: not computed)
+    ref_safe: bool           # the unmodified reference is above the limits (their sing_pin)
+
+
+class Governor:
+    """One governor per robot; step() once per reference sample."""
+
+    def __init__(self, kin: typing.Any, config: GovernorConfig, q_min: typing.Sequence[float],
+                 q_max: typing.Sequence[float]) -> None:
+        self.kin, self.config = kin, config
+        sm = config.stroke_margin_m
+        self.lo = np.asarray(q_min, dtype=float) + sm
+        self.hi = np.asarray(q_max, dtype=float) - sm
+        if np.any(self.lo >= self.hi):
+            raise ValueError('stroke_margin_m leaves no stroke')
+        self.judged = [True] + [lim > 0.0 for lim in config.limits.pair_limits]
+        self.v: np.ndarray | None = None
+        self.u = np.zeros(4)
+        self.pose_v: tuple | None = None
+        self.pose_ref: tuple | None = None
+        self.q_ref_prev: np.ndarray | None = None
+        self.mode = Mode.HOLDING
+        self.mode_sign = 0.0
+        self.t = 0.0
+        self.flips: list[collections.deque] = [collections.deque() for _ in range(4)]
+        self.dev_sign = [0.0] * 4
+
+    # --- start ---------------------------------------------------------------------------
+
+    def start(self, q: typing.Sequence[float], pose: typing.Sequence[float]) -> None:
+        """Start where the robot is: q and its pose (the branch and assembly mode to keep)."""
+        self.v = np.asarray(q, dtype=float).copy()
+        self.pose_v = self.pose_ref = tuple(float(v) for v in pose)
+        det = self.kin.indices(*self.pose_v).det_jd
+        self.mode_sign = math.copysign(1.0, det) if det == det and det != 0 else 0.0
+        self.u = np.zeros(4)
+        self.q_ref_prev = None
+        self.mode = Mode.REJOINING
+
+    @property
+    def started(self) -> bool:
+        return self.v is not None
+
+    # --- checks --------------------------------------------------------------------------
+
+    def _inside(self, q: np.ndarray) -> bool:
+        return bool(np.all(q >= self.lo) and np.all(q <= self.hi))
+
+    def _solve(self, start: tuple, q: np.ndarray) -> tuple | None:
+        tracked = self.kin.track(start, q.tolist(), 6)
+        if not tracked.residual_m <= TRACK_TOL_M:
+            return None
+        return tuple(tracked.pose)
+
+    def _sign_ok(self, det: float) -> bool:
+        return det == det and det != 0.0 and (not self.mode_sign
+                                               or math.copysign(1.0, det) == self.mode_sign)
+
+    def _check(self, c: np.ndarray, m: np.ndarray) -> tuple[tuple, list] | None:
+        """c's pose and r_j if c is admissible under margins m, else None."""
+        if not self._inside(c):
+            return None
+        pose = self._solve(self.pose_v, c)
+        if pose is None:
+            return None
+        ind = self.kin.indices(*pose)
+        r = ratios(ind, self.config.limits)
+        if not self._sign_ok(ind.det_jd):
+            return None
+        if any(self.judged[j] and not r[j] >= 1.0 + m[j] for j in range(7)):
+            return None
+        return pose, r
+
+    # --- the step ------------------------------------------------------------------------
+
+    def step(self, q_ref: typing.Sequence[float], pose_ref: typing.Sequence[float] | None = None,
+             q_meas: typing.Sequence[float] | None = None, hold: str = '') -> GovernorOutput:
+        """Return the command for this reference sample (started first: see start())."""
+        if self.v is None:
+            raise RuntimeError('Governor.step before start()')
+        cfg = self.config
+        period = cfg.period_s
+        self.t += period
+        ref = np.asarray(q_ref, dtype=float)
+        if pose_ref is None and self.pose_ref is not None and np.all(np.isfinite(ref)):
+            pose_ref = self._solve(self.pose_ref, ref)
+        if pose_ref is not None:
+            self.pose_ref = tuple(float(v) for v in pose_ref)
+            ind_ref = self.kin.indices(*self.pose_ref)
+            r_ref = ratios(ind_ref, cfg.limits)
+            ref_sign_ok = self._sign_ok(ind_ref.det_jd)
+        else:
+            r_ref, ref_sign_ok = [math.nan] * 7, False
+        r_ref_min = min((r for r, j in zip(r_ref, self.judged) if j), default=math.nan)
+        ref_safe = bool(ref_sign_ok and r_ref_min > 1.0)
+        ref_vel = np.zeros(4) if self.q_ref_prev is None else (ref - self.q_ref_prev) / period
+        self.q_ref_prev = ref
+        fast = bool(np.max(np.abs(ref_vel)) > cfg.max_speed_m_s * (1 + 1e-9)
+                    or np.max(np.abs(ref_vel - self.u)) > cfg.max_accel_m_s2 * period
+                    * (1 + 1e-9))
+        if hold:
+            return self._hold(ref, r_ref_min, ref_safe, hold, q_meas)
+        if (self.mode == Mode.FOLLOWING and ref_sign_ok and not fast and self._inside(ref)
+                and r_ref_min >= cfg.near_ratio):
+            return self._follow(q_ref, ref, r_ref_min, ref_safe)
+        loc = local(self.kin, self.pose_v, cfg.limits, cfg.fd_step)
+        if loc is None:
+            return self._hold(ref, r_ref_min, ref_safe, 'no gradient at the command (singular)')
+        error = np.zeros(4) if q_meas is None else np.asarray(q_meas, dtype=float) - self.v
+        m = margins(loc, cfg, error, self.u)
+        ok_ref = ref_sign_ok and self._inside(ref) and all(
+            not j or r >= 1.0 + mj for r, mj, j in zip(r_ref, m, self.judged))
+        banded = ok_ref and all(not j or r >= 1.0 + mj + cfg.band
+                                for r, mj, j in zip(r_ref, m, self.judged))
+        if self.mode == Mode.FOLLOWING and ok_ref and not fast:
+            return self._follow(q_ref, ref, r_ref_min, ref_safe, m)
+        if self.mode in (Mode.DEVIATING, Mode.HOLDING) and banded:
+            self.mode = Mode.REJOINING
+        elif self.mode == Mode.REJOINING and not ok_ref:
+            self.mode = Mode.DEVIATING
+        elif self.mode == Mode.FOLLOWING:
+            self.mode = Mode.DEVIATING
+        if not ref_sign_ok:
+            why = ('the reference cannot be solved on the assembly branch' if pose_ref is None
+                   else 'the reference leaves the assembly mode (det_jd changes sign)')
+            return self._hold(ref, r_ref_min, ref_safe, why, m=m)
+        if self.mode == Mode.REJOINING and not fast and ok_ref:
+            delta = ref - self.v
+            if self._within_limits(delta) and self._check(ref, m) is not None:
+                return self._follow(q_ref, ref, r_ref_min, ref_safe, m)
+        goal = self._project(ref, loc, m)
+        if goal is None or float(np.max(np.abs(goal - ref))) > cfg.reach_m:
+            return self._hold(ref, r_ref_min, ref_safe,
+                              f'no admissible command within {cfg.reach_m * 1000:g} mm of the '
+                              'reference', m=m)
+        return self._move(ref, goal, m, r_ref_min, ref_safe, 'fast' if fast and ok_ref else '')
+
+    def _within_limits(self, delta: np.ndarray) -> bool:
+        cfg, period = self.config, self.config.period_s
+        return bool(np.all(np.abs(delta) <= cfg.max_speed_m_s * period)
+                    and np.all(np.abs(delta / period - self.u)
+                               <= cfg.max_accel_m_s2 * period))
+
+    def _clip(self, delta: np.ndarray) -> np.ndarray:
+        cfg, period = self.config, self.config.period_s
+        vmax, dv = cfg.max_speed_m_s * period, cfg.max_accel_m_s2 * period * period
+        lo = np.maximum(-vmax, self.u * period - dv)
+        hi = np.minimum(vmax, self.u * period + dv)
+        return np.clip(delta, lo, hi)
+
+    def _project(self, ref: np.ndarray, loc: typing.Any, m: np.ndarray) -> np.ndarray | None:
+        """Nearest point to ref of the linearised constraints at the command, and the box."""
+        rows: list[tuple[list, float, float]] = []       # (a, |a|^2, b): a . q >= b
+        v = self.v.tolist()
+        for j in range(7):
+            if not self.judged[j] or not math.isfinite(loc.r[j]):
+                continue
+            if loc.r[j] > 1.0 + m[j] + self.config.band + 0.5:
+                continue                                       # far: cannot bind this step
+            a = loc.dr_dq[j].tolist()
+            norm2 = sum(c * c for c in a)
+            if norm2 <= 0.0:
+                continue
+            b = 1.0 + float(m[j]) + LINEAR_SLACK - loc.r[j] + sum(c * w for c, w in zip(a, v))
+            rows.append((a, norm2, b))
+        lo, hi = self.lo.tolist(), self.hi.tolist()
+        x = ref.tolist()
+        sets = len(rows) + 1
+        corr = [[0.0] * 4 for _ in range(sets)]
+        for _ in range(DYKSTRA_SWEEPS if rows else 1):
+            moved = 0.0
+            for s, c in enumerate(corr):
+                y = [x[i] + c[i] for i in range(4)]
+                if s < len(rows):
+                    a, norm2, b = rows[s]
+                    gap = b - sum(a[i] * y[i] for i in range(4))
+                    p = [y[i] + gap / norm2 * a[i] for i in range(4)] if gap > 0.0 else y
+                else:
+                    p = [min(max(y[i], lo[i]), hi[i]) for i in range(4)]
+                corr[s] = [y[i] - p[i] for i in range(4)]
+                moved = max(moved, max(abs(p[i] - x[i]) for i in range(4)))
+                x = p
+            if moved < 1e-13:
+                break
+        if any(sum(a[i] * x[i] for i in range(4)) < b - 1e-9 for a, _, b in rows):
+            return None
+        out = np.array(x)
+        return out if self._inside(out) else None
+
+    def _guard_flips(self, c: np.ndarray, ref: np.ndarray) -> np.ndarray:
+        """At most max_sign_changes_per_s changes of each actuator's deviation sign per second."""
+        out = c.copy()
+        for i in range(4):
+            d = c[i] - ref[i]
+            s = 0.0 if abs(d) < 1e-7 else math.copysign(1.0, d)
+            window = self.flips[i]
+            while window and self.t - window[0] > 1.0:
+                window.popleft()
+            if s and self.dev_sign[i] and s != self.dev_sign[i]:
+                if len(window) >= self.config.max_sign_changes_per_s:
+                    out[i] = ref[i]                  # stop at the reference, do not cross it
+                    continue
+                window.append(self.t)
+            if s:
+                self.dev_sign[i] = s
+        return out
+
+    def _move(self, ref: np.ndarray, goal: np.ndarray, m: np.ndarray, r_ref_min: float,
+              ref_safe: bool, why: str) -> GovernorOutput:
+        delta = self._clip(goal - self.v)
+        gentlest = self._clip(np.zeros(4))
+        for cand in (delta, 0.5 * delta, gentlest):
+            c = self._guard_flips(self.v + cand, ref)
+            checked = self._check(c, m)
+            if checked is not None:
+                self.mode = Mode.REJOINING if self.mode == Mode.REJOINING else Mode.DEVIATING
+                reason = why or ('rejoining the reference' if self.mode == Mode.REJOINING
+                                 else 'the reference would break the margin')
+                return self._emit(c, checked, ref, r_ref_min, ref_safe, reason, m)
+        return self._hold(ref, r_ref_min, ref_safe, 'no admissible step', m=m)
+
+    def _emit(self, c: np.ndarray, checked: tuple, ref: np.ndarray, r_ref_min: float,
+              ref_safe: bool, reason: str, m: np.ndarray) -> GovernorOutput:
+        pose, r = checked
+        self.u = (c - self.v) / self.config.period_s
+        self.v, self.pose_v = c, pose
+        judged_r = [(rj, j) for j, rj in enumerate(r) if self.judged[j]]
+        r_min, at = min(judged_r)
+        return GovernorOutput(tuple(c.tolist()), self.mode, reason,
+                              float(np.max(np.abs(c - ref))), r_ref_min, r_min, float(m[at]),
+                              ref_safe)
+
+    def _follow(self, q_ref: typing.Sequence[float], ref: np.ndarray, r_ref_min: float,
+                ref_safe: bool, m: np.ndarray | None = None) -> GovernorOutput:
+        self.u = (ref - self.v) / self.config.period_s
+        self.v, self.pose_v, self.mode = ref, self.pose_ref, Mode.FOLLOWING
+        self.dev_sign = [0.0] * 4
+        margin = math.nan if m is None else float(np.min(m))
+        return GovernorOutput(tuple(q_ref), Mode.FOLLOWING, '', 0.0, r_ref_min, r_ref_min,
+                              margin, ref_safe)
+
+    def _hold(self, ref: np.ndarray, r_ref_min: float, ref_safe: bool, why: str,
+              q_meas: typing.Sequence[float] | None = None,
+              m: np.ndarray | None = None) -> GovernorOutput:
+        """Keep the last admissible command (or, told to hold, where the robot is)."""
+        self.mode = Mode.HOLDING
+        if q_meas is not None and all(map(math.isfinite, q_meas)):
+            pose = self._solve(self.pose_v, np.asarray(q_meas, dtype=float))
+            if pose is not None:
+                self.v, self.pose_v = np.asarray(q_meas, dtype=float).copy(), pose
+        self.u = np.zeros(4)
+        r_cmd = min((r for r, j in zip(ratios(self.kin.indices(*self.pose_v),
+                                               self.config.limits), self.judged) if j))
+        return GovernorOutput(tuple(self.v.tolist()), Mode.HOLDING, why,
+                              float(np.max(np.abs(self.v - ref))) if np.all(np.isfinite(ref))
+                              else math.nan, r_ref_min, r_cmd,
+                              math.nan if m is None else float(np.min(m)), ref_safe)
