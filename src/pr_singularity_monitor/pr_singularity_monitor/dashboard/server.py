@@ -25,22 +25,32 @@ one-way push is all the page needs, and browsers reconnect by themselves.
 
 Holding its ground: every connection has a socket timeout; at most MAX_CONNECTIONS are served
 at once (one thread each) and at most MAX_EVENT_CLIENTS of them are event streams. A
-connection that is only waiting for (or trickling in) a request holds its slot only until a
-new connection needs it: the oldest such idle connection is closed to make room, so a flood of
-idle connections cannot lock the operator out. Beyond the cap a connection gets a 503 at once.
+connection holds its slot only while it keeps up: one only waiting for (or trickling in) a
+request, or one whose answer has made no progress for STALL_GRACE_S (its reader does not read),
+is closed when a new connection needs the slot (idle ones first, then the longest stalled), so
+neither a flood of idle connections nor one of readers that never read can lock the operator
+out. Every answer is written against a deadline (WRITE_DEADLINE_S; a reader that does not take
+it in time is closed), at most SEND_BUFFER_BYTES of it wait in the kernel, and pipelined
+requests are served one at a time: the next one is read only once the previous answer has been
+received (the send queue empty), within the same deadline. Beyond the cap a connection that
+finds nothing to evict within EVICT_WAIT_S gets a 503.
 """
 
 from __future__ import annotations
 
 import errno
+import fcntl
 import http.server
 import ipaddress
 import json
 import os
 import pathlib
 import re
+import select
 import socket
 import stat
+import struct
+import termios
 import threading
 import time
 import typing
@@ -68,6 +78,24 @@ for the operator's status and events."""
 LISTEN_BACKLOG = 128
 """The listen queue: twice the connection cap, so that a burst waits instead of being reset."""
 EVICT_WAIT_S = 0.5
+WRITE_DEADLINE_S = 5.0
+"""Per answer (per event of a stream, per 64 KiB of a download): a reader that has not taken
+it in this long is closed."""
+STALL_GRACE_S = 0.25
+"""An answer that made no progress for this long marks its connection stalled: evictable when a
+new connection needs the slot. A reader that keeps up is never stalled (on loopback its kernel
+takes each answer within milliseconds)."""
+SEND_BUFFER_BYTES = 64 * 1024
+"""SO_SNDBUF of every connection (Linux doubles it): the bound on an answer's bytes queued in
+the kernel for a reader that does not read."""
+WRITE_CHUNK = 64 * 1024
+HISTORY_PER_S = 8.0
+"""Answers with the 30 s history (~150 KB of JSON, milliseconds of CPU under the interpreter
+lock each) at most this many a second, all clients together (a burst of as many): a flood of
+them would starve the node's own threads (the data would read NO DATA). Beyond it
+/api/status?history gets 503 and an event stream's first event comes without the history."""
+
+
 LOOPBACK_NAMES = ('127.0.0.1', 'localhost', '[::1]')
 CSP = ("default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self'; "
        "connect-src 'self'; object-src 'none'; base-uri 'none'; form-action 'none'; "
@@ -77,6 +105,27 @@ SECURITY_HEADERS = (('Content-Security-Policy', CSP), ('X-Content-Type-Options',
                     ('Cross-Origin-Opener-Policy', 'same-origin'),
                     ('Cross-Origin-Resource-Policy', 'same-origin'))
 SERVER_NAME = 'pr-singularity-dashboard'
+
+
+class TokenBucket:
+    """At most rate events a second, bursts of burst; the clock is injected for tests."""
+
+    def __init__(self, rate: float, burst: float,
+                 clock: typing.Callable[[], float] = time.monotonic) -> None:
+        self.rate, self.burst, self.clock = rate, burst, clock
+        self.tokens, self.at = burst, clock()
+        self.lock = threading.Lock()
+
+    def take(self) -> bool:
+        """One token if there is one (True), else False."""
+        with self.lock:
+            now = self.clock()
+            self.tokens = min(self.burst, self.tokens + max(0.0, now - self.at) * self.rate)
+            self.at = now
+            if self.tokens >= 1.0:
+                self.tokens -= 1.0
+                return True
+            return False
 
 
 class Backend(typing.NamedTuple):
@@ -113,8 +162,20 @@ def host_name(host: str) -> str:
     return f'[{host}]' if ':' in host else host
 
 
+IDLE, BUSY, STALLED = 'idle', 'busy', 'stalled'
+
+
+class _Conn:
+    """What the server knows of one connection: idle, busy or stalled since when."""
+
+    __slots__ = ('mode', 'since', 'events')
+
+    def __init__(self, now: float) -> None:
+        self.mode, self.since, self.events = IDLE, now, False
+
+
 class DashboardServer(http.server.ThreadingHTTPServer):
-    """ThreadingHTTPServer with a connection cap, idle eviction and a Host allow-list."""
+    """ThreadingHTTPServer with a connection cap, eviction of idle or stalled connections."""
 
     daemon_threads = True
     request_queue_size = LISTEN_BACKLOG
@@ -127,11 +188,14 @@ class DashboardServer(http.server.ThreadingHTTPServer):
         self.slots = threading.BoundedSemaphore(max_connections)
         self.event_slots = threading.BoundedSemaphore(max_event_clients)
         self.download_slots = threading.BoundedSemaphore(MAX_DOWNLOADS)
-        self.conns: dict[socket.socket, float | None] = {}   # socket -> idle since (None: busy)
+        self.conns: dict[socket.socket, _Conn] = {}
         self.evicted: set[socket.socket] = set()
         self.conns_lock = threading.Lock()
         self.closing = False
         self.refused = 0
+        self.history_bucket = TokenBucket(HISTORY_PER_S, HISTORY_PER_S)
+        self.evictions = 0                   # connections closed to make room (idle, stalled)
+        self.deadlines = 0                   # connections closed at their write deadline
         super().__init__((host, port), handler)
         names = {*LOOPBACK_NAMES, host_name(host), *(h.strip().lower() for h in allowed_hosts)}
         self.allowed_names = frozenset(n for n in names if n)
@@ -162,18 +226,35 @@ class DashboardServer(http.server.ThreadingHTTPServer):
             return super().get_request()
         except OSError as err:
             if err.errno in (errno.EMFILE, errno.ENFILE, errno.ENOBUFS, errno.ENOMEM):
-                self.evict_idle()            # out of descriptors: free one, do not spin
+                self.evict()                 # out of descriptors: free one, do not spin
                 time.sleep(0.02)
             raise
 
+    def _take_slot(self) -> bool:
+        """Take a free slot, or one freed by evicting an idle or stalled one (EVICT_WAIT_S)."""
+        if self.slots.acquire(blocking=False):
+            return True
+        end = time.monotonic() + EVICT_WAIT_S
+        while not self.closing:
+            left = end - time.monotonic()
+            if left <= 0:
+                return False
+            wait = min(left, 0.1) if self.evict() else min(left, 0.02)
+            if self.slots.acquire(timeout=wait):
+                return True
+        return False
+
     def process_request(self, request: socket.socket, client_address: typing.Any) -> None:
-        if self.closing or not (self.slots.acquire(blocking=False) or
-                                (self.evict_idle() and self.slots.acquire(timeout=EVICT_WAIT_S))):
+        if self.closing or not self._take_slot():
             self.refused += 1
             self._refuse(request)
             return
+        try:
+            request.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, SEND_BUFFER_BYTES)
+        except OSError:
+            pass
         with self.conns_lock:
-            self.conns[request] = time.monotonic()
+            self.conns[request] = _Conn(time.monotonic())
         try:
             super().process_request(request, client_address)
         except RuntimeError:                 # no thread could be started
@@ -188,7 +269,7 @@ class DashboardServer(http.server.ThreadingHTTPServer):
 
     def _forget(self, request: socket.socket) -> None:
         with self.conns_lock:
-            known = self.conns.pop(request, False) is not False
+            known = self.conns.pop(request, None) is not None
             self.evicted.discard(request)
         if known:
             self.slots.release()
@@ -203,23 +284,45 @@ class DashboardServer(http.server.ThreadingHTTPServer):
             pass
         self.shutdown_request(request)
 
-    def set_idle(self, request: socket.socket, idle: bool) -> bool:
-        """Mark a connection idle (waiting for a request) or busy; False if it was evicted."""
+    def set_mode(self, request: socket.socket, mode: str, events: bool | None = None) -> bool:
+        """Mark a connection idle, busy or stalled (since now); False if it was evicted."""
         with self.conns_lock:
-            if request not in self.conns or request in self.evicted:
+            conn = self.conns.get(request)
+            if conn is None or request in self.evicted:
                 return False
-            self.conns[request] = time.monotonic() if idle else None
+            if conn.mode != mode:
+                conn.mode, conn.since = mode, time.monotonic()
+            if events is not None:
+                conn.events = events
             return True
 
-    def evict_idle(self) -> bool:
-        """Close the connection idle longest (it only waits for or trickles in a request)."""
+    def set_idle(self, request: socket.socket, idle: bool) -> bool:
+        """Mark a connection idle (waiting for a request) or busy; False if it was evicted."""
+        return self.set_mode(request, IDLE if idle else BUSY)
+
+    def evict(self, events_only: bool = False) -> bool:
+        """
+        Close one connection that does not keep up, to make room; False when there is none.
+
+        The one waiting longest of those idle (waiting for or trickling in a request) or
+        stalled (its answer made no progress) for at least STALL_GRACE_S: a new connection has
+        that long to send its request. A busy connection whose answer progresses is never
+        closed; events_only: only a stalled event stream.
+        """
+        now = time.monotonic()
         with self.conns_lock:
-            idle = [(since, sock) for sock, since in self.conns.items() if since is not None]
-            if not idle:
+            pool = [(c.since, s, c.mode) for s, c in self.conns.items()
+                    if now - c.since >= STALL_GRACE_S and (
+                        (c.mode == STALLED and (c.events or not events_only)) or
+                        (c.mode == IDLE and not events_only))]
+            if not pool:
                 return False
-            _, victim = min(idle, key=lambda item: item[0])
-            self.conns[victim] = None        # no longer a candidate
+            _, victim, mode = min(pool, key=lambda item: item[0])
+            self.conns[victim].mode = BUSY   # no longer a candidate
             self.evicted.add(victim)
+            self.evictions += 1
+        if mode == STALLED:
+            _abort_on_close(victim)          # its unread answer is dropped, not kept queued
         _shutdown(victim)
         return True
 
@@ -235,6 +338,96 @@ class DashboardServer(http.server.ThreadingHTTPServer):
             open_conns = list(self.conns)
         for sock in open_conns:
             _shutdown(sock)
+
+
+def send_queue_bytes(sock: socket.socket) -> int:
+    """Return the bytes sent on sock not yet acknowledged by its peer (SIOCOUTQ); 0 if unknown."""
+    try:
+        raw = fcntl.ioctl(sock.fileno(), termios.TIOCOUTQ, b'\0\0\0\0')
+    except (OSError, ValueError):
+        return 0
+    return struct.unpack('i', raw)[0]
+
+
+class DeadlineWriter:
+    """
+    The handler's wfile: every write done within WRITE_DEADLINE_S, or the connection closed.
+
+    While a write makes no progress the connection is marked stalled (evictable after
+    STALL_GRACE_S); each piece the kernel takes marks it busy again.
+    """
+
+    def __init__(self, sock: socket.socket, server: DashboardServer) -> None:
+        self.sock, self.server = sock, server
+        self.closed = False
+
+    def write(self, data: bytes) -> int:
+        view = memoryview(data)
+        total = len(view)
+        while view:
+            self._send(view[:WRITE_CHUNK])
+            view = view[WRITE_CHUNK:]
+        return total
+
+    def _send(self, view: memoryview) -> None:
+        deadline = time.monotonic() + WRITE_DEADLINE_S
+        poller = select.poll()
+        poller.register(self.sock, select.POLLOUT)
+        while view:
+            left = deadline - time.monotonic()
+            if left <= 0 or self.server.closing:
+                self._deadline()
+            if not poller.poll(0):           # the kernel holds SEND_BUFFER_BYTES: stalled
+                if not self.server.set_mode(self.sock, STALLED):
+                    raise ConnectionAbortedError('evicted: the reader did not keep up')
+                poller.poll(max(1, int(min(left, 0.05) * 1000)))
+                continue
+            try:
+                sent = self.sock.send(view, socket.MSG_DONTWAIT)
+            except BlockingIOError:
+                self.server.set_mode(self.sock, STALLED)
+                time.sleep(0.001)
+                continue
+            view = view[sent:]
+            if not self.server.set_mode(self.sock, BUSY):
+                raise ConnectionAbortedError('evicted: the reader did not keep up')
+
+    def drain(self) -> None:
+        """Wait until the peer has received everything written (pipelining: one at a time)."""
+        deadline = time.monotonic() + WRITE_DEADLINE_S
+        pause = 0.001
+        while send_queue_bytes(self.sock) > 0:
+            if time.monotonic() > deadline or self.server.closing:
+                self._deadline()
+            if not self.server.set_mode(self.sock, STALLED):
+                raise ConnectionAbortedError('evicted: the reader did not keep up')
+            time.sleep(pause)
+            pause = min(pause * 2, 0.02)
+
+    def _deadline(self) -> typing.NoReturn:
+        with self.server.conns_lock:
+            self.server.deadlines += 1
+        _abort_on_close(self.sock)
+        raise TimeoutError(f'the reader took nothing for {WRITE_DEADLINE_S} s')
+
+    def flush(self) -> None:
+        pass                                 # unbuffered: every write went out (or raised)
+
+    def close(self) -> None:
+        self.closed = True
+
+
+def _abort_on_close(sock: socket.socket) -> None:
+    """
+    Reset, not a graceful close, when sock is closed (SO_LINGER 0).
+
+    A FIN would wait behind the unread answer (kernel buffers held for minutes, the peer never
+    told).
+    """
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack('ii', 1, 0))
+    except OSError:
+        pass
 
 
 def _shutdown(sock: socket.socket) -> None:
@@ -272,10 +465,22 @@ class _Handler(http.server.BaseHTTPRequestHandler):
             self.send_header(name, value)
         super().end_headers()
 
+    def setup(self) -> None:
+        super().setup()
+        self.wfile = DeadlineWriter(self.connection, self.server)   # type: ignore[assignment]
+        self.answered = False
+
     def handle_one_request(self) -> None:
+        try:
+            if self.answered:                # pipelined or kept alive: one answer at a time
+                self.wfile.drain()
+        except OSError:
+            self.close_connection = True
+            return
         if not self.server.set_idle(self.connection, True):
             self.close_connection = True
             return
+        self.answered = True
         super().handle_one_request()
 
     def _begin(self) -> bool:
@@ -330,7 +535,10 @@ class _Handler(http.server.BaseHTTPRequestHandler):
             else:
                 self._json(404, {'error': 'not found'})
         elif path == '/api/status':
-            self._json(200, self.backend.state.snapshot(history='history' in query))
+            if 'history' in query and not self.server.history_bucket.take():
+                self._json(503, {'error': 'too many history requests; retry'}, retry_after=1)
+            else:
+                self._json(200, self.backend.state.snapshot(history='history' in query))
         elif path == '/api/events':
             self._events()
         elif path == '/api/incidents':
@@ -372,9 +580,12 @@ class _Handler(http.server.BaseHTTPRequestHandler):
         slots goes out at the next one, with the newest snapshot), and at least every
         HEARTBEAT_S (so that silence shows as NO DATA within that).
         """
-        if not self.server.event_slots.acquire(blocking=False):
+        if not (self.server.event_slots.acquire(blocking=False) or (
+                self.server.evict(events_only=True) and
+                self.server.event_slots.acquire(timeout=EVICT_WAIT_S))):
             self._json(503, {'error': 'too many event-stream clients'}, close=True, retry_after=1)
             return
+        self.server.set_mode(self.connection, BUSY, events=True)
         try:
             self.send_response(200)
             self.send_header('Content-Type', 'text/event-stream')
@@ -396,7 +607,7 @@ class _Handler(http.server.BaseHTTPRequestHandler):
             pause = last + slot - time.monotonic()
             if pause > 0:
                 time.sleep(pause)
-            snap = state.snapshot(history=first)
+            snap = state.snapshot(history=first and self.server.history_bucket.take())
             first = False
             self.wfile.write(f'data: {json.dumps(snap, allow_nan=False)}\n\n'.encode())
             self.wfile.flush()
