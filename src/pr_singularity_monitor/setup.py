@@ -51,6 +51,7 @@ setup(
             f'replay = {PACKAGE}.nodes.replay:main',
             f'dashboard = {PACKAGE}.nodes.dashboard:main',
             f'incident_recorder = {PACKAGE}.nodes.incident_recorder:main',
+            f'governor = {PACKAGE}.nodes.governor:main',
             # The offline tools, one entry: `ros2 run pr_singularity_monitor singularity_tools
             # <command>`, the same as `python -m pr_singularity_monitor <command>`.
             f'singularity_tools = {PACKAGE}.cli:main_entry',

@@ -22,6 +22,7 @@ find_package(std_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SingularityStatus.msg"
   "msg/SingularityLimits.msg"
+  "msg/GovernorStatus.msg"
   DEPENDENCIES std_msgs
 )
 

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Launch the monitor, its dashboard and its incident recorder as one group.
+Launch the monitor, its dashboard, its incident recorder (and the governor) as one group.
 
     ros2 launch pr_singularity_monitor singularity_monitor.launch.py namespace:=robot1 \
         monitor_params_file:=limits.yaml
@@ -30,6 +30,7 @@ import os
 
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, SetEnvironmentVariable
+from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
@@ -58,6 +59,12 @@ def generate_launch_description() -> LaunchDescription:
         DeclareLaunchArgument(
             'incident_recorder_params_file', default_value=shipped('incident_recorder.yaml'),
             description='params file of the incident recorder'),
+        DeclareLaunchArgument(
+            'governor', default_value='false',
+            description='true: also run the singularity governor (docs/governor.md)'),
+        DeclareLaunchArgument(
+            'governor_params_file', default_value=shipped('governor.yaml'),
+            description='params file of the governor (its limits must be the monitor\'s)'),
     ]
     if DISCOVERY_RANGE not in os.environ:
         actions.append(SetEnvironmentVariable(DISCOVERY_RANGE, 'LOCALHOST'))
@@ -73,5 +80,9 @@ def generate_launch_description() -> LaunchDescription:
              namespace=namespace,
              parameters=[LaunchConfiguration('incident_recorder_params_file')],
              output='screen'),
+        # the governor modifies the reference; the monitor stays the last line
+        Node(package=PACKAGE, executable='governor', name='singularity_governor',
+             namespace=namespace, parameters=[LaunchConfiguration('governor_params_file')],
+             condition=IfCondition(LaunchConfiguration('governor')), output='screen'),
     ]
     return LaunchDescription(actions)
