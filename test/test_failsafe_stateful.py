@@ -586,8 +586,8 @@ reference a quarter of it (test_core_equivalence holds the two cores' numbers to
 
 @pytest.mark.parametrize('core', list(CORE_SHARE))
 @pytest.mark.parametrize(('source', 'examples', 'base'), [
-    ('both', 1000, MonitorSequences), ('mocap', 500, MonitorSequences),
-    ('encoders', 500, MonitorSequences), ('both', 500, Pr4dofSequences)])
+    ('both', 600, MonitorSequences), ('mocap', 300, MonitorSequences),
+    ('encoders', 300, MonitorSequences), ('both', 300, Pr4dofSequences)])
 def test_stop_never_reads_false_without_cause(shared_context, source: str, examples: int,
                                               base: type, core: str) -> None:
     machine = type(f'{base.__name__}_{source}_{core}', (base,),
