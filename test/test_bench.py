@@ -29,7 +29,10 @@ BAGS = pathlib.Path(__file__).resolve().parent.parent / 'bags'
 
 def test_bench_quick_writes_valid_json(tmp_path: pathlib.Path, capsys) -> None:
     out = tmp_path / 'bench.json'
-    assert main(['bench', '--quick', '--json', str(out), '--bags', str(BAGS)]) == 0
+    # live windows of 0.5 s, not 3 s: every field is written all the same (timings are never
+    # asserted), and the eight windows cost 20 s less
+    assert main(['bench', '--quick', '--live-s', '0.5', '--json', str(out),
+                 '--bags', str(BAGS)]) == 0
     data = json.loads(out.read_text())
     assert set(data) >= {'machine', 'single_pose', 'callback', 'batch', 'live', 'forward',
                          'offline'}

@@ -43,6 +43,9 @@ from ..bench.benchmarks import (
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--quick', action='store_true', help='smaller sizes, about a minute')
     parser.add_argument('--json', metavar='OUT', help='also write the results as JSON')
+    parser.add_argument('--live-s', type=float, default=None, metavar='S',
+                        help='length of each live window over DDS (s; default 3 with --quick, '
+                             '5 otherwise); shorter windows only for a smoke run')
     parser.add_argument('--bags', default='bags', help='shipped bags for the offline benchmark')
     parser.add_argument('--soak-s', type=float, default=0.0,
                         help='also run the live monitor at 1 kHz for this long (soak)')
@@ -90,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
           f"{b['compiled_poses_per_s']:.3g} poses/s ({b['compiled_threads']} threads; best of 3, "
           f"first call {b['compiled_first_call_poses_per_s']:.3g})")
     rates = [1000.0, 0.0] if args.quick else [120.0, 1000.0, 2000.0, 0.0]
-    duration = 3.0 if args.quick else 5.0
+    duration = args.live_s if args.live_s is not None else 3.0 if args.quick else 5.0
     # beside the echo and the monitor at each rate: the echo doing the monitor's publishing
     # (every rule free)
     out['live'] = live = bench_live(rates, duration, nodes=('echo', 'monitor', 'echo_publishing'))
