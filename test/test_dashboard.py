@@ -317,9 +317,10 @@ def test_the_page_in_headless_chromium(graph) -> None:
             return shown != '-' and float(shown) == pytest.approx(
                 abs(g.get('/api/status')['det_jd']), abs=2e-4)
         end = time.monotonic() + WAIT_S
-        while not det_shown() and time.monotonic() < end:
+        shown_once = False                     # (once: a stall of the graph may blank it again)
+        while not (shown_once := det_shown()) and time.monotonic() < end:
             time.sleep(0.05)
-        assert det_shown(), text('det-jd')
+        assert shown_once, text('det-jd')
         assert len(text('omega-min').split('.')[1]) >= 2
         assert text('dominant-pair') == '3-4'
         browser.save_screenshot(str(SHOTS / 'dashboard-ok.png'))

@@ -205,8 +205,8 @@ def test_pipelined_requests_are_all_answered_in_order(served) -> None:
     one = f'GET /api/status HTTP/1.1\r\nHost: {s.host}\r\n\r\n'
     answer = s.raw((one * 3 + f'GET /nope HTTP/1.1\r\nHost: {s.host}\r\nConnection: close'
                     '\r\n\r\n').encode())
-    codes = [answer[i + 9:i + 12] for i in range(len(answer)) if answer.startswith(b'HTTP/1.1 ',
-                                                                                     i)]
+    starts = [i for i in range(len(answer)) if answer.startswith(b'HTTP/1.1 ', i)]
+    codes = [answer[i + 9:i + 12] for i in starts]
     assert codes == [b'200', b'200', b'200', b'404'], codes
 
 

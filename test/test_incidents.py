@@ -68,11 +68,13 @@ def test_the_window_and_the_ring_buffer() -> None:
 
 
 def test_disk_bound_removes_the_oldest(tmp_path) -> None:
+    ledger = recorder.Ledger(tmp_path)
     for k, size in enumerate((400_000, 400_000, 400_000)):
         folder = tmp_path / f'incident_2026121{k}T000000.000Z_DET_BELOW_LIMIT'
         folder.mkdir()
         (folder / 'metadata.yaml').write_text('x')
-        (folder / 'data.mcap').write_bytes(b'\0' * size)
+        (folder / 'data.mcap').write_bytes(b'\1' * size)
+        ledger.add(folder)                             # written by the recorder
     logged: list[str] = []
     removed = recorder.enforce_limit(tmp_path, 1_000_000, logged.append)
     assert removed == ['incident_20261210T000000.000Z_DET_BELOW_LIMIT'] and len(logged) == 1

@@ -122,10 +122,12 @@ def tiny_disk(tmp_path):
 
 
 def old_incident(root: pathlib.Path, day: int, size: int) -> pathlib.Path:
+    """Make an incident folder as the recorder leaves it: written, and in its ledger."""
     folder = root / f'incident_202612{day:02d}T000000.000Z_DET_BELOW_LIMIT'
     folder.mkdir()
     (folder / 'metadata.yaml').write_text('x: 1\n')
-    (folder / 'data.mcap').write_bytes(b'\0' * size)
+    (folder / 'data.mcap').write_bytes(b'\1' * size)
+    recorder.Ledger(root).add(folder)
     return folder
 
 

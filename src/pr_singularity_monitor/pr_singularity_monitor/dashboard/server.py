@@ -489,6 +489,9 @@ class _Handler(http.server.BaseHTTPRequestHandler):
 
         Busy: no longer evictable (a request still trickling in can be closed to make room).
         """
+        if len(self.headers.get_all('Host') or []) > 1:     # RFC 9112 3.2: 400
+            self._json(400, {'error': 'more than one Host header'}, close=True)
+            return False
         if not self.server.host_allowed(self.headers.get('Host')):
             self._json(421, {'error': 'this server does not answer for that Host'}, close=True)
             return False
@@ -693,8 +696,10 @@ def regular_files(folder: pathlib.Path) -> typing.Iterator[tuple[str, int, os.st
     """
     Yield (name, open fd, stat) of each regular file directly in folder, sorted.
 
-    It never follows a symlink (lstat, then O_NOFOLLOW and an fstat that must agree): a link
-    planted in an incident folder cannot pull another file into a download.
+    It never follows a symlink (lstat, then O_NOFOLLOW and an fstat that must agree) and skips
+    a file with more than one hard link (st_nlink > 1): a link planted in an incident folder
+    cannot pull another file (the token, say) into a download. The recorder writes each file
+    once, with one link.
     """
     with os.scandir(folder) as it:
         names = sorted(e.name for e in it)
@@ -708,8 +713,8 @@ def regular_files(folder: pathlib.Path) -> typing.Iterator[tuple[str, int, os.st
         except OSError:
             continue
         info = os.fstat(fd)
-        if not stat.S_ISREG(info.st_mode) or (info.st_dev, info.st_ino) != \
-                (before.st_dev, before.st_ino):
+        if not stat.S_ISREG(info.st_mode) or info.st_nlink != 1 or \
+                (info.st_dev, info.st_ino) != (before.st_dev, before.st_ino):
             os.close(fd)
             continue
         yield entry_name, fd, info

@@ -18,18 +18,28 @@ Keep every stop: a ring buffer of serialized messages, written as a bag on each 
 On each rising edge of the stop flag (after it was clear) an MCAP bag of the window
 incident_pre_s before to incident_post_s after, with the disk use of all incidents bounded
 (oldest removed first).
+
+Only the recorder's own records decide what it removes: its ledger (LEDGER_NAME in the incident
+folder) lists the incidents it wrote, in the order it wrote them, with each folder's inode. A
+folder it did not write (planted, copied in, or from before the ledger) is never removed,
+never counted against the bound and is reported; disk use is the blocks allocated
+(st_blocks * 512, a sparse file counts what it really holds), and the incident just written is
+never removed.
 """
 
 from __future__ import annotations
 
 import collections
+import contextlib
 import datetime
 import errno
+import json
 import os
 import pathlib
 import re
 import shutil
 import stat
+import time
 import typing
 
 from rosbags.rosbag2 import StoragePlugin, Writer
@@ -143,6 +153,121 @@ def folder_size(folder: pathlib.Path) -> int:
     return total
 
 
+def disk_use(folder: pathlib.Path) -> int:
+    """
+    Bytes folder really occupies: the blocks allocated (st_blocks * 512), itself and its files.
+
+    Not the apparent size: a sparse file of 600 MB holding 8 KB counts 8 KB.
+    """
+    try:
+        total = os.lstat(folder).st_blocks * 512
+        with os.scandir(folder) as it:
+            for entry in it:
+                total += entry.stat(follow_symlinks=False).st_blocks * 512
+    except OSError:
+        pass
+    return total
+
+
+LEDGER_NAME = '.incident_ledger.json'
+LEDGER_MAX_BYTES = 4 << 20
+
+
+class Ledger:
+    """
+    The recorder's own record of the incidents it wrote: name -> order, time, device, inode.
+
+    Kept in root/LEDGER_NAME (mode 0600, replaced atomically). An entry counts only while the
+    folder of that name is a real directory with the inode recorded (a folder swapped in under
+    the name is not the recorder's). An unreadable ledger is reported (`problem`) and read as
+    empty: nothing is then removed, rather than something that may not be the recorder's.
+    """
+
+    def __init__(self, root: pathlib.Path) -> None:
+        self.root = root
+        self.path = root / LEDGER_NAME
+        self.entries: dict[str, dict[str, int]] = {}
+        self.problem = ''
+        self.load()
+
+    def load(self) -> None:
+        """Read the ledger from disk ('' problem when fine or absent)."""
+        self.entries, self.problem = {}, ''
+        try:
+            fd = os.open(self.path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+        except FileNotFoundError:
+            return
+        except OSError as err:
+            self.problem = f'the incident ledger {self.path} cannot be opened: {err.strerror}'
+            return
+        try:
+            info = os.fstat(fd)
+            if not stat.S_ISREG(info.st_mode) or info.st_size > LEDGER_MAX_BYTES:
+                raise ValueError('not a regular file of at most 4 MiB')
+            data = json.loads(os.read(fd, LEDGER_MAX_BYTES + 1))
+            entries = data['incidents']
+            for name, entry in entries.items():
+                keys = ('seq', 'written_ns', 'dev', 'ino')
+                if not SAFE_NAME.match(name) or not all(isinstance(entry.get(k), int)
+                                                        for k in keys):
+                    raise ValueError(f'a bad entry {name[:80]!r}')
+            self.entries = {n: {k: e[k] for k in ('seq', 'written_ns', 'dev', 'ino')}
+                            for n, e in entries.items()}
+        except (OSError, ValueError, KeyError, TypeError, AttributeError) as err:
+            self.problem = (f'the incident ledger {self.path} is unreadable ({err}): no '
+                            'incident is removed until it is repaired or removed')
+        finally:
+            os.close(fd)
+
+    def save(self) -> None:
+        """Write the ledger atomically (a temporary file, then rename); OSError when it fails."""
+        tmp = self.root / f'{LEDGER_NAME}.{os.getpid()}.tmp'
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_NOFOLLOW, 0o600)
+        try:
+            with os.fdopen(fd, 'w') as out:
+                json.dump({'incidents': self.entries}, out, sort_keys=True)
+                out.flush()
+                os.fsync(out.fileno())
+            os.replace(tmp, self.path)
+        except OSError:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            raise
+
+    def add(self, folder: pathlib.Path, written_ns: int | None = None) -> None:
+        """Record folder as written by the recorder now (saved; OSError if that fails)."""
+        info = os.lstat(folder)
+        seq = 1 + max((e['seq'] for e in self.entries.values()), default=0)
+        self.entries[folder.name] = {'seq': seq, 'dev': int(info.st_dev),
+                                     'ino': int(info.st_ino),
+                                     'written_ns': int(time.time_ns() if written_ns is None
+                                                       else written_ns)}
+        self.save()
+
+    def forget(self, name: str) -> None:
+        """Drop name (removed); saved when possible (a stale entry matches no folder anyway)."""
+        if self.entries.pop(name, None) is not None:
+            with contextlib.suppress(OSError):
+                self.save()
+
+    def owns(self, folder: pathlib.Path) -> bool:
+        """Whether folder is one the recorder wrote: recorded, a real directory, same inode."""
+        entry = self.entries.get(folder.name)
+        if entry is None:
+            return False
+        try:
+            info = os.lstat(folder)
+        except OSError:
+            return False
+        return stat.S_ISDIR(info.st_mode) and (info.st_dev, info.st_ino) == \
+            (entry['dev'], entry['ino'])
+
+    def own_folders(self) -> list[pathlib.Path]:
+        """Return the recorder's incidents on disk, oldest written first (its order, no clock)."""
+        names = sorted(self.entries, key=lambda n: self.entries[n]['seq'])
+        return [self.root / n for n in names if self.owns(self.root / n)]
+
+
 def incident_folders(root: pathlib.Path) -> list[pathlib.Path]:
     """
     Return the incident folders in root, oldest first.
@@ -162,17 +287,30 @@ def incident_folders(root: pathlib.Path) -> list[pathlib.Path]:
     return sorted(out, key=lambda f: f.name)
 
 
+def foreign_folders(root: pathlib.Path, ledger: Ledger) -> list[str]:
+    """Names in root that look like incidents (incident_*) but the recorder did not write."""
+    try:
+        names = sorted(e.name for e in os.scandir(root) if e.name.startswith('incident_'))
+    except OSError:
+        return []
+    return [n for n in names if not ledger.owns(root / n)]
+
+
 def listing(root: pathlib.Path) -> list[dict[str, typing.Any]]:
     """
     Return the incidents in root, newest first.
 
-    Name, time (UTC), reason, size (all as found on disk: the page shows them as text).
+    Name, time (UTC), reason, size (all as found on disk: the page shows them as text), and
+    `recorded`: whether the recorder's ledger holds it (false: planted or from elsewhere).
     """
+    ledger = Ledger(root)
     out = []
     for folder in reversed(incident_folders(root)):
+        recorded = ledger.owns(folder)
         if not SAFE_NAME.match(folder.name):          # not written by the recorder
             out.append({'name': folder.name, 'time': '?', 'reason': f'(not an incident name: '
-                        f'{folder.name})', 'size_bytes': folder_size(folder)})
+                        f'{folder.name})', 'size_bytes': folder_size(folder),
+                        'recorded': recorded})
             continue
         parts = folder.name.split('_', 2)
         when = parts[1] if len(parts) > 1 else ''
@@ -180,49 +318,60 @@ def listing(root: pathlib.Path) -> list[dict[str, typing.Any]]:
                     'time': f'{when[0:4]}-{when[4:6]}-{when[6:8]} {when[9:11]}:{when[11:13]}:'
                             f'{when[13:19]} UTC' if len(when) >= 19 else when,
                     'reason': parts[2].replace('-', '|') if len(parts) > 2 else '',
-                    'size_bytes': folder_size(folder)})
+                    'size_bytes': folder_size(folder), 'recorded': recorded})
     return out
 
 
-def _remove(folder: pathlib.Path, size: int, why: str, log: typing.Callable[[str], None]) -> None:
+def _remove(folder: pathlib.Path, size: int, why: str, log: typing.Callable[[str], None],
+            ledger: Ledger) -> None:
     shutil.rmtree(folder, ignore_errors=True)
-    log(f'{why}: removed the oldest incident {folder.name} ({size / 1e6:.1f} MB)')
+    ledger.forget(folder.name)
+    log(f'{why}: removed the oldest incident {folder.name} ({size / 1e6:.1f} MB on disk)')
 
 
-def enforce_limit(root: pathlib.Path, max_bytes: int,
-                  log: typing.Callable[[str], None]) -> list[str]:
-    """Remove the oldest incidents until all of them fit in max_bytes; the names removed."""
-    folders = incident_folders(root)
-    sizes = {f: folder_size(f) for f in folders}
+def enforce_limit(root: pathlib.Path, max_bytes: int, log: typing.Callable[[str], None],
+                  ledger: Ledger | None = None, keep: str = '') -> list[str]:
+    """
+    Remove the recorder's oldest incidents until its own fit in max_bytes; the names removed.
+
+    Only incidents in the ledger (written by the recorder) are removed or counted, by the
+    blocks they occupy; never `keep` (the incident just written) nor the newest one.
+    """
+    ledger = ledger if ledger is not None else Ledger(root)
+    folders = ledger.own_folders()
+    sizes = {f: disk_use(f) for f in folders}
     total = sum(sizes.values())
     removed = []
-    while folders and total > max_bytes and len(folders) > 1:
-        oldest = folders.pop(0)
-        _remove(oldest, sizes[oldest], 'incident_max_mb', log)
+    candidates = [f for f in folders[:-1] if f.name != keep]
+    while candidates and total > max_bytes:
+        oldest = candidates.pop(0)
+        _remove(oldest, sizes[oldest], 'incident_max_mb', log, ledger)
         total -= sizes[oldest]
         removed.append(oldest.name)
     return removed
 
 
 def make_room(root: pathlib.Path, need_bytes: int, log: typing.Callable[[str], None],
-              free: typing.Callable[[pathlib.Path], int] = lambda p: shutil.disk_usage(p).free
-              ) -> list[str]:
+              free: typing.Callable[[pathlib.Path], int] = lambda p: shutil.disk_usage(p).free,
+              ledger: Ledger | None = None, keep: str = '') -> list[str]:
     """
-    On a full disk, remove the oldest incidents until need_bytes are free (or none is left).
+    On a full disk, remove the recorder's oldest incidents until need_bytes are free.
 
     Return the names removed. A new incident is worth more than the oldest one; none is removed
-    when removing all of them would still not make room.
+    when removing all of the recorder's own would still not make room. Only the ledger's
+    incidents (never `keep`, never a folder the recorder did not write).
     """
+    ledger = ledger if ledger is not None else Ledger(root)
     removed: list[str] = []
-    folders = incident_folders(root)
-    if free(root) + sum(folder_size(f) for f in folders) < need_bytes:
+    folders = [f for f in ledger.own_folders() if f.name != keep]
+    if free(root) + sum(disk_use(f) for f in folders) < need_bytes:
         log(f'disk full: an incident of about {need_bytes / 1e6:.1f} MB cannot fit even '
-            'with every older incident removed; none removed')
+            "with every older incident of this recorder's removed; none removed")
         return removed
     for oldest in folders:
         if free(root) >= need_bytes:
             break
-        _remove(oldest, folder_size(oldest), 'disk full', log)
+        _remove(oldest, disk_use(oldest), 'disk full', log, ledger)
         removed.append(oldest.name)
     return removed
 

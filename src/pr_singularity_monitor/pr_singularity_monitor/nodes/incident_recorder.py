@@ -65,8 +65,9 @@ PARAMETERS = (
     ParameterSpec('incident_pre_s', 5.0, 'seconds kept before the stop (s)', 0.0, 600.0),
     ParameterSpec('incident_post_s', 2.0, 'seconds kept after the stop (s)', 0.0, 600.0),
     ParameterSpec('incident_max_mb', 500.0,
-                  'disk bound of all incidents (MB); the oldest are removed first (the newest '
-                  'is always kept)', 0.1, 1e6),
+                  "disk bound of this recorder's own incidents (MB, blocks allocated); its "
+                  'oldest are removed first (the newest is always kept; folders it did not '
+                  'write are never removed)', 0.1, 1e6),
     ParameterSpec('record', DEFAULT_RECORD,
                   'topics recorded, as TOPIC=package/msg/Type; singularity/stop must be one'),
     ParameterSpec('stop_publish_rate_hz', DEFAULT_STOP_RATE_HZ,
@@ -97,16 +98,22 @@ def parse_record(items: typing.Sequence[str]) -> list[tuple[str, str]]:
 
 def incident_reason(samples: typing.Iterable[recorder.Sample], stop_ns: int,
                     status_topic: str = '/' + STATUS_TOPIC,
-                    diagnostics_topic: str = DIAGNOSTICS_TOPIC, namespace: str = '/') -> str:
+                    diagnostics_topic: str = DIAGNOSTICS_TOPIC, namespace: str = '/',
+                    stop_topic: str = '/' + STOP_TOPIC, monitor_gone: bool = False) -> str:
     """
     Why the monitor stopped: the latched reasons of its first stopped status at or after the stop.
 
     Else (a stale-input stop: the monitor publishes no status while its inputs are silent) those
-    of its first /diagnostics after the stop that report it stopped. Topics as the samples hold
-    them (resolved names).
+    of its first /diagnostics after the stop that report it stopped. Else SHUTDOWN when the
+    stop was the monitor's last word: no stop flag after it and monitor_gone (the stop topic
+    fell silent, has no publisher, or the recorder itself is shutting down). Else UNKNOWN.
+    Topics as the samples hold them (resolved names).
     """
     from_diagnostics = ''
+    flag_after = False
     for s in samples:
+        if s.topic == stop_topic and s.t_ns > stop_ns:
+            flag_after = True
         if s.t_ns < stop_ns - 50_000_000:
             continue
         if s.topic == status_topic and s.msgtype in STATUS_TYPES:
@@ -117,7 +124,9 @@ def incident_reason(samples: typing.Iterable[recorder.Sample], stop_ns: int,
                 s.msgtype == 'diagnostic_msgs/msg/DiagnosticArray':
             from_diagnostics = _diagnostics_reason(deserialize_message(s.cdr, DiagnosticArray),
                                                    namespace)
-    return from_diagnostics or 'UNKNOWN'
+    if from_diagnostics:
+        return from_diagnostics
+    return 'SHUTDOWN' if monitor_gone and not flag_after else 'UNKNOWN'
 
 
 def _diagnostics_reason(array: DiagnosticArray, namespace: str) -> str:
@@ -143,6 +152,10 @@ class IncidentRecorderNode(Node):
         self.pruned_for_space = 0
         self.stop_silent = False
         self.stop_deadline_missed = 0
+        self.ledger = recorder.Ledger(self.root)
+        self.foreign_seen: set[str] = set()
+        if self.ledger.problem:
+            self.get_logger().error(self.ledger.problem)
         topics = parse_record(p['record'])
         for topic, msgtype in topics:
             try:
@@ -211,12 +224,14 @@ class IncidentRecorderNode(Node):
 
     def on_timer(self, flush: bool = False) -> None:
         for incident in self.recorder.due(self._now_ns(), flush=flush):
-            self._write(incident)
+            self._write(incident, shutting_down=flush)
 
-    def _write(self, incident: recorder.Incident) -> None:
+    def _write(self, incident: recorder.Incident, shutting_down: bool = False) -> None:
         samples = self.recorder.window(incident)
+        gone = shutting_down or self.stop_silent or self.count_publishers(self.stop_topic) == 0
         reason = incident_reason(self.recorder.buffer, incident.stop_ns, self.status_topic,
-                                 self.diagnostics_topic, self.get_namespace())
+                                 self.diagnostics_topic, self.get_namespace(), self.stop_topic,
+                                 monitor_gone=gone)
         folder = self.root / recorder.incident_name(incident.stop_ns, reason)
         custom = {'stop_time_ns': str(incident.stop_ns), 'reason': reason,
                   'window': f'{self.recorder.pre_ns / 1e9} s before to '
@@ -229,7 +244,8 @@ class IncidentRecorderNode(Node):
             except (BagError, OSError) as err:
                 if attempt == 1 and recorder.is_disk_full(err):
                     removed = recorder.make_room(self.root, recorder.estimated_size(samples),
-                                                 self.get_logger().warning)
+                                                 self.get_logger().warning,
+                                                 ledger=self.ledger, keep=folder.name)
                     self.pruned_for_space += len(removed)
                     if removed:
                         continue                 # retry once, with room made
@@ -237,16 +253,33 @@ class IncidentRecorderNode(Node):
                 self.get_logger().error(f'incident LOST, not written: {err}')
                 self.publish_diagnostics()
                 return
+        try:
+            self.ledger.add(folder)              # the recorder's own record decides pruning
+        except OSError as err:                   # (kept in memory for this run)
+            self.get_logger().error(f'the incident ledger could not be saved: {err}')
         self.written.append(folder)
         self.lost.clear()                        # the newest incident is on disk again
         self.get_logger().info(f'incident written: {folder} ({len(samples)} messages)')
-        recorder.enforce_limit(self.root, self.max_bytes, self.get_logger().warning)
+        recorder.enforce_limit(self.root, self.max_bytes, self.get_logger().warning,
+                               self.ledger, keep=folder.name)
         self.publish_diagnostics()
+
+    def foreign(self) -> list[str]:
+        """Folders named incident_* that this recorder did not write (logged once each)."""
+        names = recorder.foreign_folders(self.root, self.ledger)
+        for name in names:
+            if name not in self.foreign_seen:
+                self.foreign_seen.add(name)
+                self.get_logger().warning(
+                    f'{self.root / name} was not written by this recorder (not in its '
+                    'ledger): ignored, never removed nor counted against incident_max_mb')
+        return names
 
     def publish_diagnostics(self) -> None:
         """incident_recorder: OK, WARN (the stop topic is silent), ERROR (an incident lost)."""
         status = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: incidents',
                                   hardware_id='3UPS+RPU')
+        foreign = self.foreign()
         if self.lost:
             status.level = DiagnosticStatus.ERROR
             status.message = (f'{len(self.lost)} incident(s) LOST (not written; disk full or '
@@ -254,9 +287,15 @@ class IncidentRecorderNode(Node):
         elif self.stop_silent:
             status.level = DiagnosticStatus.WARN
             status.message = 'the stop topic is silent (deadline missed): stops may go unrecorded'
+        elif foreign or self.ledger.problem:
+            status.level = DiagnosticStatus.WARN
+            status.message = (self.ledger.problem or
+                              f'{len(foreign)} folder(s) in incident_dir not written by this '
+                              f'recorder (ignored, never removed): {foreign[-1][:120]}')
         else:
             status.level, status.message = DiagnosticStatus.OK, 'recording'
         values = {'incidents_written_total': str(len(self.written)),
+                  'foreign_folders': str(len(foreign)),
                   'incidents_lost': str(len(self.lost)),
                   'pruned_for_space_total': str(self.pruned_for_space),
                   'stop_topic_silent': str(self.stop_silent),
