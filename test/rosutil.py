@@ -87,6 +87,29 @@ def spin_for(executor: typing.Any, duration: float) -> None:
         executor.spin_once(timeout_sec=0.005)
 
 
+def drain(executor: typing.Any, size: typing.Callable[[], typing.Any],
+          quiet_spins: int = 20, timeout: float = WAIT_S) -> bool:
+    """
+    Spin until what was sent has been taken: quiet_spins waits in a row found nothing new.
+
+    size() is what the test's callbacks have recorded (e.g. the probe's list lengths); a wait
+    (up to 0.05 s) that returns with nothing ready means nothing was pending for this
+    executor, however late the process ran (a message already delivered is ready at once).
+    For a graph whose senders are gone or done, before asserting on the last message. Return
+    False if it was still growing after timeout (s).
+    """
+    deadline = time.monotonic() + timeout
+    last, quiet = size(), 0
+    while quiet < quiet_spins:
+        if time.monotonic() > deadline:
+            return False
+        executor.spin_once(timeout_sec=0.05)
+        now = size()
+        quiet = quiet + 1 if now == last else 0
+        last = now
+    return True
+
+
 def ros_params(params: dict[str, typing.Any]) -> list[str]:
     """Return the same overrides as command-line arguments (after --ros-args)."""
     return [arg for k, v in params.items() for arg in ('-p', f'{k}:={v}')]

@@ -50,7 +50,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from rosutil import Probe, spin_for, spin_until, WAIT_S
+from rosutil import drain, Probe, spin_for, spin_until, WAIT_S
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
@@ -387,7 +387,8 @@ def test_a_signal_leaves_stop_true_as_the_last_word(graph, robot, tmp_path, sig)
         probe.send_pose(SAFE, stamp)
         spin_for(executor, 0.01)
     assert proc.poll() == 0, f'exit {proc.returncode}:\n{output(proc, log)}'
-    spin_for(executor, 0.5)                              # anything still in flight
+    # anything still in flight: taken until nothing more comes (not a fixed 0.5 s)
+    assert drain(executor, lambda: (len(probe.stops), len(probe.status)))
     assert probe.stops[n:], 'nothing published after the signal'
     assert probe.stops[-1] is True, f'last word False after {sig!r}: {probe.stops[n:]}'
 
@@ -587,7 +588,9 @@ def test_cross_checked_parameters_are_start_up_errors(graph, tmp_path) -> None:
     assert spin_until(executor, lambda: bool(probe.stops) or good.poll() is not None, WAIT_S)
     assert good.poll() is None, output(good, tmp_path / 'good.log')
     stop_process(good)
-    spin_for(executor, 0.3)
+    assert spin_until(executor, lambda: probe.count_publishers('/singularity/stop') == 0,
+                      WAIT_S)                        # gone from the graph
+    assert drain(executor, lambda: (len(probe.stops), len(probe.status)))
     probe.stops.clear()
     probe.status.clear()
 

@@ -38,7 +38,7 @@ from pr_singularity_monitor.nodes.runner import TERMINATING_SIGNALS
 import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rosutil import array_h, spin_for, spin_until
+from rosutil import array_h, spin_for, spin_until, WAIT_S
 from std_msgs.msg import Bool
 from test_cli_indices import installed_tool
 
@@ -117,14 +117,14 @@ def test_every_signal_leaves_a_stop_on_every_output(ros_context, robot: Robot, t
 
     try:
         assert spin_until(executor, lambda: side.pose_pub.get_subscription_count() > 0
-                          or proc.poll() is not None, 60.0), 'the monitor never subscribed'
-        assert send_until(lambda: side.last() == OK_STATE, 60.0), \
+                          or proc.poll() is not None, WAIT_S), 'the monitor never subscribed'
+        assert send_until(lambda: side.last() == OK_STATE, WAIT_S), \
             f'never OK: {side.last()}\n{log.read_text(errors="replace")}'
         n = {t: len(v) for t, v in side.seen.items()}
         proc.send_signal(getattr(signal, name))
-        assert proc.wait(timeout=30) == 0, log.read_text(errors='replace')
+        assert proc.wait(timeout=WAIT_S) == 0, log.read_text(errors='replace')
         spin_until(executor, lambda: all(len(v) > n[t] and v[-1] is STOP_STATE[t]
-                                         for t, v in side.seen.items()), 5.0)
+                                         for t, v in side.seen.items()), WAIT_S)
         assert side.last() == STOP_STATE, (name, {t: v[n[t]:] for t, v in side.seen.items()})
         assert 'published stop True as the last word' in log.read_text(errors='replace')
     finally:

@@ -278,7 +278,9 @@ def test_two_namespaced_monitors_keep_their_own_limits_state_and_stop(
             probe.status.clear()
         stream(executor, probes, robot, {ns: BETWEEN for ns in LIMITS}, WAIT_S,
                until=lambda: probes['robot1'].last_stop() is True)
-        stream(executor, probes, robot, {ns: BETWEEN for ns in LIMITS}, 0.3)
+        # and on: each monitor has judged 30 of these poses at least (however late it ran)
+        stream(executor, probes, robot, {ns: BETWEEN for ns in LIMITS}, WAIT_S,
+               until=lambda: all(len(p.status) >= 30 for p in probes.values()))
         assert probes['robot1'].last_stop() is True
         assert probes['robot2'].last_stop() is False
         for ns, (det, omega) in LIMITS.items():

@@ -42,7 +42,7 @@ from pr_singularity_monitor.monitoring.decision import Reason
 import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rosutil import array_h, spin_for, spin_until
+from rosutil import array_h, spin_until, WAIT_S
 from std_msgs.msg import Bool
 import test_pr4dof_profile
 from test_pr4dof_profile import clean, DT, jitter, SAFE, UNSAFE
@@ -90,7 +90,7 @@ def stack(ros_context):
 def connect(m, node: TheirStack, executor) -> None:
     io = m.node.pr4dof
     assert spin_until(executor, lambda: io.external_pub.get_subscription_count() > 0
-                      and io.ok_pub.get_subscription_count() > 0, 10.0)
+                      and io.ok_pub.get_subscription_count() > 0, WAIT_S)
 
 
 def tick(m, executor, seconds: float, robot: Robot | None = None, x=SAFE) -> None:
@@ -166,7 +166,7 @@ def their_generator_stops(m, their: TheirStack, executor, periods: int = 0,
         if k % 5 == 0:
             m.node.publish_stop()
     m.node.publish_stop()
-    return spin_until(executor, lambda: their.external_stop, 5.0)
+    return spin_until(executor, lambda: their.external_stop, WAIT_S)
 
 
 def test_nothing_judged_is_the_one_state_withheld(pr4dof, stack) -> None:
@@ -175,7 +175,9 @@ def test_nothing_judged_is_the_one_state_withheld(pr4dof, stack) -> None:
     their, executor = stack()
     connect(m, their, executor)
     tick(m, executor, 3.0)                   # 3 s without any input
-    spin_for(executor, 0.2)
+    # what the republish timer sent has arrived (depth 1: the newest of each), however late
+    assert spin_until(executor, lambda: bool(their.external_seen and their.activation_pin),
+                      WAIT_S)
     assert m.stop and not m.node.core.latch.armed
     assert their.external_seen and not any(their.external_seen)
     assert their.activation_pin and not any(their.activation_pin)    # never OK unjudged
@@ -202,8 +204,8 @@ def test_a_stop_on_the_first_sample_reaches_their_generator(pr4dof, stack, robot
            bad=first == 'bad')
     assert m.stop and sent and sent[-1] is True      # on that sample, not at the next timer
     assert their_generator_stops(m, their, executor)
-    spin_for(executor, 0.1)
-    assert their.activation_pin[-1] is False
+    assert spin_until(executor, lambda: bool(their.activation_pin)
+                      and their.activation_pin[-1] is False, WAIT_S), their.activation_pin
 
 
 @pytest.mark.parametrize('pose_source', POSE_SOURCES)
@@ -227,8 +229,8 @@ def test_a_stop_after_a_reset_reaches_their_generator(pr4dof, stack, robot: Robo
         sample(m, robot, SAFE, pose_source)
         if k % 5 == 0:
             m.node.publish_stop()
-    spin_for(executor, 0.2)
-    assert their.external_seen and not their.external_stop
+    assert spin_until(executor, lambda: bool(their.external_seen), WAIT_S)
+    assert not their.external_stop
     sent = []
     publish = m.node.pr4dof.external_pub.publish
     m.node.pr4dof.external_pub.publish = lambda msg: (sent.append(msg.data), publish(msg))
@@ -263,9 +265,9 @@ def test_the_last_word_before_anything_was_judged_is_a_stop(pr4dof, stack,
     tick(m, executor, 0.5)
     assert not m.node.core.latch.armed and not their.external_stop
     m.node.last_word()                          # what SIGTERM (or any signal) runs
-    assert spin_until(executor, lambda: their.external_stop, 5.0)
-    spin_for(executor, 0.1)
-    assert their.activation_pin[-1] is False
+    assert spin_until(executor, lambda: their.external_stop, WAIT_S)
+    assert spin_until(executor, lambda: bool(their.activation_pin)
+                      and their.activation_pin[-1] is False, WAIT_S), their.activation_pin
 
 
 @pytest.mark.parametrize('poses_first_s', [0.0, 0.5])
@@ -375,7 +377,7 @@ def test_armed_is_latched_for_a_late_subscriber(pr4dof, ros_context, robot: Robo
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(late)
     try:
-        assert spin_until(executor, lambda: bool(got), 10.0)
+        assert spin_until(executor, lambda: bool(got), WAIT_S)
         assert got[-1] is True
     finally:
         executor.shutdown()
