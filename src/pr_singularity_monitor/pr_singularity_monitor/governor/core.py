@@ -189,8 +189,8 @@ class Governor:
             why = ('the reference cannot be solved on the assembly branch' if pose_ref is None
                    else 'the reference leaves the assembly mode (det_jd changes sign)')
             return self._hold(ref, r_ref_min, ref_safe, why, m=m)
-        if self.mode == Mode.REJOINING and not fast and ok_ref:
-            delta = ref - self.v
+        if self.mode in (Mode.REJOINING, Mode.DEVIATING) and not fast and ok_ref:
+            delta = ref - self.v                   # admissible and one step away: it IS the ref
             if self._within_limits(delta) and self._check(ref, m) is not None:
                 return self._follow(q_ref, ref, r_ref_min, ref_safe, m)
         goal = self._project(ref, loc, m)
