@@ -32,6 +32,7 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rosutil import WAIT_S
 from std_msgs.msg import Float64
 
 
@@ -92,14 +93,14 @@ def test_echo_publishes_per_pose(like_monitor: bool) -> None:
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(echo)
         executor.add_node(probe)
-        deadline = time.monotonic() + 5.0
+        deadline = time.monotonic() + WAIT_S
         while echo.pub.get_subscription_count() == 0 and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.01)
         for k in range(3):
             msg = PoseStamped()
             msg.header.stamp.sec, msg.header.stamp.nanosec = 100 + k, 5
             echo.on_pose(msg)
-        deadline = time.monotonic() + 5.0
+        deadline = time.monotonic() + WAIT_S
         while (len(statuses) < 3 or (like_monitor and len(speeds) < 3)) \
                 and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.01)

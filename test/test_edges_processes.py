@@ -527,10 +527,11 @@ def test_unwritable_state_file_is_an_error_and_refuses_resets(
         proc = monitor(log, *ARGS, *DIAG_ARGS, '-p', f'state_file:={state}')
         wait_started(executor, probe, proc)
         # Clean, safe input: the start-up stop's end (or the learnt assembly mode) must be
-        # written, and cannot be.
-        stream(executor, probe, robot, SAFE, 1.0)
+        # written, and cannot be: streamed until /diagnostics says so (not for a fixed 1 s)
         n = len(probe.diagnostics)
-        stream(executor, probe, robot, SAFE, WAIT_S, until=lambda: len(probe.diagnostics) > n)
+        stream(executor, probe, robot, SAFE, WAIT_S,
+               until=lambda: len(probe.diagnostics) > n
+               and probe.diagnostics[-1].level == DiagnosticStatus.ERROR)
         assert len(probe.diagnostics) > n, 'no /diagnostics'
         diag = probe.diagnostics[-1]
         assert diag.level == DiagnosticStatus.ERROR, (diag.level, diag.message,
