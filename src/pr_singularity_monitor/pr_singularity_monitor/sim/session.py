@@ -42,7 +42,7 @@ from .physical import PhysicalModel, Platform
 from .plants import PlantA, PlantAParams, PlantB, PlantBParams
 from .references import Reference, TICK_S
 from ..contenders import Command, Contender, Context, RefSample
-from ..kinematics import PAIR_LABELS, Robot
+from ..kinematics import PAIR_LABELS, PAPER_DET_JD_LIMIT, PAPER_OMEGA_LIMIT_DEG, Robot
 from ..monitoring.arithmetic import arithmetic, CORES
 from ..monitoring.config import CoreConfig
 from ..monitoring.core import MonitorCore
@@ -72,6 +72,21 @@ class SessionConfig:
             raise ValueError(f'plant must be A or B, got {self.plant!r}')
         if self.on_stop not in ('halt', 'continue'):
             raise ValueError(f'on_stop must be halt or continue, got {self.on_stop!r}')
+
+
+def hidden_truth(model: PhysicalModel, limits: Limits) -> PhysicalModel:
+    """
+    The loss-of-control thresholds of this session's build: the Table 1 model's, scaled.
+
+    PhysicalModel's 0.0135 m^2 and 1.0 deg sit at 0.9 and 1/1.8 of the paper's calibrated
+    limits (0.015, 1.80 deg); another build's are put at the same fractions of its limits (its
+    smallest judged pair limit), so that a limit means on every build what the paper's means on
+    Table 1. With the paper's limits this is the model unchanged.
+    """
+    judged = [v for v in limits.pair_limits if v > 0.0]
+    det = model.loss_det_jd * limits.det_jd_limit / PAPER_DET_JD_LIMIT
+    omega = model.loss_omega_deg * min(judged) / PAPER_OMEGA_LIMIT_DEG
+    return dataclasses.replace(model, loss_det_jd=det, loss_omega_deg=omega)
 
 
 class Row(typing.NamedTuple):
@@ -105,7 +120,7 @@ class Session:
         self.plant = PlantA(q0, config.plant_a) if config.plant == 'A' \
             else PlantB(q0, config.plant_b, res)
         judged = [lim > 0.0 for lim in limits.pair_limits]
-        self.platform = Platform(robot, config.model, x0, rng, judged, kin)
+        self.platform = Platform(robot, hidden_truth(config.model, limits), x0, rng, judged, kin)
         self.sensors = Sensors(res, rng, config.noise_m, config.noise_deg, config.latency_s)
         self.monitor = MonitorCore(robot, CoreConfig(limits=limits, initial_pose=tuple(x0),
                                                      core=config.core))
