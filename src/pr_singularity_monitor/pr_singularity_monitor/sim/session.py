@@ -181,9 +181,10 @@ class Session:
         if self.halted_at is not None:
             command = Command(tuple(self.held_q.tolist()), 'halted', math.nan)
         else:
-            start = time.perf_counter_ns()
+            # the step's CPU time (this thread's): a busy machine's preemption is not its cost
+            start = time.thread_time_ns()
             command = self.contender.step(ref, meas)
-            self.step_ns.append(time.perf_counter_ns() - start)
+            self.step_ns.append(time.thread_time_ns() - start)
         if self.completed_at is None and command.progress >= len(self.ref.q) - 1:
             self.completed_at = t
         row = Row(t, ref.q, command.q, tuple(self.q_act.tolist()), tuple(self.x_phys.tolist()),
