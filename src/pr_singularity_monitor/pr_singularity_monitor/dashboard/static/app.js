@@ -32,16 +32,69 @@ function el(tag, text, className) {
 }
 
 function row(...cells) {
+  // [tag, text] or [tag, text, "cut"]: a cut cell shows what fits, the whole text on hover
   const tr = document.createElement("tr");
-  for (const [tag, text] of cells) tr.appendChild(el(tag, text));
+  for (const [tag, text, cls] of cells) {
+    const cell = el(tag, text, cls);
+    if (cls === "cut") cell.title = String(text);
+    tr.appendChild(cell);
+  }
   return tr;
 }
+
+let shownState = null;     // the state drawn now
+let changedAt = null;      // performance.now() of the last change of the drawn state
+let changedWall = "";      // the browser's time of day of it (display only, never an age)
+let changedFrom = "";
+window.dashboardAlerts = 0;  // changes to STOP signalled (flash, optional sound)
 
 function showState(state) {
   const light = $("light");
   $("state").textContent = state;
   light.className = "light " + ({"OK": "ok", "WARN": "warn", "STOP": "stop"}[state] || "nodata");
+  if (state !== shownState) {
+    const before = shownState;
+    shownState = state;
+    changedAt = monoNow();
+    changedWall = new Date().toLocaleTimeString();
+    changedFrom = before === null ? "" : ` from ${before}`;
+    showAge();
+    if (state === "STOP" && before !== null) alertStop();
+  }
 }
+
+function alertStop() {
+  // a change to STOP draws attention: the page flashes (3 times, 1 Hz: below the 3 Hz
+  // seizure threshold), and beeps when the operator ticked "sound"
+  window.dashboardAlerts += 1;
+  document.body.classList.remove("flash");
+  void document.body.offsetWidth;               // restart the animation
+  document.body.classList.add("flash");
+  setTimeout(() => document.body.classList.remove("flash"), 3000);
+  if ($("sound").checked) beep();
+}
+
+let audio = null;
+function beep() {
+  try {
+    audio = audio || new AudioContext();
+    const osc = audio.createOscillator(), gain = audio.createGain();
+    osc.frequency.value = 880;
+    gain.gain.value = 0.2;
+    osc.connect(gain).connect(audio.destination);
+    osc.start();
+    osc.stop(audio.currentTime + 0.4);
+    window.dashboardBeeps = (window.dashboardBeeps || 0) + 1;
+  } catch (err) { /* no audio device: the flash still shows */ }
+}
+
+function showAge() {
+  if (changedAt === null) return;
+  const ago = (monoNow() - changedAt) / 1000;
+  $("last-change").textContent = `last change: ${changedWall}, to ${shownState}${changedFrom}, ` +
+    `${ago < 60 ? ago.toFixed(0) + " s" : (ago / 60).toFixed(0) + " min"} ago`;
+}
+setInterval(showAge, 1000);
 
 function blank() {
   // no number may outlive its data: a stale value on screen could be read as current
@@ -86,7 +139,8 @@ function render(s) {
   } else {
     $("reason").textContent = s.reason_text || "";
   }
-  showRecorder(s.recorder);
+  showRecorder(s.recorder, s.recorder_alarm);
+  showSources(s.sources);
   if (s.state === "NO DATA") {
     $("way-out").textContent = "";
     blank();
@@ -111,7 +165,7 @@ function render(s) {
     bars.push(bar(lim === 0 ? `Omega ${PAIRS[k]} (not judged)` : `Omega ${PAIRS[k]}`, v, lim, 90, 2));
   });
   $("bars").replaceChildren(...bars);
-  const inputs = Object.entries(s.inputs || {}).map(([k, v]) => row(["th", k], ["td", v]));
+  const inputs = Object.entries(s.inputs || {}).map(([k, v]) => row(["th", k, "cut"], ["td", v, "cut"]));
   $("inputs").replaceChildren(...(inputs.length ? inputs : [row(["td", "no diagnostics yet"])]));
   const now = monoNow();
   if (s.history) {
@@ -123,15 +177,38 @@ function render(s) {
   draw();
 }
 
-function showRecorder(r) {
+function showRecorder(r, alarm) {
+  // a LOST incident stays on the page until acknowledged, whatever arrives after it
   const box = $("recorder");
-  if (!r) {
+  const ack = $("recorder-ack");
+  if (alarm) {
+    box.textContent = `incident recorder: ${alarm.message} (${alarm.count} report(s); kept until acknowledged)` +
+      (r ? `; now: ${r.level}: ${r.message}` : "");
+    box.className = "recorder-problem";
+    ack.hidden = false;
+  } else if (!r) {
     box.textContent = "";
     box.className = "";
+    ack.hidden = true;
   } else {
     box.textContent = `incident recorder: ${r.level}: ${r.message}`;
     box.className = r.level === "OK" ? "" : "recorder-problem";
+    ack.hidden = true;
   }
+}
+
+function showSources(sources) {
+  // who says what: the node behind each line, marked when it changed or is not alone
+  const box = $("sources");
+  const lines = [];
+  for (const [what, src] of Object.entries(sources || {})) {
+    const p = el("p", `${what}: ${src.from || "?"}`);
+    if (src.marked) {
+      p.appendChild(el("span", ` (${src.marked})`, "marked"));
+    }
+    lines.push(p);
+  }
+  box.replaceChildren(...lines);
 }
 
 function ratio(value, limit) { return value === null ? null : Math.abs(value) / limit; }
@@ -216,8 +293,9 @@ async function loadIncidents() {
     }
     const rows = [row(["th", "time"], ["th", "reason"], ["th", "size"], ["th", ""])];
     for (const i of list) {
-      const tr = row(["td", i.time], ["td", i.reason],
-        ["td", `${(Number(i.size_bytes) / 1024).toFixed(0)} KiB`]);
+      const reason = i.recorded === false ? `${i.reason} (not written by the recorder)` : i.reason;
+      const tr = row(["td", i.time, "cut"], ["td", reason, "cut"],
+        ["td", `${(Number(i.size_bytes) / 1024).toFixed(0)} KiB`, "cut"]);
       const cell = el("td"), link = el("a", "download");
       link.href = "/api/incidents/" + encodeURIComponent(String(i.name)) + ".zip";
       link.title = String(i.name);
@@ -228,6 +306,14 @@ async function loadIncidents() {
     $("incidents").replaceChildren(...rows);
   } catch (err) { /* the status view matters more; retried below */ }
 }
+
+$("recorder-ack").onclick = async () => {
+  const token = window.prompt("Acknowledge the lost incident: token (from the dashboard's token file):");
+  if (!token) return;
+  const r = await fetch("/api/recorder/ack", {method: "POST", headers: {"Authorization": "Bearer " + token}});
+  const body = await r.json();
+  $("reset-result").textContent = r.status === 200 ? body.message : `refused (${r.status}): ${body.message}`;
+};
 
 $("reset").onclick = async () => {
   const token = window.prompt("Reset token (from the dashboard's token file):");
