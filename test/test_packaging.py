@@ -330,7 +330,7 @@ def console_scripts() -> dict[str, str]:
 
 def test_executables_are_snake_case_nodes_and_one_tools_entry() -> None:
     scripts = console_scripts()
-    assert set(scripts) == {'monitor', 'replay', 'dashboard', 'incident_recorder',
+    assert set(scripts) == {'monitor', 'replay', 'dashboard', 'incident_recorder', 'governor',
                             'singularity_tools'}
     for name, target in scripts.items():
         assert re.fullmatch(r'[a-z][a-z0-9_]*', name), name
@@ -358,7 +358,7 @@ def documented_launch_arguments() -> dict[str, str]:
 def test_launch_file_names_existing_packages_executables_and_files() -> None:
     scripts = console_scripts()
     nodes = launch_calls('Node')
-    assert len(nodes) == 3
+    assert len(nodes) == 4
     started = set()
     for call in nodes:
         kw = keywords(call)
@@ -369,10 +369,11 @@ def test_launch_file_names_existing_packages_executables_and_files() -> None:
         assert kw['name'].value == module.NODE_NAME          # the params files' and docs' name
         assert ast.unparse(kw['namespace']) == 'namespace'
         started.add(executable)
-    assert started == {'monitor', 'dashboard', 'incident_recorder'}
+    assert started == {'monitor', 'dashboard', 'incident_recorder', 'governor'}
     assert re.search(r"^PACKAGE = 'pr_singularity_monitor'$", LAUNCH.read_text(), re.MULTILINE)
     shipped = [c.args[0].value for c in launch_calls('shipped')]
-    assert shipped == ['monitor.yaml', 'dashboard.yaml', 'incident_recorder.yaml']
+    assert shipped == ['monitor.yaml', 'dashboard.yaml', 'incident_recorder.yaml',
+                       'governor.yaml']
     setup = (PKG / 'setup.py').read_text().replace('"', "'")          # any quote style
     for file in shipped:
         assert (PKG / 'config' / file).is_file()
