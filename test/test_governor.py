@@ -62,7 +62,7 @@ def make(robot: Robot, kin: typing.Any, **kw: typing.Any) -> Governor:
 
 
 def fine(name: str) -> np.ndarray:
-    """A paper-style trajectory (0.1 s) at 10 ms."""
+    """Return a paper-style trajectory (0.1 s) at 10 ms."""
     poses = BY_NAME[name].poses()
     t = np.arange(0, len(poses) - 1 + 1e-9, 0.1)
     return np.array([np.interp(t, np.arange(len(poses)), poses[:, i]) for i in range(4)]).T
@@ -102,7 +102,7 @@ def test_every_command_keeps_its_margin_and_bounds(robot: Robot, kin, name: str)
     cmds = [np.array(o.q) for o, _ in outs]
     sign = np.sign(robot.indices(poses[0]).det_jd[0])
     for out, _ in outs:
-        pose = tuple(robot.track(np.array(pose), np.array(out.q), 8))
+        pose = tuple(robot.track(np.array(pose), np.array(out.q), 4))
         assert np.allclose(robot.inverse(np.array(pose))[0], out.q, atol=1e-9)
         ind = robot.indices(np.array(pose))
         assert np.sign(ind.det_jd[0]) == sign                     # never crosses det_jd = 0
@@ -123,7 +123,6 @@ def test_the_least_deviation_no_sampled_admissible_command_is_closer(robot: Robo
     k = int(np.argmax(rs < 0.95))                               # first reference row below 0.95
     target = poses[k]
     q_target = robot.inverse(target)[0]
-    cfg = GovernorConfig()
     gov = make(robot, kin)
     start = poses[k - 300]
     gov.start(robot.inverse(start)[0], start)

@@ -103,7 +103,7 @@ def test_the_pair_of_the_least_omega_and_the_best_move_are_taken() -> None:
 
 
 def test_ties_go_to_the_first_move_and_det_alone_still_picks_the_least_omega_pair() -> None:
-    """det below its limit, every Omega above: the pair is still the least Omega (13 here)."""
+    """With det below its limit and every Omega above, the pair is the least Omega (13)."""
     ev = make(lambda p: (9, 3, 9, 9, 9, 9), det=0.001)
     ev.step(ref(0), Meas(Q0))
     ev.step(ref(1), Meas(Q0))

@@ -64,7 +64,7 @@ def generate_launch_description() -> LaunchDescription:
             description='true: also run the singularity governor (docs/governor.md)'),
         DeclareLaunchArgument(
             'governor_params_file', default_value=shipped('governor.yaml'),
-            description='params file of the governor (its limits must be the monitor\'s)'),
+            description="params file of the governor (its limits must be the monitor's)"),
     ]
     if DISCOVERY_RANGE not in os.environ:
         actions.append(SetEnvironmentVariable(DISCOVERY_RANGE, 'LOCALHOST'))

@@ -43,7 +43,7 @@ TARGETS = {'governor.python_p99_us': 1000.0, 'governor.compiled_p99_us': 50.0,
 
 
 def session_reference(robot: Robot, limits: Limits) -> Reference:
-    """The synthetic singular reference, held at its start to last SESSION_S."""
+    """Make the synthetic singular reference, held at its start to last SESSION_S."""
     poses = singular_reference(robot, limits)
     n = int(round(SESSION_S / TICK_S)) + 1
     if len(poses) < n:
@@ -97,10 +97,10 @@ def describe(result: dict[str, typing.Any]) -> list[str]:
     for key, field, target in checks:
         if key in result:
             got, want = result[key][field], TARGETS[target]
-            lines.append(f"  {key} p99 {got:.1f} us, target <= {want:g} us: "
-                         f"{'met' if got <= want else 'NOT met'}")
+            verdict = 'met' if got <= want else 'NOT met'
+            lines.append(f'  {key} p99 {got:.1f} us, target <= {want:g} us: {verdict}')
     wall = result['simulate_60s_wall_s']
-    lines.append(f"  one 60 s session (none, compiled core): {wall:.1f} s, target <= "
-                 f"{TARGETS['simulate_60s_wall_s']:g} s: "
-                 f"{'met' if wall <= TARGETS['simulate_60s_wall_s'] else 'NOT met'}")
+    verdict = 'met' if wall <= TARGETS['simulate_60s_wall_s'] else 'NOT met'
+    lines.append(f'  one 60 s session (none, compiled core): {wall:.1f} s, target <= '
+                 f"{TARGETS['simulate_60s_wall_s']:g} s: {verdict}")
     return lines

@@ -118,11 +118,11 @@ class Governor:
         return tuple(tracked.pose)
 
     def _sign_ok(self, det: float) -> bool:
-        return det == det and det != 0.0 and (not self.mode_sign
-                                               or math.copysign(1.0, det) == self.mode_sign)
+        same = not self.mode_sign or math.copysign(1.0, det) == self.mode_sign
+        return det == det and det != 0.0 and same
 
     def _check(self, c: np.ndarray, m: np.ndarray) -> tuple[tuple, list] | None:
-        """c's pose and r_j if c is admissible under margins m, else None."""
+        """Return c's pose and r_j if c is admissible under margins m, else None."""
         if not self._inside(c):
             return None
         pose = self._solve(self.pose_v, c)
@@ -314,8 +314,8 @@ class Governor:
             if pose is not None:
                 self.v, self.pose_v = np.asarray(q_meas, dtype=float).copy(), pose
         self.u = np.zeros(4)
-        r_cmd = min((r for r, j in zip(ratios(self.kin.indices(*self.pose_v),
-                                               self.config.limits), self.judged) if j))
+        held = ratios(self.kin.indices(*self.pose_v), self.config.limits)
+        r_cmd = min(r for r, j in zip(held, self.judged) if j)
         return GovernorOutput(tuple(self.v.tolist()), Mode.HOLDING, why,
                               float(np.max(np.abs(self.v - ref))) if np.all(np.isfinite(ref))
                               else math.nan, r_ref_min, r_cmd,

@@ -45,7 +45,7 @@ INDEX_LABELS = ('det_jd', 'omega_12', 'omega_13', 'omega_14', 'omega_23', 'omega
 
 
 def ratios(ind: typing.Any, limits: typing.Any) -> list[float]:
-    """The seven r_j of one pose (inf for a pair not judged, nan for a non-finite index)."""
+    """Return the seven r_j of one pose (inf for a pair not judged, nan for a non-finite index)."""
     out = [abs(ind.det_jd) / limits.det_jd_limit]
     for value, lim in zip(ind.omega_deg, limits.pair_limits):
         out.append(math.inf if lim == 0.0 else value / lim)

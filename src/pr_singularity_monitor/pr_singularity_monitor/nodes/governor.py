@@ -68,7 +68,7 @@ PARAMETERS = (
                   'ros2_control: the joints of the command arrays and joint_states, in order'),
     ParameterSpec('geometry_file', '', 'robot geometry YAML; empty = shipped Table 1 geometry'),
     ParameterSpec('robot_config_params', Parameter.Type.DOUBLE_ARRAY,
-                  "pr4dof: their 11-vector (R1 R2 R3 ds beta_FB beta_FC Rm1 Rm2 Rm3 beta_MB "
+                  'pr4dof: their 11-vector (R1 R2 R3 ds beta_FB beta_FC Rm1 Rm2 Rm3 beta_MB '
                   'beta_MC, m and rad); wins over geometry_file'),
     ParameterSpec('initial_pose', [0.0, 0.70, 0.0, 0.0],
                   'x z theta psi (m, rad): the assembly mode nearest it is the one kept'),
@@ -114,7 +114,7 @@ PARAMETERS = (
 
 
 def governor_config(p: dict[str, typing.Any]) -> GovernorConfig:
-    """The pure governor's configuration from the parameters; ConfigError if invalid."""
+    """Build the pure governor's configuration from the parameters (ConfigError if invalid)."""
     try:
         limits = Limits(p['det_jd_limit'], p['omega_limit_deg'],
                         omega_limits_deg=tuple(p['omega_limits_deg'] or ()))
@@ -290,17 +290,17 @@ class GovernorNode(Node):
         self.publish(out, self.last_ref, header if header is not None else self.last_header)
 
     def on_timer(self, now: float | None = None) -> None:
-        """A reference silent past reference_timeout_s: hold (republish) and say so."""
+        """Hold (republish) and say so when the reference is silent past reference_timeout_s."""
         now = self.now() if now is None else now
         silent = self.last_ref_at is not None and now - self.last_ref_at > \
             self.p['reference_timeout_s']
         self.episodes.set('reference_silent', silent, 'no reference for more than '
                           f"{self.p['reference_timeout_s']} s: holding the last command")
         if silent:
-            self.publish_held(f"no reference for {now - self.last_ref_at:.3f} s", None)
+            self.publish_held(f'no reference for {now - self.last_ref_at:.3f} s', None)
 
     def on_callback_error(self, err: BaseException) -> None:
-        """A fault in a callback: say so once, hold the last command; the node spins on."""
+        """Say once that a callback failed and hold the last command; the node spins on."""
         self.episodes.set('fault', True, f'callback error, the last command is held: {err!r}',
                           error=True)
         self.publish_held(f'internal error: {err!r}', None)

@@ -76,7 +76,7 @@ class SessionConfig:
 
 def hidden_truth(model: PhysicalModel, limits: Limits) -> PhysicalModel:
     """
-    The loss-of-control thresholds of this session's build: the Table 1 model's, scaled.
+    Scale the loss-of-control thresholds to this session's build (the Table 1 model's).
 
     PhysicalModel's 0.0135 m^2 and 1.0 deg sit at 0.9 and 1/1.8 of the paper's calibrated
     limits (0.015, 1.80 deg); another build's are put at the same fractions of its limits (its

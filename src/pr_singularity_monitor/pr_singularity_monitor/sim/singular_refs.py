@@ -15,10 +15,11 @@
 """
 Synthetic singular references for any build: out to below the limits and back, at 10 ms.
 
-From the pose farthest from the limits on a coarse grid around mid-stroke (start_pose), along the first of a fixed list of pose directions whose straight path
-reaches r <= depth (r = the monitor's relative index, 1 at the limit) without det_jd changing
-sign, inside the workspace bounds and the strokes: a cosine out-and-back whose fastest actuator
-peaks at `speed_m_s`, with a hold at each end. SYNTHETIC, for builds without a singular run.
+From the pose farthest from the limits on a coarse grid around mid-stroke (start_pose), along
+the first of a fixed list of pose directions whose straight path reaches r <= depth (r = the
+monitor's relative index, 1 at the limit) without det_jd changing sign, inside the workspace
+bounds and the strokes: a cosine out-and-back whose fastest actuator peaks at `speed_m_s`,
+with a hold at each end. SYNTHETIC, for builds without a singular run.
 """
 
 from __future__ import annotations
@@ -28,10 +29,10 @@ import typing
 
 import numpy as np
 
+from .references import TICK_S
 from ..importers.pr4dof_refs import poses_from_lengths, RefFileError
 from ..kinematics import Robot
 from ..monitoring.decision import Limits
-from .references import TICK_S
 
 DIRECTIONS = tuple(np.array(d, dtype=float) for d in (
     (0, 0, 0, 1), (0, 0, 0, -1), (1, 0, 0, 0), (-1, 0, 0, 0), (0, 0, 1, 0), (0, 0, -1, 0),
@@ -40,7 +41,7 @@ DIRECTIONS = tuple(np.array(d, dtype=float) for d in (
 
 
 def ratio_of(robot: Robot, poses: np.ndarray, limits: Limits) -> tuple[np.ndarray, np.ndarray]:
-    """r and det_jd of each pose (judged pairs only)."""
+    """Return r and det_jd of each pose (judged pairs only)."""
     ind = robot.indices(poses)
     lim = np.array(limits.pair_limits)
     judged = lim > 0
@@ -49,7 +50,7 @@ def ratio_of(robot: Robot, poses: np.ndarray, limits: Limits) -> tuple[np.ndarra
 
 
 def start_pose(robot: Robot, limits: Limits) -> np.ndarray:
-    """The pose farthest from the limits on a coarse grid, inside the strokes and bounds."""
+    """Find the pose farthest from the limits on a coarse grid, inside strokes and bounds."""
     g = robot.geometry
     q_mid = (np.array(g.q_min) + np.array(g.q_max)) / 2.0
     grid = [poses_from_lengths(robot, q_mid[None, :], (0.0, float(np.mean(q_mid)), 0.0,
@@ -114,7 +115,7 @@ def _out_and_back(robot: Robot, a: np.ndarray, b: np.ndarray, speed: float,
 
 
 def write_csv(path: typing.Any, poses: np.ndarray) -> None:
-    """The poses as a 10 ms pose CSV that `simulate` reads."""
+    """Write the poses as a 10 ms pose CSV that `simulate` reads."""
     lines = ['t_s,x_m,z_m,theta_rad,psi_rad']
     lines += [f'{k * TICK_S:.2f},' + ','.join(repr(float(v)) for v in row)
               for k, row in enumerate(poses)]
