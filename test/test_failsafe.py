@@ -198,12 +198,17 @@ def test_joint_state_burst_does_not_delay_the_watchdog(node, robot: Robot) -> No
     thread = threading.Thread(target=burst, daemon=True)
     thread.start()
     try:
+        def cleared() -> bool:
+            return bool(probe.status) and probe.status[-1].stop is False
+        # 120 Hz poses for 1 s of flood, and on until the start-up stop has cleared (however
+        # late this process runs; within WAIT_S more)
         deadline = time.monotonic() + 1.0
-        while time.monotonic() < deadline:
+        while (time.monotonic() < deadline
+               or not cleared() and time.monotonic() < deadline + WAIT_S):
             last_pose = time.monotonic()
             probe.send_pose(SAFE, now_ns())
             spin_for(executor, 1 / 120)
-        ok_before = probe.status[-1].stop is False
+        ok_before = cleared()
         burst_before = sent[0]
         assert spin_until(executor, lambda: probe.last_stop() is True, timeout + WAIT_S)
         latency = time.monotonic() - last_pose
@@ -213,7 +218,7 @@ def test_joint_state_burst_does_not_delay_the_watchdog(node, robot: Robot) -> No
         thread.join()
     print(f'stop {latency:.3f} s after the last pose; {sent[0]} joint states sent, '
           f'{monitor.core.joints.received} taken')
-    assert ok_before, probe.status[-1].reason_text
+    assert ok_before, probe.status[-1].reason_text if probe.status else 'no status'
     assert burst_during > 0                              # the flood went on meanwhile
     assert monitor.core.joints.received > 100          # and the monitor took it
     assert latency >= timeout, f'stop after {latency:.3f} s, before the pose timeout'
