@@ -653,7 +653,8 @@ class _Handler(http.server.BaseHTTPRequestHandler):
     def do_POST(self) -> None:  # noqa: N802 (stdlib API)
         if not self._begin():
             return
-        if self.path.split('?', 1)[0] != '/api/reset':
+        path = self.path.split('?', 1)[0]
+        if path not in ('/api/reset', '/api/recorder/ack'):
             self._json(404, {'error': 'not found'})
             return
         b = self.backend
@@ -663,12 +664,12 @@ class _Handler(http.server.BaseHTTPRequestHandler):
             self._json(403, {'success': False, 'message': 'cross-origin requests are refused'},
                        close=True)
             return
-        if not b.allow_reset:
+        if not b.allow_reset and path == '/api/reset':
             self._json(403, {'success': False, 'message': 'reset from the dashboard is disabled '
                              '(parameter allow_reset)'})
             return
         if not auth.authorized(self.headers.get('Authorization'), b.token):
-            b.log(f'dashboard reset refused: no or wrong token (from {self.client_address[0]})')
+            b.log(f'dashboard {path} refused: no or wrong token (from {self.client_address[0]})')
             body = json.dumps({'success': False, 'message': 'a valid token is needed'}).encode()
             self.send_response(401)
             self.send_header('WWW-Authenticate', 'Bearer realm="pr-singularity-monitor"')
@@ -676,6 +677,13 @@ class _Handler(http.server.BaseHTTPRequestHandler):
             self.send_header('Content-Length', str(len(body)))
             self.end_headers()
             self.wfile.write(body)
+            return
+        if path == '/api/recorder/ack':
+            had = b.state.ack_recorder()
+            message = ("the incident recorder's alarm acknowledged" if had else
+                       'the incident recorder had no alarm')
+            b.log(f'dashboard: {message} (from {self.client_address[0]})')
+            self._json(200, {'success': True, 'message': message})
             return
         success, message = b.reset()
         b.log(f'dashboard reset from {self.client_address[0]}: {message}')

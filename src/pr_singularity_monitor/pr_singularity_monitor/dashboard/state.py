@@ -100,6 +100,8 @@ class DashboardState:
         self.inputs_at: float | None = None
         self.recorder: dict[str, str] | None = None
         self.recorder_at: float | None = None
+        self.recorder_alarm: dict[str, typing.Any] | None = None   # sticky until acknowledged
+        self.sources: dict[str, dict[str, str]] = {}
         self.version = 0
 
     # --- writers (ROS thread) -------------------------------------------------------------
@@ -164,10 +166,41 @@ class DashboardState:
             self.inputs, self.inputs_at = kept, self.clock()
 
     def on_recorder(self, level: str, message: str) -> None:
-        """Take the incident recorder's own /diagnostics (e.g. an incident lost to a full disk)."""
+        """
+        Take the incident recorder's own /diagnostics (e.g. an incident lost to a full disk).
+
+        An ERROR (an incident LOST) stays as `recorder_alarm` until acknowledged
+        (ack_recorder): a later OK, forged or not, cannot hide it.
+        """
         with self.lock:
             self.recorder = {'level': str(level)[:MAX_TEXT], 'message': str(message)[:400]}
             self.recorder_at = self.clock()
+            if self.recorder['level'] == 'ERROR':
+                count = self.recorder_alarm['count'] + 1 if self.recorder_alarm else 1
+                first = self.recorder_alarm['message'] if self.recorder_alarm else \
+                    self.recorder['message']
+                self.recorder_alarm = {'message': first, 'count': count,
+                                       'latest': self.recorder['message']}
+                if count == 1:
+                    self._changed()
+
+    def ack_recorder(self) -> bool:
+        """Clear the recorder's alarm (the operator acknowledged it); False if there was none."""
+        with self.lock:
+            had = self.recorder_alarm is not None
+            self.recorder_alarm = None
+            self._changed()
+            return had
+
+    def on_sources(self, sources: dict[str, dict[str, str]]) -> None:
+        """Who says what: per line of the page, the node behind it and a mark ('' = none)."""
+        kept = {str(k)[:MAX_TEXT]: {'from': str(v.get('from', ''))[:400],
+                                    'marked': str(v.get('marked', ''))[:400]}
+                for k, v in list(sources.items())[:8]}
+        with self.lock:
+            if kept != self.sources:
+                self.sources = kept
+                self._changed()
 
     def _changed(self) -> None:
         self.version += 1
@@ -238,6 +271,8 @@ class DashboardState:
             out['inputs'] = dict(self.inputs) if fresh and not why else {}
             heard = self.recorder_at is not None and now - self.recorder_at <= RECORDER_STALE_S
             out['recorder'] = dict(self.recorder) if heard and self.recorder else None
+            out['recorder_alarm'] = dict(self.recorder_alarm) if self.recorder_alarm else None
+            out['sources'] = {k: dict(v) for k, v in self.sources.items()}
             if history:
                 out['history'] = [[number(t - now), d, o] for t, d, o in self.history]
             return out

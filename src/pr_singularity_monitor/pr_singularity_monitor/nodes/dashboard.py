@@ -26,6 +26,7 @@ import os
 import pathlib
 import stat
 import threading
+import time
 import typing
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -52,6 +53,10 @@ RESET_TIMEOUT_S = 5.0
 RECORDER_DIAGNOSTICS = 'incident_recorder'
 DIAGNOSTIC_LEVELS = {0: 'OK', 1: 'WARN', 2: 'ERROR', 3: 'STALE'}
 PUBLISHERS_CHECK_S = 0.1
+IDENTITY_HOLD_S = 60.0
+"""A status or stop publisher that changed (another node or writer) is marked this long."""
+SOURCE_WINDOW_S = 10.0
+"""A diagnostics line seen under two names within this long is marked (two sources)."""
 
 PARAMETERS = (
     ParameterSpec('host', '127.0.0.1',
@@ -98,6 +103,10 @@ class DashboardNode(Node):
         self.stop_silent = False
         self.last_seq: dict[str, int] = {}
         self.publishers_problem = ''
+        self.writers: dict[str, tuple[str, bytes]] = {}       # topic -> (node, gid) when one
+        self.changed: dict[str, tuple[float, str]] = {}       # topic -> (when, what changed)
+        self.diag_names: dict[str, dict[str, float]] = {
+            'monitor diagnostics': {}, 'incident recorder': {}}   # name -> last seen
         self.create_subscription(SingularityStatus, STATUS_TOPIC, self.on_status, STATUS_QOS)
         self.create_subscription(
             Bool, STOP_TOPIC, self.on_stop, stop_qos(stop_deadline_s(p['stop_publish_rate_hz'])),
@@ -157,6 +166,62 @@ class DashboardNode(Node):
             self.get_logger().info('one publisher of the status and the stop flag again')
         self.publishers_problem = why
         self.state.on_publishers(why)
+        self.state.on_sources(self.sources())
+
+    def sources(self) -> dict[str, dict[str, str]]:
+        """
+        Who says what, from the graph: each line's node, marked when it is not one or changed.
+
+        The status and the stop flag: their publishers' nodes (marked when there are several
+        or none, or for IDENTITY_HOLD_S after the one publisher changed: another node or
+        another writer of the same name). The diagnostics lines: the name each status
+        carries, marked when two names were seen within SOURCE_WINDOW_S, when no node or
+        several nodes of that name are in the graph, or (the monitor's) when it is not the
+        status publisher's node. The graph is unauthenticated: a forger that takes a dead
+        node's name and place is not told apart (SROS2, docs/dashboard.md).
+        """
+        now = time.monotonic()
+        out: dict[str, dict[str, str]] = {}
+        for label, topic in (('status', STATUS_TOPIC), ('stop flag', STOP_TOPIC)):
+            infos = self.get_publishers_info_by_topic(self.resolve_topic_name(topic))
+            nodes = [_fq(i.node_namespace, i.node_name) for i in infos]
+            marked = ''
+            if len(infos) == 1:
+                writer = (nodes[0], bytes(infos[0].endpoint_gid))
+                before = self.writers.get(topic)
+                if before is not None and before != writer:
+                    what = (f'publisher changed: was {before[0]}, now {writer[0]}'
+                            if before[0] != writer[0] else
+                            f'publisher changed: a new writer under {writer[0]} (restarted?)')
+                    self.changed[topic] = (now, what)
+                    self.get_logger().warning(f'{topic}: {what}')
+                self.writers[topic] = writer
+                when, what = self.changed.get(topic, (-IDENTITY_HOLD_S, ''))
+                if now - when < IDENTITY_HOLD_S:
+                    marked = f'{what}, {now - when:.0f} s ago'
+            elif infos:
+                marked = f'{len(infos)} publishers: only the monitor may publish it'
+            else:
+                marked = 'no publisher'
+            out[label] = {'from': ', '.join(nodes) or '-', 'marked': marked}
+        graph = [_fq(ns, n) for n, ns in self.get_node_names_and_namespaces()]
+        for label, seen in self.diag_names.items():
+            for name in [n for n, t in seen.items() if now - t > SOURCE_WINDOW_S]:
+                del seen[name]
+            if not seen:
+                continue
+            names = sorted(seen, key=seen.get)
+            node = names[-1].split(':', 1)[0]
+            marks = []
+            if len(names) > 1:
+                marks.append(f'{len(names)} sources: {", ".join(names)}')
+            count = graph.count(node)
+            if count != 1:
+                marks.append(f'{count} nodes named {node} in the graph')
+            if label == 'monitor diagnostics' and node not in out['status']['from'].split(', '):
+                marks.append('not the status publisher')
+            out[label] = {'from': names[-1], 'marked': '; '.join(marks)}
+        return out
 
     def on_stop(self, msg: Bool, info: typing.Any) -> None:
         self._check_sequence(STOP_TOPIC, info)
@@ -184,8 +249,10 @@ class DashboardNode(Node):
             if not in_namespace(status.name, self.get_namespace()):
                 continue                        # /diagnostics is absolute: another robot's
             if status.name.endswith(DIAGNOSTIC_SUFFIX):
+                self.diag_names['monitor diagnostics'][status.name[:200]] = time.monotonic()
                 self.state.on_diagnostics({kv.key: kv.value for kv in status.values})
             elif status.name.split(':', 1)[0].rsplit('/', 1)[-1] == RECORDER_DIAGNOSTICS:
+                self.diag_names['incident recorder'][status.name[:200]] = time.monotonic()
                 level = status.level
                 level = level[0] if isinstance(level, (bytes, bytearray)) else int(level)
                 self.state.on_recorder(DIAGNOSTIC_LEVELS.get(level, 'ERROR'), status.message)
@@ -218,6 +285,11 @@ class DashboardNode(Node):
     def destroy_node(self) -> None:
         self.http.stop()
         super().destroy_node()
+
+
+def _fq(namespace: str, name: str) -> str:
+    """Return a node's fully qualified name (/ns/name)."""
+    return f"{namespace.rstrip('/')}/{name}"
 
 
 def main(args: list[str] | None = None) -> int:
