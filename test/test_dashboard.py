@@ -312,18 +312,33 @@ def test_the_page_in_headless_chromium(graph) -> None:
 
         wait_for('OK', WAIT_S)
 
+        def shoot(state: str, name: str) -> None:
+            """Save the screenshot of state: taken again until it shows state before and after."""
+            drawn = 'return [shownState, changedAt]'     # (app.js: changes on every change)
+            end = time.monotonic() + WAIT_S
+            while time.monotonic() < end:
+                before = browser.execute_script(drawn)
+                if before[0] == state:
+                    browser.save_screenshot(str(SHOTS / f'dashboard-{name}.png'))
+                    if browser.execute_script(drawn) == before:
+                        return
+                time.sleep(0.05)
+            raise AssertionError(f'no screenshot of {state}')
+
         def det_shown() -> bool:               # the page and the API on the same status
             shown = text('det-jd')
             return shown != '-' and float(shown) == pytest.approx(
                 abs(g.get('/api/status')['det_jd']), abs=2e-4)
+
+        def ok_drawn() -> bool:                # all at once (a stall of the graph blanks them)
+            omega = text('omega-min')
+            return det_shown() and len(omega.split('.')[-1]) >= 2 and '.' in omega and \
+                text('dominant-pair') == '3-4' and text('state') == 'OK'
         end = time.monotonic() + WAIT_S
-        shown_once = False                     # (once: a stall of the graph may blank it again)
-        while not (shown_once := det_shown()) and time.monotonic() < end:
+        while not (drawn := ok_drawn()) and time.monotonic() < end:
             time.sleep(0.05)
-        assert shown_once, text('det-jd')
-        assert len(text('omega-min').split('.')[1]) >= 2
-        assert text('dominant-pair') == '3-4'
-        browser.save_screenshot(str(SHOTS / 'dashboard-ok.png'))
+        assert drawn, (text('det-jd'), text('omega-min'), text('dominant-pair'))
+        shoot('OK', 'ok')
         g.pose = NEAR
         wait_for('WARN', WAIT_S)                   # PREDICTED on the way, then the band
         end = time.monotonic() + WAIT_S
@@ -331,7 +346,7 @@ def test_the_page_in_headless_chromium(graph) -> None:
             time.sleep(0.02)
         time.sleep(0.3)
         wait_for('WARN', WAIT_S)
-        browser.save_screenshot(str(SHOTS / 'dashboard-warn.png'))
+        shoot('WARN', 'warn')
         g.pose = UNSAFE
         flag_at = None
         start = time.monotonic()
@@ -351,12 +366,12 @@ def test_the_page_in_headless_chromium(graph) -> None:
         while 'BELOW_LIMIT' not in text('reason') and time.monotonic() < end:
             time.sleep(0.05)
         assert 'BELOW_LIMIT' in text('reason')
-        browser.save_screenshot(str(SHOTS / 'dashboard-stop.png'))
+        shoot('STOP', 'stop')
         g.sending = False                                   # the inputs stop
         wait_for('NO DATA', WAIT_S)
         assert text('det-jd') == '-' and text('omega-min') == '-'   # no stale numbers
         assert text('inputs') == 'no current data' and g.get('/api/status')['inputs'] == {}
-        browser.save_screenshot(str(SHOTS / 'dashboard-nodata.png'))
+        shoot('NO DATA', 'nodata')
         assert browser.execute_script(
             "return [...document.querySelectorAll('script[src],link[href]')]"
             '.every(e => (e.src || e.href).startsWith(location.origin))')   # no CDN

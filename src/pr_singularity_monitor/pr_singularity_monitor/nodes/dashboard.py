@@ -55,6 +55,8 @@ DIAGNOSTIC_LEVELS = {0: 'OK', 1: 'WARN', 2: 'ERROR', 3: 'STALE'}
 PUBLISHERS_CHECK_S = 0.1
 IDENTITY_HOLD_S = 60.0
 """A status or stop publisher that changed (another node or writer) is marked this long."""
+SOURCES_EVERY = 5
+"""The sources are looked up every this many publisher checks (0.5 s)."""
 SOURCE_WINDOW_S = 10.0
 """A diagnostics line seen under two names within this long is marked (two sources)."""
 
@@ -103,6 +105,7 @@ class DashboardNode(Node):
         self.stop_silent = False
         self.last_seq: dict[str, int] = {}
         self.publishers_problem = ''
+        self.checks = 0
         self.writers: dict[str, tuple[str, bytes]] = {}       # topic -> (node, gid) when one
         self.changed: dict[str, tuple[float, str]] = {}       # topic -> (when, what changed)
         self.diag_names: dict[str, dict[str, float]] = {
@@ -166,7 +169,9 @@ class DashboardNode(Node):
             self.get_logger().info('one publisher of the status and the stop flag again')
         self.publishers_problem = why
         self.state.on_publishers(why)
-        self.state.on_sources(self.sources())
+        self.checks += 1
+        if self.checks % SOURCES_EVERY == 1:     # (graph queries: not at 10 Hz)
+            self.state.on_sources(self.sources())
 
     def sources(self) -> dict[str, dict[str, str]]:
         """
