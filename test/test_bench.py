@@ -89,6 +89,15 @@ def test_bench_quick_writes_valid_json(tmp_path: pathlib.Path, capsys) -> None:
             assert r['received_with_stop'] == 0
     assert {'ours_ms', 'multistart_ms', 'ratio_p50'} <= set(data['forward'])
     assert data['offline']['bags'] == 15
+    contenders = data['contenders']
+    for name in ('governor', 'evader', 'scaling', 'none'):
+        for core in ('python', 'compiled'):
+            row = contenders[f'{name}.{core}']
+            assert 0 < row['p50_us'] <= row['p99_us'] <= row['max_us'] and row['steps'] > 0
+    # the synthetic singular session: the governor goes on without a stop, none is stopped
+    assert contenders['governor.compiled']['stops'] == 0
+    assert contenders['none.compiled']['stops'] == 1
+    assert contenders['simulate_60s_wall_s'] > 0
     assert 'machine:' in capsys.readouterr().out
 
 

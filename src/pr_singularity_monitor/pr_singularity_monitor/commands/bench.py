@@ -136,6 +136,9 @@ def run(args: argparse.Namespace) -> int:
           f"{f['solutions_ours']} vs {f['solutions_multistart']}")
     out['offline'] = o = bench_offline(pathlib.Path(args.bags))
     print(f"5. analyze + calibrate + verify over {o['bags']} bags: {o['wall_s']:.2f} s")
+    from ..bench.contenders import bench_contenders, describe
+    out['contenders'] = k = bench_contenders(robot, args.quick)
+    print('6. ' + '\n'.join(describe(k)))
     if args.soak_s > 0:
         out['soak'] = bench_live([1000.0], args.soak_s, nodes=('monitor',))
         print(f"soak {args.soak_s:.0f} s at 1 kHz: {out['soak'][0]}")
