@@ -68,7 +68,7 @@ class PlantA:
 
     @property
     def q(self) -> np.ndarray:
-        """The actuators' lengths now (m)."""
+        """Return the actuators' lengths now (m)."""
         return self.state + self.bias
 
     def step(self, q_cmd: np.ndarray, q_measured: np.ndarray | None = None) -> np.ndarray:
