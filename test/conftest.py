@@ -24,8 +24,45 @@ from pr_singularity_monitor.kinematics import Robot
 import pytest
 
 
+_DOMAIN_LOCKS: list = []
+
+
+def private_domain_id() -> str:
+    """
+    Choose a ROS domain (10-100) that no other run of this suite on this machine holds.
+
+    Several runs of the suite at once (engineers sharing a machine, a load run beside a test
+    run) each took a random domain; two on the same one hear each other's monitors (a test
+    that asserts nothing was published then sees another run's stops). Each run holds an
+    exclusive flock on <tmp>/pr-singularity-monitor-ros-domain-<id>.lock for its lifetime (the
+    lock goes with the process, however it ends); the first free id, in an order drawn from the
+    pid, is this run's. Should no lock be takeable, the first id of that order (as before).
+    """
+    import fcntl
+    import tempfile
+
+    ids = list(range(10, 101))
+    random.Random(os.getpid()).shuffle(ids)
+    for domain in ids:
+        path = os.path.join(tempfile.gettempdir(),
+                            f'pr-singularity-monitor-ros-domain-{domain}.lock')
+        try:
+            handle = open(path, 'a')
+        except OSError:
+            continue
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.close()
+            continue
+        _DOMAIN_LOCKS.append(handle)              # held until this process exits
+        return str(domain)
+    return str(ids[0])
+
+
 # Keep the tests' DDS traffic on this machine and away from any other ROS graph on it.
-os.environ.setdefault('ROS_DOMAIN_ID', str(random.Random(os.getpid()).randint(10, 100)))
+if 'ROS_DOMAIN_ID' not in os.environ:
+    os.environ['ROS_DOMAIN_ID'] = private_domain_id()
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 
