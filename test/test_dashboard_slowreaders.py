@@ -119,9 +119,9 @@ def test_a_pipelined_slow_reader_flood_leaves_the_page_its_stream(served) -> Non
 
         def wait_text(element: str, want: str, timeout: float) -> None:
             end = time.monotonic() + timeout
-            while text(element) != want and time.monotonic() < end:
+            while (seen := text(element)) != want and time.monotonic() < end:
                 time.sleep(0.05)
-            assert text(element) == want, (element, text(element))
+            assert seen == want, (element, seen)
         wait_text('state', 'OK', SHOWN_S)
         wait_text('connection', 'connected', SHOWN_S)
         browser.execute_script(WATCH)    # every state and connection line the page shows
