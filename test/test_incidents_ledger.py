@@ -252,3 +252,36 @@ def test_a_duplicate_host_header_gets_400(served) -> None:
         answer = s.raw(f'GET /api/status HTTP/1.1\r\n{head}\r\n'.encode())
         assert answer.startswith(b'HTTP/1.1 400') and b'"state"' not in answer, answer[:80]
     assert s.request('GET', '/api/status')[0] == 200          # one Host: served
+
+
+def test_a_real_monitor_shut_down_from_ok_leaves_an_incident_named_shutdown(
+        ros_context, tmp_path, robot) -> None:
+    """The real monitor at OK, its last word (runner's way out), the recorder beside it."""
+    import types
+
+    from test_dashboard import Graph, reach_ok
+    g = Graph(ros_context, tmp_path, robot, allow_reset=False)
+    rec = IncidentRecorderNode(context=ros_context, parameter_overrides=overrides({
+        'incident_dir': str(tmp_path / 'recorded'), 'incident_post_s': 0.3}))
+    g.executor.add_node(rec)
+    try:
+        reach_ok(g)
+        end = time.monotonic() + WAIT_S
+        while rec.recorder.stopped is not False and time.monotonic() < end:
+            time.sleep(0.01)
+        assert rec.recorder.stopped is False                  # the recorder saw it clear
+        while rec.recorder.pending and time.monotonic() < end:   # (a start-up stop's incident)
+            time.sleep(0.02)
+        before = len(rec.written)
+        print(f'incidents before the last word: {[f.name for f in rec.written]}')
+        g.monitor.last_word()                                 # what run_node does on the way out
+        g.executor.remove_node(g.monitor)
+        g.monitor.destroy_node()
+        g.monitor = types.SimpleNamespace(destroy_node=lambda: None)   # (closed above)
+        while len(rec.written) == before and time.monotonic() < end:
+            time.sleep(0.02)
+        names = [f.name.rsplit('_', 1)[-1] for f in rec.written[before:]]
+        assert names == ['SHUTDOWN'], rec.written
+    finally:
+        g.close()
+        rec.destroy_node()
