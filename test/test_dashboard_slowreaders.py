@@ -229,3 +229,27 @@ def test_history_requests_beyond_the_bucket_get_503(served) -> None:
     codes = [s.request('GET', '/api/status?history')[0] for _ in range(6)]
     assert codes == [200] * 4 + [503] * 2, codes
     assert s.request('GET', '/api/status')[0] == 200              # the plain status is served
+
+
+def test_a_client_that_reads_nothing_has_one_answer_queued_not_forty(served) -> None:
+    """Pipelining one at a time: 40 small requests, nothing read, at most ~1 answer queued."""
+    s = served()
+    s.feed()
+    size = len(s.request('GET', '/api/status')[2]) + 400          # an answer with its headers
+    sock = socket.socket()
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1024)
+    sock.settimeout(5)
+    sock.connect(('127.0.0.1', s.port))
+    try:
+        sock.sendall(f'GET /api/status HTTP/1.1\r\nHost: {s.host}\r\n\r\n'.encode() * 40)
+        end = time.monotonic() + 30
+        while time.monotonic() < end and not any(        # the server waits for it to read
+                c.mode == server.STALLED for c in list(s.http.conns.values())):
+            time.sleep(0.01)
+        conns = list(s.http.conns)
+        assert len(conns) == 1 and s.http.conns[conns[0]].mode == server.STALLED
+        queued = server.send_queue_bytes(conns[0])
+        print(f'queued {queued} bytes; one answer is ~{size}; 40 would be ~{40 * size}')
+        assert 0 < queued <= 2 * size, (queued, size)
+    finally:
+        sock.close()
