@@ -45,6 +45,25 @@ WAIT_S = 20.0
 """Bound on how long a change in the graph takes to reach the API on a saturated machine."""
 
 
+def test_the_recorder_alarm_outlives_any_later_report_until_acknowledged() -> None:
+    from pr_singularity_monitor.dashboard.state import DashboardState
+    clock = [100.0]
+    st = DashboardState(clock=lambda: clock[0], node_clock=lambda: clock[0])
+    st.on_recorder('ERROR', '1 incident(s) LOST (disk full)')
+    st.on_recorder('OK', 'recording')                           # forged or not: no matter
+    clock[0] += 3600.0                                          # nor does time
+    snap = st.snapshot()
+    assert snap['recorder'] is None                             # the report itself is old
+    assert snap['recorder_alarm'] == {'message': '1 incident(s) LOST (disk full)',
+                                      'count': 1, 'latest': '1 incident(s) LOST (disk full)'}
+    st.on_recorder('ERROR', '2 incident(s) LOST')
+    assert st.snapshot()['recorder_alarm']['count'] == 2
+    assert st.ack_recorder() and st.snapshot()['recorder_alarm'] is None
+    assert not st.ack_recorder()
+    st.on_sources({'status': {'from': 'x' * 1000, 'marked': '<b>'}})
+    assert st.snapshot()['sources'] == {'status': {'from': 'x' * 400, 'marked': '<b>'}}
+
+
 class Monitor(Forger):
     """Plays the monitor: statuses, the stop flag, and its own diagnostics line only."""
 
