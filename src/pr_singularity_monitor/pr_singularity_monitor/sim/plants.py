@@ -99,7 +99,7 @@ class PlantBParams:
     v_sat_v: float = 5.0
     ewma_alpha: float = 0.9
     oscillation_var_v2: float = 5.0
-    substeps: int = 20
+    substeps: int = 10
 
 
 LEG4_GEAR = 13.0 / 3.0
@@ -185,16 +185,22 @@ class PlantB:
         force = np.zeros(4) if self.oscillation_stop else self._control(q_cmd)
         p = self.params
         h = TICK_S / p.substeps
-        for _ in range(p.substeps):
-            drive = force - self.c * self.vel
-            moving = np.abs(self.vel) > 1e-9
-            stuck = ~moving & (np.abs(drive) <= self.fc)
-            friction = np.where(moving, self.fc * np.sign(self.vel), self.fc * np.sign(drive))
-            new_vel = self.vel + h * (drive - friction) / self.mass
-            # Coulomb friction stops a moving actuator; it never reverses it
-            reversed_ = moving & (np.sign(new_vel) != np.sign(self.vel))
-            self.vel = np.where(stuck | reversed_, 0.0, new_vel)
-            self.pos = self.pos + h * self.vel
+        pos, vel = self.pos.tolist(), self.vel.tolist()
+        for i, (f, c, fc, m) in enumerate(zip(force.tolist(), self.c.tolist(),
+                                               self.fc.tolist(), self.mass.tolist())):
+            x, v = pos[i], vel[i]
+            for _ in range(p.substeps):          # plain floats: 4 legs x substeps per tick
+                drive = f - c * v
+                if v == 0.0 and abs(drive) <= fc:
+                    continue                     # stiction: the force cannot beat Fc
+                friction = fc * (math.copysign(1.0, v) if v != 0.0 else math.copysign(1.0,
+                                                                                    drive))
+                new = v + h * (drive - friction) / m
+                # Coulomb friction stops a moving actuator; it never reverses it
+                v = 0.0 if v != 0.0 and (new > 0.0) != (v > 0.0) else new
+                x += h * v
+            pos[i], vel[i] = x, v
+        self.pos, self.vel = np.array(pos), np.array(vel)
         return self.pos
 
 
