@@ -277,6 +277,7 @@ def replay_on_fake_clock(bag: typing.Any, *, rate: float = 1.0,
                          | None = None,
                          drain_s: float = 0.5,
                          on_end: typing.Callable[[], None] | None = None,
+                         restamp: bool = True, publish_clock: bool = False, passes: int = 1,
                          **_ignored: typing.Any) -> typing.Any:
     """
     Run the graph of pipeline.replay_through_monitor on a fake clock: no scheduler involved.
@@ -291,7 +292,9 @@ def replay_on_fake_clock(bag: typing.Any, *, rate: float = 1.0,
     as a lossless, zero-latency transport would; the graph runs drain_s (fake) more after the
     last message, then on_end(). A test on this clock asserts the rules' own timing exactly,
     however late this machine runs the process. The times in the PipelineRun are fake-clock
-    seconds.
+    seconds. restamp and publish_clock are the replay's parameters; passes > 1 plays the bag
+    again right after its last message, as the replay's loop does. A monitor on use_sim_time
+    keeps its node clock: /clock, as the replay publishes it (before each message).
     """
     import heapq
     import pathlib
@@ -316,13 +319,14 @@ def replay_on_fake_clock(bag: typing.Any, *, rate: float = 1.0,
                     **(monitor_params or {})}
         monitor = MonitorNode(context=context, parameter_overrides=overrides(settings))
         nodes.append(monitor)
-        monitor._node_now = lambda: now[0]
+        if not settings.get('use_sim_time', False):
+            monitor._node_now = lambda: now[0]
         monitor._steady_now = lambda: now[0]
         nodes.extend(extra_nodes(context) if extra_nodes is not None else ())
         replay = ReplayNode(context=context, parameter_overrides=overrides({
             'bag': str(bag), 'rate': float(rate), 'wait_for_subscribers_s': 0.0,
             'topics': ','.join(topics), 'faults': faults, 'duration_s': float(duration_s),
-            'restamp': True}))
+            'restamp': restamp, 'publish_clock': publish_clock}))
         nodes.append(replay)
         clocks = [node.get_clock() for node in nodes if node is not monitor]
         for clock in clocks:
@@ -358,9 +362,12 @@ def replay_on_fake_clock(bag: typing.Any, *, rate: float = 1.0,
         # (due, order, k, item): a timer's n-th run at BASE_S + n periods, before a message
         # due at the same time (as the fault cases' watchdog runs)
         queue: list[tuple[float, int, int, typing.Any]] = []
-        for k, msg in enumerate(replay.messages):
-            due = BASE_S + (msg.timestamp_ns - replay.t0) * 1e-9 / replay.rate
-            queue.append((due, 1, k, msg))
+        start = BASE_S
+        for _ in range(passes):
+            for msg in replay.messages:
+                due = start + (msg.timestamp_ns - replay.t0) * 1e-9 / replay.rate
+                queue.append((due, 1, len(queue), msg))
+            start = due
         end = (queue[-1][0] if queue else BASE_S) + drain_s
         timers = [timer for node in nodes for timer in node.timers]
         for k, timer in enumerate(timers):

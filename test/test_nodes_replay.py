@@ -31,8 +31,8 @@ from pr_singularity_monitor.nodes.replay import parse_remap
 from pr_singularity_monitor.sim.ideal import out_and_back, trajectory_bag
 import pytest
 from rclpy.executors import SingleThreadedExecutor
-from rosutil import (overrides, PATIENT, Probe, replay_on_fake_clock, ros_params, spin_until,
-                     STALL_PROOF, WAIT_S)
+from rosutil import (PATIENT, Probe, replay_on_fake_clock, ros_params, spin_until, STALL_PROOF,
+                     WAIT_S)
 from test_cli_indices import installed_tool
 
 SAFE = np.array([0.1, 0.7, 0.0, 0.0])
@@ -269,52 +269,23 @@ def test_replay_parameters_at_run_time(ros_context, bag: pathlib.Path) -> None:
 
 
 def test_a_looped_replay_with_sim_time_stops_the_monitor_at_the_loop(
-        ros_context, robot: Robot, tmp_path: pathlib.Path) -> None:
+        robot: Robot, tmp_path: pathlib.Path) -> None:
     """
     Stop the monitor at the loop of a looped replay with sim time.
 
     loop + publish_clock into a monitor on use_sim_time: at the loop the recording's
     stamps (and /clock) go back to the start, which the monitor must not take as new data.
+    On the fake clock (rosutil.replay_on_fake_clock: two passes, /clock before each sample as
+    the replay sends it, the monitor's node clock that /clock): over DDS a monitor that falls
+    behind can judge the end of the first pass after /clock has already gone back (samples
+    then far in the future), which is this machine's scheduling, not the loop rule.
     """
-    import threading
-
-    from pr_singularity_monitor_msgs.msg import SingularityStatus
-    from rclpy.parameter import Parameter
-
-    from pr_singularity_monitor.nodes.monitor import MonitorNode
-    from pr_singularity_monitor.nodes.replay import ReplayNode
-
     safe_b = np.array([0.05, 0.7, 0.0, 0.0])
     n = 41
     loop_bag = trajectory_bag(tmp_path / 'loop', robot, out_and_back(SAFE, safe_b, n))
-    monitor = MonitorNode(context=ros_context, parameter_overrides=overrides({
-        'use_sim_time': True, 'sensor_qos_reliable': True, 'sensor_qos_depth': 1000,
-        # /clock can reach the monitor before or after the samples it stamps when this
-        # machine is loaded (ages, future stamps, stalls): PATIENT; the loop (time going back)
-        # is what is tested here, a stamp rule of its own
-        **PATIENT, 'state_file': str(tmp_path / 'state.json')}))
-    collector, got = _collector(ros_context, {'/singularity/status': SingularityStatus})
-    replay = ReplayNode(context=ros_context, parameter_overrides=[
-        Parameter('bag', value=str(loop_bag)), Parameter('loop', value=True),
-        Parameter('publish_clock', value=True), Parameter('wait_for_subscribers_s', value=WAIT_S)])
-    executor = SingleThreadedExecutor(context=ros_context)
-    for node in (monitor, collector, replay):
-        executor.add_node(node)
-    stop = threading.Event()
-    thread = threading.Thread(target=replay.play, args=(stop,))
-    try:
-        # the collector hears the first status: matched before the first sample is sent
-        assert spin_until(executor, lambda: monitor.status_pub.get_subscription_count() > 0,
-                          WAIT_S)
-        thread.start()
-        assert spin_until(executor, lambda: len(got['/singularity/status']) >= n + 10, WAIT_S)
-    finally:
-        stop.set()
-        thread.join()
-        executor.shutdown()
-        for node in (monitor, collector, replay):
-            node.destroy_node()
-    statuses = got['/singularity/status']
+    statuses = replay_on_fake_clock(loop_bag, restamp=False, publish_clock=True, passes=2,
+                                    monitor_params={'use_sim_time': True, **PATIENT}).statuses
+    assert len(statuses) == 2 * n                                   # one per pose, each pass
     first_pass = statuses[:n]
     assert not first_pass[-1].stop, [s.reason_text for s in first_pass]  # safe all the way
     assert all(s.stop for s in statuses[n:])                        # from the loop on
