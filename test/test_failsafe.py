@@ -156,12 +156,16 @@ def test_future_stamps_are_rejected_under_sim_time(node, robot: Robot) -> None:
 
 
 def test_publisher_gone_raises_the_stop(node, robot: Robot) -> None:
-    executor, monitor, probe = node({'pose_timeout_s': 30.0, 'joint_state_timeout_s': 30.0})
+    # PATIENT: no stall of this process can fail the age or pairing rules first; the stop is
+    # the publisher's going (said in the stale reasons), not its 60 s timeout
+    executor, monitor, probe = node(PATIENT)
     feed(executor, monitor, probe, robot, [time.time_ns() + k * 10_000_000 for k in range(3)])
-    assert probe.status[-1].stop is False
+    assert spin_until(executor, lambda: bool(probe.status), WAIT_S)
+    assert probe.status[-1].stop is False, probe.status[-1].reason_text
     probe.destroy_publisher(probe.pose_pub)
     assert spin_until(executor, lambda: probe.last_stop() is True, WAIT_S)
     assert monitor.core.latch.latched & Reason.STALE_INPUT
+    assert any('pose publisher gone' in s for s in monitor.core.stale), monitor.core.stale
 
 
 def test_joint_state_burst_does_not_delay_the_watchdog(node, robot: Robot) -> None:
