@@ -15,9 +15,10 @@
 """
 The governor's step: follow the reference where it is admissible, else the least deviation.
 
-Modes: FOLLOWING (the command IS the reference, bit for bit), DEVIATING (the reference would
-break a margin, or moves faster than allowed: the command is the admissible point nearest the
-reference, reached at bounded speed and acceleration), REJOINING (the reference is admissible
+Modes: FOLLOWING (the command IS the reference, bit for bit, however fast it moves: the
+braking margin makes a fast reference inadmissible earlier), DEVIATING (the reference would
+break a margin: the command is the admissible point nearest the reference, reached at bounded
+speed and acceleration), REJOINING (the reference is admissible
 again by the hysteresis band: the command returns to it at bounded speed), HOLDING (no
 admissible command within reach_m of the reference, the reference leaves the assembly mode or
 cannot be solved, or the caller says hold: the last admissible command stays, and why is said).
@@ -165,7 +166,7 @@ class Governor:
                     * (1 + 1e-9))
         if hold:
             return self._hold(ref, r_ref_min, ref_safe, hold, q_meas)
-        if (self.mode == Mode.FOLLOWING and ref_sign_ok and not fast and self._inside(ref)
+        if (self.mode == Mode.FOLLOWING and ref_sign_ok and self._inside(ref)
                 and r_ref_min >= cfg.near_ratio):
             return self._follow(q_ref, ref, r_ref_min, ref_safe)
         loc = local(self.kin, self.pose_v, cfg.limits, cfg.fd_step)
@@ -177,7 +178,7 @@ class Governor:
             not j or r >= 1.0 + mj for r, mj, j in zip(r_ref, m, self.judged))
         banded = ok_ref and all(not j or r >= 1.0 + mj + cfg.band
                                 for r, mj, j in zip(r_ref, m, self.judged))
-        if self.mode == Mode.FOLLOWING and ok_ref and not fast:
+        if self.mode == Mode.FOLLOWING and ok_ref:
             return self._follow(q_ref, ref, r_ref_min, ref_safe, m)
         if self.mode in (Mode.DEVIATING, Mode.HOLDING) and banded:
             self.mode = Mode.REJOINING
@@ -198,7 +199,8 @@ class Governor:
             return self._hold(ref, r_ref_min, ref_safe,
                               f'no admissible command within {cfg.reach_m * 1000:g} mm of the '
                               'reference', m=m)
-        return self._move(ref, goal, m, r_ref_min, ref_safe, 'fast' if fast and ok_ref else '')
+        return self._move(ref, goal, m, r_ref_min, ref_safe,
+                          'catching up with a fast reference' if fast and ok_ref else '')
 
     def _within_limits(self, delta: np.ndarray) -> bool:
         cfg, period = self.config, self.config.period_s
