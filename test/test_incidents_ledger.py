@@ -278,10 +278,14 @@ def test_a_real_monitor_shut_down_from_ok_leaves_an_incident_named_shutdown(
         g.executor.remove_node(g.monitor)
         g.monitor.destroy_node()
         g.monitor = types.SimpleNamespace(destroy_node=lambda: None)   # (closed above)
-        while len(rec.written) == before and time.monotonic() < end:
+        end = time.monotonic() + WAIT_S
+        while (not any(f.name.endswith('_SHUTDOWN') for f in rec.written[before:])
+               and time.monotonic() < end):
             time.sleep(0.02)
-        names = [f.name.rsplit('_', 1)[-1] for f in rec.written[before:]]
-        assert names == ['SHUTDOWN'], rec.written
+        # on a busy machine the start-up stop's own incident (NO_DATA) may be written only now;
+        # it is not the last word's: exactly one SHUTDOWN and nothing else besides it
+        names = [f.name.split('Z_', 1)[-1] for f in rec.written[before:]]
+        assert [n for n in names if n != 'NO_DATA'] == ['SHUTDOWN'], rec.written
     finally:
         g.close()
         rec.destroy_node()

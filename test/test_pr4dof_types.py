@@ -59,4 +59,4 @@ def test_pr_msgs_holds_only_their_interfaces() -> None:
                      'PRMatH', 'PRMocap', 'PROTS', 'PRState', 'Trajectory'}
     own = pathlib.Path(get_package_share_directory('pr_singularity_monitor_msgs'))
     own_names = {p.stem for p in (own / 'msg').glob('*.msg')}
-    assert own_names == {'SingularityStatus', 'SingularityLimits'}
+    assert own_names == {'SingularityStatus', 'SingularityLimits', 'GovernorStatus'}

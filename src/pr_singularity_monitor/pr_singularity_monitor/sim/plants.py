@@ -186,15 +186,14 @@ class PlantB:
         p = self.params
         h = TICK_S / p.substeps
         pos, vel = self.pos.tolist(), self.vel.tolist()
-        for i, (f, c, fc, m) in enumerate(zip(force.tolist(), self.c.tolist(),
-                                               self.fc.tolist(), self.mass.tolist())):
+        legs = zip(force.tolist(), self.c.tolist(), self.fc.tolist(), self.mass.tolist())
+        for i, (f, c, fc, m) in enumerate(legs):
             x, v = pos[i], vel[i]
             for _ in range(p.substeps):          # plain floats: 4 legs x substeps per tick
                 drive = f - c * v
                 if v == 0.0 and abs(drive) <= fc:
                     continue                     # stiction: the force cannot beat Fc
-                friction = fc * (math.copysign(1.0, v) if v != 0.0 else math.copysign(1.0,
-                                                                                    drive))
+                friction = fc * math.copysign(1.0, v if v != 0.0 else drive)
                 new = v + h * (drive - friction) / m
                 # Coulomb friction stops a moving actuator; it never reverses it
                 v = 0.0 if v != 0.0 and (new > 0.0) != (v > 0.0) else new
