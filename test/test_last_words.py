@@ -33,12 +33,13 @@ import numpy as np
 from pr_msgs.msg import PRArrayH, PRBoolH
 from pr_singularity_monitor.bench.benchmarks import stop_process
 from pr_singularity_monitor.kinematics import Robot
+from pr_singularity_monitor.nodes.incident_recorder import IncidentRecorderNode
 from pr_singularity_monitor.nodes.qos import RCLCPP_DEFAULT_QOS
 from pr_singularity_monitor.nodes.runner import TERMINATING_SIGNALS
 import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rosutil import array_h, spin_for, spin_until, WAIT_S
+from rosutil import array_h, overrides, spin_for, spin_until, WAIT_S
 from std_msgs.msg import Bool
 from test_cli_indices import installed_tool
 
@@ -130,4 +131,60 @@ def test_every_signal_leaves_a_stop_on_every_output(ros_context, robot: Robot, t
     finally:
         stop_process(proc)
         executor.shutdown()
+        side.destroy_node()
+
+
+def test_the_last_word_of_a_monitor_at_ok_is_recorded_as_shutdown(ros_context, robot: Robot,
+                                                                  tmp_path) -> None:
+    """
+    The monitor executable at OK, SIGINT, and the incident recorder beside it (issue 31).
+
+    The last word is a rising edge of the stop with no reason in any status: its incident must
+    be named SHUTDOWN, never UNKNOWN nor the start-up stop's NO_DATA. Everything spins on this
+    thread, so "which incident is new" is read with no writer running beside the reader.
+    """
+    side = TheirSide(ros_context)
+    rec = IncidentRecorderNode(context=ros_context, parameter_overrides=overrides({
+        'incident_dir': str(tmp_path / 'incidents'), 'incident_post_s': 0.3}))
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(side)
+    executor.add_node(rec)
+    log = tmp_path / 'monitor.log'
+    with log.open('w') as out:
+        proc = subprocess.Popen([str(installed_tool('monitor')), '--ros-args', *PATIENT,
+                                 '-p', 'input_profile:=pr4dof',
+                                 '-p', f"state_file:={tmp_path / 'state.json'}"],
+                                stdout=out, stderr=subprocess.STDOUT)
+    q = robot.inverse(SAFE)[0]
+    k = 0
+
+    def send_until(predicate, timeout: float) -> bool:
+        nonlocal k
+        end = time.monotonic() + timeout
+        while time.monotonic() < end and proc.poll() is None:
+            if predicate():
+                return True
+            k += 1
+            stamp = time.time()
+            side.joint_pub.publish(array_h(q, stamp, str(k)))
+            side.pose_pub.publish(array_h(SAFE + np.array([1e-7 * (k % 5), 0, 0, 0]), stamp,
+                                          str(k)))
+            spin_for(executor, 0.01)
+        return predicate()
+
+    try:
+        assert send_until(lambda: side.last() == OK_STATE and rec.recorder.stopped is False
+                          and not rec.recorder.pending, WAIT_S), \
+            f'never OK: {side.last()}\n{log.read_text(errors="replace")}'
+        before = list(rec.written)          # the start-up stop's (NO_DATA) incident, if any
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=WAIT_S) == 0, log.read_text(errors='replace')
+        spin_until(executor, lambda: len(rec.written) > len(before), WAIT_S)
+        new = [f.name.split('Z_', 1)[-1] for f in rec.written[len(before):]]
+        assert new == ['SHUTDOWN'], (new, [f.name for f in before])
+        assert rec.recorder.stopped is True and not rec.lost
+    finally:
+        stop_process(proc)
+        executor.shutdown()
+        rec.destroy_node()
         side.destroy_node()
