@@ -398,6 +398,69 @@ private:
   psc::PoseConverter conv_;
 };
 
+/// governor.hpp's Governor; the config is governor/config.py's GovernorConfig as a dict.
+class GovernorBinding
+{
+public:
+  GovernorBinding(
+    const Array & base, const Array & platform, const py::dict & cfg, const psc::Row4 & q_min,
+    const psc::Row4 & q_max)
+  : gov_(geometry(base, platform), config(cfg), q_min, q_max) {}
+
+  void start(const psc::Row4 & q, const psc::Pose & pose) {gov_.start(q, pose);}
+  bool started() const {return gov_.started();}
+  int mode() const {return static_cast<int>(gov_.mode());}
+
+  /// (q (4), mode, reason, deviation_m, r_ref, r_cmd, margin, ref_safe): GovernorOutput's order.
+  py::tuple step(
+    const psc::Row4 & ref, const py::object & pose_ref, const py::object & q_meas,
+    const std::string & hold)
+  {
+    if (!gov_.started()) {
+      throw std::runtime_error("Governor.step before start()");
+    }
+    psc::Pose pose{};
+    psc::Row4 meas{};
+    if (!pose_ref.is_none()) {
+      pose = pose_ref.cast<psc::Pose>();
+    }
+    if (!q_meas.is_none()) {
+      meas = q_meas.cast<psc::Row4>();
+    }
+    const psc::GovernorOutput o = gov_.step(
+      ref, pose_ref.is_none() ? nullptr : &pose, q_meas.is_none() ? nullptr : &meas, hold);
+    return py::make_tuple(
+      tup(o.q), static_cast<int>(o.mode), o.reason, o.deviation_m, o.r_ref, o.r_cmd, o.margin,
+      o.ref_safe);
+  }
+
+private:
+  static psc::GovernorConfig config(const py::dict & d)
+  {
+    psc::GovernorConfig c;
+    c.det_jd_limit = d["det_jd_limit"].cast<double>();
+    c.pair_limits = d["pair_limits"].cast<std::array<double, 6>>();
+    c.max_speed_m_s = d["max_speed_m_s"].cast<double>();
+    c.max_accel_m_s2 = d["max_accel_m_s2"].cast<double>();
+    c.period_s = d["period_s"].cast<double>();
+    c.band = d["band"].cast<double>();
+    c.margin_floor = d["margin_floor"].cast<double>();
+    c.k_noise = d["k_noise"].cast<double>();
+    c.k_clearance = d["k_clearance"].cast<double>();
+    c.noise_m = d["noise_m"].cast<double>();
+    c.noise_deg = d["noise_deg"].cast<double>();
+    c.clearance_sigma_m = d["clearance_sigma_m"].cast<double>();
+    c.stroke_margin_m = d["stroke_margin_m"].cast<double>();
+    c.reach_m = d["reach_m"].cast<double>();
+    c.max_sign_changes_per_s = d["max_sign_changes_per_s"].cast<int>();
+    c.fd_step = d["fd_step"].cast<double>();
+    c.near_ratio = d["near_ratio"].cast<double>();
+    return c;
+  }
+
+  psc::Governor gov_;
+};
+
 }  // namespace
 
 PYBIND11_MODULE(pr_singularity_core, m)
@@ -441,4 +504,13 @@ PYBIND11_MODULE(pr_singularity_core, m)
   .def("clear", &psc::Approach::clear)
   .def_property_readonly("scale", &psc::Approach::scale)
   .def_property_readonly("samples", &psc::Approach::samples);
+  py::class_<GovernorBinding>(m, "Governor")
+  .def(py::init<const Array &, const Array &, const py::dict &, const psc::Row4 &,
+    const psc::Row4 &>(), py::arg("base_points"), py::arg("platform_points"), py::arg("config"),
+    py::arg("q_min"), py::arg("q_max"))
+  .def("start", &GovernorBinding::start)
+  .def("step", &GovernorBinding::step, py::arg("q_ref"), py::arg("pose_ref") = py::none(),
+    py::arg("q_meas") = py::none(), py::arg("hold") = "")
+  .def_property_readonly("started", &GovernorBinding::started)
+  .def_property_readonly("mode", &GovernorBinding::mode);
 }

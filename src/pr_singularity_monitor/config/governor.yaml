@@ -10,7 +10,7 @@
     initial_pose: [0.0, 0.70, 0.0, 0.0] # x z theta psi (m, rad): the assembly mode to keep
     det_jd_limit: 0.015             # the monitor's (m^2)
     omega_limit_deg: 1.80           # the monitor's (deg)
-    core: compiled                  # compiled (C++) or python
+    core: compiled                  # the step: compiled (C++) or python (the same numbers)
     max_speed_m_s: 0.05             # modified commands (their references: 20 mm/s)
     max_accel_m_s2: 4.0             # modified commands (their references: 3 m/s^2 at worst)
     period_s: 0.01                  # the reference's period (their controller's 10 ms)

@@ -25,4 +25,5 @@
 #include "pr_singularity_core/escape.hpp"
 #include "pr_singularity_core/pose.hpp"
 #include "pr_singularity_core/approach.hpp"
+#include "pr_singularity_core/governor.hpp"
 #include "pr_singularity_core/newton_baseline.hpp"

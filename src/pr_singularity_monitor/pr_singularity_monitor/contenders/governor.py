@@ -19,7 +19,7 @@ from __future__ import annotations
 import typing
 
 from .base import Command, Context, RefSample
-from ..governor import Governor, GovernorConfig, Mode
+from ..governor import GovernorConfig, make_governor, Mode
 
 
 class GovernorContender:
@@ -28,8 +28,8 @@ class GovernorContender:
     name = 'governor'
 
     def __init__(self, ctx: Context, config: GovernorConfig | None = None) -> None:
-        self.governor = Governor(ctx.kin, config or GovernorConfig(limits=ctx.limits),
-                                 ctx.q_min, ctx.q_max)
+        self.governor = make_governor(ctx.kin, config or GovernorConfig(limits=ctx.limits),
+                                      ctx.q_min, ctx.q_max)
         self.last: typing.Any = None
 
     def step(self, ref: RefSample, meas: typing.Any) -> Command:

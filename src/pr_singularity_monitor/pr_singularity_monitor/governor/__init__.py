@@ -17,10 +17,13 @@ The singularity governor: the reference in, an admissible command out, one sampl
 
 Pure Python, no ROS: config.py (parameters and their checks), margin.py (the per-index
 gradients and the safety margin from noise, clearance, tracking error and braking),
-core.py (the modes and the step). docs/governor.md has the rule and its derivation.
+core.py (the modes and the step), compiled.py (the same step in the compiled core).
+docs/governor.md has the rule and its derivation.
 """
 
+from .compiled import CompiledGovernor, make_governor
 from .config import GovernorConfig
 from .core import Governor, GovernorOutput, Mode
 
-__all__ = ['Governor', 'GovernorConfig', 'GovernorOutput', 'Mode']
+__all__ = ['CompiledGovernor', 'Governor', 'GovernorConfig', 'GovernorOutput', 'Mode',
+           'make_governor']

@@ -60,6 +60,41 @@ class Local(typing.NamedTuple):
     dr_dx: np.ndarray     # (7, 4)
 
 
+def solve4(m: list, rhs: list) -> list | None:
+    """
+    Solve m y = b for each b in rhs (4x4, Gaussian elimination with partial pivoting).
+
+    Plain floats in a fixed order of operations, the compiled core's own (governor.hpp): no
+    LAPACK or BLAS kernel whose rounding differs by CPU. None if a pivot is exactly zero.
+    """
+    m = [list(row) for row in m]
+    ys = [list(b) for b in rhs]
+    for k in range(4):
+        piv = k
+        for i in range(k + 1, 4):
+            if abs(m[i][k]) > abs(m[piv][k]):
+                piv = i
+        if m[piv][k] == 0.0:
+            return None
+        m[k], m[piv] = m[piv], m[k]
+        for y in ys:
+            y[k], y[piv] = y[piv], y[k]
+        for i in range(k + 1, 4):
+            f = m[i][k] / m[k][k]
+            row_i, row_k = m[i], m[k]
+            for j in range(k, 4):
+                row_i[j] -= f * row_k[j]
+            for y in ys:
+                y[i] -= f * y[k]
+    for y in ys:
+        for k in (3, 2, 1, 0):
+            acc = y[k]
+            for j in range(k + 1, 4):
+                acc -= m[k][j] * y[j]
+            y[k] = acc / m[k][k]
+    return ys
+
+
 def local(kin: typing.Any, pose: typing.Sequence[float], limits: typing.Any,
           step: float) -> Local | None:
     """r_j and their gradients at pose; None where dq/dX is singular or an index not finite."""
@@ -67,9 +102,9 @@ def local(kin: typing.Any, pose: typing.Sequence[float], limits: typing.Any,
     r0 = ratios(base, limits)
     if not all(v == v for v in r0):
         return None
-    dr_dx = np.zeros((7, 4))
-    a = np.zeros((4, 4))
-    q0 = np.array(base.q)
+    dr_dx = [[0.0] * 4 for _ in range(7)]
+    a = [[0.0] * 4 for _ in range(4)]               # a[k][i] = dq_k / dX_i
+    q0 = base.q
     for i in range(4):
         moved = list(pose)
         moved[i] += step
@@ -77,26 +112,37 @@ def local(kin: typing.Any, pose: typing.Sequence[float], limits: typing.Any,
         ri = ratios(ind, limits)
         for j in range(7):
             if math.isfinite(r0[j]):
-                dr_dx[j, i] = (ri[j] - r0[j]) / step
-        a[:, i] = (np.array(ind.q) - q0) / step
-    try:
-        dr_dq = np.linalg.solve(a.T, dr_dx.T).T       # dr/dq = dr/dX A^-1
-    except np.linalg.LinAlgError:
+                dr_dx[j][i] = (ri[j] - r0[j]) / step
+        for k in range(4):
+            a[k][i] = (ind.q[k] - q0[k]) / step
+    a_t = [[a[k][r] for k in range(4)] for r in range(4)]
+    dr_dq = solve4(a_t, dr_dx)                      # dr/dq A = dr/dX: A^T (dr/dq)^T = (dr/dX)^T
+    if dr_dq is None or not all(math.isfinite(v) for row in dr_dq for v in row):
         return None
-    if not np.all(np.isfinite(dr_dq)):
-        return None
-    return Local(r0, dr_dq, dr_dx)
+    return Local(r0, np.array(dr_dq), np.array(dr_dx))
 
 
-def margins(loc: Local, config: GovernorConfig, error_q: np.ndarray,
-            velocity_q: np.ndarray) -> np.ndarray:
-    """m_j (7,) for the indices at loc (see the module docstring)."""
-    s_x = np.array([config.noise_m, config.noise_m, math.radians(config.noise_deg),
-                    math.radians(config.noise_deg)])
-    noise = np.sqrt(config.k_noise ** 2 * np.sum((loc.dr_dx * s_x) ** 2, axis=1)
-                    + config.k_clearance ** 2
-                    * np.sum((loc.dr_dq * config.clearance_sigma_m) ** 2, axis=1))
-    track = np.sum(np.maximum(0.0, -loc.dr_dq * error_q[None, :]), axis=1)
-    speed = float(np.max(np.abs(velocity_q)))
-    brake = np.maximum(0.0, -(loc.dr_dq @ velocity_q)) * speed / (2.0 * config.max_accel_m_s2)
-    return np.maximum(config.margin_floor, noise + track) + brake
+def margins(loc: Local, config: GovernorConfig, error_q: typing.Sequence[float],
+            velocity_q: typing.Sequence[float]) -> np.ndarray:
+    """m_j (7,) for the indices at loc (see the module docstring), in governor.hpp's order."""
+    deg = math.radians(config.noise_deg)
+    s_x = (config.noise_m, config.noise_m, deg, deg)
+    e, u = [float(v) for v in error_q], [float(v) for v in velocity_q]
+    speed = max(abs(v) for v in u)
+    kn2, kc2 = config.k_noise * config.k_noise, config.k_clearance * config.k_clearance
+    out = []
+    for gx, gq in zip(loc.dr_dx.tolist(), loc.dr_dq.tolist()):
+        sx = sq = track = dot = 0.0
+        for i in range(4):
+            ex, eq = gx[i] * s_x[i], gq[i] * config.clearance_sigma_m
+            sx += ex * ex
+            sq += eq * eq
+            t = -gq[i] * e[i]
+            track += t if t > 0.0 else 0.0
+            dot += gq[i] * u[i]
+        noise = math.sqrt(kn2 * sx + kc2 * sq)
+        neg = -dot
+        brake = (neg if neg > 0.0 else 0.0) * speed / (2.0 * config.max_accel_m_s2)
+        nt = noise + track
+        out.append((nt if nt > config.margin_floor else config.margin_floor) + brake)
+    return np.array(out)

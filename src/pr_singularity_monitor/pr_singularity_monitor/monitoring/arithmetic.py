@@ -122,8 +122,9 @@ class CompiledArithmetic:
         import numpy as np
 
         self.module = load_compiled()
-        self._core = self.module.Core(np.asarray(base, dtype=float),
-                                      np.asarray(plat, dtype=float))
+        self.base = np.asarray(base, dtype=float)          # (4, 3): what the governor's
+        self.plat = np.asarray(plat, dtype=float)          # compiled step is built from
+        self._core = self.module.Core(self.base, self.plat)
         self.quat_norm_tol = PoseConverter(mocap_to_base, body_to_platform).quat_norm_tol
         self._converter = self.module.PoseConverter(
             np.asarray(mocap_to_base.rotation, dtype=float),

@@ -48,7 +48,7 @@ from .pr4dof_io import robot_from_params
 from .qos import DEFAULT_STOP_RATE_HZ, RCLCPP_DEFAULT_QOS, stop_deadline_s, stop_qos, with_deadline
 from .runner import run_node
 from ..errors import ConfigError
-from ..governor import Governor, GovernorConfig, GovernorOutput, Mode
+from ..governor import GovernorConfig, GovernorOutput, make_governor, Mode
 from ..importers.pr4dof_refs import poses_from_lengths, RefFileError
 from ..kinematics import GeometryError, Robot
 from ..monitoring.arithmetic import arithmetic, CORES, CoreUnavailable
@@ -76,7 +76,8 @@ PARAMETERS = (
     ParameterSpec('omega_limit_deg', 1.80, "the monitor's Omega limit (deg)", 0.5, 90.0),
     ParameterSpec('omega_limits_deg', Parameter.Type.DOUBLE_ARRAY,
                   "the monitor's per-pair Omega limits (12 13 14 23 24 34, deg; 0 = not judged)"),
-    ParameterSpec('core', 'compiled', 'per-pose arithmetic: compiled (C++) or python'),
+    ParameterSpec('core', 'compiled', 'the governor step and its per-pose arithmetic: compiled '
+                  '(C++, governor.hpp) or python (governor/core.py)'),
     ParameterSpec('max_speed_m_s', DEFAULTS.max_speed_m_s,
                   'largest actuator speed of a modified command (m/s)', 1e-4, 1.0),
     ParameterSpec('max_accel_m_s2', DEFAULTS.max_accel_m_s2,
@@ -164,7 +165,7 @@ class GovernorNode(Node):
         if len(self.initial_pose) != 4:
             raise ConfigError('initial_pose needs 4 values')
         g = robot.geometry
-        self.governor = Governor(kin, governor_config(p), g.q_min, g.q_max)
+        self.governor = make_governor(kin, governor_config(p), g.q_min, g.q_max)
         self.p = p
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.episodes = EpisodeLog(self.get_logger())
