@@ -129,13 +129,13 @@ def test_the_least_deviation_no_sampled_admissible_command_is_closer(robot: Robo
     for _ in range(600):                                       # approach, then sit on it
         out = gov.step(tuple(q_target.tolist()), tuple(target.tolist()), None)
     assert out.mode in (Mode.DEVIATING, Mode.HOLDING)
-    best = float(np.linalg.norm(np.array(out.q) - q_target))   # the metric: Euclidean, in q
+    best = float(np.max(np.abs(np.array(out.q) - q_target)))   # the metric: max over actuators
     pose_cmd = robot.track(np.array(start), np.array(out.q), 30)
     rng = np.random.default_rng(0)
     closer = 0
     for _ in range(1000):
-        d = rng.normal(size=4)
-        d *= rng.uniform(0.0, 0.999) ** 0.25 * best / np.linalg.norm(d)   # strictly closer
+        d = rng.uniform(-1.0, 1.0, size=4)
+        d *= rng.uniform(0.0, 0.999) * best / np.max(np.abs(d))      # strictly closer
         q = q_target + d
         pose = robot.track(pose_cmd, q, 12)
         if not np.allclose(robot.inverse(pose)[0], q, atol=1e-9):
@@ -143,6 +143,52 @@ def test_the_least_deviation_no_sampled_admissible_command_is_closer(robot: Robo
         if r_min(robot, pose) >= 1.0 + out.margin + 0.02:        # admissible, with slack
             closer += 1
     assert closer == 0, f'{closer} sampled commands closer to the reference are admissible'
+
+
+def test_the_least_deviation_against_an_independent_solver(robot: Robot, kin) -> None:
+    """
+    Where the governor settles past the limit, nothing admissible is nearer in its metric.
+
+    The metric it minimises is the max over actuators. scipy's SLSQP on the exact
+    kinematics (numpy path, per-index constraints), started from the reference, finds the least
+    max-deviation with the same margin. Measured: the governor 0.7326 mm, the solver 0.7326 mm;
+    a plain Euclidean projection settles at 0.8895 mm (21 % farther). Held to 3 %.
+    """
+    from scipy.optimize import minimize
+
+    poses = fine('TT5')
+    rs = np.array([r_min(robot, p) for p in poses])
+    k = int(np.argmax(rs < 0.95))
+    target, start = poses[k], poses[k - 300]
+    q_target = robot.inverse(target)[0]
+    gov = make(robot, kin)
+    gov.start(robot.inverse(start)[0], start)
+    for _ in range(600):
+        out = gov.step(tuple(q_target.tolist()), tuple(target.tolist()), None)
+    ours = float(np.max(np.abs(np.array(out.q) - q_target)))
+    pose_cmd = robot.track(np.array(start), np.array(out.q), 30)
+    need = 1.0 + out.margin + 0.02                      # the margin and the linear slack in use
+
+    def indices_over(z: np.ndarray) -> np.ndarray:
+        pose = robot.track(pose_cmd, z[:4], 20)
+        ind = robot.indices(np.array(pose))
+        lim = Limits()
+        return np.concatenate([[abs(ind.det_jd[0]) / lim.det_jd_limit],
+                               np.asarray(ind.omega_deg[0]) / lim.omega_limit_deg]) - need
+
+    cons = [{'type': 'ineq', 'fun': indices_over}]
+    for i in range(4):
+        cons.append({'type': 'ineq', 'fun': lambda z, i=i: z[4] - (z[i] - q_target[i])})
+        cons.append({'type': 'ineq', 'fun': lambda z, i=i: z[4] + (z[i] - q_target[i])})
+    best = None
+    for z0 in (np.append(np.array(out.q), ours), np.append(q_target, 0.0)):
+        res = minimize(lambda z: z[4], z0, constraints=cons, method='SLSQP',
+                       options={'maxiter': 200, 'ftol': 1e-12})
+        if res.success and np.all(indices_over(res.x) >= -1e-6):
+            got = float(np.max(np.abs(res.x[:4] - q_target)))
+            best = got if best is None else min(best, got)
+    assert best is not None, 'the solver found no admissible command'
+    assert ours <= 1.03 * best, (ours * 1e3, best * 1e3)
 
 
 def test_it_rejoins_at_bounded_speed_and_then_is_the_reference(robot: Robot, kin) -> None:

@@ -75,6 +75,7 @@ namespace gov
 constexpr double kTrackTolM = 1e-9;
 constexpr int kDykstraSweeps = 40;
 constexpr double kLinearSlack = 0.02;
+constexpr double kWeightFloor = 0.05;
 constexpr double kPi = 3.14159265358979323846;
 
 /// Python's max(a, b) / min(a, b): the first argument unless the second compares greater /
@@ -498,7 +499,7 @@ private:
 
   bool project(const Row4 & ref, const gov::Local & loc, const Ratios & m, Row4 & out) const
   {
-    struct RowC {Row4 a; double norm2; double b;};
+    struct RowC {Row4 a; Row4 aw; double norm2; double b;};
     std::array<RowC, 7> rows;
     int n = 0;
     for (int j = 0; j < 7; ++j) {
@@ -519,9 +520,41 @@ private:
       for (int i = 0; i < 4; ++i) {
         av += a[i] * v_[i];
       }
-      rows[n++] = {a, norm2, 1.0 + m[j] + gov::kLinearSlack - loc.r[j] + av};
+      rows[n++] = {a, a, 0.0, 1.0 + m[j] + gov::kLinearSlack - loc.r[j] + av};
     }
     Row4 x = ref;
+    Row4 w{1.0, 1.0, 1.0, 1.0};   // weights: |dr/dq| of the index the reference breaks most
+    if (n) {
+      int worst = 0;
+      double worst_gap = 0.0;
+      for (int s = 0; s < n; ++s) {
+        double ax = 0.0;
+        for (int i = 0; i < 4; ++i) {
+          ax += rows[s].a[i] * x[i];
+        }
+        const double gap = rows[s].b - ax;
+        if (s == 0 || gap > worst_gap) {
+          worst = s;
+          worst_gap = gap;
+        }
+      }
+      const Row4 & a = rows[worst].a;
+      double top = std::fabs(a[0]);
+      for (int i = 1; i < 4; ++i) {
+        top = gov::pmax(top, std::fabs(a[i]));
+      }
+      for (int i = 0; i < 4; ++i) {
+        w[i] = gov::pmax(std::fabs(a[i]), gov::kWeightFloor * top);
+      }
+    }
+    for (int s = 0; s < n; ++s) {
+      double norm2 = 0.0;
+      for (int i = 0; i < 4; ++i) {
+        rows[s].aw[i] = rows[s].a[i] / w[i];
+        norm2 += rows[s].a[i] * rows[s].aw[i];
+      }
+      rows[s].norm2 = norm2;
+    }
     const int sets = n + 1;
     std::array<Row4, 8> corr{};
     const int sweeps = n ? gov::kDykstraSweeps : 1;
@@ -541,7 +574,7 @@ private:
           const double gap = row.b - ay;
           if (gap > 0.0) {
             for (int i = 0; i < 4; ++i) {
-              p[i] = y[i] + gap / row.norm2 * row.a[i];
+              p[i] = y[i] + gap / row.norm2 * row.aw[i];
             }
           } else {
             p = y;

@@ -25,9 +25,10 @@ cannot be solved, or the caller says hold: the last admissible command stays, an
 
 Admissible: on the tracked branch (det_jd keeps its sign, the forward kinematics solves), every
 judged r_j >= 1 + m_j (margin.py), inside the strokes by stroke_margin_m. The nearest point is
-the Euclidean projection, in actuator space (all four actuators), of the reference onto the
-constraints linearised at the current command (Dykstra's alternating projections, a fixed
-count); the step towards it is clipped to max_speed / max_accel and then checked exactly (at
+the projection, in actuator space (all four actuators), of the reference onto the constraints
+linearised at the current command and the strokes, nearest in max_i |q_i - ref_i| for the
+index that binds (Dykstra's alternating projections in a weighted norm, a fixed count); the
+step towards it is clipped to max_speed / max_accel and then checked exactly (at
 most three candidates, each one Newton solve and one closed-form evaluation); none admissible:
 hold. Work per step is bounded: 5 evaluations for the gradients, at most 3 checks, 40
 projection sweeps.
@@ -48,6 +49,7 @@ from .margin import local, margins, ratios
 TRACK_TOL_M = 1e-9
 DYKSTRA_SWEEPS = 40
 LINEAR_SLACK = 0.02          # extra r asked of the linearised constraints (the check is exact)
+WEIGHT_FLOOR = 0.05          # least weight of an actuator in the projection, of the largest
 
 
 class Mode(enum.IntEnum):
@@ -216,8 +218,16 @@ class Governor:
         return np.clip(delta, lo, hi)
 
     def _project(self, ref: np.ndarray, loc: typing.Any, m: np.ndarray) -> np.ndarray | None:
-        """Nearest point to ref of the linearised constraints at the command, and the box."""
-        rows: list[tuple[list, float, float]] = []       # (a, |a|^2, b): a . q >= b
+        """
+        Nearest point to ref of the linearised constraints at the command, and the box.
+
+        Nearest in the deviation the proof reports, max_i |q_i - ref_i|: a Euclidean
+        projection weighted by |dr/dq_i| of the index the reference breaks most (floored at
+        WEIGHT_FLOOR of the largest), which moves every actuator that index depends on by the
+        same amount, the least max-deviation when one index binds. Dykstra's alternating
+        projections in that weighted norm, DYKSTRA_SWEEPS at most.
+        """
+        rows: list[tuple[list, float]] = []              # (a, b): a . q >= b
         v = self.v.tolist()
         for j in range(7):
             if not self.judged[j] or not math.isfinite(loc.r[j]):
@@ -225,23 +235,32 @@ class Governor:
             if loc.r[j] > 1.0 + m[j] + self.config.band + 0.5:
                 continue                                       # far: cannot bind this step
             a = loc.dr_dq[j].tolist()
-            norm2 = sum(c * c for c in a)
-            if norm2 <= 0.0:
+            if sum(c * c for c in a) <= 0.0:
                 continue
             b = 1.0 + float(m[j]) + LINEAR_SLACK - loc.r[j] + sum(c * w for c, w in zip(a, v))
-            rows.append((a, norm2, b))
+            rows.append((a, b))
         lo, hi = self.lo.tolist(), self.hi.tolist()
         x = ref.tolist()
-        sets = len(rows) + 1
+        w = [1.0] * 4
+        if rows:
+            gaps = [b - sum(a[i] * x[i] for i in range(4)) for a, b in rows]
+            worst = max(range(len(rows)), key=lambda k: gaps[k])
+            top = max(abs(c) for c in rows[worst][0])
+            w = [max(abs(c), WEIGHT_FLOOR * top) for c in rows[worst][0]]
+        halves = []                                      # (a, a / w, a . (a / w), b)
+        for a, b in rows:
+            aw = [a[i] / w[i] for i in range(4)]
+            halves.append((a, aw, sum(a[i] * aw[i] for i in range(4)), b))
+        sets = len(halves) + 1
         corr = [[0.0] * 4 for _ in range(sets)]
-        for _ in range(DYKSTRA_SWEEPS if rows else 1):
+        for _ in range(DYKSTRA_SWEEPS if halves else 1):
             moved = 0.0
             for s, c in enumerate(corr):
                 y = [x[i] + c[i] for i in range(4)]
-                if s < len(rows):
-                    a, norm2, b = rows[s]
+                if s < len(halves):
+                    a, aw, norm2, b = halves[s]
                     gap = b - sum(a[i] * y[i] for i in range(4))
-                    p = [y[i] + gap / norm2 * a[i] for i in range(4)] if gap > 0.0 else y
+                    p = [y[i] + gap / norm2 * aw[i] for i in range(4)] if gap > 0.0 else y
                 else:
                     p = [min(max(y[i], lo[i]), hi[i]) for i in range(4)]
                 corr[s] = [y[i] - p[i] for i in range(4)]
@@ -249,7 +268,7 @@ class Governor:
                 x = p
             if moved < 1e-13:
                 break
-        if any(sum(a[i] * x[i] for i in range(4)) < b - 1e-9 for a, _, b in rows):
+        if any(sum(a[i] * x[i] for i in range(4)) < b - 1e-9 for a, _, _, b in halves):
             return None
         out = np.array(x)
         return out if self._inside(out) else None
