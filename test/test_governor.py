@@ -50,6 +50,9 @@ class Counting:
         self.track_calls += 1
         return self.kin.track(start, q, iterations)
 
+    def inverse(self, pose: typing.Any) -> typing.Any:
+        return self.kin.inverse(pose)
+
 
 @pytest.fixture(params=['compiled'])
 def kin(robot: Robot, request: pytest.FixtureRequest) -> Counting:

@@ -455,6 +455,7 @@ private:
     c.max_sign_changes_per_s = d["max_sign_changes_per_s"].cast<int>();
     c.fd_step = d["fd_step"].cast<double>();
     c.near_ratio = d["near_ratio"].cast<double>();
+    c.max_jump_m = d["max_jump_m"].cast<double>();
     return c;
   }
 

@@ -51,6 +51,7 @@ struct GovernorConfig
   int max_sign_changes_per_s{};
   double fd_step{};
   double near_ratio{};
+  double max_jump_m{};
 };
 
 enum class GovernorMode : int {kFollowing = 0, kDeviating = 1, kRejoining = 2, kHolding = 3};
@@ -76,6 +77,10 @@ constexpr double kTrackTolM = 1e-9;
 constexpr int kDykstraSweeps = 40;
 constexpr double kLinearSlack = 0.02;
 constexpr double kWeightFloor = 0.05;
+constexpr double kSegmentM = 0.002;
+constexpr double kPoseTolM = 1e-6;
+constexpr int kStallTicks = 50;
+constexpr double kStallGoalM = 1e-4;
 constexpr double kPi = 3.14159265358979323846;
 
 /// Python's max(a, b) / min(a, b): the first argument unless the second compares greater /
@@ -260,6 +265,8 @@ public:
   Governor(const Geometry & g, const GovernorConfig & c, const Row4 & q_min, const Row4 & q_max)
   : g_(g), c_(c)
   {
+    q_min_ = q_min;
+    q_max_ = q_max;
     for (int i = 0; i < 4; ++i) {
       lo_[i] = q_min[i] + c.stroke_margin_m;
       hi_[i] = q_max[i] - c.stroke_margin_m;
@@ -283,28 +290,31 @@ public:
     u_ = {0.0, 0.0, 0.0, 0.0};
     has_ref_prev_ = false;
     mode_ = GovernorMode::kRejoining;
+    stalled_ = 0;
     started_ = true;
   }
 
   /// One step; pose_ref / q_meas may be null; hold non-empty: hold where the robot is.
   GovernorOutput step(
-    const Row4 & ref, const Pose * pose_ref_in, const Row4 * q_meas,
+    const Row4 & ref, const Pose * pose_ref_in, const Row4 * q_meas_in,
     const std::string & hold)
   {
     const double period = c_.period_s;
     t_ += period;
-    bool have_pose = pose_ref_in != nullptr;
+    const bool finite = gov::all_finite(ref);
+    const Row4 * q_meas = q_meas_in != nullptr && gov::all_finite(*q_meas_in) ? q_meas_in :
+      nullptr;
+    bool have_pose = pose_ref_in != nullptr && finite && pose_matches(*pose_ref_in, ref);
     Pose pose_ref{};
     if (have_pose) {
       pose_ref = *pose_ref_in;
-    } else if (has_pose_ref_ && gov::all_finite(ref)) {
+    } else if (finite) {
       have_pose = solve(pose_ref_, ref, pose_ref);
     }
     Ratios r_ref;
     bool ref_sign_ok = false;
     if (have_pose) {
       pose_ref_ = pose_ref;
-      has_pose_ref_ = true;
       const Indices ind_ref = indices(g_, pose_ref_);
       r_ref = gov::ratios(ind_ref, c_);
       ref_sign_ok = sign_ok(ind_ref.det_jd);
@@ -328,18 +338,20 @@ public:
     }
     const bool fast = gov::np_max(av) > c_.max_speed_m_s * (1 + 1e-9) ||
       gov::np_max(aa) > c_.max_accel_m_s2 * period * (1 + 1e-9);
+    const double jump = finite ? gov::max_abs_diff(ref, v_) : INFINITY;
     if (!hold.empty()) {
       return hold_at(ref, r_ref_min, ref_safe, hold, q_meas, nullptr);
     }
     if (mode_ == GovernorMode::kFollowing && ref_sign_ok && inside(ref) &&
-      r_ref_min >= c_.near_ratio)
+      r_ref_min >= c_.near_ratio && jump <= gov::kSegmentM)
     {
       return follow(ref, r_ref_min, ref_safe, nullptr);
     }
     gov::Local loc;
     if (!gov::local(g_, pose_v_, c_, loc)) {
-      return hold_at(ref, r_ref_min, ref_safe, "no gradient at the command (singular)", nullptr,
-               nullptr);
+      return hold_at(
+        ref, r_ref_min, ref_safe, "no gradient at the command (singular)", nullptr,
+        nullptr);
     }
     Row4 error{0.0, 0.0, 0.0, 0.0};
     if (q_meas != nullptr) {
@@ -349,20 +361,31 @@ public:
     }
     const Ratios m = gov::margins(loc, c_, error, u_);
     bool ok_ref = ref_sign_ok && inside(ref);
-    bool banded = ok_ref;
     for (int j = 0; j < 7 && ok_ref; ++j) {
       if (judged_[j] && !(r_ref[j] >= 1.0 + m[j])) {
         ok_ref = false;
       }
     }
-    banded = ok_ref;
+    bool banded = ok_ref;
     for (int j = 0; j < 7 && banded; ++j) {
       if (judged_[j] && !(r_ref[j] >= 1.0 + m[j] + c_.band)) {
         banded = false;
       }
     }
+    std::string why;
     if (mode_ == GovernorMode::kFollowing && ok_ref) {
-      return follow(ref, r_ref_min, ref_safe, &m);
+      if (jump > c_.max_jump_m) {
+        char text[128];
+        std::snprintf(
+          text, sizeof(text),
+          "the reference jumped %.1f mm in one sample: caught up with at bounded speed",
+          jump * 1000);
+        why = text;
+      } else if (!segment_ok(ref, m)) {
+        why = "the straight step to the reference crosses the margin";
+      } else {
+        return follow(ref, r_ref_min, ref_safe, &m);
+      }
     }
     if ((mode_ == GovernorMode::kDeviating || mode_ == GovernorMode::kHolding) && banded) {
       mode_ = GovernorMode::kRejoining;
@@ -372,33 +395,40 @@ public:
       mode_ = GovernorMode::kDeviating;
     }
     if (!ref_sign_ok) {
-      const char * why = !have_pose ?
+      const char * text = !have_pose ?
         "the reference cannot be solved on the assembly branch" :
         "the reference leaves the assembly mode (det_jd changes sign)";
-      return hold_at(ref, r_ref_min, ref_safe, why, nullptr, &m);
+      return hold_at(ref, r_ref_min, ref_safe, text, nullptr, &m);
     }
-    if ((mode_ == GovernorMode::kRejoining || mode_ == GovernorMode::kDeviating) && !fast &&
-      ok_ref)
-    {
+    if (mode_ == GovernorMode::kRejoining && !fast && ok_ref) {
       Row4 delta;
       for (int i = 0; i < 4; ++i) {
         delta[i] = ref[i] - v_[i];
       }
       Pose pose;
       Ratios r;
-      if (within_limits(delta) && check(ref, m, pose, r)) {
+      if (within_limits(delta) && check(ref, m, 0.0, pose, r)) {
         return follow(ref, r_ref_min, ref_safe, &m);
       }
     }
+    if (!inside(ref)) {
+      why = "the reference is outside the strokes (less stroke_margin_m)";
+    } else if (why.empty() && ok_ref && gov::np_max(av) > c_.max_speed_m_s) {
+      why = "catching up with a fast reference";
+    }
     Row4 goal;
     if (!project(ref, loc, m, goal) || gov::max_abs_diff(goal, ref) > c_.reach_m) {
-      char why[128];
-      std::snprintf(why, sizeof(why), "no admissible command within %g mm of the reference",
+      char text[256];
+      std::snprintf(
+        text, sizeof(text), "no admissible command within %g mm of the reference",
         c_.reach_m * 1000);
-      return hold_at(ref, r_ref_min, ref_safe, why, nullptr, &m);
+      std::string reason = text;
+      if (!why.empty()) {
+        reason += " (" + why + ")";
+      }
+      return hold_at(ref, r_ref_min, ref_safe, reason, nullptr, &m);
     }
-    return move(ref, goal, m, r_ref_min, ref_safe,
-             fast && ok_ref ? "catching up with a fast reference" : "");
+    return move(ref, goal, m, deficit(loc.r, m), r_ref_min, ref_safe, why);
   }
 
 private:
@@ -446,7 +476,24 @@ private:
     return out;
   }
 
-  bool check(const Row4 & c, const Ratios & m, Pose & pose, Ratios & r) const
+  /// min over the judged indices of r_j - (1 + m_j) (NaN if any is NaN).
+  double deficit(const Ratios & r, const Ratios & m) const
+  {
+    double d = INFINITY;
+    for (int j = 0; j < 7; ++j) {
+      if (judged_[j]) {
+        const double e = r[j] - (1.0 + m[j]);
+        if (e != e) {
+          return NAN;
+        }
+        d = e < d ? e : d;
+      }
+    }
+    return d;
+  }
+
+  /// c admissible under m (floor < 0: or nearer admissible than the command's own deficit).
+  bool check(const Row4 & c, const Ratios & m, double floor, Pose & pose, Ratios & r) const
   {
     if (!inside(c) || !solve(pose_v_, c, pose)) {
       return false;
@@ -458,7 +505,51 @@ private:
     }
     for (int j = 0; j < 7; ++j) {
       if (judged_[j] && !(r[j] >= 1.0 + m[j])) {
+        return floor < 0.0 && deficit(r, m) > floor;
+      }
+    }
+    return true;
+  }
+
+  bool pose_matches(const Pose & pose, const Row4 & ref) const
+  {
+    if (!gov::all_finite(pose)) {
+      return false;
+    }
+    const Row4 q = inverse(g_, pose);
+    for (int i = 0; i < 4; ++i) {
+      if (!(std::fabs(q[i] - ref[i]) <= gov::kPoseTolM)) {
         return false;
+      }
+    }
+    return true;
+  }
+
+  /// Every point of the straight step v -> ref, every <= kSegmentM, admissible under m.
+  bool segment_ok(const Row4 & ref, const Ratios & m) const
+  {
+    const int n = static_cast<int>(std::ceil(gov::max_abs_diff(ref, v_) / gov::kSegmentM));
+    Pose pose = pose_v_;
+    for (int k = 1; k < n; ++k) {
+      const double f = static_cast<double>(k) / n;
+      Row4 c;
+      for (int i = 0; i < 4; ++i) {
+        c[i] = v_[i] + (ref[i] - v_[i]) * f;
+      }
+      Pose next;
+      if (!inside(c) || !solve(pose, c, next)) {
+        return false;
+      }
+      pose = next;
+      const Indices ind = indices(g_, pose);
+      const Ratios r = gov::ratios(ind, c_);
+      if (!sign_ok(ind.det_jd)) {
+        return false;
+      }
+      for (int j = 0; j < 7; ++j) {
+        if (judged_[j] && !(r[j] >= 1.0 + m[j])) {
+          return false;
+        }
       }
     }
     return true;
@@ -635,8 +726,8 @@ private:
   }
 
   GovernorOutput move(
-    const Row4 & ref, const Row4 & goal, const Ratios & m, double r_ref_min,
-    bool ref_safe, const char * why)
+    const Row4 & ref, const Row4 & goal, const Ratios & m, double d0, double r_ref_min,
+    bool ref_safe, const std::string & why)
   {
     Row4 d;
     for (int i = 0; i < 4; ++i) {
@@ -653,12 +744,21 @@ private:
       const Row4 c = guard_flips(moved, ref);
       Pose pose;
       Ratios r;
-      if (check(c, m, pose, r)) {
+      if (check(c, m, d0, pose, r)) {
+        const bool blocked = gov::max_abs_diff(c, v_) <= 1e-12 &&
+          gov::max_abs_diff(goal, v_) > gov::kStallGoalM;
+        stalled_ = blocked ? stalled_ + 1 : 0;
+        if (stalled_ >= gov::kStallTicks) {
+          return hold_at(
+            ref, r_ref_min, ref_safe, "no admissible step towards the reference (stalled)",
+            nullptr, &m);
+        }
         mode_ = mode_ == GovernorMode::kRejoining ? GovernorMode::kRejoining :
           GovernorMode::kDeviating;
         std::string reason = why;
         if (reason.empty()) {
-          reason = mode_ == GovernorMode::kRejoining ? "rejoining the reference" :
+          reason = d0 < 0.0 ? "recovering: the command is inside the margin" :
+            mode_ == GovernorMode::kRejoining ? "rejoining the reference" :
             "the reference would break the margin";
         }
         return emit(c, pose, r, ref, r_ref_min, ref_safe, reason, m);
@@ -704,7 +804,7 @@ private:
     v_ = ref;
     pose_v_ = pose_ref_;
     mode_ = GovernorMode::kFollowing;
-    dev_sign_ = {0.0, 0.0, 0.0, 0.0};
+    stalled_ = 0;                       // (the deviation's last sign is kept: chatter bound)
     GovernorOutput out;
     out.q = ref;
     out.mode = mode_;
@@ -721,14 +821,38 @@ private:
     const std::string & why, const Row4 * q_meas, const Ratios * m)
   {
     mode_ = GovernorMode::kHolding;
+    bool moved = false;
     if (q_meas != nullptr && gov::all_finite(*q_meas)) {
-      Pose pose;
-      if (solve(pose_v_, *q_meas, pose)) {
-        v_ = *q_meas;
-        pose_v_ = pose;
+      const Row4 & target = *q_meas;
+      bool within = true;
+      for (int i = 0; i < 4; ++i) {
+        within = within && target[i] >= q_min_[i];
+      }
+      for (int i = 0; i < 4; ++i) {
+        within = within && target[i] <= q_max_[i];
+      }
+      if (within) {
+        const double vmax = c_.max_speed_m_s * c_.period_s;
+        Row4 delta, c;
+        for (int i = 0; i < 4; ++i) {
+          const double x = target[i] - v_[i];
+          delta[i] = x < -vmax ? -vmax : (x > vmax ? vmax : x);       // np.clip
+          c[i] = v_[i] + delta[i];
+        }
+        Pose pose;
+        if (solve(pose_v_, c, pose)) {
+          for (int i = 0; i < 4; ++i) {
+            u_[i] = delta[i] / c_.period_s;
+          }
+          v_ = c;
+          pose_v_ = pose;
+          moved = true;
+        }
       }
     }
-    u_ = {0.0, 0.0, 0.0, 0.0};
+    if (!moved) {
+      u_ = {0.0, 0.0, 0.0, 0.0};
+    }
     const Ratios held = gov::ratios(indices(g_, pose_v_), c_);
     GovernorOutput out;
     out.q = v_;
@@ -744,7 +868,7 @@ private:
 
   Geometry g_;
   GovernorConfig c_;
-  Row4 lo_{}, hi_{};
+  Row4 q_min_{}, q_max_{}, lo_{}, hi_{};
   std::array<bool, 7> judged_{};
   bool started_{false};
   Row4 v_{}, u_{};
@@ -757,6 +881,7 @@ private:
   double t_{0.0};
   std::array<std::deque<double>, 4> flips_{};
   Row4 dev_sign_{};
+  int stalled_{0};
 };
 
 }  // namespace pr_singularity_core

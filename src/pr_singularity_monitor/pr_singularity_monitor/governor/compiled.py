@@ -25,7 +25,7 @@ import dataclasses
 import typing
 
 from .config import GovernorConfig
-from .core import Governor, GovernorOutput, Mode
+from .core import check_lengths, Governor, GovernorOutput, Mode
 
 
 class CompiledGovernor:
@@ -59,6 +59,8 @@ class CompiledGovernor:
     def step(self, q_ref: typing.Sequence[float], pose_ref: typing.Sequence[float] | None = None,
              q_meas: typing.Sequence[float] | None = None, hold: str = '') -> GovernorOutput:
         """Return the command for this reference sample (see Governor.step)."""
+        if self._impl.started:
+            check_lengths(q_ref, pose_ref, q_meas)
         q, mode, reason, dev, r_ref, r_cmd, margin, ref_safe = self._impl.step(
             q_ref, pose_ref, q_meas, hold)
         return GovernorOutput(q, Mode(mode), reason, dev, r_ref, r_cmd, margin, ref_safe)

@@ -48,22 +48,28 @@ class GovernorConfig:
     max_sign_changes_per_s: int = 2  # per actuator, of the deviation
     fd_step: float = 1e-6           # finite-difference step of the gradients (m, rad)
     near_ratio: float = 2.5         # r_ref above this: far from every limit (no gradients)
+    max_jump_m: float = 0.008       # a reference moving more in one sample is caught up with
 
     def __post_init__(self) -> None:
         positive = ('max_speed_m_s', 'max_accel_m_s2', 'period_s', 'k_noise', 'k_clearance',
-                    'reach_m',
-                    'fd_step', 'near_ratio')
+                    'reach_m', 'fd_step', 'near_ratio', 'max_jump_m')
         non_negative = ('band', 'margin_floor', 'noise_m', 'noise_deg', 'clearance_sigma_m',
                         'stroke_margin_m')
         for name in positive + non_negative:
             value = getattr(self, name)
-            ok = isinstance(value, (int, float)) and math.isfinite(value) and (
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool) and \
+                math.isfinite(value) and (
                 value > 0 if name in positive else value >= 0)
             if not ok:
                 bound = '> 0' if name in positive else '>= 0'
                 raise ValueError(f'{name} must be a finite number {bound}, got {value!r}')
-        if not (isinstance(self.max_sign_changes_per_s, int) and self.max_sign_changes_per_s >= 1):
+        if not (isinstance(self.max_sign_changes_per_s, int)
+                and not isinstance(self.max_sign_changes_per_s, bool)
+                and self.max_sign_changes_per_s >= 1):
             raise ValueError('max_sign_changes_per_s must be an integer >= 1, got '
                              f'{self.max_sign_changes_per_s!r}')
+        if self.max_jump_m > 0.05:
+            raise ValueError('max_jump_m must be at most 0.05 m (each followed step is checked '
+                             f'every 2 mm along it), got {self.max_jump_m!r}')
         if self.near_ratio <= 1.0 + self.band + self.margin_floor:
             raise ValueError('near_ratio must exceed 1 + band + margin_floor')

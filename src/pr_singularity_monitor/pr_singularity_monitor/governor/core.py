@@ -50,6 +50,10 @@ TRACK_TOL_M = 1e-9
 DYKSTRA_SWEEPS = 40
 LINEAR_SLACK = 0.02          # extra r asked of the linearised constraints (the check is exact)
 WEIGHT_FLOOR = 0.05          # least weight of an actuator in the projection, of the largest
+SEGMENT_M = 0.002            # a followed step longer than this is checked every <= 2 mm along it
+POSE_TOL_M = 1e-6            # a given reference pose must reproduce the reference's q this well
+STALL_TICKS = 50             # no motion for this many steps while deviating: hold and say so
+STALL_GOAL_M = 1e-4          # ... with the goal farther than this (blocked, not settled)
 
 
 class Mode(enum.IntEnum):
@@ -70,6 +74,14 @@ class GovernorOutput(typing.NamedTuple):
     ref_safe: bool           # the unmodified reference is above the limits (their sing_pin)
 
 
+def check_lengths(q_ref: typing.Sequence[float], pose_ref: typing.Sequence[float] | None,
+                  q_meas: typing.Sequence[float] | None) -> None:
+    """Raise ValueError unless each given input has four values (both steps refuse alike)."""
+    for name, values in (('q_ref', q_ref), ('pose_ref', pose_ref), ('q_meas', q_meas)):
+        if values is not None and len(values) != 4:
+            raise ValueError(f'{name} needs 4 values, got {len(values)}')
+
+
 class Governor:
     """One governor per robot; step() once per reference sample."""
 
@@ -77,8 +89,10 @@ class Governor:
                  q_max: typing.Sequence[float]) -> None:
         self.kin, self.config = kin, config
         sm = config.stroke_margin_m
-        self.lo = np.asarray(q_min, dtype=float) + sm
-        self.hi = np.asarray(q_max, dtype=float) - sm
+        self.q_min = np.asarray(q_min, dtype=float)
+        self.q_max = np.asarray(q_max, dtype=float)
+        self.lo = self.q_min + sm
+        self.hi = self.q_max - sm
         if np.any(self.lo >= self.hi):
             raise ValueError('stroke_margin_m leaves no stroke')
         self.judged = [True] + [lim > 0.0 for lim in config.limits.pair_limits]
@@ -92,6 +106,7 @@ class Governor:
         self.t = 0.0
         self.flips: list[collections.deque] = [collections.deque() for _ in range(4)]
         self.dev_sign = [0.0] * 4
+        self.stalled = 0
 
     # --- start ---------------------------------------------------------------------------
 
@@ -104,6 +119,7 @@ class Governor:
         self.u = np.zeros(4)
         self.q_ref_prev = None
         self.mode = Mode.REJOINING
+        self.stalled = 0
 
     @property
     def started(self) -> bool:
@@ -124,8 +140,25 @@ class Governor:
         same = not self.mode_sign or math.copysign(1.0, det) == self.mode_sign
         return det == det and det != 0.0 and same
 
-    def _check(self, c: np.ndarray, m: np.ndarray) -> tuple[tuple, list] | None:
-        """Return c's pose and r_j if c is admissible under margins m, else None."""
+    def _deficit(self, r: typing.Sequence[float], m: typing.Sequence[float]) -> float:
+        """Return the minimum over the judged indices of r_j - (1 + m_j) (nan if any is nan)."""
+        d = math.inf
+        for j in range(7):
+            if self.judged[j]:
+                e = r[j] - (1.0 + m[j])
+                if e != e:
+                    return math.nan
+                d = e if e < d else d
+        return d
+
+    def _check(self, c: np.ndarray, m: np.ndarray,
+               floor: float = 0.0) -> tuple[tuple, list] | None:
+        """
+        Return c's pose and r_j if c is admissible under margins m, else None.
+
+        floor < 0 (the command itself is inside the margin by -floor): a c that is not
+        admissible is accepted if it is nearer admissible than that (recovery, never worse).
+        """
         if not self._inside(c):
             return None
         pose = self._solve(self.pose_v, c)
@@ -136,8 +169,34 @@ class Governor:
         if not self._sign_ok(ind.det_jd):
             return None
         if any(self.judged[j] and not r[j] >= 1.0 + m[j] for j in range(7)):
-            return None
+            if not floor < 0.0 or not self._deficit(r, m) > floor:
+                return None
         return pose, r
+
+    def _pose_matches(self, pose: typing.Sequence[float], ref: np.ndarray) -> bool:
+        """Tell whether pose is finite and its inverse kinematics is ref (within POSE_TOL_M)."""
+        if not all(math.isfinite(v) for v in pose):
+            return False
+        q = self.kin.inverse(tuple(float(v) for v in pose))
+        return all(abs(q[i] - ref[i]) <= POSE_TOL_M for i in range(4))
+
+    def _segment_ok(self, ref: np.ndarray, m: np.ndarray) -> bool:
+        """Every point of the straight step v -> ref, every <= SEGMENT_M, admissible."""
+        n = int(math.ceil(float(np.max(np.abs(ref - self.v))) / SEGMENT_M))
+        pose = self.pose_v
+        for k in range(1, n):
+            c = self.v + (ref - self.v) * (k / n)
+            if not self._inside(c):
+                return False
+            pose = self._solve(pose, c)
+            if pose is None:
+                return False
+            ind = self.kin.indices(*pose)
+            r = ratios(ind, self.config.limits)
+            if not self._sign_ok(ind.det_jd) or any(
+                    self.judged[j] and not r[j] >= 1.0 + m[j] for j in range(7)):
+                return False
+        return True
 
     # --- the step ------------------------------------------------------------------------
 
@@ -146,11 +205,17 @@ class Governor:
         """Return the command for this reference sample (started first: see start())."""
         if self.v is None:
             raise RuntimeError('Governor.step before start()')
+        check_lengths(q_ref, pose_ref, q_meas)
         cfg = self.config
         period = cfg.period_s
         self.t += period
         ref = np.asarray(q_ref, dtype=float)
-        if pose_ref is None and self.pose_ref is not None and np.all(np.isfinite(ref)):
+        finite = bool(np.all(np.isfinite(ref)))
+        if q_meas is not None and not all(math.isfinite(v) for v in q_meas):
+            q_meas = None                               # a non-finite measurement is none
+        if pose_ref is not None and not (finite and self._pose_matches(pose_ref, ref)):
+            pose_ref = None                             # not finite, or not ref's pose: solve
+        if pose_ref is None and finite:
             pose_ref = self._solve(self.pose_ref, ref)
         if pose_ref is not None:
             self.pose_ref = tuple(float(v) for v in pose_ref)
@@ -166,10 +231,11 @@ class Governor:
         fast = bool(np.max(np.abs(ref_vel)) > cfg.max_speed_m_s * (1 + 1e-9)
                     or np.max(np.abs(ref_vel - self.u)) > cfg.max_accel_m_s2 * period
                     * (1 + 1e-9))
+        jump = float(np.max(np.abs(ref - self.v))) if finite else math.inf
         if hold:
             return self._hold(ref, r_ref_min, ref_safe, hold, q_meas)
         if (self.mode == Mode.FOLLOWING and ref_sign_ok and self._inside(ref)
-                and r_ref_min >= cfg.near_ratio):
+                and r_ref_min >= cfg.near_ratio and jump <= SEGMENT_M):
             return self._follow(q_ref, ref, r_ref_min, ref_safe)
         loc = local(self.kin, self.pose_v, cfg.limits, cfg.fd_step)
         if loc is None:
@@ -180,8 +246,15 @@ class Governor:
             not j or r >= 1.0 + mj for r, mj, j in zip(r_ref, m, self.judged))
         banded = ok_ref and all(not j or r >= 1.0 + mj + cfg.band
                                 for r, mj, j in zip(r_ref, m, self.judged))
+        why = ''
         if self.mode == Mode.FOLLOWING and ok_ref:
-            return self._follow(q_ref, ref, r_ref_min, ref_safe, m)
+            if jump > cfg.max_jump_m:
+                why = (f'the reference jumped {jump * 1000:.1f} mm in one sample: caught up '
+                       'with at bounded speed')
+            elif not self._segment_ok(ref, m):
+                why = 'the straight step to the reference crosses the margin'
+            else:
+                return self._follow(q_ref, ref, r_ref_min, ref_safe, m)
         if self.mode in (Mode.DEVIATING, Mode.HOLDING) and banded:
             self.mode = Mode.REJOINING
         elif self.mode == Mode.REJOINING and not ok_ref:
@@ -192,17 +265,20 @@ class Governor:
             why = ('the reference cannot be solved on the assembly branch' if pose_ref is None
                    else 'the reference leaves the assembly mode (det_jd changes sign)')
             return self._hold(ref, r_ref_min, ref_safe, why, m=m)
-        if self.mode in (Mode.REJOINING, Mode.DEVIATING) and not fast and ok_ref:
+        if self.mode == Mode.REJOINING and not fast and ok_ref:
             delta = ref - self.v                   # admissible and one step away: it IS the ref
             if self._within_limits(delta) and self._check(ref, m) is not None:
                 return self._follow(q_ref, ref, r_ref_min, ref_safe, m)
+        if not self._inside(ref):
+            why = 'the reference is outside the strokes (less stroke_margin_m)'
+        elif not why and ok_ref and float(np.max(np.abs(ref_vel))) > cfg.max_speed_m_s:
+            why = 'catching up with a fast reference'
         goal = self._project(ref, loc, m)
         if goal is None or float(np.max(np.abs(goal - ref))) > cfg.reach_m:
             return self._hold(ref, r_ref_min, ref_safe,
                               f'no admissible command within {cfg.reach_m * 1000:g} mm of the '
-                              'reference', m=m)
-        return self._move(ref, goal, m, r_ref_min, ref_safe,
-                          'catching up with a fast reference' if fast and ok_ref else '')
+                              'reference' + (f' ({why})' if why else ''), m=m)
+        return self._move(ref, goal, m, self._deficit(loc.r, m), r_ref_min, ref_safe, why)
 
     def _within_limits(self, delta: np.ndarray) -> bool:
         cfg, period = self.config, self.config.period_s
@@ -291,16 +367,24 @@ class Governor:
                 self.dev_sign[i] = s
         return out
 
-    def _move(self, ref: np.ndarray, goal: np.ndarray, m: np.ndarray, r_ref_min: float,
-              ref_safe: bool, why: str) -> GovernorOutput:
+    def _move(self, ref: np.ndarray, goal: np.ndarray, m: np.ndarray, d0: float,
+              r_ref_min: float, ref_safe: bool, why: str) -> GovernorOutput:
+        """Take a bounded, exactly checked step towards goal (d0: the command's own deficit)."""
         delta = self._clip(goal - self.v)
         gentlest = self._clip(np.zeros(4))
         for cand in (delta, 0.5 * delta, gentlest):
             c = self._guard_flips(self.v + cand, ref)
-            checked = self._check(c, m)
+            checked = self._check(c, m, d0)
             if checked is not None:
+                blocked = (float(np.max(np.abs(c - self.v))) <= 1e-12
+                           and float(np.max(np.abs(goal - self.v))) > STALL_GOAL_M)
+                self.stalled = self.stalled + 1 if blocked else 0
+                if self.stalled >= STALL_TICKS:
+                    return self._hold(ref, r_ref_min, ref_safe,
+                                      'no admissible step towards the reference (stalled)', m=m)
                 self.mode = Mode.REJOINING if self.mode == Mode.REJOINING else Mode.DEVIATING
-                reason = why or ('rejoining the reference' if self.mode == Mode.REJOINING
+                reason = why or ('recovering: the command is inside the margin' if d0 < 0.0
+                                 else 'rejoining the reference' if self.mode == Mode.REJOINING
                                  else 'the reference would break the margin')
                 return self._emit(c, checked, ref, r_ref_min, ref_safe, reason, m)
         return self._hold(ref, r_ref_min, ref_safe, 'no admissible step', m=m)
@@ -320,7 +404,7 @@ class Governor:
                 ref_safe: bool, m: np.ndarray | None = None) -> GovernorOutput:
         self.u = (ref - self.v) / self.config.period_s
         self.v, self.pose_v, self.mode = ref, self.pose_ref, Mode.FOLLOWING
-        self.dev_sign = [0.0] * 4
+        self.stalled = 0                  # (the deviation's last sign is kept: chatter bound)
         margin = math.nan if m is None else float(np.min(m))
         return GovernorOutput(tuple(q_ref), Mode.FOLLOWING, '', 0.0, r_ref_min, r_ref_min,
                               margin, ref_safe)
@@ -328,13 +412,27 @@ class Governor:
     def _hold(self, ref: np.ndarray, r_ref_min: float, ref_safe: bool, why: str,
               q_meas: typing.Sequence[float] | None = None,
               m: np.ndarray | None = None) -> GovernorOutput:
-        """Keep the last admissible command (or, told to hold, where the robot is)."""
+        """
+        Keep the last admissible command (or, told to hold, go where the robot is).
+
+        Where the robot is: towards the measurement at most max_speed_m_s (never past it), and
+        only a measurement inside the strokes that solves on the branch: a glitched encoder
+        sample moves the command one bounded step at most, never to the glitch.
+        """
         self.mode = Mode.HOLDING
+        moved = False
         if q_meas is not None and all(map(math.isfinite, q_meas)):
-            pose = self._solve(self.pose_v, np.asarray(q_meas, dtype=float))
-            if pose is not None:
-                self.v, self.pose_v = np.asarray(q_meas, dtype=float).copy(), pose
-        self.u = np.zeros(4)
+            target = np.asarray(q_meas, dtype=float)
+            if bool(np.all(target >= self.q_min) and np.all(target <= self.q_max)):
+                vmax = self.config.max_speed_m_s * self.config.period_s
+                delta = np.clip(target - self.v, -vmax, vmax)
+                c = self.v + delta
+                pose = self._solve(self.pose_v, c)
+                if pose is not None:
+                    self.u = delta / self.config.period_s
+                    self.v, self.pose_v, moved = c, pose, True
+        if not moved:
+            self.u = np.zeros(4)
         held = ratios(self.kin.indices(*self.pose_v), self.config.limits)
         r_cmd = min(r for r, j in zip(held, self.judged) if j)
         return GovernorOutput(tuple(self.v.tolist()), Mode.HOLDING, why,

@@ -65,7 +65,12 @@ PARAMETERS = (
                   "pr4dof (the builders' ref_pose / ref_pose_mod) or ros2_control "
                   '(reference/commands -> commands)'),
     ParameterSpec('joint_names', ['q13', 'q23', 'q33', 'q42'],
-                  'ros2_control: the joints of the command arrays and joint_states, in order'),
+                  'ros2_control: the joint_states names of the actuators of limbs 1..4, matched '
+                  "by name (as the monitor's joint_names)"),
+    ParameterSpec('command_joints', Parameter.Type.STRING_ARRAY,
+                  'ros2_control: the joints of reference/commands and commands in array order '
+                  "(the forward_command_controller's joints), each one of joint_names; empty = "
+                  'joint_names'),
     ParameterSpec('geometry_file', '', 'robot geometry YAML; empty = shipped Table 1 geometry'),
     ParameterSpec('robot_config_params', Parameter.Type.DOUBLE_ARRAY,
                   'pr4dof: their 11-vector (R1 R2 R3 ds beta_FB beta_FC Rm1 Rm2 Rm3 beta_MB '
@@ -100,6 +105,9 @@ PARAMETERS = (
                   'farther than this from the reference, hold instead (m)', 1e-4, 1.0),
     ParameterSpec('max_sign_changes_per_s', DEFAULTS.max_sign_changes_per_s,
                   'per actuator, of the deviation', 1, 100),
+    ParameterSpec('max_jump_m', DEFAULTS.max_jump_m,
+                  'a reference that moves more than this in one sample is caught up with at '
+                  'bounded speed, not followed (m)', 1e-4, 0.05),
     ParameterSpec('reference_timeout_s', 0.05,
                   'no reference for this long: hold and republish (s)', 1e-3, 10.0),
     ParameterSpec('max_reference_age_s', 0.0,
@@ -125,7 +133,8 @@ def governor_config(p: dict[str, typing.Any]) -> GovernorConfig:
             k_noise=p['k_noise'], k_clearance=p['k_clearance'], noise_m=p['noise_m'],
             noise_deg=p['noise_deg'], clearance_sigma_m=p['clearance_sigma_m'],
             stroke_margin_m=p['stroke_margin_m'], reach_m=p['reach_m'],
-            max_sign_changes_per_s=int(p['max_sign_changes_per_s']))
+            max_sign_changes_per_s=int(p['max_sign_changes_per_s']),
+            max_jump_m=p['max_jump_m'])
     except (LimitsError, ValueError, TypeError) as err:
         raise ConfigError(str(err)) from err
 
@@ -154,6 +163,11 @@ class GovernorNode(Node):
         if len(names) != 4 or len(set(names)) != 4:
             raise ConfigError(f'joint_names needs 4 distinct names, got {names}')
         self.joint_names = names
+        order = list(p['command_joints'] or names)
+        if sorted(order) != sorted(names):
+            raise ConfigError(f'command_joints must list each of joint_names {names} once, got '
+                              f'{order}')
+        self.cmd_index = [names.index(n) for n in order]   # array element k = actuator [k]
         try:
             robot = Robot.from_yaml(p['geometry_file']) if p['geometry_file'] else Robot.default()
             robot = robot_from_params(robot, p, self.get_logger())
@@ -178,6 +192,7 @@ class GovernorNode(Node):
         self.last_out: GovernorOutput | None = None
         self.last_ref: tuple | None = None
         self.published = 0
+        self.last_step_at: float | None = None
         deadline = 2.0 * p['reference_timeout_s']
         self.out_qos = with_deadline(RCLCPP_DEFAULT_QOS, deadline)
         self.status_pub = self.create_publisher(GovernorStatus, STATUS_TOPIC, 10)
@@ -232,7 +247,13 @@ class GovernorNode(Node):
         self.episodes.set('fault', False)
 
     def on_array_reference(self, msg: Float64MultiArray) -> None:
-        self.reference(four(msg.data), None)
+        q = four(msg.data)
+        if q is not None:                          # command_joints order -> limbs 1..4
+            limbs = [0.0] * 4
+            for k, i in enumerate(self.cmd_index):
+                limbs[i] = q[k]
+            q = tuple(limbs)
+        self.reference(q, None)
 
     # --- the rule --------------------------------------------------------------------------
 
@@ -277,11 +298,50 @@ class GovernorNode(Node):
         if bad:
             self.publish_held(bad, header)
             return
-        if not self.governor.started and not self._start(q_ref, now):
-            return
+        if not self.governor.started:
+            hold = self.hold_reason()
+            if self.measured(now) is None and hold:
+                # where the robot is is unknown: no command at all until the encoders or the
+                # monitor's release say it (the output's deadline tells the controller)
+                self.episodes.set('waiting', True, f'no command published: no encoder sample '
+                                  f'and {hold}')
+                self.publish_status_only(hold, q_ref, header)
+                return
+            self.episodes.set('waiting', False)
+            if not self._start(q_ref, now):
+                return
         self.last_ref_at, self.last_header, self.last_ref = now, header, q_ref
+        period = self.p['period_s']
+        if (self.last_out is not None and self.last_out.mode != Mode.FOLLOWING
+                and self.last_step_at is not None and now - self.last_step_at < 0.5 * period):
+            # references faster than period_s: one bounded step per period_s, so that
+            # max_speed_m_s holds in time as well as per sample
+            self.episodes.set('reference_rate', True, 'references arrive faster than period_s '
+                              f'({now - self.last_step_at:.4f} s < {period} s): one step per '
+                              'period_s while modifying')
+            self.publish(self.last_out, q_ref, header)
+            return
+        self.last_step_at = now
         out = self.governor.step(q_ref, None, self.measured(now), self.hold_reason())
+        if out.mode == Mode.FOLLOWING:
+            self.episodes.set('reference_rate', False)
         self.publish(out, q_ref, header)
+
+    def publish_status_only(self, why: str, q_ref: tuple, header: typing.Any) -> None:
+        """Publish a HOLDING status with no command (nothing is known of where the robot is)."""
+        status = GovernorStatus()
+        if header is not None:
+            status.header = header
+        else:
+            status.header.stamp = self.get_clock().now().to_msg()
+        status.mode = int(Mode.HOLDING)
+        status.reason = f'waiting for an encoder sample: {why}'
+        status.deviation_m = status.r_reference = status.r_command = status.margin = math.nan
+        status.reference_safe = False
+        status.monitor_ok = False
+        status.q_reference = [float(v) for v in q_ref]
+        status.q_command = [math.nan] * 4
+        self.status_pub.publish(status)
 
     def publish_held(self, why: str, header: typing.Any) -> None:
         """Republish the last command, HOLDING, with why (nothing before the first command)."""
@@ -325,7 +385,7 @@ class GovernorNode(Node):
             self.pin_pub.publish(pin)
         else:
             arr = Float64MultiArray()
-            arr.data = [float(v) for v in out.q]
+            arr.data = [float(out.q[i]) for i in self.cmd_index]     # limbs -> array order
             self.out_pub.publish(arr)
         status = GovernorStatus()
         if header is not None:
