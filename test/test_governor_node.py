@@ -259,3 +259,86 @@ def test_side_by_side_with_a_monitor_in_one_namespace(ros_context, tmp_path) -> 
         executor.shutdown()
         gov.destroy_node()
         monitor.destroy_node()
+
+
+def test_command_joints_order_in_and_out(bench, robot: Robot) -> None:
+    """ros2_control arrays in command_joints order: read and written in that order."""
+    b = bench(input_profile='ros2_control', initial_pose=list(HOME),
+              joint_names=['a', 'b', 'c', 'd'], command_joints=['d', 'b', 'a', 'c'])
+    b.monitor(False)
+    q0 = home_q(robot)                                       # limbs 1..4 = a, b, c, d
+    as_array = [q0[3], q0[1], q0[0], q0[2]]
+    for k in range(5):
+        b.node.on_array_reference(Float64MultiArray(data=as_array))
+    b.wait(5)
+    assert tuple(b.status[-1].q_reference) == q0              # read into limb order
+    assert b.status[-1].mode == Mode.FOLLOWING
+    assert [list(m.data) for m in b.out] == [as_array] * 5    # written in the array's order
+
+
+@pytest.mark.parametrize('bad', [['a', 'b', 'c'], ['a', 'b', 'c', 'c'], ['a', 'b', 'c', 'x']])
+def test_command_joints_that_are_not_the_joints_are_refused(ros_context, bad: list) -> None:
+    from pr_singularity_monitor.errors import ConfigError
+
+    with pytest.raises(ConfigError, match='command_joints'):
+        GovernorNode(context=ros_context, parameter_overrides=overrides(
+            {'input_profile': 'ros2_control', 'joint_names': ['a', 'b', 'c', 'd'],
+             'command_joints': bad}), start_parameter_services=False)
+
+
+def test_references_faster_than_the_period_move_one_step_per_period(bench, robot: Robot) -> None:
+    """While modifying, three references per period: one bounded step per period_s."""
+    b = bench(initial_pose=[-0.10, 0.70, math.radians(-15.0), math.radians(-25.0)])
+    b.monitor(False)
+    poses = BY_NAME['TT2'].poses()
+    fine = np.array([np.interp(np.arange(0, len(poses) - 1, 0.1), np.arange(len(poses)),
+                               poses[:, i]) for i in range(4)]).T
+    q = robot.inverse(fine)
+    b.measured(q[0])
+    sent, rate_said = 0, False
+    times, cmds = [], []
+    for row in q:
+        for _ in range(3):                                    # every 3.3 ms
+            b.ref(row)
+            b.t -= 0.01 - 0.01 / 3
+            sent += 1
+            assert spin_until(b.executor, lambda: len(b.out) >= sent, WAIT_S)
+            times.append(b.t)
+            cmds.append(np.array(b.out[-1].data))
+            rate_said |= b.node.episodes.active('reference_rate')
+    b.wait(sent)
+    modified = [s.mode != Mode.FOLLOWING for s in b.status]
+    assert sum(modified) > 100
+    assert rate_said                                          # and it said so
+    cmds_a = np.array(cmds)
+    for k in range(1, len(cmds_a)):                           # over any window of period_s
+        j = k
+        while j > 0 and times[k] - times[j - 1] < 0.01 - 1e-9:
+            j -= 1
+        if j > 0 and modified[k]:
+            moved = np.max(np.abs(cmds_a[k] - cmds_a[j - 1]))
+            assert moved <= 2 * 0.05 * 0.01 + 1e-12
+
+
+def test_no_command_before_an_encoder_sample_while_the_monitor_holds(bench, robot: Robot) -> None:
+    """Nothing known of where the robot is and the monitor holds: status only, no command."""
+    b = bench(initial_pose=list(HOME))
+    q0 = home_q(robot)
+    b.monitor(True)
+    for _ in range(3):
+        b.ref(q0)
+    b.wait(3)
+    assert b.out == []
+    assert all(s.mode == Mode.HOLDING and 'waiting for an encoder sample' in s.reason
+               for s in b.status)
+    assert all(math.isnan(v) for v in b.status[-1].q_command)
+    robot_at = tuple((np.array(q0) + 0.001).tolist())
+    b.measured(robot_at)                                      # the encoders speak
+    b.ref(q0)
+    b.wait(4)
+    assert tuple(b.out[-1].data) == robot_at                  # held where the robot is
+    b.monitor(False)
+    for _ in range(30):
+        b.ref(q0)
+    b.wait(34)
+    assert b.status[-1].mode == Mode.FOLLOWING and tuple(b.out[-1].data) == q0

@@ -18,6 +18,7 @@
 // of the core: test_governor_compiled.py holds the two to 1e-12 over whole sequences.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -705,6 +706,10 @@ private:
   {
     Row4 out = c;
     for (int i = 0; i < 4; ++i) {
+      const double b = v_[i] - ref[i];   // the side the command is on now (see core.py)
+      if (std::fabs(b) >= 1e-7) {
+        dev_sign_[i] = std::copysign(1.0, b);
+      }
       const double d = c[i] - ref[i];
       const double s = std::fabs(d) < 1e-7 ? 0.0 : std::copysign(1.0, d);
       std::deque<double> & window = flips_[i];
@@ -713,7 +718,9 @@ private:
       }
       if (s != 0.0 && dev_sign_[i] != 0.0 && s != dev_sign_[i]) {
         if (static_cast<int>(window.size()) >= c_.max_sign_changes_per_s) {
-          out[i] = ref[i];
+          // towards the reference at most max_speed, never past it (see core.py)
+          const double vmax = c_.max_speed_m_s * c_.period_s;
+          out[i] = v_[i] + std::min(std::max(ref[i] - v_[i], -vmax), vmax);
           continue;
         }
         window.push_back(t_);

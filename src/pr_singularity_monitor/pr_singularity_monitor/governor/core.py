@@ -353,6 +353,9 @@ class Governor:
         """At most max_sign_changes_per_s changes of each actuator's deviation sign per second."""
         out = c.copy()
         for i in range(4):
+            b = self.v[i] - ref[i]            # the side the command is on now (the reference
+            if abs(b) >= 1e-7:                # may have crossed it): a flip is a crossing by
+                self.dev_sign[i] = math.copysign(1.0, b)      # the command's own move
             d = c[i] - ref[i]
             s = 0.0 if abs(d) < 1e-7 else math.copysign(1.0, d)
             window = self.flips[i]
@@ -360,7 +363,10 @@ class Governor:
                 window.popleft()
             if s and self.dev_sign[i] and s != self.dev_sign[i]:
                 if len(window) >= self.config.max_sign_changes_per_s:
-                    out[i] = ref[i]                  # stop at the reference, do not cross it
+                    # towards the reference at most max_speed, never past it (braking
+                    # harder than max_accel on this actuator if that is what it takes)
+                    vmax = self.config.max_speed_m_s * self.config.period_s
+                    out[i] = self.v[i] + min(max(ref[i] - self.v[i], -vmax), vmax)
                     continue
                 window.append(self.t)
             if s:
