@@ -342,3 +342,36 @@ def test_no_command_before_an_encoder_sample_while_the_monitor_holds(bench, robo
         b.ref(q0)
     b.wait(34)
     assert b.status[-1].mode == Mode.FOLLOWING and tuple(b.out[-1].data) == q0
+
+
+@pytest.mark.parametrize('x_coord, age_s, sign', [('B', 0.0, -1.0), ('B', 1.0, 1.0),
+                                                  ('nan', 0.0, 1.0), (None, 0.0, 1.0)])
+def test_the_measured_pose_names_the_assembly_mode_it_starts_on(bench, robot: Robot, x_coord,
+                                                                age_s: float, sign: float) -> None:
+    """
+    TT2's first q has two assembly modes (det_jd > 0 near initial_pose, < 0 elsewhere).
+
+    A fresh x_coord on the other one: the governor tracks that one; stale, bad or absent:
+    initial_pose's.
+    """
+    q0 = robot.inverse(BY_NAME['TT2'].poses()[:1])[0]
+    fk = robot.forward(q0)
+    modes = fk.poses[fk.feasible & (fk.poses[:, 1] > 0)]
+    dets = np.array([robot.indices(p).det_jd[0] for p in modes])
+    a, other = modes[int(np.argmax(dets))], modes[int(np.argmin(dets))]
+    assert dets.max() > 0 > dets.min()
+    b = bench(initial_pose=a.tolist(), core='python')
+    b.monitor(False)
+    b.measured(q0)
+    if x_coord == 'B':
+        b.node.on_measured_pose(other.tolist())
+    elif x_coord == 'nan':
+        b.node.on_measured_pose([math.nan, 0.7, 0.0, 0.0])
+        assert b.node.episodes.active('measured_pose')
+    b.t += age_s
+    b.measured(q0)
+    b.ref(tuple(q0.tolist()))
+    b.wait(1)
+    assert b.node.governor.mode_sign == sign
+    det_cmd = robot.indices(np.array(b.node.governor.pose_v)).det_jd[0]
+    assert math.copysign(1.0, det_cmd) == sign

@@ -5,7 +5,9 @@
 /**:
   ros__parameters:
     input_profile: pr4dof           # pr4dof: ref_pose -> ref_pose_mod; ros2_control: reference/commands -> commands
-    joint_names: [q13, q23, q33, q42]   # ros2_control: the order of the command arrays
+    joint_names: [q13, q23, q33, q42]   # ros2_control: joint_states names of limbs 1..4
+    # command_joints: [q42, q13, q23, q33]  # ros2_control: the arrays' order (unset = joint_names)
+    x_coord_topic: x_coord          # pr4dof: measured pose (x z theta psi): the assembly mode at the start; "" = off
     geometry_file: ""               # "" = shipped Table 1 geometry (strokes: import-geometry's q_lim)
     initial_pose: [0.0, 0.70, 0.0, 0.0] # x z theta psi (m, rad): the assembly mode to keep
     det_jd_limit: 0.015             # the monitor's (m^2)
@@ -24,6 +26,7 @@
     stroke_margin_m: 0.002          # inside the strokes by this (m)
     reach_m: 0.03                   # hold instead of chasing farther than this (m)
     max_sign_changes_per_s: 2       # per actuator, of the deviation
+    max_jump_m: 0.008               # a reference moving more in one sample is caught up with (m)
     reference_timeout_s: 0.05       # no reference this long: hold, republish (s); output deadline 2x
     max_reference_age_s: 0.0        # 0 = stamps not judged
     measurement_timeout_s: 0.1      # older encoders are not used (s)

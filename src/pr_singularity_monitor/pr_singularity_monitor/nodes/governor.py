@@ -71,6 +71,10 @@ PARAMETERS = (
                   'ros2_control: the joints of reference/commands and commands in array order '
                   "(the forward_command_controller's joints), each one of joint_names; empty = "
                   'joint_names'),
+    ParameterSpec('x_coord_topic', 'x_coord',
+                  'pr4dof: the measured pose (PRArrayH x z theta psi, m and rad: their forward '
+                  'kinematics of the encoders); fresh at the start, the assembly mode nearest it '
+                  'is the one kept (else initial_pose); empty = not subscribed'),
     ParameterSpec('geometry_file', '', 'robot geometry YAML; empty = shipped Table 1 geometry'),
     ParameterSpec('robot_config_params', Parameter.Type.DOUBLE_ARRAY,
                   'pr4dof: their 11-vector (R1 R2 R3 ds beta_FB beta_FC Rm1 Rm2 Rm3 beta_MB '
@@ -185,6 +189,8 @@ class GovernorNode(Node):
         self.episodes = EpisodeLog(self.get_logger())
         self.q_meas: tuple | None = None
         self.meas_at: float | None = None
+        self.x_meas: tuple | None = None
+        self.x_meas_at: float | None = None
         self.monitor_stop: bool | None = None        # None: never heard
         self.monitor_silent = False
         self.last_ref_at: float | None = None
@@ -203,6 +209,10 @@ class GovernorNode(Node):
                                      RCLCPP_DEFAULT_QOS)
             self.create_subscription(PRArrayH, 'joint_position',
                                      lambda m: self.on_measured(m.data), RCLCPP_DEFAULT_QOS)
+            if p['x_coord_topic']:
+                self.create_subscription(PRArrayH, p['x_coord_topic'],
+                                         lambda m: self.on_measured_pose(m.data),
+                                         RCLCPP_DEFAULT_QOS)
         else:
             self.out_pub = self.create_publisher(Float64MultiArray, 'commands', self.out_qos)
             self.pin_pub = None
@@ -231,6 +241,12 @@ class GovernorNode(Node):
         self.episodes.set('measurement', q is None, 'bad encoder sample (not 4 finite values)')
         if q is not None:
             self.q_meas, self.meas_at = q, self.now()
+
+    def on_measured_pose(self, values: typing.Sequence[float]) -> None:
+        x = four(values)
+        self.episodes.set('measured_pose', x is None, 'bad measured pose (not 4 finite values)')
+        if x is not None:
+            self.x_meas, self.x_meas_at = x, self.now()
 
     def on_joint_states(self, msg: JointState) -> None:
         named = dict(zip(msg.name, msg.position))
@@ -277,8 +293,11 @@ class GovernorNode(Node):
     def _start(self, q_ref: tuple, now: float) -> bool:
         """Start where the robot is (the encoders, else the first reference)."""
         q0 = self.measured(now) or q_ref
+        fresh = self.x_meas_at is not None and \
+            now - self.x_meas_at <= self.p['measurement_timeout_s']
+        seed = list(self.x_meas) if fresh else self.initial_pose   # the robot's assembly mode
         try:
-            pose = poses_from_lengths(self.robot, np.array([q0]), self.initial_pose).poses[0]
+            pose = poses_from_lengths(self.robot, np.array([q0]), seed).poses[0]
         except RefFileError as err:
             self.episodes.set('start', True, f'cannot start: {err}')
             return False
