@@ -286,38 +286,33 @@ def test_command_joints_that_are_not_the_joints_are_refused(ros_context, bad: li
              'command_joints': bad}), start_parameter_services=False)
 
 
-def test_references_faster_than_the_period_move_one_step_per_period(bench, robot: Robot) -> None:
-    """While modifying, three references per period: one bounded step per period_s."""
-    b = bench(initial_pose=[-0.10, 0.70, math.radians(-15.0), math.radians(-25.0)])
+@pytest.mark.parametrize('interval_s', [0.01 / 3, 0.0051, 0.006, 0.0099])
+def test_references_faster_than_the_period_move_one_step_per_period(bench, robot: Robot,
+                                                                    interval_s: float) -> None:
+    """A reference stepping 20 mm, sent faster than period_s: max_speed_m_s in real time."""
+    poses = BY_NAME['TT7'].poses()
+    q0 = robot.inverse(poses[:1])[0]
+    far = tuple((q0 + np.array([0.02, -0.02, 0.02, 0.0])).tolist())
+    b = bench(initial_pose=poses[0].tolist())
     b.monitor(False)
-    poses = BY_NAME['TT2'].poses()
-    fine = np.array([np.interp(np.arange(0, len(poses) - 1, 0.1), np.arange(len(poses)),
-                               poses[:, i]) for i in range(4)]).T
-    q = robot.inverse(fine)
-    b.measured(q[0])
-    sent, rate_said = 0, False
-    times, cmds = [], []
-    for row in q:
-        for _ in range(3):                                    # every 3.3 ms
-            b.ref(row)
-            b.t -= 0.01 - 0.01 / 3
-            sent += 1
-            assert spin_until(b.executor, lambda: len(b.out) >= sent, WAIT_S)
-            times.append(b.t)
-            cmds.append(np.array(b.out[-1].data))
-            rate_said |= b.node.episodes.active('reference_rate')
-    b.wait(sent)
-    modified = [s.mode != Mode.FOLLOWING for s in b.status]
-    assert sum(modified) > 100
+    b.measured(q0)
+    times, rate_said = [], False
+    for k in range(5 + 90):
+        b.ref(tuple(q0.tolist()) if k < 5 else far)
+        b.t += interval_s - 0.01                            # ref() advanced 10 ms
+        b.measured(q0)
+        times.append(b.t)
+        rate_said |= b.node.episodes.active('reference_rate')
+    b.wait(95)
+    cmds = np.array([m.data for m in b.out])
+    modes = [s.mode for s in b.status]
+    assert Mode.DEVIATING in modes or Mode.REJOINING in modes
     assert rate_said                                          # and it said so
-    cmds_a = np.array(cmds)
-    for k in range(1, len(cmds_a)):                           # over any window of period_s
-        j = k
-        while j > 0 and times[k] - times[j - 1] < 0.01 - 1e-9:
-            j -= 1
-        if j > 0 and modified[k]:
-            moved = np.max(np.abs(cmds_a[k] - cmds_a[j - 1]))
-            assert moved <= 2 * 0.05 * 0.01 + 1e-12
+    vmax = 0.05 * 0.01
+    for k in range(6, len(cmds)):                             # real time, one step of slack
+        for j in range(5, k):
+            moved = float(np.max(np.abs(cmds[k] - cmds[j])))
+            assert moved <= 0.05 * (times[k] - times[j]) + vmax * (1 + 1e-9), (j, k, moved)
 
 
 def test_no_command_before_an_encoder_sample_while_the_monitor_holds(bench, robot: Robot) -> None:

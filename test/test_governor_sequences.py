@@ -213,11 +213,51 @@ def test_a_wrong_or_non_finite_pose_is_solved_not_trusted(robot: Robot) -> None:
         assert np.allclose(other, runs[0], atol=1e-9, rtol=0.0)
 
 
+def test_one_glitched_sample_does_not_lose_the_reference(robot: Robot, gov) -> None:
+    """A single finite, in-stroke glitch of q_ref on a safe reference: back to it at once."""
+    poses = fine('TT7')
+    q = robot.inverse(poses)[:600]
+    glitch = np.array([1.0658, 0.9166, 0.801, 0.6344])      # the attack's, inside the strokes
+    g = robot.geometry
+    assert np.all(glitch > np.array(g.q_min)) and np.all(glitch < np.array(g.q_max))
+    gov.start(q[0], poses[0])
+    outs = [gov.step(tuple((glitch if k == 100 else q[k]).tolist()), None, None)
+            for k in range(len(q))]
+    assert all(o.mode == Mode.FOLLOWING for o in outs[110:])   # back on it within 0.1 s
+    assert outs[-1].q == tuple(q[-1].tolist())
+    cmds = np.array([o.q for o in outs])
+    assert np.max(np.abs(np.diff(cmds[99:111], axis=0))) <= VMAX * (1 + 1e-9)   # no jump
+
+
+def test_a_pose_on_another_assembly_mode_is_not_taken(robot: Robot, gov) -> None:
+    """A given pose that is q_ref's exactly but on another assembly mode: solved, not held."""
+    poses = fine('TT7')
+    q = robot.inverse(poses)[:1200]
+    sign = math.copysign(1.0, robot.indices(poses[0]).det_jd[0])
+    k, other = None, None
+    for k in range(0, len(q), 50):
+        fk = robot.forward(q[k])
+        for p in fk.poses[fk.feasible]:
+            if math.copysign(1.0, robot.indices(p).det_jd[0]) != sign:
+                other = p
+                break
+        if other is not None:
+            break
+    assert other is not None, 'no other assembly mode found for the test'
+    assert np.allclose(robot.inverse(other)[0], q[k], atol=1e-9)
+    gov.start(q[0], poses[0])
+    outs = [gov.step(tuple(q[j].tolist()), tuple((other if j == k else poses[j]).tolist()), None)
+            for j in range(len(q))]
+    assert all(o.mode == Mode.FOLLOWING for o in outs[1:]), \
+        [(j, o.reason) for j, o in enumerate(outs) if o.mode != Mode.FOLLOWING][:3]
+
+
 @pytest.mark.parametrize('args', [((0.7,) * 3, None, None), ((0.7,) * 4, (0.0,) * 5, None),
-                                  ((0.7,) * 4, None, (0.7,) * 2)])
+                                  ((0.7,) * 4, None, (0.7,) * 2), (None, None, None),
+                                  ('abcd', None, None), ((0.7,) * 4, None, None, 1)])
 def test_inputs_of_the_wrong_length_are_refused_by_both_steps(robot: Robot, gov,
                                                               args: tuple) -> None:
     q0 = robot.inverse(fine('TT7')[:1])[0]
     gov.start(q0, fine('TT7')[0])
-    with pytest.raises(ValueError, match='4 values'):
+    with pytest.raises(ValueError, match='4 values|a str'):
         gov.step(*args)

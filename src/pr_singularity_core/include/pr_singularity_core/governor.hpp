@@ -82,6 +82,7 @@ constexpr double kSegmentM = 0.002;
 constexpr double kPoseTolM = 1e-6;
 constexpr int kStallTicks = 50;
 constexpr double kStallGoalM = 1e-4;
+constexpr double kSlideFraction = 0.25;
 constexpr double kPi = 3.14159265358979323846;
 
 /// Python's max(a, b) / min(a, b): the first argument unless the second compares greater /
@@ -310,7 +311,7 @@ public:
     if (have_pose) {
       pose_ref = *pose_ref_in;
     } else if (finite) {
-      have_pose = solve(pose_ref_, ref, pose_ref);
+      have_pose = solve_ref(ref, pose_ref);
     }
     Ratios r_ref;
     bool ref_sign_ok = false;
@@ -429,7 +430,7 @@ public:
       }
       return hold_at(ref, r_ref_min, ref_safe, reason, nullptr, &m);
     }
-    return move(ref, goal, m, deficit(loc.r, m), r_ref_min, ref_safe, why);
+    return move(ref, goal, loc, m, deficit(loc.r, m), r_ref_min, ref_safe, why);
   }
 
 private:
@@ -523,7 +524,27 @@ private:
         return false;
       }
     }
-    return true;
+    return sign_ok(indices(g_, pose).det_jd);
+  }
+
+  /// The reference's pose from the last one; failing or off the mode, from the command's.
+  bool solve_ref(const Row4 & ref, Pose & out) const
+  {
+    Pose pose{};
+    const bool got = solve(pose_ref_, ref, pose);
+    if (got && sign_ok(indices(g_, pose).det_jd)) {
+      out = pose;
+      return true;
+    }
+    Pose again{};
+    if (solve(pose_v_, ref, again) && sign_ok(indices(g_, again).det_jd)) {
+      out = again;
+      return true;
+    }
+    if (got) {
+      out = pose;
+    }
+    return got;
   }
 
   /// Every point of the straight step v -> ref, every <= kSegmentM, admissible under m.
@@ -732,9 +753,40 @@ private:
     return out;
   }
 
+  /// Half the step plus kSlideFraction x max_speed up the binding index's gradient (core.py).
+  Row4 slide(const gov::Local & loc, const Ratios & m, const Row4 & delta) const
+  {
+    int bind = -1;
+    double best = 0.0;
+    for (int j = 0; j < 7; ++j) {
+      if (judged_[j] && std::isfinite(loc.r[j])) {
+        const double e = loc.r[j] - m[j];
+        if (bind < 0 || e < best) {
+          bind = j;
+          best = e;
+        }
+      }
+    }
+    const double vmax = c_.max_speed_m_s * c_.period_s;
+    Row4 g{0.0, 0.0, 0.0, 0.0};
+    if (bind >= 0) {
+      g = loc.dr_dq[bind];
+    }
+    double top = 0.0;
+    for (int i = 0; i < 4; ++i) {
+      top = std::fabs(g[i]) > top ? std::fabs(g[i]) : top;
+    }
+    Row4 s;
+    for (int i = 0; i < 4; ++i) {
+      const double esc = top > 0.0 ? g[i] / top * gov::kSlideFraction * vmax : 0.0;
+      s[i] = 0.5 * delta[i] + esc;
+    }
+    return clip(s);
+  }
+
   GovernorOutput move(
-    const Row4 & ref, const Row4 & goal, const Ratios & m, double d0, double r_ref_min,
-    bool ref_safe, const std::string & why)
+    const Row4 & ref, const Row4 & goal, const gov::Local & loc, const Ratios & m, double d0,
+    double r_ref_min, bool ref_safe, const std::string & why)
   {
     Row4 d;
     for (int i = 0; i < 4; ++i) {
@@ -743,7 +795,8 @@ private:
     const Row4 delta = clip(d);
     const Row4 gentlest = clip(Row4{0.0, 0.0, 0.0, 0.0});
     const Row4 half{0.5 * delta[0], 0.5 * delta[1], 0.5 * delta[2], 0.5 * delta[3]};
-    for (const Row4 * cand : {&delta, &half, &gentlest}) {
+    const Row4 slid = slide(loc, m, delta);
+    for (const Row4 * cand : {&delta, &half, &slid, &gentlest}) {
       Row4 moved;
       for (int i = 0; i < 4; ++i) {
         moved[i] = v_[i] + (*cand)[i];

@@ -60,7 +60,7 @@ class CompiledGovernor:
              q_meas: typing.Sequence[float] | None = None, hold: str = '') -> GovernorOutput:
         """Return the command for this reference sample (see Governor.step)."""
         if self._impl.started:
-            check_lengths(q_ref, pose_ref, q_meas)
+            check_lengths(q_ref, pose_ref, q_meas, hold)
         q, mode, reason, dev, r_ref, r_cmd, margin, ref_safe = self._impl.step(
             q_ref, pose_ref, q_meas, hold)
         return GovernorOutput(q, Mode(mode), reason, dev, r_ref, r_cmd, margin, ref_safe)

@@ -65,8 +65,8 @@ class GovernorConfig:
                 raise ValueError(f'{name} must be a finite number {bound}, got {value!r}')
         if not (isinstance(self.max_sign_changes_per_s, int)
                 and not isinstance(self.max_sign_changes_per_s, bool)
-                and self.max_sign_changes_per_s >= 1):
-            raise ValueError('max_sign_changes_per_s must be an integer >= 1, got '
+                and 1 <= self.max_sign_changes_per_s <= 1000):
+            raise ValueError('max_sign_changes_per_s must be an integer in 1..1000, got '
                              f'{self.max_sign_changes_per_s!r}')
         if self.max_jump_m > 0.05:
             raise ValueError('max_jump_m must be at most 0.05 m (each followed step is checked '

@@ -54,6 +54,7 @@ SEGMENT_M = 0.002            # a followed step longer than this is checked every
 POSE_TOL_M = 1e-6            # a given reference pose must reproduce the reference's q this well
 STALL_TICKS = 50             # no motion for this many steps while deviating: hold and say so
 STALL_GOAL_M = 1e-4          # ... with the goal farther than this (blocked, not settled)
+SLIDE_FRACTION = 0.25        # the slide step: half the step + this x max_speed up the gradient
 
 
 class Mode(enum.IntEnum):
@@ -75,11 +76,17 @@ class GovernorOutput(typing.NamedTuple):
 
 
 def check_lengths(q_ref: typing.Sequence[float], pose_ref: typing.Sequence[float] | None,
-                  q_meas: typing.Sequence[float] | None) -> None:
-    """Raise ValueError unless each given input has four values (both steps refuse alike)."""
+                  q_meas: typing.Sequence[float] | None, hold: str = '') -> None:
+    """Raise ValueError unless q_ref and each given input have four values, hold is a str."""
+    if not isinstance(hold, str):
+        raise ValueError(f'hold must be a str, got {type(hold).__name__}')
+    if q_ref is None:
+        raise ValueError('q_ref needs 4 values, got None')
     for name, values in (('q_ref', q_ref), ('pose_ref', pose_ref), ('q_meas', q_meas)):
-        if values is not None and len(values) != 4:
-            raise ValueError(f'{name} needs 4 values, got {len(values)}')
+        if values is None:
+            continue
+        if isinstance(values, (str, bytes)) or len(values) != 4:
+            raise ValueError(f'{name} needs 4 values, got {values!r}')
 
 
 class Governor:
@@ -174,11 +181,28 @@ class Governor:
         return pose, r
 
     def _pose_matches(self, pose: typing.Sequence[float], ref: np.ndarray) -> bool:
-        """Tell whether pose is finite and its inverse kinematics is ref (within POSE_TOL_M)."""
+        """Tell whether pose is finite, on the kept assembly mode, and ref's (POSE_TOL_M)."""
         if not all(math.isfinite(v) for v in pose):
             return False
         q = self.kin.inverse(tuple(float(v) for v in pose))
-        return all(abs(q[i] - ref[i]) <= POSE_TOL_M for i in range(4))
+        if not all(abs(q[i] - ref[i]) <= POSE_TOL_M for i in range(4)):
+            return False
+        return self._sign_ok(self.kin.indices(*(float(v) for v in pose)).det_jd)
+
+    def _solve_ref(self, ref: np.ndarray) -> tuple | None:
+        """
+        Solve the reference's pose from the last one; failing or off the mode, from the command's.
+
+        One glitched sample can carry the last reference pose far away (or to another
+        branch): the command's own pose, on the kept mode, is where the next one is sought.
+        """
+        pose = self._solve(self.pose_ref, ref)
+        if pose is not None and self._sign_ok(self.kin.indices(*pose).det_jd):
+            return pose
+        again = self._solve(self.pose_v, ref)
+        if again is not None and self._sign_ok(self.kin.indices(*again).det_jd):
+            return again
+        return pose
 
     def _segment_ok(self, ref: np.ndarray, m: np.ndarray) -> bool:
         """Every point of the straight step v -> ref, every <= SEGMENT_M, admissible."""
@@ -205,7 +229,7 @@ class Governor:
         """Return the command for this reference sample (started first: see start())."""
         if self.v is None:
             raise RuntimeError('Governor.step before start()')
-        check_lengths(q_ref, pose_ref, q_meas)
+        check_lengths(q_ref, pose_ref, q_meas, hold)
         cfg = self.config
         period = cfg.period_s
         self.t += period
@@ -214,9 +238,9 @@ class Governor:
         if q_meas is not None and not all(math.isfinite(v) for v in q_meas):
             q_meas = None                               # a non-finite measurement is none
         if pose_ref is not None and not (finite and self._pose_matches(pose_ref, ref)):
-            pose_ref = None                             # not finite, or not ref's pose: solve
+            pose_ref = None                  # not finite, not ref's pose, another mode: solve
         if pose_ref is None and finite:
-            pose_ref = self._solve(self.pose_ref, ref)
+            pose_ref = self._solve_ref(ref)
         if pose_ref is not None:
             self.pose_ref = tuple(float(v) for v in pose_ref)
             ind_ref = self.kin.indices(*self.pose_ref)
@@ -278,7 +302,7 @@ class Governor:
             return self._hold(ref, r_ref_min, ref_safe,
                               f'no admissible command within {cfg.reach_m * 1000:g} mm of the '
                               'reference' + (f' ({why})' if why else ''), m=m)
-        return self._move(ref, goal, m, self._deficit(loc.r, m), r_ref_min, ref_safe, why)
+        return self._move(ref, goal, loc, m, self._deficit(loc.r, m), r_ref_min, ref_safe, why)
 
     def _within_limits(self, delta: np.ndarray) -> bool:
         cfg, period = self.config, self.config.period_s
@@ -373,12 +397,34 @@ class Governor:
                 self.dev_sign[i] = s
         return out
 
-    def _move(self, ref: np.ndarray, goal: np.ndarray, m: np.ndarray, d0: float,
-              r_ref_min: float, ref_safe: bool, why: str) -> GovernorOutput:
+    def _slide(self, loc: typing.Any, m: np.ndarray, delta: np.ndarray) -> np.ndarray:
+        """
+        Half the step plus SLIDE_FRACTION x max_speed up the gradient of the binding index.
+
+        Where the limit surface curves, a straight step towards the linearised goal can lose r
+        however short it is: sliding outwards as it goes keeps the command moving along the
+        surface instead of stuck (TRR16_VS2 near its det_jd = 0 crossing).
+        """
+        bind, best = -1, 0.0
+        for j in range(7):
+            if self.judged[j] and math.isfinite(loc.r[j]):
+                e = loc.r[j] - float(m[j])
+                if bind < 0 or e < best:
+                    bind, best = j, e
+        vmax = self.config.max_speed_m_s * self.config.period_s
+        g = loc.dr_dq[bind].tolist() if bind >= 0 else [0.0] * 4
+        top = 0.0
+        for c in g:
+            top = abs(c) if abs(c) > top else top
+        esc = [c / top * SLIDE_FRACTION * vmax if top > 0.0 else 0.0 for c in g]
+        return self._clip(np.array([0.5 * float(delta[i]) + esc[i] for i in range(4)]))
+
+    def _move(self, ref: np.ndarray, goal: np.ndarray, loc: typing.Any, m: np.ndarray,
+              d0: float, r_ref_min: float, ref_safe: bool, why: str) -> GovernorOutput:
         """Take a bounded, exactly checked step towards goal (d0: the command's own deficit)."""
         delta = self._clip(goal - self.v)
         gentlest = self._clip(np.zeros(4))
-        for cand in (delta, 0.5 * delta, gentlest):
+        for cand in (delta, 0.5 * delta, self._slide(loc, m, delta), gentlest):
             c = self._guard_flips(self.v + cand, ref)
             checked = self._check(c, m, d0)
             if checked is not None:

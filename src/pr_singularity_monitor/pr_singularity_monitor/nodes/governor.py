@@ -58,6 +58,7 @@ from ..monitoring.pose_input import stamp_seconds
 NODE_NAME = 'singularity_governor'
 PROFILES = ('pr4dof', 'ros2_control')
 STATUS_TOPIC = 'governor/status'
+STEP_TOLERANCE_S = 1e-6      # a modified step needs period_s of the steady clock, less this
 DEFAULTS = GovernorConfig()
 
 PARAMETERS = (
@@ -332,9 +333,11 @@ class GovernorNode(Node):
         self.last_ref_at, self.last_header, self.last_ref = now, header, q_ref
         period = self.p['period_s']
         if (self.last_out is not None and self.last_out.mode != Mode.FOLLOWING
-                and self.last_step_at is not None and now - self.last_step_at < 0.5 * period):
-            # references faster than period_s: one bounded step per period_s, so that
-            # max_speed_m_s holds in time as well as per sample
+                and self.last_step_at is not None
+                and now - self.last_step_at < period - STEP_TOLERANCE_S):
+            # references faster than period_s: at most one bounded step per period_s of the
+            # steady clock while modifying, so that max_speed_m_s holds in time as well as per
+            # sample (a reference 1 ms early waits for the next one)
             self.episodes.set('reference_rate', True, 'references arrive faster than period_s '
                               f'({now - self.last_step_at:.4f} s < {period} s): one step per '
                               'period_s while modifying')
