@@ -25,9 +25,11 @@ before the signal: the test waits for conditions, never for the scheduler.
 
 from __future__ import annotations
 
+import pathlib
 import signal
 import subprocess
 import time
+import typing
 
 import numpy as np
 from pr_msgs.msg import PRArrayH, PRBoolH
@@ -87,34 +89,46 @@ def test_every_catchable_terminating_signal_is_handled() -> None:
     assert signal.SIGCHLD not in handled and signal.SIGWINCH not in handled  # these end nothing
 
 
-@pytest.mark.parametrize('name', LISTED)
-def test_every_signal_leaves_a_stop_on_every_output(ros_context, robot: Robot, tmp_path,
-                                                    name: str) -> None:
-    side = TheirSide(ros_context)
-    executor = SingleThreadedExecutor(context=ros_context)
-    executor.add_node(side)
+def launch_monitor(tmp_path: pathlib.Path) -> tuple[subprocess.Popen, pathlib.Path]:
+    """Start the installed monitor executable in their profile, its output to a log."""
     log = tmp_path / 'monitor.log'
     with log.open('w') as out:
         proc = subprocess.Popen([str(installed_tool('monitor')), '--ros-args', *PATIENT,
                                  '-p', 'input_profile:=pr4dof',
                                  '-p', f"state_file:={tmp_path / 'state.json'}"],
                                 stdout=out, stderr=subprocess.STDOUT)
-    q = robot.inverse(SAFE)[0]
-    k = 0
+    return proc, log
 
-    def send_until(predicate, timeout: float) -> bool:
-        nonlocal k
+
+class Feeder:
+    """Send their safe pose and lengths every 10 ms until a predicate holds (or time is up)."""
+
+    def __init__(self, side: typing.Any, executor: typing.Any, proc: subprocess.Popen,
+                 q: np.ndarray) -> None:
+        self.side, self.executor, self.proc, self.q, self.k = side, executor, proc, q, 0
+
+    def __call__(self, predicate: typing.Callable[[], bool], timeout: float) -> bool:
         end = time.monotonic() + timeout
-        while time.monotonic() < end and proc.poll() is None:
+        while time.monotonic() < end and self.proc.poll() is None:
             if predicate():
                 return True
-            k += 1
+            self.k += 1
             stamp = time.time()
-            side.joint_pub.publish(array_h(q, stamp, str(k)))
-            side.pose_pub.publish(array_h(SAFE + np.array([1e-7 * (k % 5), 0, 0, 0]), stamp,
-                                          str(k)))
-            spin_for(executor, 0.01)
+            self.side.joint_pub.publish(array_h(self.q, stamp, str(self.k)))
+            self.side.pose_pub.publish(array_h(SAFE + np.array([1e-7 * (self.k % 5), 0, 0, 0]),
+                                               stamp, str(self.k)))
+            spin_for(self.executor, 0.01)
         return predicate()
+
+
+@pytest.mark.parametrize('name', LISTED)
+def test_every_signal_leaves_a_stop_on_every_output(ros_context, robot: Robot, tmp_path,
+                                                    name: str) -> None:
+    side = TheirSide(ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(side)
+    proc, log = launch_monitor(tmp_path)
+    send_until = Feeder(side, executor, proc, robot.inverse(SAFE)[0])
 
     try:
         assert spin_until(executor, lambda: side.pose_pub.get_subscription_count() > 0
@@ -149,28 +163,8 @@ def test_the_last_word_of_a_monitor_at_ok_is_recorded_as_shutdown(ros_context, r
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(side)
     executor.add_node(rec)
-    log = tmp_path / 'monitor.log'
-    with log.open('w') as out:
-        proc = subprocess.Popen([str(installed_tool('monitor')), '--ros-args', *PATIENT,
-                                 '-p', 'input_profile:=pr4dof',
-                                 '-p', f"state_file:={tmp_path / 'state.json'}"],
-                                stdout=out, stderr=subprocess.STDOUT)
-    q = robot.inverse(SAFE)[0]
-    k = 0
-
-    def send_until(predicate, timeout: float) -> bool:
-        nonlocal k
-        end = time.monotonic() + timeout
-        while time.monotonic() < end and proc.poll() is None:
-            if predicate():
-                return True
-            k += 1
-            stamp = time.time()
-            side.joint_pub.publish(array_h(q, stamp, str(k)))
-            side.pose_pub.publish(array_h(SAFE + np.array([1e-7 * (k % 5), 0, 0, 0]), stamp,
-                                          str(k)))
-            spin_for(executor, 0.01)
-        return predicate()
+    proc, log = launch_monitor(tmp_path)
+    send_until = Feeder(side, executor, proc, robot.inverse(SAFE)[0])
 
     try:
         assert send_until(lambda: side.last() == OK_STATE and rec.recorder.stopped is False
