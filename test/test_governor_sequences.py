@@ -229,8 +229,8 @@ def test_one_glitched_sample_does_not_lose_the_reference(robot: Robot, gov) -> N
     assert np.max(np.abs(np.diff(cmds[99:111], axis=0))) <= VMAX * (1 + 1e-9)   # no jump
 
 
-def test_a_pose_on_another_assembly_mode_is_not_taken(robot: Robot, gov) -> None:
-    """A given pose that is q_ref's exactly but on another assembly mode: solved, not held."""
+def test_a_pose_on_another_assembly_mode_is_judged_once_not_tracked(robot: Robot, gov) -> None:
+    """A given pose that is q_ref's exactly but on another mode: held for it, then resumed."""
     poses = fine('TT7')
     q = robot.inverse(poses)[:1200]
     sign = math.copysign(1.0, robot.indices(poses[0]).det_jd[0])
@@ -248,8 +248,10 @@ def test_a_pose_on_another_assembly_mode_is_not_taken(robot: Robot, gov) -> None
     gov.start(q[0], poses[0])
     outs = [gov.step(tuple(q[j].tolist()), tuple((other if j == k else poses[j]).tolist()), None)
             for j in range(len(q))]
-    assert all(o.mode == Mode.FOLLOWING for o in outs[1:]), \
-        [(j, o.reason) for j, o in enumerate(outs) if o.mode != Mode.FOLLOWING][:3]
+    assert outs[k].mode == Mode.HOLDING and 'assembly mode' in outs[k].reason
+    assert all(o.mode == Mode.FOLLOWING for o in outs[1:k] + outs[k + 5:]), \
+        [(j, o.reason) for j, o in enumerate(outs) if o.mode != Mode.FOLLOWING][:5]
+    assert outs[-1].q == tuple(q[-1].tolist())
 
 
 @pytest.mark.parametrize('args', [((0.7,) * 3, None, None), ((0.7,) * 4, (0.0,) * 5, None),

@@ -306,9 +306,10 @@ public:
     const bool finite = gov::all_finite(ref);
     const Row4 * q_meas = q_meas_in != nullptr && gov::all_finite(*q_meas_in) ? q_meas_in :
       nullptr;
-    bool have_pose = pose_ref_in != nullptr && finite && pose_matches(*pose_ref_in, ref);
+    const bool given = pose_ref_in != nullptr && finite && pose_matches(*pose_ref_in, ref);
+    bool have_pose = given;
     Pose pose_ref{};
-    if (have_pose) {
+    if (given) {
       pose_ref = *pose_ref_in;
     } else if (finite) {
       have_pose = solve_ref(ref, pose_ref);
@@ -316,10 +317,12 @@ public:
     Ratios r_ref;
     bool ref_sign_ok = false;
     if (have_pose) {
-      pose_ref_ = pose_ref;
-      const Indices ind_ref = indices(g_, pose_ref_);
+      const Indices ind_ref = indices(g_, pose_ref);
       r_ref = gov::ratios(ind_ref, c_);
       ref_sign_ok = sign_ok(ind_ref.det_jd);
+      if (ref_sign_ok || !given) {   // a given pose off the mode is judged, not tracked from
+        pose_ref_ = pose_ref;
+      }
     } else {
       r_ref.fill(NAN);
     }
@@ -524,20 +527,23 @@ private:
         return false;
       }
     }
-    return sign_ok(indices(g_, pose).det_jd);
+    return true;
   }
 
-  /// The reference's pose from the last one; failing or off the mode, from the command's.
+  /// The reference's pose along the reference, or from the command's after a jump (core.py).
   bool solve_ref(const Row4 & ref, Pose & out) const
   {
+    const bool jumped = !has_ref_prev_ || !(gov::max_abs_diff(ref, ref_prev_) <= c_.max_jump_m);
+    const Pose & first = jumped ? pose_v_ : pose_ref_;
+    const Pose & second = jumped ? pose_ref_ : pose_v_;
     Pose pose{};
-    const bool got = solve(pose_ref_, ref, pose);
-    if (got && sign_ok(indices(g_, pose).det_jd)) {
+    const bool got = solve(first, ref, pose);
+    if (got && (!jumped || sign_ok(indices(g_, pose).det_jd))) {
       out = pose;
       return true;
     }
     Pose again{};
-    if (solve(pose_v_, ref, again) && sign_ok(indices(g_, again).det_jd)) {
+    if (solve(second, ref, again)) {
       out = again;
       return true;
     }

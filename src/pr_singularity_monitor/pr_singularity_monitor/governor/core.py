@@ -181,28 +181,29 @@ class Governor:
         return pose, r
 
     def _pose_matches(self, pose: typing.Sequence[float], ref: np.ndarray) -> bool:
-        """Tell whether pose is finite, on the kept assembly mode, and ref's (POSE_TOL_M)."""
+        """Tell whether pose is finite and its inverse kinematics is ref (within POSE_TOL_M)."""
         if not all(math.isfinite(v) for v in pose):
             return False
         q = self.kin.inverse(tuple(float(v) for v in pose))
-        if not all(abs(q[i] - ref[i]) <= POSE_TOL_M for i in range(4)):
-            return False
-        return self._sign_ok(self.kin.indices(*(float(v) for v in pose)).det_jd)
+        return all(abs(q[i] - ref[i]) <= POSE_TOL_M for i in range(4))
 
     def _solve_ref(self, ref: np.ndarray) -> tuple | None:
         """
-        Solve the reference's pose from the last one; failing or off the mode, from the command's.
+        Solve the reference's pose along the reference, or from the command's after a jump.
 
-        One glitched sample can carry the last reference pose far away (or to another
-        branch): the command's own pose, on the kept mode, is where the next one is sought.
+        Moving continuously (at most max_jump_m since the last sample), the reference is
+        followed from its last pose, so that it is seen to leave the assembly mode; that
+        failing, from the command's pose. After a jump (a glitch, or the sample after it) the
+        last pose says nothing: the command's own pose, on the kept mode, is tried first.
         """
-        pose = self._solve(self.pose_ref, ref)
-        if pose is not None and self._sign_ok(self.kin.indices(*pose).det_jd):
+        prev = self.q_ref_prev
+        jumped = prev is None or not float(np.max(np.abs(ref - prev))) <= self.config.max_jump_m
+        first, second = (self.pose_v, self.pose_ref) if jumped else (self.pose_ref, self.pose_v)
+        pose = self._solve(first, ref)
+        if pose is not None and (not jumped or self._sign_ok(self.kin.indices(*pose).det_jd)):
             return pose
-        again = self._solve(self.pose_v, ref)
-        if again is not None and self._sign_ok(self.kin.indices(*again).det_jd):
-            return again
-        return pose
+        again = self._solve(second, ref)
+        return again if again is not None else pose
 
     def _segment_ok(self, ref: np.ndarray, m: np.ndarray) -> bool:
         """Every point of the straight step v -> ref, every <= SEGMENT_M, admissible."""
@@ -237,15 +238,16 @@ class Governor:
         finite = bool(np.all(np.isfinite(ref)))
         if q_meas is not None and not all(math.isfinite(v) for v in q_meas):
             q_meas = None                               # a non-finite measurement is none
-        if pose_ref is not None and not (finite and self._pose_matches(pose_ref, ref)):
-            pose_ref = None                  # not finite, not ref's pose, another mode: solve
-        if pose_ref is None and finite:
-            pose_ref = self._solve_ref(ref)
+        given = pose_ref is not None and finite and self._pose_matches(pose_ref, ref)
+        if not given:                                   # none, not finite, or not ref's: solve
+            pose_ref = self._solve_ref(ref) if finite else None
         if pose_ref is not None:
-            self.pose_ref = tuple(float(v) for v in pose_ref)
-            ind_ref = self.kin.indices(*self.pose_ref)
+            pose_ref = tuple(float(v) for v in pose_ref)
+            ind_ref = self.kin.indices(*pose_ref)
             r_ref = ratios(ind_ref, cfg.limits)
             ref_sign_ok = self._sign_ok(ind_ref.det_jd)
+            if ref_sign_ok or not given:     # a given pose off the mode is judged (a hold),
+                self.pose_ref = pose_ref     # never tracked from: the next one is sought anew
         else:
             r_ref, ref_sign_ok = [math.nan] * 7, False
         r_ref_min = min((r for r, j in zip(r_ref, self.judged) if j), default=math.nan)
