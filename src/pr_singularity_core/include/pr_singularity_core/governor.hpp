@@ -500,7 +500,15 @@ private:
   /// c admissible under m (floor < 0: or nearer admissible than the command's own deficit).
   bool check(const Row4 & c, const Ratios & m, double floor, Pose & pose, Ratios & r) const
   {
-    if (!inside(c) || !solve(pose_v_, c, pose)) {
+    return check_from(pose_v_, c, m, floor, pose, r);
+  }
+
+  /// check() with c's pose solved from start (segment_ok walks the step with it).
+  bool check_from(
+    const Pose & start, const Row4 & c, const Ratios & m, double floor, Pose & pose,
+    Ratios & r) const
+  {
+    if (!inside(c) || !solve(start, c, pose)) {
       return false;
     }
     const Indices ind = indices(g_, pose);
@@ -565,20 +573,11 @@ private:
         c[i] = v_[i] + (ref[i] - v_[i]) * f;
       }
       Pose next;
-      if (!inside(c) || !solve(pose, c, next)) {
+      Ratios r;
+      if (!check_from(pose, c, m, 0.0, next, r)) {
         return false;
       }
       pose = next;
-      const Indices ind = indices(g_, pose);
-      const Ratios r = gov::ratios(ind, c_);
-      if (!sign_ok(ind.det_jd)) {
-        return false;
-      }
-      for (int j = 0; j < 7; ++j) {
-        if (judged_[j] && !(r[j] >= 1.0 + m[j])) {
-          return false;
-        }
-      }
     }
     return true;
   }

@@ -158,17 +158,18 @@ class Governor:
                 d = e if e < d else d
         return d
 
-    def _check(self, c: np.ndarray, m: np.ndarray,
-               floor: float = 0.0) -> tuple[tuple, list] | None:
+    def _check(self, c: np.ndarray, m: np.ndarray, floor: float = 0.0,
+               start: tuple | None = None) -> tuple[tuple, list] | None:
         """
-        Return c's pose and r_j if c is admissible under margins m, else None.
+        Return c's pose (solved from start, default the command's) and r_j if admissible.
 
-        floor < 0 (the command itself is inside the margin by -floor): a c that is not
-        admissible is accepted if it is nearer admissible than that (recovery, never worse).
+        None if c is not admissible under margins m. floor < 0 (the command itself is inside
+        the margin by -floor): a c that is not admissible is accepted if it is nearer
+        admissible than that (recovery, never worse).
         """
         if not self._inside(c):
             return None
-        pose = self._solve(self.pose_v, c)
+        pose = self._solve(self.pose_v if start is None else start, c)
         if pose is None:
             return None
         ind = self.kin.indices(*pose)
@@ -210,17 +211,10 @@ class Governor:
         n = int(math.ceil(float(np.max(np.abs(ref - self.v))) / SEGMENT_M))
         pose = self.pose_v
         for k in range(1, n):
-            c = self.v + (ref - self.v) * (k / n)
-            if not self._inside(c):
+            checked = self._check(self.v + (ref - self.v) * (k / n), m, start=pose)
+            if checked is None:
                 return False
-            pose = self._solve(pose, c)
-            if pose is None:
-                return False
-            ind = self.kin.indices(*pose)
-            r = ratios(ind, self.config.limits)
-            if not self._sign_ok(ind.det_jd) or any(
-                    self.judged[j] and not r[j] >= 1.0 + m[j] for j in range(7)):
-                return False
+            pose = checked[0]
         return True
 
     # --- the step ------------------------------------------------------------------------

@@ -349,13 +349,18 @@ class GovernorNode(Node):
             self.episodes.set('reference_rate', False)
         self.publish(out, q_ref, header)
 
-    def publish_status_only(self, why: str, q_ref: tuple, header: typing.Any) -> None:
-        """Publish a HOLDING status with no command (nothing is known of where the robot is)."""
+    def new_status(self, header: typing.Any) -> GovernorStatus:
+        """Return a status with the reference's header, else stamped now."""
         status = GovernorStatus()
         if header is not None:
             status.header = header
         else:
             status.header.stamp = self.get_clock().now().to_msg()
+        return status
+
+    def publish_status_only(self, why: str, q_ref: tuple, header: typing.Any) -> None:
+        """Publish a HOLDING status with no command (nothing is known of where the robot is)."""
+        status = self.new_status(header)
         status.mode = int(Mode.HOLDING)
         status.reason = f'waiting for an encoder sample: {why}'
         status.deviation_m = status.r_reference = status.r_command = status.margin = math.nan
@@ -409,11 +414,7 @@ class GovernorNode(Node):
             arr = Float64MultiArray()
             arr.data = [float(out.q[i]) for i in self.cmd_index]     # limbs -> array order
             self.out_pub.publish(arr)
-        status = GovernorStatus()
-        if header is not None:
-            status.header = header
-        else:
-            status.header.stamp = self.get_clock().now().to_msg()
+        status = self.new_status(header)
         status.mode = int(out.mode)
         status.reason = out.reason
         status.deviation_m = float(out.deviation_m)
