@@ -236,6 +236,10 @@ def test_a_client_that_reads_nothing_has_one_answer_queued_not_forty(served) -> 
     s = served()
     s.feed()
     size = len(s.request('GET', '/api/status')[2]) + 400          # an answer with its headers
+    end = time.monotonic() + 30          # that request's connection, closed by the server
+    while s.http.conns and time.monotonic() < end:
+        time.sleep(0.01)
+    assert not s.http.conns, "the first request's connection was never closed"
     sock = socket.socket()
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1024)
     sock.settimeout(5)

@@ -70,6 +70,9 @@ RUN_BY_THE_SUITE = {'pr_singularity_core_example', 'ament_cpplint', 'ament_uncru
                     'ament_cppcheck', 'ament_lint_cmake', 'ament_xmllint'}
 """Packages the suite runs a program of without importing them: the example consumer
 (test_core_cpp.py) and the linters run as `python -m <linter>.main` (test_lint.py)."""
+PLUGINS_OF_THE_INI = {'python3-pytest-xdist': '-n 2'}
+"""pytest plugins the suite loads through pytest.ini's addopts, not by an import: key -> the
+option of theirs the ini must hold."""
 THIS = pathlib.Path(__file__).name
 
 
@@ -154,6 +157,11 @@ def test_package_xml_declares_the_suites_imports_as_test_depends() -> None:
            if any(f"'{name}'" in p.read_text() for p in tests if p.name != THIS)}
     assert run == RUN_BY_THE_SUITE, 'RUN_BY_THE_SUITE names a package no test runs'
     keys |= run
+    addopts = next(line for line in (ROOT / 'pytest.ini').read_text().splitlines()
+                   if line.startswith('addopts'))
+    plugins = {key for key, option in PLUGINS_OF_THE_INI.items() if option in addopts}
+    assert plugins == set(PLUGINS_OF_THE_INI), 'PLUGINS_OF_THE_INI names an option not in use'
+    keys |= plugins
     runtime = {d.name for d in package.exec_depends}
     declared = {d.name for d in package.test_depends}
     assert keys - runtime - declared == set(), 'undeclared test dependencies'

@@ -36,6 +36,7 @@
   <!-- The suite (the repository's test/) and its linters. mcap-ros2-support is a pip-only key
        and brings the Python mcap package (which has no key of its own). -->
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-xdist</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-selenium</test_depend>
   <test_depend>mcap-ros2-support</test_depend>
