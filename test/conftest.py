@@ -60,15 +60,11 @@ def private_domain_id() -> str:
     return str(ids[0])
 
 
-# Keep the tests' DDS traffic on this machine and away from any other ROS graph on it. A
-# domain this conftest chose is marked; pytest-xdist's workers inherit the controller's
-# environment, so each worker seeing the mark takes a domain of its own (two workers on one
-# domain hear each other's monitors).
-_CHOSEN = 'PR_SINGULARITY_MONITOR_TEST_DOMAIN'
-if 'ROS_DOMAIN_ID' not in os.environ or (
-        'PYTEST_XDIST_WORKER' in os.environ
-        and os.environ.get(_CHOSEN) == os.environ['ROS_DOMAIN_ID']):
-    os.environ['ROS_DOMAIN_ID'] = os.environ[_CHOSEN] = private_domain_id()
+# Keep the tests' DDS traffic on this machine and away from any other ROS graph on it. Each
+# pytest-xdist worker takes a domain of its own even when it inherited one (from the
+# controller, or set by the user): two workers on one domain hear each other's monitors.
+if 'ROS_DOMAIN_ID' not in os.environ or 'PYTEST_XDIST_WORKER' in os.environ:
+    os.environ['ROS_DOMAIN_ID'] = private_domain_id()
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 

@@ -111,6 +111,11 @@ def test_token_file_is_created_0600_and_checked(tmp_path) -> None:
 
 # --- a real monitor, the dashboard node, HTTP ------------------------------------------------
 
+PACE_S = 1.0
+"""Longest wait of the graph's sender for the status of its last pose before it sends the next
+(a test that silences the monitor's answers must not silence its input)."""
+
+
 class Graph:
     """Monitor + dashboard + probe on one executor spun by a background thread."""
 
@@ -134,10 +139,15 @@ class Graph:
         self.thread.start()
 
     def _spin(self) -> None:
-        next_send = time.monotonic()
+        next_send = sent_at = time.monotonic()
+        sent = 0
         while self.running:
             self.executor.spin_once(timeout_sec=0.002)
-            if self.sending and time.monotonic() >= next_send:
+            # the next pair only once the last pose has its status (or after PACE_S): a process
+            # starved by a busy machine would otherwise queue up poses while the joint states'
+            # queue drops, and the monitor rightly rejects a pose paired 1.7 s from its joints
+            judged = len(self.probe.status) >= sent or time.monotonic() - sent_at > PACE_S
+            if self.sending and time.monotonic() >= next_send and judged:
                 # the platform moves to self.pose at about 0.1 m/s (1 mm per 10 ms): a jump
                 # would pair a new pose with the previous joint state (IK_MISMATCH)
                 delta = self.pose - self.current
@@ -146,7 +156,7 @@ class Graph:
                 stamp, pose = time.time_ns(), self.current   # one pose for the pair
                 self.probe.send_joints(self.robot.inverse(pose)[0], stamp)
                 self.probe.send_pose(pose, stamp)
-                next_send += 0.01
+                next_send, sent, sent_at = next_send + 0.01, sent + 1, time.monotonic()
             elif not self.sending:
                 next_send = time.monotonic()
 
