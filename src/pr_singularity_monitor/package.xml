@@ -7,6 +7,8 @@
   <maintainer email="maintainers@pr-singularity-monitor.org">pr-singularity-monitor maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- the project's name as a web address, not yet a live site: no public repository or bug
+       tracker exists yet; add url type="repository" and type="bugtracker" when they do -->
   <url type="website">https://pr-singularity-monitor.org/</url>
 
   <!-- Every import of the installed code (test_packaging.py checks this list against an AST

@@ -7,6 +7,8 @@
   <maintainer email="maintainers@pr-singularity-monitor.org">pr-singularity-monitor maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- the project's name as a web address, not yet a live site: no public repository or bug
+       tracker exists yet; add url type="repository" and type="bugtracker" when they do -->
   <url type="website">https://pr-singularity-monitor.org/</url>
 
   <buildtool_depend>ament_cmake</buildtool_depend>
