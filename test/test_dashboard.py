@@ -112,8 +112,9 @@ def test_token_file_is_created_0600_and_checked(tmp_path) -> None:
 # --- a real monitor, the dashboard node, HTTP ------------------------------------------------
 
 PACE_S = 1.0
-"""Longest wait of the graph's sender for the status of its last pose before it sends the next
-(a test that silences the monitor's answers must not silence its input)."""
+"""Longest wait of the graph's sender for the monitor's receipt of a joint state before it sends
+its pose, and for a pose's status before the next pair (a test that silences the monitor's
+answers must not silence its input)."""
 
 
 class Graph:
@@ -139,26 +140,40 @@ class Graph:
         self.thread.start()
 
     def _spin(self) -> None:
-        next_send = sent_at = time.monotonic()
-        sent = 0
+        """
+        Send a pair every 10 ms, each step waiting (at most PACE_S) for the step before.
+
+        The joint state first; its pose (the same stamp) once the monitor has received that
+        joint state; the next pair once the pose has its status. A process starved by a busy
+        machine otherwise has its pose judged before its joint state and paired with the one
+        before it, or queues poses while the joints' queue drops: the monitor rightly rejects
+        a pose 1-1.7 s from its joint state (a stale stop).
+        """
+        next_send = waited_at = time.monotonic()
+        pose_pending = None          # (stamp, pose) of a joint state sent, its pose not yet
+        joints_mark = status_mark = 0
         while self.running:
             self.executor.spin_once(timeout_sec=0.002)
-            # the next pair only once the last pose has its status (or after PACE_S): a process
-            # starved by a busy machine would otherwise queue up poses while the joint states'
-            # queue drops, and the monitor rightly rejects a pose paired 1.7 s from its joints
-            judged = len(self.probe.status) >= sent or time.monotonic() - sent_at > PACE_S
-            if self.sending and time.monotonic() >= next_send and judged:
+            now = time.monotonic()
+            late = now - waited_at > PACE_S
+            if pose_pending is not None:
+                if self.monitor.core.joints.received > joints_mark or late:
+                    self.probe.send_pose(pose_pending[1], pose_pending[0])
+                    pose_pending, status_mark, waited_at = None, len(self.probe.status), now
+                continue
+            judged = len(self.probe.status) > status_mark or late
+            if self.sending and now >= next_send and judged:
                 # the platform moves to self.pose at about 0.1 m/s (1 mm per 10 ms): a jump
                 # would pair a new pose with the previous joint state (IK_MISMATCH)
                 delta = self.pose - self.current
                 size = float(np.linalg.norm(delta[:2]) + 0.3 * np.linalg.norm(delta[2:]))
                 self.current = self.current + (delta if size <= 1e-3 else delta * 1e-3 / size)
-                stamp, pose = time.time_ns(), self.current   # one pose for the pair
-                self.probe.send_joints(self.robot.inverse(pose)[0], stamp)
-                self.probe.send_pose(pose, stamp)
-                next_send, sent, sent_at = next_send + 0.01, sent + 1, time.monotonic()
+                pose_pending = (time.time_ns(), self.current)   # one stamp for the pair
+                joints_mark, waited_at = self.monitor.core.joints.received, now
+                self.probe.send_joints(self.robot.inverse(self.current)[0], pose_pending[0])
+                next_send += 0.01
             elif not self.sending:
-                next_send = time.monotonic()
+                next_send = now
 
     def get(self, path: str) -> dict:
         with urllib.request.urlopen(self.url + path, timeout=5) as r:

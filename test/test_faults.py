@@ -153,8 +153,9 @@ def test_fault_raises_the_stop_through_the_pipeline(case: FaultCase) -> None:
     With the relaxed timeouts a stall of this process longer than 0.25 s is itself stale input
     (as designed), so a STALE_INPUT stop may come before the fault; what holds however late the
     process runs: every pose gets its status, the stop reaches the collector within DELIVERY_S
-    of the first faulty message, with the case's reason unless a stale stop came first (then
-    the case's reason joins the latch when the fault is judged), and it stays latched.
+    of the first faulty message, with the case's reason or, when the process stalled, a stale
+    input's (the exact reason and latency are held on the fake clock above), and it stays
+    latched.
     """
     result = run_case(str(BAG), case)
     statuses = result.run.statuses
@@ -165,10 +166,10 @@ def test_fault_raises_the_stop_through_the_pipeline(case: FaultCase) -> None:
     early = [s for s in before if s.stop and not s.reason & Reason.NO_DATA]
     if early:                                  # a stall before the fault: stale input only
         assert early[0].latched_reason & Reason.STALE_INPUT, early[0].reason_text
-    elif not result.stop_reason & case.reasons:
-        # a stall between the fault's sending and its judging: the stop rose as stale input,
-        # and the fault, judged later, is in the latch all the same
-        assert result.stop_reason & Reason.STALE_INPUT, f'reason {result.stop_reason!r}'
-        final = Reason(statuses[-1].latched_reason)
-        assert final & case.reasons, f'the fault was never judged: latched {final!r}'
+    else:
+        # a stall between the fault's sending and its judging may make the faulty samples
+        # themselves stale (a pose paired 1 s from its joints is rejected as stale before its
+        # numbers are read): then the stop's reason is STALE_INPUT; never anything else
+        assert result.stop_reason & (case.reasons | Reason.STALE_INPUT), \
+            f'reason {result.stop_reason!r}'
     assert statuses[-1].stop and statuses[-1].latched_reason            # latched to the end
