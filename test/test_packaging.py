@@ -76,6 +76,13 @@ option of theirs the ini must hold."""
 THIS = pathlib.Path(__file__).name
 
 
+def ini_options(path: pathlib.Path) -> dict[str, str]:
+    """Return the [pytest] options of a pytest.ini."""
+    parser = configparser.ConfigParser()
+    parser.read(path)
+    return dict(parser['pytest'])
+
+
 def top_level_imports(files: list[pathlib.Path]) -> set[str]:
     """
     Return the top-level module names imported anywhere in the files (in functions too).
@@ -157,8 +164,7 @@ def test_package_xml_declares_the_suites_imports_as_test_depends() -> None:
            if any(f"'{name}'" in p.read_text() for p in tests if p.name != THIS)}
     assert run == RUN_BY_THE_SUITE, 'RUN_BY_THE_SUITE names a package no test runs'
     keys |= run
-    addopts = next(line for line in (ROOT / 'pytest.ini').read_text().splitlines()
-                   if line.startswith('addopts'))
+    addopts = ini_options(ROOT / 'pytest.ini')['addopts']
     plugins = {key for key, option in PLUGINS_OF_THE_INI.items() if option in addopts}
     assert plugins == set(PLUGINS_OF_THE_INI), 'PLUGINS_OF_THE_INI names an option not in use'
     keys |= plugins
@@ -306,12 +312,7 @@ def test_colcon_runs_this_suite_with_the_same_options() -> None:
     Its pytest.ini must point at this suite with the options of the top-level pytest.ini, and
     pytest must be a test dependency.
     """
-    def options(path: pathlib.Path) -> dict[str, str]:
-        parser = configparser.ConfigParser()
-        parser.read(path)
-        return dict(parser['pytest'])
-
-    top, package = options(ROOT / 'pytest.ini'), options(PKG / 'pytest.ini')
+    top, package = ini_options(ROOT / 'pytest.ini'), ini_options(PKG / 'pytest.ini')
     assert (PKG / package.pop('testpaths')).resolve() == ROOT / top.pop('testpaths')
     assert package == top
     setup = (PKG / 'setup.py').read_text().replace('"', "'")          # any quote style
