@@ -34,6 +34,26 @@ import test_dashboard_security
 
 served = test_dashboard_security.served
 
+RETRIES = """
+window.__shown = [];
+window.__retries = 0;
+const watch = (id) => new MutationObserver(() => window.__shown.push(
+  id + ':' + document.getElementById(id).textContent)).observe(
+  document.getElementById(id), {childList: true, characterData: true, subtree: true});
+watch('state');
+watch('connection');
+"""
+COUNT_RETRIES = """
+const events = window.dashboardEvents;
+if (events.__counted === undefined) { events.__counted = true; window.__retries += 1; }
+return window.__retries - 1;
+"""
+"""Page scripts: record what the state and connection lines show; count the page's new
+EventSource objects (one per retry; each lives 1-2 s, polled every 50 ms), the first one
+counted being the one already there."""
+RETRIES_S = 60.0
+"""Bound on how long three retries take on a saturated machine (idle: 3-6 s)."""
+
 
 def slow_download(port: int, host: str, name: str) -> tuple[socket.socket, bytes]:
     """Start a download of name's zip with a tiny receive buffer and read none of it."""
@@ -93,6 +113,25 @@ def test_a_page_with_no_event_stream_free_shows_the_state_by_polling(served) -> 
         assert 'STOP' in seen, seen
         assert 'polling' in browser.find_element(By.ID, 'connection').text
         assert 'OK' not in seen
+        # each refused retry of the stream (every 1-2 s) leaves the polled state shown: no
+        # "connection lost", no NO DATA flash, while the polls are answered
+        browser.execute_script(RETRIES)
+        end = time.monotonic() + RETRIES_S
+        while browser.execute_script(COUNT_RETRIES) < 3 and time.monotonic() < end:
+            time.sleep(0.05)
+        retries = browser.execute_script(COUNT_RETRIES)
+        shown = browser.execute_script('return window.__shown')
+        assert retries >= 3, f'{retries} refused retries seen in {RETRIES_S} s'
+        assert 'connection:connection lost' not in shown, shown
+        assert 'polling' in browser.find_element(By.ID, 'connection').text
+        assert 'state:OK' not in shown, shown
+        s.close()                                        # the polls go unanswered too
+        end = time.monotonic() + RETRIES_S
+        while (browser.find_element(By.ID, 'connection').text != 'connection lost' and
+               time.monotonic() < end):
+            time.sleep(0.05)
+        assert browser.find_element(By.ID, 'connection').text == 'connection lost'
+        assert browser.find_element(By.ID, 'state').text == 'NO DATA'
     finally:
         running[0] = False
         browser.quit()

@@ -241,14 +241,17 @@ async function poll() {
   // still shows the API's state: one short GET of /api/status at a time, at the push rate.
   try {
     const r = await fetch("/api/status", {cache: "no-store"});
-    if (!r.ok) return;
+    if (!r.ok) throw new Error(`HTTP ${r.status}`);
     const snapshot = await r.json();
     if (polling === null) return;           // the stream came back meanwhile
     lastEvent = monoNow();
     render(snapshot);
     $("connection").textContent = "connected (polling: no event stream free)";
   } catch (err) {
-    // no answer: the silence rule shows NO DATA
+    if (polling === null) return;
+    // no answer from the fallback either: the page has nothing current to show
+    $("connection").textContent = "connection lost";
+    noData("connection to the dashboard lost");
   }
 }
 
@@ -267,8 +270,13 @@ function connect() {
   events.onopen = () => { stopPolling(); $("connection").textContent = "connected"; };
   events.onmessage = (e) => { stopPolling(); lastEvent = monoNow(); render(JSON.parse(e.data)); };
   events.onerror = () => {
-    $("connection").textContent = "connection lost";
-    noData("connection to the dashboard lost");
+    // a retry refused while the fallback polls is no new loss: the polls' own answers (or
+    // their failure, or the silence rule) say what the page shows, without a NO DATA flash
+    // at every retry
+    if (polling === null) {
+      $("connection").textContent = "connection lost";
+      noData("connection to the dashboard lost");
+    }
     if (events.readyState === EventSource.CLOSED && window.dashboardEvents === events) {
       // a refusal (503 beyond the server's client cap) is not retried by EventSource itself
       startPolling();
