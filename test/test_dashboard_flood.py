@@ -31,26 +31,20 @@ from pr_singularity_monitor.dashboard import server
 
 from test_dashboard import chromium_driver
 import test_dashboard_security
+from test_dashboard_slowreaders import WATCH
 
 served = test_dashboard_security.served
 
-RETRIES = """
-window.__shown = [];
-window.__retries = 0;
-const watch = (id) => new MutationObserver(() => window.__shown.push(
-  id + ':' + document.getElementById(id).textContent)).observe(
-  document.getElementById(id), {childList: true, characterData: true, subtree: true});
-watch('state');
-watch('connection');
-"""
 COUNT_RETRIES = """
 const events = window.dashboardEvents;
-if (events.__counted === undefined) { events.__counted = true; window.__retries += 1; }
+if (events.__counted === undefined) {
+  events.__counted = true;
+  window.__retries = (window.__retries || 0) + 1;
+}
 return window.__retries - 1;
 """
-"""Page scripts: record what the state and connection lines show; count the page's new
-EventSource objects (one per retry; each lives 1-2 s, polled every 50 ms), the first one
-counted being the one already there."""
+"""Count the page's new EventSource objects (one per retry; each lives 1-2 s, looked at every
+50 ms), the first one counted being the one already there."""
 RETRIES_S = 60.0
 """Bound on how long three retries take on a saturated machine (idle: 3-6 s)."""
 
@@ -114,13 +108,14 @@ def test_a_page_with_no_event_stream_free_shows_the_state_by_polling(served) -> 
         assert 'polling' in browser.find_element(By.ID, 'connection').text
         assert 'OK' not in seen
         # each refused retry of the stream (every 1-2 s) leaves the polled state shown: no
-        # "connection lost", no NO DATA flash, while the polls are answered
-        browser.execute_script(RETRIES)
+        # "connection lost" while the polls are answered (a NO DATA from the silence rule on a
+        # starved machine is fail-safe: not failed)
+        browser.execute_script(WATCH)
         end = time.monotonic() + RETRIES_S
         while browser.execute_script(COUNT_RETRIES) < 3 and time.monotonic() < end:
             time.sleep(0.05)
         retries = browser.execute_script(COUNT_RETRIES)
-        shown = browser.execute_script('return window.__shown')
+        shown = browser.execute_script('return window.__seen')
         assert retries >= 3, f'{retries} refused retries seen in {RETRIES_S} s'
         assert 'connection:connection lost' not in shown, shown
         assert 'polling' in browser.find_element(By.ID, 'connection').text
