@@ -249,10 +249,13 @@ async function poll() {
     $("connection").textContent = "connected (polling: no event stream free)";
   } catch (err) {
     if (polling === null) return;
-    // no answer from the fallback either: the page has nothing current to show
-    $("connection").textContent = "connection lost";
-    noData("connection to the dashboard lost");
+    connectionLost();                       // no answer from the fallback either
   }
+}
+
+function connectionLost() {
+  $("connection").textContent = "connection lost";
+  noData("connection to the dashboard lost");
 }
 
 function startPolling() {
@@ -273,10 +276,7 @@ function connect() {
     // a retry refused while the fallback polls is no new loss: the polls' own answers (or
     // their failure, or the silence rule) say what the page shows, without a NO DATA flash
     // at every retry
-    if (polling === null) {
-      $("connection").textContent = "connection lost";
-      noData("connection to the dashboard lost");
-    }
+    if (polling === null) connectionLost();
     if (events.readyState === EventSource.CLOSED && window.dashboardEvents === events) {
       // a refusal (503 beyond the server's client cap) is not retried by EventSource itself
       startPolling();
